@@ -1,0 +1,34 @@
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+TESTSTAMP := $(VENV)/.installed-test
+
+.PHONY: demo test install bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(TESTSTAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,dask]'
+	touch $@
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/concavehull demo -o out/
+
+test: $(TESTSTAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(TESTSTAMP)
+	$(BIN)/python benchmarks/evaluate.py
+	$(BIN)/python benchmarks/antipodal_vs_occt.py
+
+clean:
+	rm -rf out build *.egg-info .pytest_cache

@@ -1,0 +1,70 @@
+"""Errors raised by concavehull_nurbs.
+
+Every error the package raises derives from :class:`ConcaveHullError`. Bad input raises
+:class:`InvalidInputError`, whose message names the file (when there is one), the surface
+index and the defect.
+"""
+from __future__ import annotations
+
+__all__ = [
+    "ConcaveHullError",
+    "InvalidInputError",
+    "SurfacesIntersectError",
+    "BudgetExceededError",
+    "GeometryKernelError",
+]
+
+
+class ConcaveHullError(Exception):
+    """Root of every error raised by concavehull_nurbs."""
+
+
+class InvalidInputError(ConcaveHullError, ValueError):
+    """The input is not a valid set of closed surfaces.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in a CAD user's words.
+    surface : int, optional
+        Index of the offending surface in its scene.
+    source : str, optional
+        The file the surface came from.
+    """
+
+    def __init__(self, message: str, *, surface: int | None = None, source: str | None = None):
+        self.defect = message
+        self.surface = surface
+        self.source = source
+        super().__init__(self._compose())
+
+    def _compose(self) -> str:
+        parts = []
+        if self.source is not None:
+            parts.append(str(self.source))
+        if self.surface is not None:
+            parts.append(f"surface {self.surface}")
+        prefix = ": ".join(parts)
+        return f"{prefix}: {self.defect}" if prefix else self.defect
+
+    def located(self, *, surface: int | None = None, source: str | None = None) -> "InvalidInputError":
+        """Return a copy of this error with the surface index and/or file filled in."""
+        err = type(self)(
+            self.defect,
+            surface=self.surface if surface is None else surface,
+            source=self.source if source is None else source,
+        )
+        err.__cause__ = self.__cause__
+        return err
+
+
+class SurfacesIntersectError(ConcaveHullError):
+    """Two surfaces intersect or touch, so they have no minimum antipodal line."""
+
+
+class BudgetExceededError(ConcaveHullError):
+    """An iterative solver exhausted its iteration, subdivision or time budget."""
+
+
+class GeometryKernelError(ConcaveHullError):
+    """The geometry kernel (OCCT) failed on an operation."""

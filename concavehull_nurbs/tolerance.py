@@ -1,0 +1,77 @@
+"""The one tolerance object of the package.
+
+All geometric comparisons in concavehull_nurbs read their thresholds from a
+:class:`Tolerance`; functions take ``tol`` as either a float (the linear tolerance) or a
+:class:`Tolerance`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+__all__ = ["Tolerance", "as_tolerance", "DEFAULT"]
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Thresholds used throughout the kernel.
+
+    Attributes
+    ----------
+    linear : float
+        Model-space distance under which two points are the same point (closure of seams and
+        poles, touching surfaces, MAL certification gap). Default 1e-7.
+    parametric : float
+        Newton convergence threshold in parameter space. Default 1e-13.
+    angular : float
+        Radians under which two directions are parallel (opposite normals, continua).
+        Default 1e-9.
+    relative : float
+        Relative precision of polished distances. Default 1e-12.
+    max_newton : int
+        Newton iteration budget per root. Default 50.
+    max_boxes : int
+        Subdivision budget of one antipodal solve (box pairs examined). Default 400000.
+    max_depth : int
+        Subdivision depth budget per parameter direction. Default 40.
+    closure : float
+        Closure gap allowed at seams and poles, relative to the surface's size; matching rows
+        are snapped exactly. Default 1e-6.
+    time_budget : float or None
+        Optional wall-clock budget in seconds for one hull computation.
+    """
+
+    linear: float = 1e-7
+    parametric: float = 1e-13
+    angular: float = 1e-9
+    relative: float = 1e-12
+    max_newton: int = 50
+    max_boxes: int = 400_000
+    max_depth: int = 40
+    closure: float = 1e-6
+    time_budget: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("linear", "parametric", "angular", "relative", "closure"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
+                raise ValueError(f"tolerance {name} must be a positive finite number, got {value!r}")
+
+    def with_linear(self, linear: float) -> "Tolerance":
+        """Return a copy with another linear tolerance."""
+        return replace(self, linear=float(linear))
+
+
+DEFAULT = Tolerance()
+
+
+def as_tolerance(tol: "float | Tolerance | None") -> Tolerance:
+    """Normalise a ``tol`` argument: None -> default, float -> linear tolerance."""
+    if tol is None:
+        return DEFAULT
+    if isinstance(tol, Tolerance):
+        return tol
+    try:
+        value = float(tol)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"tol must be a positive number or a Tolerance, got {tol!r}") from err
+    return DEFAULT.with_linear(value)
