@@ -48,10 +48,13 @@ class PatchData:
     degree_u: int
     degree_v: int
     boundaries: dict[str, BoundaryKind]
+    cartesian: FloatArray | None = None
 
     @property
     def points(self) -> FloatArray:
-        """(nu, nv, 3) float: Cartesian control points."""
+        """(nu, nv, 3) float: Cartesian control points (exactly snapped at seams and poles)."""
+        if self.cartesian is not None:
+            return self.cartesian
         return self.ctrlw[..., :3] / self.ctrlw[..., 3:4]
 
     @property
@@ -239,13 +242,17 @@ def _boundary_rows(ctrlw: FloatArray) -> dict[str, FloatArray]:
     return {"u0": ctrlw[0], "u1": ctrlw[-1], "v0": ctrlw[:, 0], "v1": ctrlw[:, -1]}
 
 
-def _close_single_patch(ctrlw: FloatArray, gap: float) -> tuple[FloatArray, dict[str, BoundaryKind]]:
+def _close_single_patch(
+    ctrlw: FloatArray, gap: float
+) -> tuple[FloatArray, FloatArray, dict[str, BoundaryKind]]:
     """Classify and snap the four boundaries of a single closed patch.
 
-    Returns the snapped net and the boundary kinds; raises when a boundary is open.
+    Returns the snapped homogeneous net, its exact Cartesian points and the boundary kinds;
+    raises when a boundary is open.
     """
-    ctrlw = ctrlw.copy()
+    weights = ctrlw[..., 3].copy()
     pts = ctrlw[..., :3] / ctrlw[..., 3:4]
+    snapped = pts.copy()
     kinds: dict[str, BoundaryKind] = {}
     worst: dict[str, float] = {}
 
@@ -265,11 +272,9 @@ def _close_single_patch(ctrlw: FloatArray, gap: float) -> tuple[FloatArray, dict
             kinds[lo] = kinds[hi] = "seam"
             mean = 0.5 * (a + b)
             if axis == 0:
-                ctrlw[0, :, :3] = mean * ctrlw[0, :, 3:4]
-                ctrlw[-1, :, :3] = mean * ctrlw[-1, :, 3:4]
+                snapped[0] = snapped[-1] = mean
             else:
-                ctrlw[:, 0, :3] = mean * ctrlw[:, 0, 3:4]
-                ctrlw[:, -1, :3] = mean * ctrlw[:, -1, 3:4]
+                snapped[:, 0] = snapped[:, -1] = mean
             continue
         for key, row, cg in ((lo, a, ca), (hi, b, cb)):
             if cg <= gap:
@@ -277,9 +282,9 @@ def _close_single_patch(ctrlw: FloatArray, gap: float) -> tuple[FloatArray, dict
                 centre = row.mean(axis=0)
                 idx = 0 if key.endswith("0") else -1
                 if axis == 0:
-                    ctrlw[idx, :, :3] = centre * ctrlw[idx, :, 3:4]
+                    snapped[idx] = centre
                 else:
-                    ctrlw[:, idx, :3] = centre * ctrlw[:, idx, 3:4]
+                    snapped[:, idx] = centre
             else:
                 worst[key] = min(seam_gap, cg)
     if worst:
@@ -289,7 +294,15 @@ def _close_single_patch(ctrlw: FloatArray, gap: float) -> tuple[FloatArray, dict
             f"the surface is open: its boundary at {param} neither meets the opposite boundary nor "
             f"collapses to a point (gap {worst[key]:.3g}, tolerance {gap:.3g})"
         )
-    return ctrlw, kinds
+    # poles were snapped after seams: re-apply seams so corners agree
+    for axis, kind_key in ((0, "u0"), (1, "v0")):
+        if kinds.get(kind_key) == "seam":
+            if axis == 0:
+                snapped[-1] = snapped[0]
+            else:
+                snapped[:, -1] = snapped[:, 0]
+    ctrlw = np.concatenate([snapped * weights[..., None], weights[..., None]], axis=2)
+    return ctrlw, snapped, kinds
 
 
 class ClosedSurface:
@@ -388,8 +401,8 @@ class ClosedSurface:
         patches: list[PatchData] = []
         if len(datas) == 1:
             cw, ku, kv, pu, pv = datas[0]
-            cw, kinds = _close_single_patch(cw, gap)
-            patches.append(PatchData(cw, ku, kv, pu, pv, kinds))
+            cw, cart, kinds = _close_single_patch(cw, gap)
+            patches.append(PatchData(cw, ku, kv, pu, pv, kinds, cart))
         else:
             patches = _close_multi_patch(datas, gap)
         self.name = name
@@ -633,7 +646,8 @@ def _reverse_u(p: PatchData) -> PatchData:
     ku = (a + b) - p.knots_u[::-1]
     swap = {"u0": "u1", "u1": "u0"}
     kinds = {swap.get(k, k): v for k, v in p.boundaries.items()}
-    return PatchData(np.ascontiguousarray(p.ctrlw[::-1]), ku, p.knots_v.copy(), p.degree_u, p.degree_v, kinds)
+    cart = None if p.cartesian is None else np.ascontiguousarray(p.cartesian[::-1])
+    return PatchData(np.ascontiguousarray(p.ctrlw[::-1]), ku, p.knots_v.copy(), p.degree_u, p.degree_v, kinds, cart)
 
 
 def _close_multi_patch(datas, gap: float) -> list[PatchData]:

@@ -1,0 +1,101 @@
+"""Exact primitives satisfy their defining equations."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from concavehull_nurbs import InvalidInputError, shapes
+
+RNG = np.random.default_rng(12345)
+UV = RNG.random((10_000, 2))
+
+
+def test_sphere_implicit_equation():
+    c = np.array([1.5, -2.0, 0.25])
+    s = shapes.sphere(c, 2.5)
+    p = s.evaluate(UV)
+    assert np.abs(np.linalg.norm(p - c, axis=1) - 2.5).max() <= 1e-12 * 2.5
+    assert s.volume == pytest.approx(4 / 3 * np.pi * 2.5**3, rel=1e-9)
+    assert s.area == pytest.approx(4 * np.pi * 2.5**2, rel=1e-9)
+
+
+def test_ellipsoid_implicit_equation_with_rotation():
+    q, _ = np.linalg.qr(np.random.default_rng(2).normal(size=(3, 3)))
+    r = q * np.sign(np.linalg.det(q))
+    c = np.array([0.0, 1.0, -1.0])
+    radii = np.array([3.0, 1.0, 0.5])
+    e = shapes.ellipsoid(c, radii, r)
+    local = (e.evaluate(UV) - c) @ r  # R^T (p - c)
+    assert np.abs(np.sum((local / radii) ** 2, axis=1) - 1.0).max() <= 1e-12
+    assert e.volume == pytest.approx(4 / 3 * np.pi * radii.prod(), rel=1e-9)
+
+
+def test_capsule_radius_exact_on_all_three_parts():
+    a, b, r = np.array([0.0, 0.0, 0.0]), np.array([1.0, 2.0, -1.0]), 0.7
+    s = shapes.capsule(a, b, r)
+    p = s.evaluate(UV)
+    ab = b - a
+    t = (p - a) @ ab / (ab @ ab)
+    closest = a + np.clip(t, 0, 1)[:, None] * ab
+    dist = np.linalg.norm(p - closest, axis=1)
+    assert np.abs(dist - r).max() <= 1e-12
+    # all three parts are sampled: both caps and the cylinder
+    assert (t < 0).any() and (t > 1).any() and ((t > 0.1) & (t < 0.9)).any()
+    length = np.linalg.norm(ab)
+    assert s.volume == pytest.approx(np.pi * r**2 * length + 4 / 3 * np.pi * r**3, rel=1e-9)
+
+
+def test_capsule_is_c1_across_the_junctions():
+    s = shapes.capsule((0, 0, 0), (0, 0, 3), 1.0)
+    kv = np.unique(s.data[0].knots_v)[1:-1]
+    for k in kv:
+        eps = 1e-9
+        lo = s.derivatives([[0.3, k - eps]], 1)[0, 0, 1]
+        hi = s.derivatives([[0.3, k + eps]], 1)[0, 0, 1]
+        assert np.linalg.norm(lo - hi) <= 1e-6 * np.linalg.norm(lo)
+
+
+def test_torus_implicit_equation_and_genus():
+    c, axis = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.6, 0.8])
+    s = shapes.torus(c, axis, 3.0, 1.0)
+    p = s.evaluate(UV) - c
+    h = p @ axis
+    rho = np.linalg.norm(p - h[:, None] * axis, axis=1)
+    assert np.abs((rho - 3.0) ** 2 + h**2 - 1.0).max() <= 1e-11
+    assert s.genus == 1
+    assert s.volume == pytest.approx(2 * np.pi**2 * 3.0, rel=1e-9)
+
+
+def test_blob_is_closed_and_smooth():
+    s = shapes.blob((0, 0, 0), 1.0, amplitude=0.3, seed=11)
+    d = s.data[0]
+    pts = d.points
+    assert np.array_equal(pts[0], pts[-1])  # seam exact
+    assert np.all(pts[:, 0] == pts[0, 0]) and np.all(pts[:, -1] == pts[0, -1])  # poles exact
+    v = np.linspace(0, 1, 11)
+    a = s.derivatives(np.column_stack([np.zeros_like(v), v]), 1)
+    b = s.derivatives(np.column_stack([np.ones_like(v), v]), 1)
+    assert np.abs(a[:, 0, 0] - b[:, 0, 0]).max() == 0.0
+    assert np.abs(a[:, 1, 0] - b[:, 1, 0]).max() <= 1e-10  # C1 across the seam
+    # different seeds give different shapes, the same seed the same one
+    assert shapes.blob(amplitude=0.3, seed=11).volume == s.volume
+    assert shapes.blob(amplitude=0.3, seed=12).volume != s.volume
+
+
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda: shapes.sphere((0, 0, 0), -1.0),
+        lambda: shapes.sphere((0, 0, 0), 0.0),
+        lambda: shapes.sphere((0, 0), 1.0),
+        lambda: shapes.sphere((0, float("nan"), 0), 1.0),
+        lambda: shapes.ellipsoid((0, 0, 0), (1, 0, 1)),
+        lambda: shapes.ellipsoid((0, 0, 0), (1, 1, 1), [[1, 0, 0], [0, 1, 0], [0, 0, 2]]),
+        lambda: shapes.capsule((0, 0, 0), (1, 0, 0), 0.0),
+        lambda: shapes.torus((0, 0, 0), (0, 0, 1), 1.0, 1.5),
+        lambda: shapes.torus((0, 0, 0), (0, 0, 0), 1.0, 0.5),
+    ],
+)
+def test_bad_parameters_rejected(build):
+    with pytest.raises(InvalidInputError):
+        build()
