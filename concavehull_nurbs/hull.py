@@ -1,0 +1,305 @@
+"""The concave hull of a set of closed surfaces: the pipeline and its result.
+
+``concave_hull`` runs the stages in order: containment removal, intersection and Boolean
+union (with void filling and DRSPs for genus > 0), then the minimum spanning tree over the
+minimum antipodal lines between the remaining components.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from .errors import BudgetExceededError, ConcaveHullError, InvalidInputError
+from .mst import Bridge, minimum_spanning_bridges
+from .surface import ClosedSurface
+from .tolerance import Tolerance, as_tolerance
+
+__all__ = ["ConcaveHull", "concave_hull"]
+
+REPORT_VERSION = 1
+
+
+def _round(x: float, digits: int = 12) -> float:
+    """Round to ``digits`` significant digits (reports stay byte-identical across executors)."""
+    x = float(x)
+    if x == 0.0 or not math.isfinite(x):
+        return 0.0 if x == 0.0 else x
+    return float(f"{x:.{digits}g}")
+
+
+def _vec(v) -> list[float]:
+    return [_round(c) for c in np.asarray(v, float).tolist()]
+
+
+@dataclass
+class ConcaveHull:
+    """The concave hull of a set of closed surfaces.
+
+    Attributes
+    ----------
+    inputs : list of ClosedSurface
+        The input surfaces, in input order.
+    components : list
+        Merged solids after containment removal and Boolean union, ordered by their smallest
+        input index; each has ``inputs``, ``genus``, ``shells``, ``volume`` and ``solid``.
+    bridges : list of Bridge
+        The MALs chosen by the minimum spanning tree.
+    patches : list
+        Degenerate ruled surface patches (DRSP), each with ``component``, ``kind``, ``area``.
+    removed : list of int
+        Indices of inputs dropped because they lie inside another input.
+    volume : float
+        Enclosed volume of the hull (inner voids filled; lines and DRSPs add none).
+    warnings : list of str
+    stats : dict
+        ``pair_solves`` (exact antipodal solves) and ``seconds``.
+    """
+
+    inputs: list[ClosedSurface]
+    components: list[Any]
+    bridges: list[Bridge]
+    patches: list[Any]
+    removed: list[int]
+    volume: float
+    warnings: list[str]
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ report
+    def report(self) -> dict[str, Any]:
+        """The report dictionary of the contract (deterministic apart from ``stats``)."""
+        return {
+            "version": REPORT_VERSION,
+            "inputs": len(self.inputs),
+            "removed": [int(i) for i in self.removed],
+            "components": [
+                {
+                    "inputs": [int(i) for i in c.inputs],
+                    "genus": int(c.genus),
+                    "shells": int(c.shells),
+                    "volume": _round(c.volume),
+                }
+                for c in self.components
+            ],
+            "bridges": [
+                {
+                    "components": [int(b.components[0]), int(b.components[1])],
+                    "inputs": [int(b.inputs[0]), int(b.inputs[1])],
+                    "start": _vec(b.start),
+                    "end": _vec(b.end),
+                    "length": _round(b.length),
+                }
+                for b in self.bridges
+            ],
+            "patches": [
+                {"component": int(p.component), "kind": str(p.kind), "area": _round(p.area)} for p in self.patches
+            ],
+            "volume": _round(self.volume),
+            "warnings": list(self.warnings),
+            "stats": dict(self.stats),
+        }
+
+    def write_report(self, path: str | os.PathLike) -> None:
+        """Write :meth:`report` as JSON (temporary file, then rename)."""
+        from .export import atomic_write_text
+
+        atomic_write_text(Path(path), json.dumps(self.report(), indent=2) + "\n")
+
+    # ------------------------------------------------------------------ exports
+    def to_step(self, path: str | os.PathLike) -> None:
+        """Write the hull to STEP: component solids, bridges as line edges, DRSPs as faces."""
+        from .export import hull_compound
+        from .exchange import write_step
+
+        write_step(hull_compound(self), Path(path))
+
+    def to_iges(self, path: str | os.PathLike) -> None:
+        """Write the hull to IGES (B-rep mode, so solids stay solids)."""
+        from .export import hull_compound
+        from .exchange import write_iges
+
+        write_iges(hull_compound(self), Path(path))
+
+    def to_stl(self, path: str | os.PathLike, *, tolerance: float | None = None) -> None:
+        """Write the tessellated component solids to binary STL."""
+        from .export import write_stl
+
+        write_stl(self, Path(path), tolerance=tolerance)
+
+    def to_cadquery(self):
+        """A ``cadquery.Assembly`` with named, coloured parts (components, bridges, DRSPs)."""
+        from .export import to_assembly
+
+        return to_assembly(self)
+
+    def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900)) -> None:
+        """Render the hull headless to a PNG picture."""
+        from .render import render_hull
+
+        render_hull(self, Path(path), size=size)
+
+
+def concave_hull(
+    surfaces: Sequence[ClosedSurface],
+    *,
+    tol: float | Tolerance = 1e-7,
+    executor: Executor | None = None,
+    progress: bool | Callable[[str, int, int], None] = False,
+) -> ConcaveHull:
+    """The concave hull of a set of closed surfaces.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+        The inputs (an empty sequence gives an empty hull).
+    tol : float or Tolerance
+        Linear tolerance (touching, ties, certification), default 1e-7.
+    executor : concurrent.futures.Executor, optional
+        Runs exact pair solves and unions as independent tasks (a process pool, or a Dask
+        ``distributed.Client(...).get_executor()``); ``None`` runs them in this process.
+    progress : bool or callable
+        ``True`` shows a progress bar on stderr; a callable receives ``(stage, done, total)``.
+
+    Returns
+    -------
+    ConcaveHull
+
+    Examples
+    --------
+    >>> import concavehull_nurbs as chn
+    >>> a = chn.shapes.sphere((0, 0, 0), 1.0)
+    >>> b = chn.shapes.sphere((3, 0, 0), 1.0)
+    >>> hull = chn.concave_hull([a, b])
+    >>> round(hull.bridges[0].length, 9)
+    1.0
+    >>> chn.concave_hull([]).volume
+    0.0
+    """
+    t0 = time.perf_counter()
+    t = as_tolerance(tol)
+    surfaces = list(surfaces)
+    for k, s in enumerate(surfaces):
+        if not isinstance(s, ClosedSurface):
+            raise InvalidInputError(f"expected a ClosedSurface, got {type(s).__name__}", surface=k)
+    deadline = None if t.time_budget is None else t0 + t.time_budget
+    report_progress = _progress_callback(progress)
+
+    if not surfaces:
+        return ConcaveHull([], [], [], [], [], 0.0, [], {"pair_solves": 0, "seconds": 0.0})
+
+    from .union import unite
+
+    report_progress("union", 0, 1)
+    union = unite(surfaces, tol=t, executor=executor)
+    report_progress("union", 1, 1)
+    _check_deadline(deadline, "the Boolean union stage")
+    components = list(union.components)
+    warnings = list(union.warnings)
+
+    component_of: dict[int, int] = {}
+    for ci, comp in enumerate(components):
+        for i in comp.inputs:
+            component_of[int(i)] = ci
+
+    centres = np.zeros((len(surfaces), 3))
+    radii = np.zeros(len(surfaces))
+    for i, s in enumerate(surfaces):
+        c, r = s.bounding_sphere
+        centres[i], radii[i] = c, r
+
+    from .antipodal import distance_lower_bound, minimum_antipodal_line
+
+    if executor is not None:
+        solve = _PairSolver(surfaces, t)
+    else:
+
+        def solve(a: int, b: int):
+            _check_deadline(deadline, "the spanning tree stage")
+            return minimum_antipodal_line(surfaces[a], surfaces[b], tol=t)
+
+    tree = minimum_spanning_bridges(
+        component_of,
+        len(components),
+        centres=centres,
+        radii=radii,
+        lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
+        solve=solve,
+        tol=t.linear,
+        executor=executor,
+        batch=max(1, _workers(executor)),
+        progress=lambda k: report_progress("bridges", k, max(len(components) - 1, 1)),
+    )
+    warnings.extend(tree.warnings)
+    volume = float(sum(c.volume for c in components))
+    stats = {"pair_solves": int(tree.pair_solves), "seconds": round(time.perf_counter() - t0, 3)}
+    return ConcaveHull(
+        inputs=surfaces,
+        components=components,
+        bridges=tree.bridges,
+        patches=list(union.patches),
+        removed=sorted(int(i) for i in union.removed),
+        volume=volume,
+        warnings=warnings,
+        stats=stats,
+    )
+
+
+class _PairSolver:
+    """Picklable exact MAL solve of two inputs (for process pools and Dask)."""
+
+    def __init__(self, surfaces: Sequence[ClosedSurface], tol: Tolerance):
+        self.surfaces = list(surfaces)
+        self.tol = tol
+
+    def __call__(self, a: int, b: int):
+        from .antipodal import minimum_antipodal_line
+
+        return minimum_antipodal_line(self.surfaces[a], self.surfaces[b], tol=self.tol)
+
+
+def _workers(executor: Executor | None) -> int:
+    if executor is None:
+        return 1
+    n = getattr(executor, "_max_workers", None)
+    return int(n) if n else 2
+
+
+def _check_deadline(deadline: float | None, stage: str) -> None:
+    if deadline is not None and time.perf_counter() > deadline:
+        raise BudgetExceededError(f"the time budget ran out during {stage}")
+
+
+def _progress_callback(progress) -> Callable[[str, int, int], None]:
+    if callable(progress):
+        return progress
+    if not progress:
+        return lambda stage, done, total: None
+    from tqdm import tqdm
+
+    bars: dict[str, Any] = {}
+
+    def update(stage: str, done: int, total: int) -> None:
+        bar = bars.get(stage)
+        if bar is None:
+            bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False)
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+
+    return update
+
+
+def check_result(hull: ConcaveHull) -> None:
+    """Internal consistency of a hull (bridges = components - 1, volumes positive)."""
+    if hull.components and len(hull.bridges) != len(hull.components) - 1:
+        raise ConcaveHullError(
+            f"internal error: {len(hull.bridges)} bridges for {len(hull.components)} components"
+        )

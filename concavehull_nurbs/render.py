@@ -1,0 +1,214 @@
+"""Headless pictures of hulls and scenes.
+
+VTK renders offscreen (EGL/OSMesa, no display, no GPU needed); matplotlib is the fallback.
+Inputs are shaded in their component's colour, bridges drawn as thick tubes and DRSPs in
+their own colour.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .bspline import surface_derivatives
+from .export import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR, atomic_path
+from .surface import ClosedSurface
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .hull import ConcaveHull
+
+__all__ = ["render_hull", "render_surfaces"]
+
+Mesh = tuple[NDArray[np.float64], NDArray[np.intp], tuple[float, float, float]]
+
+
+def _open_patch_mesh(surface, n: int = 24) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    nu, nv = int(surface.ctrlpts_size_u), int(surface.ctrlpts_size_v)
+    cw = np.asarray(surface.ctrlptsw, float).reshape(nu, nv, 4)
+    ku, kv = np.asarray(surface.knotvector_u, float), np.asarray(surface.knotvector_v, float)
+    pu, pv = int(surface.degree_u), int(surface.degree_v)
+    u = np.linspace(ku[pu], ku[nu], n)
+    v = np.linspace(kv[pv], kv[nv], n)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    pts = surface_derivatives(cw, ku, kv, pu, pv, np.column_stack([uu.ravel(), vv.ravel()]), 0)[:, 0, 0]
+    ii, jj = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+    a = (ii * n + jj).ravel()
+    faces = np.concatenate([np.column_stack([a, a + n, a + n + 1]), np.column_stack([a, a + n + 1, a + 1])])
+    return pts, faces
+
+
+def _scene(hull: "ConcaveHull") -> tuple[list[Mesh], list[tuple[np.ndarray, np.ndarray]], list[Mesh]]:
+    meshes: list[Mesh] = []
+    for k, comp in enumerate(hull.components):
+        colour = COMPONENT_COLOURS[k % len(COMPONENT_COLOURS)]
+        for i in comp.inputs:
+            v, f = hull.inputs[i].tessellate(40)
+            meshes.append((v, f, colour))
+    lines = [(np.asarray(b.start), np.asarray(b.end)) for b in hull.bridges]
+    patches: list[Mesh] = []
+    for p in hull.patches:
+        v, f = _open_patch_mesh(p.surface)
+        patches.append((v, f, DRSP_COLOUR))
+    return meshes, lines, patches
+
+
+def render_hull(hull: "ConcaveHull", path: Path, *, size: tuple[int, int] = (1200, 900)) -> None:
+    """Render a hull to PNG (offscreen).
+
+    Parameters
+    ----------
+    hull : ConcaveHull
+    path : Path
+        Output PNG (written atomically).
+    size : (int, int)
+        Width and height in pixels.
+    """
+    meshes, lines, patches = _scene(hull)
+    _render(meshes, lines, patches, Path(path), size)
+
+
+def render_surfaces(
+    surfaces: Sequence[ClosedSurface], path: Path, *, size: tuple[int, int] = (1200, 900)
+) -> None:
+    """Render input surfaces (one colour each) to PNG (offscreen)."""
+    meshes = []
+    for k, s in enumerate(surfaces):
+        v, f = s.tessellate(40)
+        meshes.append((v, f, COMPONENT_COLOURS[k % len(COMPONENT_COLOURS)]))
+    _render(meshes, [], [], Path(path), size)
+
+
+def _bounds(meshes: list[Mesh], lines, patches: list[Mesh]) -> tuple[np.ndarray, np.ndarray]:
+    pts = [m[0] for m in meshes] + [m[0] for m in patches] + [np.array(l) for l in lines]
+    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
+    return allp.min(axis=0), allp.max(axis=0)
+
+
+def _render(meshes, lines, patches, path: Path, size) -> None:
+    try:
+        _render_vtk(meshes, lines, patches, path, size)
+    except Exception:  # no usable OpenGL context: fall back to matplotlib
+        _render_matplotlib(meshes, lines, patches, path, size)
+
+
+def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+
+    vtk.vtkObject.GlobalWarningDisplayOff()
+    if hasattr(vtk, "vtkLogger"):
+        vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
+    lo, hi = _bounds(meshes, lines, patches)
+    diag = float(np.linalg.norm(hi - lo)) or 1.0
+
+    def polydata(v, f):
+        pd = vtk.vtkPolyData()
+        pts = vtk.vtkPoints()
+        pts.SetData(numpy_to_vtk(np.ascontiguousarray(v, dtype=float), deep=True))
+        pd.SetPoints(pts)
+        cells = np.column_stack([np.full(len(f), 3), f]).astype(np.int64).ravel()
+        ca = vtk.vtkCellArray()
+        ca.SetCells(len(f), numpy_to_vtkIdTypeArray(cells, deep=True))
+        pd.SetPolys(ca)
+        clean = vtk.vtkCleanPolyData()
+        clean.SetInputData(pd)
+        normals = vtk.vtkPolyDataNormals()
+        normals.SetInputConnection(clean.GetOutputPort())
+        normals.SetFeatureAngle(60.0)
+        normals.ConsistencyOn()
+        normals.Update()
+        return normals.GetOutput()
+
+    renderer = vtk.vtkRenderer()
+    renderer.SetBackground(1.0, 1.0, 1.0)
+    for v, f, colour in meshes:
+        mapper = vtk.vtkPolyDataMapper()
+        mapper.SetInputData(polydata(v, f))
+        actor = vtk.vtkActor()
+        actor.SetMapper(mapper)
+        prop = actor.GetProperty()
+        prop.SetColor(*colour)
+        prop.SetSpecular(0.3)
+        prop.SetSpecularPower(30)
+        renderer.AddActor(actor)
+    for v, f, colour in patches:
+        mapper = vtk.vtkPolyDataMapper()
+        mapper.SetInputData(polydata(v, f))
+        actor = vtk.vtkActor()
+        actor.SetMapper(mapper)
+        actor.GetProperty().SetColor(*colour)
+        actor.GetProperty().SetOpacity(0.85)
+        actor.GetProperty().BackfaceCullingOff()
+        renderer.AddActor(actor)
+    for a, b in lines:
+        src = vtk.vtkLineSource()
+        src.SetPoint1(*map(float, a))
+        src.SetPoint2(*map(float, b))
+        tube = vtk.vtkTubeFilter()
+        tube.SetInputConnection(src.GetOutputPort())
+        tube.SetRadius(diag * 0.004)
+        tube.SetNumberOfSides(16)
+        tube.CappingOn()
+        mapper = vtk.vtkPolyDataMapper()
+        mapper.SetInputConnection(tube.GetOutputPort())
+        actor = vtk.vtkActor()
+        actor.SetMapper(mapper)
+        actor.GetProperty().SetColor(*BRIDGE_COLOUR)
+        renderer.AddActor(actor)
+    camera = renderer.GetActiveCamera()
+    centre = 0.5 * (lo + hi)
+    camera.SetFocalPoint(*centre)
+    camera.SetPosition(*(centre + diag * np.array([1.0, -1.4, 0.9])))
+    camera.SetViewUp(0.0, 0.0, 1.0)
+    renderer.ResetCamera()
+    camera.Zoom(1.15)
+    window = vtk.vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetSize(int(size[0]), int(size[1]))
+    window.SetMultiSamples(4)
+    window.AddRenderer(renderer)
+    window.Render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    with atomic_path(path) as tmp:
+        writer = vtk.vtkPNGWriter()
+        writer.SetFileName(str(tmp))
+        writer.SetInputConnection(grab.GetOutputPort())
+        writer.Write()
+    window.Finalize()
+
+
+def _render_matplotlib(meshes, lines, patches, path: Path, size) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = plt.figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+    ax = fig.add_subplot(projection="3d")
+    light = np.array([0.4, -0.5, 0.8])
+    light /= np.linalg.norm(light)
+    for v, f, colour in meshes + patches:
+        tri = v[f]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+        shade = 0.35 + 0.65 * np.abs(n @ light)
+        cols = np.clip(np.array(colour)[None, :] * shade[:, None], 0, 1)
+        ax.add_collection3d(Poly3DCollection(tri, facecolors=cols, edgecolors="none"))
+    for a, b in lines:
+        ax.plot(*np.column_stack([a, b]), color=BRIDGE_COLOUR, linewidth=3)
+    lo, hi = _bounds(meshes, lines, patches)
+    c = 0.5 * (lo + hi)
+    r = 0.5 * float(np.max(hi - lo)) or 1.0
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_axis_off()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
