@@ -1,0 +1,605 @@
+"""Scene files: loading and saving sets of closed surfaces.
+
+A scene is a JSON file ``{"surfaces": [ ... ]}``; each entry is one closed surface with a
+``type`` and the fields of that type (see ``docs`` and ``models/README.md``). :func:`load`
+also reads geomdl JSON exports and STEP/IGES files; :func:`from_cadquery` converts the solids
+of a cadquery object.
+
+Safety and strictness
+---------------------
+Loading never executes code: scene and geomdl files are read with the standard JSON parser
+only (no pickle, no eval, no templates). The parser is strict: ``NaN``, ``Infinity`` and
+numbers that overflow to infinity are rejected wherever they appear, as are duplicate keys.
+
+Unknown fields are rejected, not ignored: a misspelt optional field (``"rotaton"``) would
+otherwise silently change the geometry. Every entry may carry ``name`` and ``description``;
+the top level may carry ``version`` (1), ``name``, ``description`` and ``units``.
+
+Every rejection raises :class:`InvalidInputError` whose message names the file, the surface
+index and the defect, e.g. ``scene.json: surface 3: radius must be positive, got -1``.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import shapes
+from .errors import InvalidInputError
+from .surface import ClosedSurface
+from .tolerance import Tolerance
+
+__all__ = ["load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "SCENE_TYPES", "MAX_FILE_BYTES"]
+
+MAX_FILE_BYTES = 256 * 1024 * 1024
+SCENE_VERSION = 1
+_COMMON = ("type", "name", "description")
+_TOP_LEVEL = ("surfaces", "version", "name", "description", "units")
+_INLINE = ("degree_u", "degree_v", "knots_u", "knots_v", "control_points")
+
+#: required and optional fields of every scene ``type``
+SCENE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "sphere": (("center", "radius"), ()),
+    "ellipsoid": (("center", "radii"), ("rotation",)),
+    "capsule": (("start", "end", "radius"), ()),
+    "torus": (("center", "axis", "major", "minor"), ()),
+    "nurbs": ((), _INLINE + ("file", "patches")),
+    "blob": (("center", "radius"), ("amplitude", "seed", "n_u", "n_v")),
+    "dumbbell": (("start", "end", "bulb", "neck"), ()),
+    "bowl": (("center", "axis", "radius", "thickness"), ()),
+    "revolution": (("profile", "knots", "degree"), ("weights", "center", "axis")),
+}
+Tol = "float | Tolerance | None"
+
+
+# ---------------------------------------------------------------------------- strict JSON
+class _NonFinite:
+    """Placeholder the parser puts where a NaN or infinite number was written."""
+
+    def __init__(self, token: str) -> None:
+        self.token = token
+
+
+class _DupDict(dict):
+    """A JSON object in which a key was repeated."""
+
+    duplicate: str = ""
+
+
+def _parse_float(text: str) -> Any:
+    value = float(text)
+    return value if np.isfinite(value) else _NonFinite(text)
+
+
+def _pairs(pairs: list[tuple[str, Any]]) -> dict:
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            dup = _DupDict(out)
+            dup.duplicate = key
+            out = dup
+        out[key] = value
+    return out
+
+
+def _find_defect(value: Any, where: str) -> tuple[str, str] | None:
+    """Locate the first non-finite number or duplicate key: ``(where, message)``."""
+    if isinstance(value, _NonFinite):
+        return where, f"{where or 'a value'} is {value.token}; every number must be finite"
+    if isinstance(value, dict):
+        if isinstance(value, _DupDict):
+            return where, f"field {value.duplicate!r} is given twice{' in ' + where if where else ''}"
+        for k, v in value.items():
+            found = _find_defect(v, f"{where}.{k}" if where else str(k))
+            if found:
+                return found
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            found = _find_defect(v, f"{where}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def _read_json(path: Path, source: str) -> Any:
+    """Read a JSON document strictly; raise InvalidInputError on any defect."""
+    data = _read_bytes(path, source)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise InvalidInputError(f"not a UTF-8 text file (bad byte at offset {err.start})", source=source) from err
+    if not text.strip():
+        raise InvalidInputError("the file is empty", source=source)
+    try:
+        return json.loads(
+            text,
+            parse_constant=lambda tok: _NonFinite(tok),
+            parse_float=_parse_float,
+            parse_int=lambda s: int(s) if len(s) < 400 else _NonFinite(s[:12] + "..."),
+            object_pairs_hook=_pairs,
+        )
+    except json.JSONDecodeError as err:
+        raise InvalidInputError(
+            f"not valid JSON: {err.msg} at line {err.lineno}, column {err.colno}", source=source
+        ) from err
+    except RecursionError as err:
+        raise InvalidInputError("not usable JSON: the document is nested too deeply", source=source) from err
+
+
+def _read_bytes(path: Path, source: str) -> bytes:
+    if not path.exists():
+        raise InvalidInputError("file not found", source=source)
+    if path.is_dir():
+        raise InvalidInputError("is a directory, not a file", source=source)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InvalidInputError(f"the file is too large ({size} bytes; the limit is {MAX_FILE_BYTES})", source=source)
+        return path.read_bytes()
+    except OSError as err:
+        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=source) from err
+
+
+# ---------------------------------------------------------------------------- field checks
+def _show(value: Any) -> str:
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number(v: Any, key: str) -> float:
+    if not _is_number(v):
+        raise InvalidInputError(f"{key} must be a number, got {_show(v)}")
+    return float(v)
+
+
+def _integer(v: Any, key: str) -> int:
+    if isinstance(v, float) and v.is_integer():
+        return int(v)
+    if not isinstance(v, int) or isinstance(v, bool):
+        raise InvalidInputError(f"{key} must be a whole number, got {_show(v)}")
+    return v
+
+
+def _numbers(v: Any, key: str, length: int | None = None, what: str = "numbers") -> list[float]:
+    if not isinstance(v, list) or not all(_is_number(x) for x in v):
+        n = f"{length} " if length else ""
+        raise InvalidInputError(f"{key} must be a list of {n}{what}, got {_show(v)}")
+    if length is not None and len(v) != length:
+        raise InvalidInputError(f"{key} must be a list of {length} {what}, got {len(v)}: {_show(v)}")
+    return [float(x) for x in v]
+
+
+def _vec3(v: Any, key: str) -> list[float]:
+    return _numbers(v, key, 3, "numbers [x, y, z]")
+
+
+def _matrix3(v: Any, key: str) -> list[list[float]]:
+    if isinstance(v, list) and len(v) == 9 and all(_is_number(x) for x in v):
+        return [[float(x) for x in v[3 * i : 3 * i + 3]] for i in range(3)]
+    if not isinstance(v, list) or len(v) != 3:
+        raise InvalidInputError(f"{key} must be a 3x3 matrix (three rows of three numbers), got {_show(v)}")
+    return [_numbers(row, f"{key} row {i}", 3) for i, row in enumerate(v)]
+
+
+def _points2(v: Any, key: str) -> list[list[float]]:
+    if not isinstance(v, list) or not v:
+        raise InvalidInputError(f"{key} must be a non-empty list of [r, z] points, got {_show(v)}")
+    return [_numbers(p, f"{key}[{i}]", 2, "numbers [r, z]") for i, p in enumerate(v)]
+
+
+# ---------------------------------------------------------------------------- entries
+def _build_primitive(kind: str, e: dict) -> ClosedSurface:
+    name = e.get("name")
+    if kind == "sphere":
+        return shapes.sphere(_vec3(e["center"], "center"), _number(e["radius"], "radius"), name=name)
+    if kind == "ellipsoid":
+        rot = _matrix3(e["rotation"], "rotation") if "rotation" in e else None
+        return shapes.ellipsoid(_vec3(e["center"], "center"), _vec3(e["radii"], "radii"), rot, name=name)
+    if kind == "capsule":
+        return shapes.capsule(
+            _vec3(e["start"], "start"), _vec3(e["end"], "end"), _number(e["radius"], "radius"), name=name
+        )
+    if kind == "torus":
+        return shapes.torus(
+            _vec3(e["center"], "center"), _vec3(e["axis"], "axis"),
+            _number(e["major"], "major"), _number(e["minor"], "minor"), name=name,
+        )
+    if kind == "blob":
+        opts: dict[str, Any] = {}
+        if "amplitude" in e:
+            opts["amplitude"] = _number(e["amplitude"], "amplitude")
+        for key in ("seed", "n_u", "n_v"):
+            if key in e:
+                opts[key] = _integer(e[key], key)
+        if not 4 <= opts.get("n_u", 8) <= 64 or not 5 <= opts.get("n_v", 7) <= 64:
+            raise InvalidInputError("blob needs 4 <= n_u <= 64 and 5 <= n_v <= 64")
+        return shapes.blob(_vec3(e["center"], "center"), _number(e["radius"], "radius"), name=name, **opts)
+    if kind == "dumbbell":
+        return shapes.dumbbell(
+            _vec3(e["start"], "start"), _vec3(e["end"], "end"),
+            _number(e["bulb"], "bulb"), _number(e["neck"], "neck"), name=name,
+        )
+    if kind == "bowl":
+        return shapes.bowl(
+            _vec3(e["center"], "center"), _vec3(e["axis"], "axis"),
+            _number(e["radius"], "radius"), _number(e["thickness"], "thickness"), name=name,
+        )
+    if kind == "revolution":
+        prof = _points2(e["profile"], "profile")
+        degree = _integer(e["degree"], "degree")
+        if degree < 1:
+            raise InvalidInputError(f"degree is {degree}; a profile needs degree 1 or more")
+        knots = _numbers(e["knots"], "knots")
+        if len(knots) != len(prof) + degree + 1:
+            raise InvalidInputError(
+                f"knots has {len(knots)} values but {len(prof)} profile points of degree {degree} "
+                f"need {len(prof) + degree + 1}"
+            )
+        kw: dict[str, Any] = {}
+        if "weights" in e:
+            kw["weights"] = _numbers(e["weights"], "weights", len(prof))
+        for key in ("center", "axis"):
+            if key in e:
+                kw[key] = _vec3(e[key], key)
+        return shapes.revolution(prof, knots=knots, degree=degree, name=name, **kw)
+    raise AssertionError(kind)  # pragma: no cover - guarded by SCENE_TYPES
+
+
+def _inline_patch(e: dict, where: str = "") -> tuple[Any, Any, Any, Any, Any]:
+    missing = [k for k in _INLINE if k not in e]
+    if missing:
+        raise InvalidInputError(
+            f"{where}a nurbs surface needs {', '.join(_INLINE)} (or a file); missing {', '.join(missing)}"
+        )
+    return e["control_points"], e["knots_u"], e["knots_v"], e["degree_u"], e["degree_v"]
+
+
+def _patch_spec(cp: Any, ku: Any, kv: Any, pu: Any, pv: Any) -> dict:
+    return {"degree_u": pu, "degree_v": pv, "knots_u": ku, "knots_v": kv, "control_points": cp}
+
+
+def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
+    name = e.get("name")
+    given = [k for k in ("file", "patches") if k in e]
+    inline = [k for k in _INLINE if k in e]
+    if len(given) + bool(inline) > 1:
+        raise InvalidInputError("a nurbs surface takes either a file, patches, or inline fields, not several")
+    if "file" in e:
+        ref = e["file"]
+        if not isinstance(ref, str) or not ref.strip():
+            raise InvalidInputError(f"file must be a path string, got {_show(ref)}")
+        target = Path(ref) if os.path.isabs(ref) else base / ref
+        if not target.is_file():
+            raise InvalidInputError(f"the referenced file {ref!r} was not found (looked for {target})")
+        patches = _geomdl_patches(_read_json(target, ref), ref)
+        prefix = f"{ref}: "
+    elif "patches" in e:
+        plist = e["patches"]
+        if not isinstance(plist, list) or not plist:
+            raise InvalidInputError(f"patches must be a non-empty list of patch objects, got {_show(plist)}")
+        patches = []
+        for k, p in enumerate(plist):
+            if not isinstance(p, dict):
+                raise InvalidInputError(f"patch {k} must be a JSON object, got {_show(p)}")
+            extra = sorted(set(p) - set(_INLINE))
+            if extra:
+                raise InvalidInputError(f"patch {k}: unknown field {extra[0]!r} (expected {', '.join(_INLINE)})")
+            patches.append(_inline_patch(p, f"patch {k}: "))
+        prefix = ""
+    else:
+        patches = [_inline_patch(e)]
+        prefix = ""
+    if len(patches) == 1:
+        spec = {"type": "nurbs", **_patch_spec(*patches[0])}
+    else:
+        spec = {"type": "nurbs", "patches": [_patch_spec(*p) for p in patches]}
+    try:
+        return ClosedSurface.from_arrays(patches, homogeneous=False, tol=tol, kind="nurbs", spec=spec, name=name)
+    except InvalidInputError as err:
+        raise InvalidInputError(prefix + err.defect) from err
+
+
+def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any]]:
+    """Patches ``(control_points [x, y, z, w], knots_u, knots_v, degree_u, degree_v)`` of a geomdl export."""
+    found = _find_defect(doc, "")
+    if found:
+        raise InvalidInputError(found[1])
+    shape = doc.get("shape") if isinstance(doc, dict) else None
+    if not isinstance(shape, dict) or not isinstance(shape.get("data"), list):
+        if isinstance(doc, dict) and "surfaces" in doc:
+            raise InvalidInputError("is a scene file, not a geomdl surface export")
+        raise InvalidInputError('not a geomdl JSON export: expected {"shape": {"type": "surface", "data": [...]}}')
+    if shape.get("type") != "surface":
+        raise InvalidInputError(f"the geomdl export holds a {_show(shape.get('type'))}, not a surface")
+    if not shape["data"]:
+        raise InvalidInputError("the geomdl export holds no surface")
+    out = []
+    for k, d in enumerate(shape["data"]):
+        tag = f"patch {k}: " if len(shape["data"]) > 1 else ""
+        if not isinstance(d, dict):
+            raise InvalidInputError(f"{tag}each geomdl surface must be a JSON object")
+        if d.get("trims"):
+            raise InvalidInputError(f"{tag}trimmed geomdl surfaces are not supported")
+        if d.get("dimension", 3) != 3:
+            raise InvalidInputError(f"{tag}the surface must be 3-dimensional, got dimension {_show(d.get('dimension'))}")
+        need = ("degree_u", "degree_v", "size_u", "size_v", "knotvector_u", "knotvector_v", "control_points")
+        missing = [n for n in need if n not in d]
+        if missing:
+            raise InvalidInputError(f"{tag}the geomdl surface lacks {', '.join(missing)}")
+        nu, nv = _integer(d["size_u"], "size_u"), _integer(d["size_v"], "size_v")
+        cp = d["control_points"]
+        pts = cp.get("points") if isinstance(cp, dict) else None
+        if not isinstance(pts, list) or not all(isinstance(p, list) and len(p) == 3 for p in pts):
+            raise InvalidInputError(f"{tag}control_points.points must be a list of [x, y, z] points")
+        if len(pts) != nu * nv or nu < 1 or nv < 1:
+            raise InvalidInputError(f"{tag}{len(pts)} control points do not make a {nu} x {nv} net")
+        w = cp.get("weights", [1.0] * len(pts))
+        if not isinstance(w, list) or len(w) != len(pts):
+            raise InvalidInputError(f"{tag}control_points.weights must hold one weight per control point")
+        net = [[pts[i * nv + j] + [w[i * nv + j]] for j in range(nv)] for i in range(nu)]
+        out.append((net, d["knotvector_u"], d["knotvector_v"], d["degree_u"], d["degree_v"]))
+    return out
+
+
+def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = None) -> ClosedSurface:
+    """Build one surface from a scene entry.
+
+    Parameters
+    ----------
+    entry : dict
+        The JSON object of the entry.
+    index : int
+        Its position in ``surfaces`` (named in errors).
+    base : Path
+        Directory that referenced files are relative to.
+    source : str
+        The scene file named in errors.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``source``, ``index`` and the defect.
+    """
+    try:
+        if not isinstance(entry, dict):
+            raise InvalidInputError(f'each surface must be a JSON object with a "type", got {_show(entry)}')
+        found = _find_defect(entry, "")
+        if found:
+            raise InvalidInputError(found[1])
+        kind = entry.get("type")
+        known = ", ".join(SCENE_TYPES)
+        if kind is None:
+            raise InvalidInputError(f'missing field "type" (one of {known})')
+        if not isinstance(kind, str) or kind not in SCENE_TYPES:
+            raise InvalidInputError(f"unknown type {_show(kind)}; expected one of {known}")
+        required, optional = SCENE_TYPES[kind]
+        allowed = set(required) | set(optional) | set(_COMMON)
+        extra = sorted(set(entry) - allowed)
+        if extra:
+            fields = ", ".join(sorted(set(required) | set(optional)) + ["name"])
+            raise InvalidInputError(f"unknown field {extra[0]!r} for a {kind} (allowed: {fields})")
+        missing = [k for k in required if k not in entry]
+        if missing:
+            raise InvalidInputError(f"a {kind} needs {', '.join(required)}; missing {', '.join(missing)}")
+        for key in ("name", "description"):
+            if key in entry and not isinstance(entry[key], str):
+                raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
+        if kind == "nurbs":
+            return _build_nurbs(entry, base, tol)
+        try:
+            return _build_primitive(kind, entry)
+        except InvalidInputError:
+            raise
+        except (ValueError, TypeError, ArithmeticError) as err:
+            raise InvalidInputError(f"invalid {kind}: {err}") from err
+    except InvalidInputError as err:
+        raise err.located(surface=index, source=source) from err
+
+
+# ---------------------------------------------------------------------------- load
+def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
+    """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches)."""
+    p = Path(path)
+    source = str(path)
+    doc = _read_json(p, source)
+    if isinstance(doc, dict) and "shape" in doc and "surfaces" not in doc:
+        try:
+            patches = _geomdl_patches(doc, source)
+            spec = {"type": "nurbs", **_patch_spec(*patches[0])} if len(patches) == 1 else {
+                "type": "nurbs", "patches": [_patch_spec(*q) for q in patches]}
+            return [ClosedSurface.from_arrays(patches, homogeneous=False, tol=tol, spec=spec, name=p.stem)]
+        except InvalidInputError as err:
+            raise err.located(surface=0, source=source) from err
+    if not isinstance(doc, dict):
+        raise InvalidInputError(
+            f'a scene must be a JSON object {{"surfaces": [...]}}, got {type(doc).__name__ if not isinstance(doc, list) else "a list"}',
+            source=source,
+        )
+    found = _find_defect({k: v for k, v in doc.items() if k != "surfaces"}, "")
+    if isinstance(doc, _DupDict):
+        found = ("", f"field {doc.duplicate!r} is given twice at the top level")
+    if found:
+        raise InvalidInputError(found[1], source=source)
+    if "surfaces" not in doc:
+        raise InvalidInputError('missing "surfaces": a scene is {"surfaces": [ ... ]}', source=source)
+    extra = sorted(set(doc) - set(_TOP_LEVEL))
+    if extra:
+        raise InvalidInputError(
+            f"unknown top-level field {extra[0]!r} (allowed: {', '.join(_TOP_LEVEL)})", source=source
+        )
+    if "version" in doc and doc["version"] != SCENE_VERSION:
+        raise InvalidInputError(f"unsupported scene version {_show(doc['version'])} (this reader knows 1)", source=source)
+    entries = doc["surfaces"]
+    if not isinstance(entries, list):
+        raise InvalidInputError(f'"surfaces" must be a list of surface objects, got {_show(entries)}', source=source)
+    if not entries:
+        raise InvalidInputError('the scene has no surfaces ("surfaces" is empty)', source=source)
+    base = p.resolve().parent
+    return [scene_entry(e, i, base=base, source=source, tol=tol) for i, e in enumerate(entries)]
+
+
+def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
+    """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.json`` (scene or geomdl export), ``.step``/``.stp`` or ``.iges``/``.igs``.
+    tol : float or Tolerance, optional
+        Closure tolerance of NURBS surfaces.
+
+    Returns
+    -------
+    list of ClosedSurface
+        In file order; every closed shell of a STEP/IGES file is one surface.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the file, the surface index and the defect.
+
+    Examples
+    --------
+    >>> import concavehull_nurbs as chn
+    >>> surfaces = chn.load("models/paper_fig9.json")  # doctest: +SKIP
+    """
+    p = Path(path)
+    source = str(path)
+    suffix = p.suffix.lower()
+    if suffix == ".json":
+        return load_scene(p, tol=tol)
+    from .exchange import CAD_SUFFIXES, read_cad_file
+
+    if suffix in CAD_SUFFIXES:
+        _read_bytes(p, source)[:0]  # existence and readability, with the scene's messages
+        try:
+            return read_cad_file(p, tol=tol)
+        except InvalidInputError as err:
+            raise err.located(source=source) from err
+    if not p.exists():
+        raise InvalidInputError("file not found", source=source)
+    raise InvalidInputError(
+        f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges or .igs",
+        source=source,
+    )
+
+
+# ---------------------------------------------------------------------------- cadquery
+def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
+    """The closed solids of a cadquery object as :class:`ClosedSurface` objects.
+
+    Parameters
+    ----------
+    obj : cadquery.Workplane, cadquery.Shape, cadquery.Assembly or OCP TopoDS_Shape
+        Each solid contributes its outer shell (voids are irrelevant to a hull); closed shells
+        outside solids are taken as well.
+
+    Raises
+    ------
+    InvalidInputError
+        When the object holds no closed solid, or a face is trimmed (see
+        :mod:`concavehull_nurbs.exchange`).
+    """
+    from OCP.TopoDS import TopoDS_Shape
+
+    from .exchange import shape_to_surfaces
+    from .occ import compound
+
+    shapes_: list[Any] = []
+    if isinstance(obj, TopoDS_Shape):
+        shapes_ = [obj]
+    else:
+        import cadquery as cq
+
+        if isinstance(obj, cq.Workplane):
+            shapes_ = [v.wrapped for v in obj.vals() if isinstance(v, cq.Shape)]
+            if not shapes_:
+                raise InvalidInputError("the cadquery workplane holds no solid")
+        elif isinstance(obj, cq.Assembly):
+            shapes_ = [obj.toCompound().wrapped]
+        elif isinstance(obj, cq.Shape):
+            shapes_ = [obj.wrapped]
+        else:
+            raise InvalidInputError(
+                f"from_cadquery expects a cadquery Workplane, Shape or Assembly, got {type(obj).__name__}"
+            )
+    shape = shapes_[0] if len(shapes_) == 1 else compound(shapes_)
+    return shape_to_surfaces(shape, tol=tol, outer_only=True)
+
+
+# ---------------------------------------------------------------------------- save
+def _cartesian_exact(ctrlw: np.ndarray) -> np.ndarray:
+    """Cartesian ``x = wx / w``, nudged by an ulp where that makes ``x * w == wx`` exactly."""
+    w = ctrlw[..., 3:4]
+    x = ctrlw[..., :3] / w
+    for direction in (np.inf, -np.inf):
+        bad = x * w != ctrlw[..., :3]
+        if not bad.any():
+            break
+        trial = np.nextafter(x, direction)
+        fix = bad & (trial * w == ctrlw[..., :3])
+        x = np.where(fix, trial, x)
+    return np.concatenate([x, w], axis=-1)
+
+
+def _entry_of(surface: ClosedSurface) -> dict:
+    if surface.spec:
+        entry = dict(surface.spec)
+    else:
+        pdicts = [
+            _patch_spec(_cartesian_exact(p.ctrlw).tolist(), p.knots_u.tolist(), p.knots_v.tolist(), p.degree_u, p.degree_v)
+            for p in surface.data
+        ]
+        entry = {"type": "nurbs", **pdicts[0]} if len(pdicts) == 1 else {"type": "nurbs", "patches": pdicts}
+    entry.pop("name", None)
+    if surface.name:
+        entry = {"type": entry.pop("type"), "name": str(surface.name), **entry}
+    return entry
+
+
+def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Path:
+    """Write surfaces as a scene JSON file that :func:`load` reads back to the same surfaces.
+
+    Primitives are written as their scene entry (``.spec``); other surfaces as inline nurbs
+    (``patches`` for multi-patch surfaces). The file is written to a temporary name and renamed
+    into place, so a failure never leaves a partial file.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    path : path-like
+
+    Returns
+    -------
+    Path
+    """
+    p = Path(path)
+    entries = []
+    for i, s in enumerate(surfaces):
+        if not isinstance(s, ClosedSurface):
+            raise InvalidInputError(f"expected a ClosedSurface, got {type(s).__name__}", surface=i)
+        entries.append(_entry_of(s))
+    if not entries:
+        raise InvalidInputError("save_scene needs at least one surface")
+    try:
+        text = json.dumps({"version": SCENE_VERSION, "surfaces": entries}, indent=1, allow_nan=False)
+    except ValueError as err:
+        raise InvalidInputError(f"a surface holds a non-finite number ({err})", source=str(p)) from err
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.partial")
+    try:
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, p)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return p
+
