@@ -9,6 +9,7 @@ from .errors import (
     InvalidInputError,
     SurfacesIntersectError,
 )
+from .scene import from_cadquery, load, save_scene
 from .surface import ClosedSurface
 from .tolerance import Tolerance
 
@@ -18,6 +19,9 @@ __all__ = [
     "ClosedSurface",
     "Tolerance",
     "shapes",
+    "load",
+    "save_scene",
+    "from_cadquery",
     "ConcaveHullError",
     "InvalidInputError",
     "SurfacesIntersectError",
