@@ -37,7 +37,29 @@ class Tolerance:
         Closure gap allowed at seams and poles, relative to the surface's size; matching rows
         are snapped exactly. Default 1e-6.
     time_budget : float or None
-        Optional wall-clock budget in seconds for one hull computation.
+        Optional wall-clock budget in seconds for one hull computation (also bounds each
+        antipodal solve).
+    rank : float
+        Relative eigenvalue of a metric-scaled Hessian under which it counts as rank deficient:
+        the antipodal root belongs to a continuum (parallel cylinders, planar parts).
+        Default 1e-8.
+    cone_leaf : float
+        Normal-cone half-angle (radians) under which the all-roots antipodal subdivision stops
+        splitting a sub-patch pair and solves it by Newton's method. Default 0.05.
+    mesh_deflection : float
+        Linear deflection of the triangulations used for topology (genus) and checks, relative
+        to the component's size. Default 4e-3.
+    weld : float
+        Distance, relative to the size, under which mesh nodes are welded. Default 1e-9.
+    curve_samples : int
+        Points per section edge in sampled intersection curves. Default 96.
+    geodesic_grid : int
+        Grid nodes per parameter direction and patch of the discrete geodesic graph. Default 121.
+    geodesic_points : int
+        Points of a polished geodesic (DRSP boundary polyline). Default 64.
+    drsp_clearance : float
+        Depth, relative to the size, beyond which a DRSP sample counts as inside an input
+        (absorbs the B-spline fit error). Default 2e-3.
     """
 
     linear: float = 1e-7
@@ -49,9 +71,17 @@ class Tolerance:
     max_depth: int = 40
     closure: float = 1e-6
     time_budget: float | None = None
+    rank: float = 1e-8
+    cone_leaf: float = 0.05
+    mesh_deflection: float = 4e-3
+    weld: float = 1e-9
+    curve_samples: int = 96
+    geodesic_grid: int = 121
+    geodesic_points: int = 64
+    drsp_clearance: float = 2e-3
 
     def __post_init__(self) -> None:
-        for name in ("linear", "parametric", "angular", "relative", "closure"):
+        for name in ("linear", "parametric", "angular", "relative", "closure", "rank", "cone_leaf"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
                 raise ValueError(f"tolerance {name} must be a positive finite number, got {value!r}")

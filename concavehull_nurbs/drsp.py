@@ -1,0 +1,504 @@
+"""Degenerate ruled surface patches (DRSP) spanning the handles of genus > 0 unions.
+
+For a handle whose hole is bounded by intersection loops ``L_0 .. L_{m-1}`` (two loops of the
+same two inputs for the paper's dumbbells, ``m`` loops for a ring of ``m`` inputs) a point
+``P_k`` is chosen on every loop (the closest pair for ``m = 2``; for ``m > 2`` points that
+minimise the length of the chain ``P_0 P_1 .. P_{m-1}``), and a discrete geodesic joins ``P_k``
+to ``P_{k+1}`` on the input carrying both loops, restricted to the part of that input on the
+union's boundary:
+
+* Dijkstra on a 16-neighbour parameter grid of the input (seams and poles welded), nodes inside
+  another member of the component removed;
+* curve shortening: every interior point moves half way to the midpoint of its neighbours and
+  is pulled back onto the exact surface (Newton closest point); points that would enter another
+  member stay where they are.
+
+The closed chain of geodesics is cut at ``P_0`` and ``P_{m//2}`` into two halves ``g_A`` and
+``g_B`` (both from ``P_0``); the DRSP is the ruled NURBS surface
+``R(s, t) = (1 - t) g_A(s) + t g_B(s)`` whose rulings shrink to points at ``s = 0`` and
+``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
+vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
+loop whose centroid lies outside it (the inner equator of a torus).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Sequence
+
+import networkx as nx
+import numpy as np
+from geomdl import NURBS
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from .bspline import basis_derivatives, find_spans, surface_derivatives
+from .sampling import SurfaceSampler
+from .surface import ClosedSurface, PatchData
+from .tolerance import Tolerance, as_tolerance
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .union import Component
+
+__all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles"]
+
+FloatArray = NDArray[np.float64]
+_OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
+
+
+@dataclass
+class DrspPatch:
+    """One degenerate ruled surface patch.
+
+    Attributes
+    ----------
+    component : int
+        Index of the component whose handle it spans.
+    area : float
+    surface : geomdl NURBS.Surface
+        ``R(s, t)``: u = s (cubic, along the boundary halves), v = t (linear, across).
+    boundary : tuple of (n, 3) float
+        The two boundary halves ``g_A``, ``g_B`` as polylines on the input surfaces, both from
+        ``R(0, .)`` to ``R(1, .)``.
+    kind : str
+        ``"drsp"``.
+    inputs : tuple of int
+        Inputs carrying the boundary, in the order the loop visits them.
+    loop_points : (m, 3) float
+        The points chosen on the bounding intersection loops (or the cut points of an input's
+        own hole loop).
+    fit_error : float
+        Largest distance between the fitted boundary curves and the polylines.
+    ctrlw : (n, 2, 4) float
+        Homogeneous control net (weights 1) of ``surface``.
+    knots_u, knots_v : float arrays
+    """
+
+    component: int
+    area: float
+    surface: NURBS.Surface
+    boundary: tuple[FloatArray, FloatArray]
+    kind: str = "drsp"
+    inputs: tuple[int, ...] = ()
+    loop_points: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    fit_error: float = 0.0
+    ctrlw: FloatArray = field(default_factory=lambda: np.zeros((0, 2, 4)))
+    knots_u: FloatArray = field(default_factory=lambda: np.zeros(0))
+    knots_v: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0, 1.0]))
+
+    @property
+    def patch_data(self) -> PatchData:
+        """The patch as :class:`PatchData` (e.g. for :func:`occ.bspline_surface_face`)."""
+        return PatchData(self.ctrlw, self.knots_u, self.knots_v, 3, 1, {})
+
+    def evaluate(self, st: FloatArray) -> FloatArray:
+        """Points ``(m, 3)`` at parameters ``st (m, 2)`` in ``[0, 1]^2``."""
+        st = np.atleast_2d(np.asarray(st, float))
+        return surface_derivatives(self.ctrlw, self.knots_u, self.knots_v, 3, 1, st, 0)[:, 0, 0]
+
+    def to_face(self, *, tol: float = 1e-7):
+        """The patch as an untrimmed OCCT face."""
+        from .occ import bspline_surface_face
+
+        return bspline_surface_face(self.patch_data, tol=tol)
+
+
+# ---------------------------------------------------------------------- polylines and fitting
+def _arclength(points: FloatArray) -> FloatArray:
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    return s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(points))
+
+
+def _resample(points: FloatArray, n: int) -> FloatArray:
+    s = _arclength(points)
+    t = np.linspace(0, 1, n)
+    return np.column_stack([np.interp(t, s, points[:, k]) for k in range(3)])
+
+
+def _collocation(knots: FloatArray, n_ctrl: int, params: FloatArray, degree: int = 3) -> FloatArray:
+    spans = find_spans(knots, degree, n_ctrl, params)
+    ders = basis_derivatives(knots, degree, spans, params, 0)[:, 0]
+    mat = np.zeros((len(params), n_ctrl))
+    for j in range(degree + 1):
+        mat[np.arange(len(params)), spans - degree + j] = ders[:, j]
+    return mat
+
+
+def _fit_common(curves: Sequence[FloatArray], n_ctrl: int, degree: int = 3) -> tuple[list[FloatArray], FloatArray, float]:
+    """Cubic least-squares fits of several polylines with one knot vector, ends interpolated."""
+    n_ctrl = max(degree + 1, n_ctrl)
+    knots = np.concatenate([np.zeros(degree), np.linspace(0, 1, n_ctrl - degree + 1), np.ones(degree)])
+    ctrls, err = [], 0.0
+    for pts in curves:
+        params = _arclength(pts)
+        a = _collocation(knots, n_ctrl, params, degree)
+        ctrl = np.zeros((n_ctrl, 3))
+        ctrl[0], ctrl[-1] = pts[0], pts[-1]
+        rhs = pts - np.outer(a[:, 0], ctrl[0]) - np.outer(a[:, -1], ctrl[-1])
+        inner, *_ = np.linalg.lstsq(a[:, 1:-1], rhs, rcond=None)
+        ctrl[1:-1] = inner
+        err = max(err, float(np.max(np.linalg.norm(a @ ctrl - pts, axis=1))))
+        ctrls.append(ctrl)
+    return ctrls, knots, err
+
+
+def _geomdl_surface(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> NURBS.Surface:
+    s = NURBS.Surface()
+    s.degree_u, s.degree_v = 3, 1
+    s.ctrlpts_size_u, s.ctrlpts_size_v = ctrlw.shape[0], ctrlw.shape[1]
+    s.ctrlptsw = ctrlw.reshape(-1, 4).tolist()
+    s.knotvector_u = knots_u.tolist()
+    s.knotvector_v = knots_v.tolist()
+    return s
+
+
+def _area(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> float:
+    nodes, wts = np.polynomial.legendre.leggauss(10)
+    spans = np.unique(knots_u)
+    s = ((spans[:-1, None] + spans[1:, None]) / 2 + (spans[1:, None] - spans[:-1, None]) / 2 * nodes).ravel()
+    ws = ((spans[1:, None] - spans[:-1, None]) / 2 * wts).ravel()
+    t = (nodes + 1) / 2
+    wt = wts / 2
+    ss, tt = np.meshgrid(s, t, indexing="ij")
+    skl = surface_derivatives(ctrlw, knots_u, knots_v, 3, 1, np.column_stack([ss.ravel(), tt.ravel()]), 1)
+    jac = np.linalg.norm(np.cross(skl[:, 1, 0], skl[:, 0, 1]), axis=1)
+    return float(np.sum(jac * np.outer(ws, wt).ravel()))
+
+
+def ruled_patch(
+    half_a: FloatArray, half_b: FloatArray, *, component: int = 0, n_ctrl: int | None = None, **extra
+) -> DrspPatch:
+    """The DRSP ``(1 - t) g_A(s) + t g_B(s)`` between two polylines with common end points.
+
+    Parameters
+    ----------
+    half_a, half_b : (n, 3), (k, 3) float
+        Both from the same start point to the same end point.
+    component : int
+    n_ctrl : int, optional
+        Control points per boundary curve (default from the polyline lengths).
+    """
+    if n_ctrl is None:
+        n_ctrl = int(np.clip(max(len(half_a), len(half_b)) // 3, 8, 40))
+    (ca, cb), knots, err = _fit_common([half_a, half_b], n_ctrl)
+    ctrlw = np.ones((len(ca), 2, 4))
+    ctrlw[:, 0, :3] = ca
+    ctrlw[:, 1, :3] = cb
+    kv = np.array([0.0, 0.0, 1.0, 1.0])
+    return DrspPatch(
+        component=component,
+        area=_area(ctrlw, knots, kv),
+        surface=_geomdl_surface(ctrlw, knots, kv),
+        boundary=(np.asarray(half_a), np.asarray(half_b)),
+        fit_error=err,
+        ctrlw=ctrlw,
+        knots_u=knots,
+        knots_v=kv,
+        **extra,
+    )
+
+
+# ---------------------------------------------------------------------- discrete geodesics
+class _Grid:
+    """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
+
+    def __init__(self, surface: ClosedSurface, n: int) -> None:
+        pts, uv, patch = surface.sample(n)
+        self.points = pts
+        box = surface.bounding_box
+        size = float(np.linalg.norm(box[1] - box[0]))
+        rows, cols = [], []
+        for k in range(len(surface.data)):
+            base = k * n * n
+            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+            for di, dj in _OFFSETS:
+                i2, j2 = ii + di, jj + dj
+                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
+                rows.append(base + (ii * n + jj)[ok])
+                cols.append(base + (i2 * n + j2)[ok])
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        w = np.linalg.norm(pts[r] - pts[c], axis=1)
+        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
+        self.rows = np.concatenate([r, welded[:, 0]])
+        self.cols = np.concatenate([c, welded[:, 1]])
+        self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
+
+    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
+        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
+        idx = np.flatnonzero(allowed)
+        if len(idx) < 2:
+            return None
+        tree = cKDTree(self.points[idx])
+        a = int(idx[tree.query(start)[1]])
+        b = int(idx[tree.query(end)[1]])
+        keep = allowed[self.rows] & allowed[self.cols]
+        n = len(self.points)
+        graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
+        if not np.isfinite(dist[b]):
+            return None
+        chain = [b]
+        while chain[-1] != a:
+            chain.append(int(pred[chain[-1]]))
+        return np.vstack([start, self.points[chain[::-1]], end])
+
+
+def geodesic(
+    surface: SurfaceSampler,
+    start: FloatArray,
+    end: FloatArray,
+    *,
+    grid: _Grid,
+    others: Sequence[SurfaceSampler] = (),
+    n_points: int = 64,
+    iterations: int = 80,
+    slack: float = 0.0,
+) -> FloatArray | None:
+    """A discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+
+    Returns
+    -------
+    points : (n_points, 3) float or None
+        On the exact surface (end points as given); None when the allowed region does not
+        connect the two points.
+    """
+    allowed = np.ones(len(grid.points), dtype=bool)
+    for o in others:
+        allowed &= o.signed_distance(grid.points) > -slack
+    rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
+    if rough is None:
+        return None
+    x = _resample(rough, n_points)
+    x[1:-1] = surface.project(x[1:-1])[2]
+    for it in range(iterations):
+        y = x.copy()
+        y[1:-1] = 0.5 * x[1:-1] + 0.25 * (x[:-2] + x[2:])
+        if it % 10 == 9:
+            y = _resample(y, n_points)
+        y[1:-1] = surface.project(y[1:-1], iterations=6)[2]
+        bad = np.zeros(n_points - 2, dtype=bool)
+        for o in others:
+            bad |= o.signed_distance(y[1:-1]) < -slack
+        y[1:-1][bad] = x[1:-1][bad]
+        x = y
+    return x
+
+
+# ---------------------------------------------------------------------- handles
+def _fundamental_cycles(members: Sequence[int], pairs: Sequence[tuple[int, int]]) -> list[tuple[list[int], list[int]]]:
+    """Cycle basis of the loop multigraph: for each cycle, (loop indices, surfaces).
+
+    Surface ``k`` of a cycle carries the geodesic from loop ``k`` to loop ``k + 1`` (cyclic).
+    """
+    graph = nx.MultiGraph()
+    graph.add_nodes_from(members)
+    for k, (i, j) in enumerate(pairs):
+        graph.add_edge(i, j, key=k)
+    tree_loops: set[int] = set()
+    parent: dict[int, tuple[int, int] | None] = {}
+    for root in members:
+        if root in parent:
+            continue
+        parent[root] = None
+        queue = [root]
+        while queue:
+            u = queue.pop(0)
+            for _, v, k in graph.edges(u, keys=True):
+                if v not in parent:
+                    parent[v] = (u, k)
+                    tree_loops.add(k)
+                    queue.append(v)
+
+    def to_root(v: int) -> list[tuple[int, int | None]]:
+        out = [(v, None)]
+        while parent[out[-1][0]] is not None:
+            u, k = parent[out[-1][0]]  # type: ignore[misc]
+            out[-1] = (out[-1][0], k)
+            out.append((u, None))
+        return out
+
+    cycles = []
+    for k, (u, v) in enumerate(pairs):
+        if k in tree_loops:
+            continue
+        pu, pv = to_root(u), to_root(v)
+        nodes_u = [a for a, _ in pu]
+        meet = next(a for a, _ in pv if a in nodes_u)
+        path_v = pv[: [a for a, _ in pv].index(meet) + 1]
+        path_u = pu[: nodes_u.index(meet) + 1]
+        # walk: loop k, then from v up to meet, then down to u
+        nodes = [a for a, _ in path_v] + [a for a, _ in path_u[::-1][1:]]
+        loops = [k] + [kk for _, kk in path_v[:-1]] + [kk for _, kk in path_u[::-1][1:]][::-1][::-1]
+        loops = [k] + [kk for _, kk in path_v[:-1]] + [kk for _, kk in path_u[:-1]][::-1]
+        cycles.append((loops, nodes))
+    return cycles
+
+
+def _loop_points(polys: Sequence[FloatArray]) -> list[FloatArray]:
+    m = len(polys)
+    if m == 2:
+        tree = cKDTree(polys[1])
+        d, j = tree.query(polys[0])
+        i = int(np.argmin(d))
+        return [polys[0][i], polys[1][int(j[i])]]
+    centre = np.mean([p.mean(axis=0) for p in polys], axis=0)
+    pts = [p[int(np.argmin(np.linalg.norm(p - centre, axis=1)))] for p in polys]
+    for _ in range(6):
+        for k in range(m):
+            cost = np.linalg.norm(polys[k] - pts[k - 1], axis=1) + np.linalg.norm(polys[k] - pts[(k + 1) % m], axis=1)
+            pts[k] = polys[k][int(np.argmin(cost))]
+    return pts
+
+
+def _join(segments: Sequence[FloatArray]) -> FloatArray:
+    out = [segments[0]]
+    for s in segments[1:]:
+        out.append(s[1:])
+    return np.vstack(out)
+
+
+def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> FloatArray | None:
+    """Shortest iso-parameter loop of a doubly closed patch whose centroid lies outside."""
+    if len(surface.data) != 1 or any(k != "seam" for k in surface.data[0].boundaries.values()):
+        return None
+    dom = surface.data[0].domain
+    best = None
+    for axis in (0, 1):
+        fixed = np.linspace(dom[axis, 0], dom[axis, 1], 65)[:-1]
+        run = np.linspace(dom[1 - axis, 0], dom[1 - axis, 1], n)
+        for value in fixed:
+            uv = np.empty((n, 2))
+            uv[:, axis] = value
+            uv[:, 1 - axis] = run
+            pts = surface.evaluate(uv)
+            length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+            if best is not None and length >= best[0]:
+                continue
+            if sampler.signed_distance(pts.mean(axis=0)[None])[0] > 0:
+                best = (length, pts[:-1])
+    return None if best is None else best[1]
+
+
+def _check_clear(
+    patch: DrspPatch, samplers: dict[int, SurfaceSampler], size: float, t: Tolerance
+) -> list[int]:
+    s = np.linspace(0, 1, 33)[1:-1]
+    tt = np.linspace(0, 1, 17)[1:-1]
+    ss, tg = np.meshgrid(s, tt, indexing="ij")
+    pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
+    crossed = []
+    for k, smp in sorted(samplers.items()):
+        if np.any(smp.signed_distance(pts) < -t.drsp_clearance * size):
+            crossed.append(k)
+    return crossed
+
+
+def span_handles(
+    component: "Component",
+    index: int,
+    surfaces: Sequence[ClosedSurface],
+    kept: Sequence[int],
+    samplers: dict[int, SurfaceSampler],
+    *,
+    tol: "float | Tolerance | None" = None,
+) -> tuple[list[DrspPatch], list[str]]:
+    """DRSPs for the handles of one component.
+
+    Parameters
+    ----------
+    component : Component
+    index : int
+        The component's index (for ``DrspPatch.component`` and messages).
+    surfaces : sequence of ClosedSurface
+        All inputs.
+    kept : sequence of int
+        Inputs not removed (a DRSP entering one of them is reported).
+    samplers : dict
+        ``input -> SurfaceSampler`` for every kept input.
+
+    Returns
+    -------
+    patches : list of DrspPatch
+    warnings : list of str
+        One per handle that could not be spanned, per patch crossing an input, and when the
+        handles found do not account for the genus.
+    """
+    t = as_tolerance(tol)
+    members = list(component.inputs)
+    box = np.array([surfaces[m].bounding_box for m in members])
+    size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
+    slack = 1e-6 * size
+    grids: dict[int, _Grid] = {}
+    patches: list[DrspPatch] = []
+    notes: list[str] = []
+    loops = [lp for lp in component.loops if lp.outer and lp.closed]
+    if any(not lp.closed for lp in component.loops if lp.outer):
+        notes.append(f"component {index}: some intersection curves do not close into loops")
+    cycles = _fundamental_cycles(members, [lp.inputs for lp in loops])
+    handled = 0
+    for loop_ids, nodes in cycles:
+        polys = [loops[k].points for k in loop_ids]
+        pts = _loop_points(polys)
+        m = len(polys)
+        segments = []
+        for k in range(m):
+            on = nodes[k]
+            if on not in grids:
+                grids[on] = _Grid(surfaces[on], t.geodesic_grid)
+            others = [samplers[o] for o in members if o != on]
+            seg = geodesic(
+                samplers[on], pts[k], pts[(k + 1) % m], grid=grids[on], others=others,
+                n_points=t.geodesic_points, slack=slack,
+            )
+            if seg is None:
+                segments = None
+                break
+            segments.append(seg)
+        if segments is None:
+            notes.append(
+                f"component {index}: a handle bounded by intersection loops of inputs "
+                f"{sorted({i for k in loop_ids for i in loops[k].inputs})} could not be spanned "
+                "(no geodesic on the union's boundary)"
+            )
+            continue
+        h = max(1, m // 2)
+        half_a = _join(segments[:h])
+        half_b = _join(segments[h:])[::-1]
+        patch = ruled_patch(
+            half_a, half_b, component=index, inputs=tuple(nodes), loop_points=np.array(pts),
+            n_ctrl=int(np.clip(6 * max(h, m - h), 8, 40)),
+        )
+        patches.append(patch)
+        handled += 1
+    for m_ in members:
+        if surfaces[m_].genus <= 0:
+            continue
+        loop = _own_hole_loop(surfaces[m_], samplers[m_])
+        others = [samplers[o] for o in members if o != m_]
+        if loop is None or any(np.any(o.signed_distance(loop) < -slack) for o in others):
+            notes.append(
+                f"component {index}: the hole of genus-{surfaces[m_].genus} input {m_} could not be "
+                "spanned (no free loop around it)"
+            )
+            continue
+        closed = np.vstack([loop, loop[:1]])
+        cut = len(loop) // 2
+        half_a = closed[: cut + 1]
+        half_b = closed[cut:][::-1]
+        patch = ruled_patch(
+            half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
+        )
+        patches.append(patch)
+        handled += 1
+    for patch in patches:
+        crossed = _check_clear(patch, samplers, size, t)
+        if crossed:
+            notes.append(f"component {index}: a DRSP crosses input(s) {crossed}")
+    if handled != component.genus:
+        notes.append(
+            f"component {index}: genus {component.genus} but {handled} handle(s) spanned"
+            + ("; some handles are not spanned" if handled < component.genus else "")
+        )
+    return patches, notes

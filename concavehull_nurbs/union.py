@@ -1,0 +1,381 @@
+"""Containment removal, Boolean union of intersecting inputs, topology and void filling.
+
+:func:`unite` classifies every pair of inputs (:mod:`concavehull_nurbs.classify`), drops the
+inputs that lie inside another one (and duplicates), groups the rest into components (connected
+components of the intersection graph, touching included), fuses each component with
+``BRepAlgoAPI_Fuse``, counts shells and the genus of the outer shell on a welded triangulation,
+fills inner voids, and spans the handles of genus > 0 components with degenerate ruled surface
+patches (:mod:`concavehull_nurbs.drsp`).
+
+Point contacts: OCCT keeps solids that only touch as separate solids of the fused result. Such a
+component is still one component; its ``solid`` is then a compound of the void-filled solids,
+``shells`` counts the shells of all of them and ``genus`` is the sum of their outer shells'
+genera (the contact points add no handle; a cycle of point contacts is reported as a warning).
+"""
+from __future__ import annotations
+
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import networkx as nx
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from . import occ
+from .classify import INTERSECTING, Classification, classify
+from .errors import GeometryKernelError
+from .sampling import SurfaceSampler
+from .surface import ClosedSurface
+from .tolerance import Tolerance, as_tolerance
+
+__all__ = ["IntersectionLoop", "Component", "UnionResult", "MeshTopology", "mesh_topology", "unite"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class MeshTopology:
+    """Topology of a welded triangle mesh.
+
+    Attributes
+    ----------
+    vertices, edges, triangles : int
+        Counts after welding and dropping degenerate and duplicate triangles.
+    euler : int
+        ``V - E + F`` of the whole mesh.
+    components : int
+        Connected components (closed shells).
+    genus : int
+        Sum over components of ``(2 - chi_c) / 2``.
+    manifold : bool
+        Every edge has exactly two triangles, used once in each direction.
+    """
+
+    vertices: int
+    edges: int
+    triangles: int
+    euler: int
+    components: int
+    genus: int
+    manifold: bool
+
+
+def mesh_topology(vertices: FloatArray, triangles: NDArray[np.intp], *, weld: float) -> MeshTopology:
+    """Weld coincident nodes (closer than ``weld``) and count.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    triangles : (m, 3) int
+    weld : float
+        Nodes closer than this are one node (seams, poles and shared edges of faces).
+    """
+    n = len(vertices)
+    pairs = cKDTree(vertices).query_pairs(weld, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    t = label[np.asarray(triangles)]
+    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])]
+    _, first = np.unique(np.sort(t, axis=1), axis=0, return_index=True)
+    t = t[np.sort(first)]
+    e = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+    und = np.sort(e, axis=1)
+    uniq, inv, count = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    forward = np.bincount(inv.ravel(), weights=(e[:, 0] < e[:, 1]).astype(float), minlength=len(uniq))
+    manifold = bool(len(t) > 0 and np.all(count == 2) and np.all(forward == 1))
+    used = np.unique(t)
+    remap = np.full(label.max() + 1, -1)
+    remap[used] = np.arange(len(used))
+    ue = remap[uniq]
+    g2 = coo_matrix((np.ones(len(ue)), (ue[:, 0], ue[:, 1])), shape=(len(used), len(used)))
+    ncomp, comp = connected_components(g2, directed=False)
+    chi_v = np.bincount(comp, minlength=ncomp)
+    chi_e = np.bincount(comp[ue[:, 0]], minlength=ncomp)
+    chi_f = np.bincount(comp[remap[t[:, 0]]], minlength=ncomp)
+    chi = chi_v - chi_e + chi_f
+    genus = int(np.sum((2 - chi) // 2))
+    return MeshTopology(len(used), len(uniq), len(t), int(chi.sum()), int(ncomp), genus, manifold)
+
+
+@dataclass
+class IntersectionLoop:
+    """One intersection curve of a component, chained from section edges.
+
+    Attributes
+    ----------
+    inputs : (int, int)
+        The two inputs it lies on, ascending.
+    points : (n, 3) float
+        Polyline; closed loops do not repeat the first point.
+    closed : bool
+    outer : bool
+        Whether it lies on the outer shell of the union.
+    """
+
+    inputs: tuple[int, int]
+    points: FloatArray
+    closed: bool
+    outer: bool = True
+
+
+@dataclass
+class Component:
+    """One merged solid.
+
+    Attributes
+    ----------
+    inputs : tuple of int
+        Input indices, ascending.
+    solid : TopoDS_Shape
+        The union with inner voids filled (a compound of such solids for point contacts).
+    fused : TopoDS_Shape
+        The union before void removal.
+    genus : int
+        Genus of the outer shell(s), before void removal.
+    shells : int
+        Number of shells before void removal.
+    volume : float
+        Volume after void removal (``eps = 1e-9``).
+    section_edges : list of TopoDS_Edge
+        Intersection curves kept from the fuse.
+    section_polylines : list of (n, 3) float
+        The same edges sampled.
+    loops : list of IntersectionLoop
+    surfaces : tuple of ClosedSurface
+        The members, in ``inputs`` order.
+    manifold : bool
+        The welded triangulation of every outer shell is a closed 2-manifold.
+    """
+
+    inputs: tuple[int, ...]
+    solid: object
+    fused: object
+    genus: int
+    shells: int
+    volume: float
+    section_edges: list = field(default_factory=list)
+    section_polylines: list = field(default_factory=list)
+    loops: list = field(default_factory=list)
+    surfaces: tuple = ()
+    manifold: bool = True
+
+
+@dataclass
+class UnionResult:
+    """Output of :func:`unite`.
+
+    Attributes
+    ----------
+    components : list of Component
+        Ordered by smallest input index.
+    removed : list of int
+        Inputs inside another input (chains too) and higher-index copies of identical inputs.
+    patches : list of DrspPatch
+        Degenerate ruled surface patches spanning the handles of genus > 0 components.
+    warnings : list of str
+    classification : Classification
+        Pair relations and test counts.
+    """
+
+    components: list[Component]
+    removed: list[int]
+    patches: list
+    warnings: list[str]
+    classification: Classification
+
+
+def _size(surfaces: Sequence[ClosedSurface]) -> float:
+    box = np.array([s.bounding_box for s in surfaces])
+    return float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
+
+
+def _shape_keys(shape, kind) -> dict[int, list]:
+    out: dict[int, list] = {}
+    for s in occ.shapes_of(shape, kind):
+        out.setdefault(hash(s), []).append(s)
+    return out
+
+
+def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bool]]:
+    """Chain polylines end to end into loops (reversing where needed)."""
+    left = [np.asarray(p) for p in polylines]
+    out = []
+    while left:
+        cur = left.pop(0)
+        grown = True
+        while grown and left:
+            grown = False
+            for k, p in enumerate(left):
+                if np.linalg.norm(cur[-1] - p[0]) <= gap:
+                    cur = np.vstack([cur, p[1:]])
+                elif np.linalg.norm(cur[-1] - p[-1]) <= gap:
+                    cur = np.vstack([cur, p[::-1][1:]])
+                elif np.linalg.norm(cur[0] - p[-1]) <= gap:
+                    cur = np.vstack([p, cur[1:]])
+                elif np.linalg.norm(cur[0] - p[0]) <= gap:
+                    cur = np.vstack([p[::-1], cur[1:]])
+                else:
+                    continue
+                left.pop(k)
+                grown = True
+                break
+        closed = len(cur) > 2 and np.linalg.norm(cur[0] - cur[-1]) <= gap
+        out.append((cur[:-1] if closed else cur, bool(closed)))
+    return out
+
+
+def _loops(
+    members: Sequence[int],
+    samplers: dict[int, SurfaceSampler],
+    polylines: list[FloatArray],
+    outer_flags: list[bool],
+    size: float,
+) -> list[IntersectionLoop]:
+    """Group section polylines by the pair of inputs they lie on, then chain them."""
+    groups: dict[tuple[int, int, bool], list[FloatArray]] = {}
+    for poly, outer in zip(polylines, outer_flags):
+        probe = poly[[len(poly) // 3, len(poly) // 2, (2 * len(poly)) // 3]]
+        dist = np.array([samplers[m].project(probe)[3].max() for m in members])
+        order = np.argsort(dist)
+        pair = tuple(sorted((int(members[order[0]]), int(members[order[1]]))))
+        groups.setdefault((pair[0], pair[1], outer), []).append(poly)
+    loops = []
+    for (i, j, outer), polys in sorted(groups.items()):
+        for pts, closed in _chain(polys, 1e-6 * size):
+            loops.append(IntersectionLoop((i, j), pts, closed, outer))
+    return loops
+
+
+def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
+    """(genus of the outer shell, number of shells, manifold) of one solid."""
+    shells = occ.shells_of(solid)
+    outer = occ.outer_shell(solid) if len(shells) > 1 else shells[0]
+    verts, tris, _ = occ.triangulate(outer, deflection=t.mesh_deflection * size, angle=0.5)
+    topo = mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+    return topo.genus, len(shells), topo.manifold and topo.components == 1
+
+
+def _fuse_component(
+    members: Sequence[int],
+    surfaces: Sequence[ClosedSurface],
+    solids: dict[int, object],
+    samplers: dict[int, SurfaceSampler],
+    t: Tolerance,
+    index: int,
+    warnings: list[str],
+) -> Component:
+    member_surfs = [surfaces[m] for m in members]
+    size = _size(member_surfs)
+    outcome = occ.fuse([solids[m] for m in members])
+    fused = outcome.shape
+    if not occ.is_valid(fused):
+        raise GeometryKernelError(f"OCCT reports the union of inputs {list(members)} as invalid")
+    pieces = occ.shapes_of(fused, occ.TopAbs_SOLID)
+    if not pieces:
+        raise GeometryKernelError(f"the union of inputs {list(members)} has no solid")
+    genus = shells = 0
+    manifold = True
+    filled = []
+    outer_edges: dict[int, list] = {}
+    for piece in pieces:
+        g, n_shells, ok = _piece_topology(piece, size, t)
+        genus += g
+        shells += n_shells
+        manifold &= ok
+        full = occ.fill_voids(piece)
+        if occ.solid_volume(full) <= 0 or not occ.is_valid(full):
+            raise GeometryKernelError(f"the void-filled union of inputs {list(members)} is invalid")
+        filled.append(full)
+        for key, edges in _shape_keys(occ.shells_of(full)[0], occ.TopAbs_EDGE).items():
+            outer_edges.setdefault(key, []).extend(edges)
+    if not manifold:
+        warnings.append(
+            f"component {index}: the triangulated union of inputs {list(members)} is not a closed "
+            "2-manifold; its genus may be wrong"
+        )
+    solid = filled[0] if len(filled) == 1 else occ.compound(filled)
+    volume = float(sum(occ.solid_volume(f) for f in filled))
+    polylines = [occ.edge_polyline(e, n=t.curve_samples) for e in outcome.section_edges]
+    outer_flags = [any(e.IsSame(o) for o in outer_edges.get(hash(e), [])) for e in outcome.section_edges]
+    loops = _loops(members, samplers, polylines, outer_flags, size) if polylines else []
+    if len(pieces) > 1:
+        graph = nx.Graph()
+        graph.add_nodes_from(members)
+        for loop in loops:
+            graph.add_edge(*loop.inputs)
+        contacts = len(members) - nx.number_connected_components(graph)
+        if contacts >= len(pieces):
+            warnings.append(
+                f"component {index}: inputs {list(members)} touching at points close a cycle; "
+                "the hole they enclose is not spanned"
+            )
+    return Component(
+        inputs=tuple(members),
+        solid=solid,
+        fused=fused,
+        genus=genus,
+        shells=shells,
+        volume=volume,
+        section_edges=list(outcome.section_edges),
+        section_polylines=polylines,
+        loops=loops,
+        surfaces=tuple(member_surfs),
+        manifold=manifold,
+    )
+
+
+def unite(
+    surfaces: Sequence[ClosedSurface],
+    *,
+    tol: "float | Tolerance | None" = None,
+    executor: Executor | None = None,
+    patches: bool = True,
+) -> UnionResult:
+    """Remove contained inputs, fuse intersecting ones, fill voids and span handles.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    tol : float or Tolerance, optional
+    executor : concurrent.futures.Executor, optional
+        Runs the exact pair tests of the classification.
+    patches : bool
+        Build DRSPs for genus > 0 components.
+
+    Returns
+    -------
+    UnionResult
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT fails or a union does not validate.
+    """
+    from .drsp import span_handles
+
+    t = as_tolerance(tol)
+    surfaces = list(surfaces)
+    warnings: list[str] = []
+    cls = classify(surfaces, tol=t, executor=executor)
+    removed = cls.removed
+    kept = [k for k in range(len(surfaces)) if k not in set(removed)]
+    graph = nx.Graph()
+    graph.add_nodes_from(kept)
+    graph.add_edges_from(p for p in cls.pairs(INTERSECTING) if p[0] in graph and p[1] in graph)
+    groups = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
+    solids = {k: occ.surface_to_solid(surfaces[k], tol=t.linear) for k in kept}
+    samplers = {k: SurfaceSampler(surfaces[k]) for k in kept}
+    components = []
+    all_patches = []
+    for index, members in enumerate(groups):
+        comp = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
+        components.append(comp)
+        if patches and comp.genus > 0:
+            found, notes = span_handles(comp, index, surfaces, kept, samplers, tol=t)
+            all_patches.extend(found)
+            warnings.extend(notes)
+    return UnionResult(components, removed, all_patches, warnings, cls)
