@@ -7,6 +7,10 @@
     concavehull demo [-o OUTDIR]
     concavehull info INPUT...
 
+``hull`` loads and validates every input first (``args.loaded``: ``[(path, surfaces), ...]``)
+and then hands over to ``concavehull_nurbs.hull.run_cli_hull(args)``; ``demo`` hands over to
+``run_cli_demo(args)``. Exceptions they raise are mapped to exit codes here.
+
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the surface index and
 the defect; usage errors also exit 2); 1 an internal failure (one line on stderr; set
 ``CONCAVEHULL_DEBUG=1`` for the traceback).
@@ -189,6 +193,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "info":
             return _cmd_info(args)
         if args.command == "hull":
+            # every input is validated before any work starts or any output is written
+            args.loaded = load_inputs(args.inputs, args.tol)
             return _delegate(args, "run_cli_hull")
         return _delegate(args, "run_cli_demo")
     except InvalidInputError as err:

@@ -175,7 +175,7 @@ def _numbers(v: Any, key: str, length: int | None = None, what: str = "numbers")
         n = f"{length} " if length else ""
         raise InvalidInputError(f"{key} must be a list of {n}{what}, got {_show(v)}")
     if length is not None and len(v) != length:
-        raise InvalidInputError(f"{key} must be a list of {length} {what}, got {len(v)}: {_show(v)}")
+        raise InvalidInputError(f"{key} must be a list of {length} {what}, got {len(v)} values: {_show(v)}")
     return [float(x) for x in v]
 
 
@@ -281,8 +281,11 @@ def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
         target = Path(ref) if os.path.isabs(ref) else base / ref
         if not target.is_file():
             raise InvalidInputError(f"the referenced file {ref!r} was not found (looked for {target})")
-        patches = _geomdl_patches(_read_json(target, ref), ref)
-        prefix = f"{ref}: "
+        try:
+            patches = _geomdl_patches(_read_json(target, ref), ref)
+        except InvalidInputError as err:
+            raise InvalidInputError(f"in the referenced file {ref!r}: {err.defect}") from err
+        prefix = f"in the referenced file {ref!r}: "
     elif "patches" in e:
         plist = e["patches"]
         if not isinstance(plist, list) or not plist:
@@ -306,7 +309,23 @@ def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
     try:
         return ClosedSurface.from_arrays(patches, homogeneous=False, tol=tol, kind="nurbs", spec=spec, name=name)
     except InvalidInputError as err:
-        raise InvalidInputError(prefix + err.defect) from err
+        raise InvalidInputError(prefix + err.defect + _unclamped_hint(err.defect, patches)) from err
+
+
+def _unclamped_hint(defect: str, patches: list) -> str:
+    """Explain an open surface whose knot vectors are not clamped."""
+    if "is open" not in defect:
+        return ""
+    for cp, ku, kv, pu, pv in patches:
+        for name, knots, degree in (("knots_u", ku, pu), ("knots_v", kv, pv)):
+            k = np.asarray(knots, float)
+            d = int(degree)
+            if k.size > 2 * d + 1 and (np.any(k[: d + 1] != k[0]) or np.any(k[-d - 1 :] != k[-1])):
+                return (
+                    f"; note that {name} is unclamped (its end knots are not repeated degree + 1 times), "
+                    "so the surface does not reach its boundary control points"
+                )
+    return ""
 
 
 def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any]]:
@@ -317,7 +336,7 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
     shape = doc.get("shape") if isinstance(doc, dict) else None
     if not isinstance(shape, dict) or not isinstance(shape.get("data"), list):
         if isinstance(doc, dict) and "surfaces" in doc:
-            raise InvalidInputError("is a scene file, not a geomdl surface export")
+            raise InvalidInputError("it is a scene file, not a geomdl surface export")
         raise InvalidInputError('not a geomdl JSON export: expected {"shape": {"type": "surface", "data": [...]}}')
     if shape.get("type") != "surface":
         raise InvalidInputError(f"the geomdl export holds a {_show(shape.get('type'))}, not a surface")
@@ -386,7 +405,7 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = N
         allowed = set(required) | set(optional) | set(_COMMON)
         extra = sorted(set(entry) - allowed)
         if extra:
-            fields = ", ".join(sorted(set(required) | set(optional)) + ["name"])
+            fields = ", ".join(sorted(set(required) | set(optional)) + ["name", "description"])
             raise InvalidInputError(f"unknown field {extra[0]!r} for a {kind} (allowed: {fields})")
         missing = [k for k in required if k not in entry]
         if missing:
