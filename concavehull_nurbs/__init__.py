@@ -2,6 +2,14 @@
 from __future__ import annotations
 
 from . import shapes
+from .antipodal import (
+    AntipodalLine,
+    NestedSurfacesError,
+    antipodal_points,
+    distance_lower_bound,
+    minimum_antipodal_line,
+    surfaces_intersect,
+)
 from .errors import (
     BudgetExceededError,
     ConcaveHullError,
@@ -16,6 +24,12 @@ from .tolerance import Tolerance
 __version__ = "0.1.0"
 
 __all__ = [
+    "AntipodalLine",
+    "NestedSurfacesError",
+    "antipodal_points",
+    "minimum_antipodal_line",
+    "distance_lower_bound",
+    "surfaces_intersect",
     "ClosedSurface",
     "Tolerance",
     "shapes",

@@ -1,0 +1,728 @@
+"""Machinery of the antipodal solver: Bezier node trees, Bernstein arithmetic, local polish.
+
+A :class:`Prepared` surface holds the rational Bezier sub-patches of a :class:`ClosedSurface`
+(degree-elevated to one common degree so that every operation runs on one numpy batch) and a
+fast evaluator of points and derivatives up to order 2. A :class:`NodeTree` is the lazily
+refined subdivision hierarchy of those sub-patches used by the branch-and-bound loops: every
+node stores its homogeneous control net, parameter rectangle, control-net bounding volumes and
+split preference; normal cones (Bernstein coefficients of ``S_u x S_v``) are computed on demand.
+
+Nothing here is public; :mod:`concavehull_nurbs.antipodal` is the interface.
+"""
+from __future__ import annotations
+
+from math import comb
+from weakref import WeakKeyDictionary
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .bezier import split_bezier
+from .surface import ClosedSurface
+
+__all__ = ["Prepared", "NodeTree", "pair_children", "prepare", "bernstein_basis", "pair_derivatives", "polish"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+_CACHE: "WeakKeyDictionary[ClosedSurface, Prepared]" = WeakKeyDictionary()
+
+
+# --------------------------------------------------------------------------- Bernstein helpers
+def _elevate(net: FloatArray, axis: int) -> FloatArray:
+    """Degree elevation by one of a batch of Bezier nets along ``axis`` (0: u, 1: v).
+
+    Parameters
+    ----------
+    net : (k, p + 1, q + 1, 4) float
+
+    Returns
+    -------
+    net : (k, p + 2, q + 1, 4) or (k, p + 1, q + 2, 4) float
+    """
+    c = np.moveaxis(net, axis + 1, 0)
+    n = c.shape[0] - 1
+    out = np.empty((n + 2,) + c.shape[1:])
+    out[0] = c[0]
+    out[n + 1] = c[n]
+    for i in range(1, n + 1):
+        a = i / (n + 1)
+        out[i] = a * c[i - 1] + (1.0 - a) * c[i]
+    return np.moveaxis(out, 0, axis + 1)
+
+
+_BINOMS: dict[int, FloatArray] = {}
+
+
+def _binom_row(n: int) -> FloatArray:
+    row = _BINOMS.get(n)
+    if row is None:
+        row = _BINOMS[n] = np.array([comb(n, i) for i in range(n + 1)], float)
+    return row
+
+
+def _plain_basis(k: int, s: FloatArray) -> FloatArray:
+    """(m, k + 1) Bernstein polynomials of degree k at s."""
+    m = s.shape[0]
+    pw = np.empty((m, k + 1))
+    qw = np.empty((m, k + 1))
+    pw[:, 0] = 1.0
+    qw[:, 0] = 1.0
+    t = 1.0 - s
+    for i in range(1, k + 1):
+        pw[:, i] = pw[:, i - 1] * s
+        qw[:, i] = qw[:, i - 1] * t
+    return _binom_row(k) * pw * qw[:, ::-1]
+
+
+def bernstein_basis(n: int, s: FloatArray, order: int = 2) -> FloatArray:
+    """Bernstein polynomials of degree ``n`` and their derivatives at ``s``.
+
+    Parameters
+    ----------
+    n : int
+    s : (m,) float
+        Local parameters in [0, 1].
+    order : int
+        Highest derivative (0, 1 or 2).
+
+    Returns
+    -------
+    b : (m, order + 1, n + 1) float
+        ``b[:, k, i]`` = d^k B_i^n / ds^k.
+    """
+    m = s.shape[0]
+    out = np.zeros((m, order + 1, n + 1))
+    out[:, 0] = _plain_basis(n, s)
+    if order >= 1 and n >= 1:
+        b1 = n * _plain_basis(n - 1, s)
+        out[:, 1, 1:] += b1
+        out[:, 1, :-1] -= b1
+    if order >= 2 and n >= 2:
+        b2 = (n * (n - 1)) * _plain_basis(n - 2, s)
+        out[:, 2, 2:] += b2
+        out[:, 2, 1:-1] -= 2 * b2
+        out[:, 2, :-2] += b2
+    return out
+
+
+def _to_power(nets: FloatArray) -> FloatArray:
+    """Power-basis (monomial) coefficients of a batch of Bezier nets ``(k, p + 1, q + 1, c)``."""
+    p, q = nets.shape[1] - 1, nets.shape[2] - 1
+
+    def matrix(n: int) -> FloatArray:
+        # B_j^n(s) = sum_i M[i, j] s^i
+        M = np.zeros((n + 1, n + 1))
+        for j in range(n + 1):
+            for i in range(j, n + 1):
+                M[i, j] = comb(n, j) * comb(n - j, i - j) * (-1) ** (i - j)
+        return M
+
+    return np.einsum("ai,bj,kijc->kabc", matrix(p), matrix(q), nets)
+
+
+def _power_basis(n: int, s: FloatArray, order: int) -> FloatArray:
+    """(m, order + 1, n + 1) monomials ``s^i`` and their derivatives (order 0 .. 2)."""
+    ar = np.arange(n + 1)
+    pw = s[:, None] ** ar
+    out = np.zeros((s.shape[0], order + 1, n + 1))
+    out[:, 0] = pw
+    if order >= 1 and n >= 1:
+        out[:, 1, 1:] = pw[:, :-1] * ar[1:]
+    if order >= 2 and n >= 2:
+        out[:, 2, 2:] = pw[:, :-2] * (ar[2:] * (ar[2:] - 1))
+    return out
+
+
+def _binom(n: int) -> FloatArray:
+    return np.array([comb(n, i) for i in range(n + 1)], float)
+
+
+def bern_mul(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Product of batches of tensor-product Bernstein polynomials.
+
+    Parameters
+    ----------
+    a : (k, m1 + 1, m2 + 1) float
+    b : (k, n1 + 1, n2 + 1) float
+
+    Returns
+    -------
+    c : (k, m1 + n1 + 1, m2 + n2 + 1) float
+        Bernstein coefficients of the product (exact).
+    """
+    m1, m2 = a.shape[1] - 1, a.shape[2] - 1
+    n1, n2 = b.shape[1] - 1, b.shape[2] - 1
+    A = a * _binom(m1)[:, None] * _binom(m2)[None, :]
+    B = b * _binom(n1)[:, None] * _binom(n2)[None, :]
+    c = np.zeros((a.shape[0], m1 + n1 + 1, m2 + n2 + 1))
+    for i in range(m1 + 1):
+        for j in range(m2 + 1):
+            c[:, i : i + n1 + 1, j : j + n2 + 1] += A[:, i, j, None, None] * B
+    return c / (_binom(m1 + n1)[:, None] * _binom(m2 + n2)[None, :])
+
+
+def _bern_cross(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Cross product of two Bernstein vector fields ``(k, a, b, 3)`` x ``(k, c, d, 3)``."""
+    comps = []
+    for i, j in ((1, 2), (2, 0), (0, 1)):
+        comps.append(bern_mul(x[..., i], y[..., j]) - bern_mul(x[..., j], y[..., i]))
+    return np.stack(comps, axis=-1)
+
+
+def normal_coefficients(nets: FloatArray, rational: bool) -> FloatArray:
+    """Bernstein coefficients of a vector field parallel to the outward normal ``S_u x S_v``.
+
+    For a polynomial patch this is ``X_u x X_v``; for a rational one ``w P_u x P_v + w_v P x P_u
+    + w_u P_v x P`` (= ``w^3 S_u x S_v``, positive multiple), ``(P, w)`` the homogeneous net.
+
+    Parameters
+    ----------
+    nets : (k, p + 1, q + 1, 4) float
+    rational : bool
+
+    Returns
+    -------
+    coef : (k, r, s, 3) float
+    """
+    p, q = nets.shape[1] - 1, nets.shape[2] - 1
+    if not rational:
+        x = nets[..., :3] / nets[..., 3:4]
+        xu = p * (x[:, 1:] - x[:, :-1])
+        xv = q * (x[:, :, 1:] - x[:, :, :-1])
+        return _bern_cross(xu, xv)
+    P, w = nets[..., :3], nets[..., 3]
+    Pu, wu = p * (P[:, 1:] - P[:, :-1]), p * (w[:, 1:] - w[:, :-1])
+    Pv, wv = q * (P[:, :, 1:] - P[:, :, :-1]), q * (w[:, :, 1:] - w[:, :, :-1])
+    t1 = _bern_cross(Pu, Pv)
+    t2 = _bern_cross(P, Pu)
+    t3 = _bern_cross(Pv, P)
+    out = np.stack([bern_mul(w, t1[..., c]) for c in range(3)], axis=-1)
+    out += np.stack([bern_mul(wv, t2[..., c]) for c in range(3)], axis=-1)
+    out += np.stack([bern_mul(wu, t3[..., c]) for c in range(3)], axis=-1)
+    return out
+
+
+def cones(coef: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Circular cones containing every positive combination of coefficient vectors.
+
+    Parameters
+    ----------
+    coef : (k, ..., 3) float
+
+    Returns
+    -------
+    axis : (k, 3) float
+        Unit cone axes.
+    cos_half : (k,) float
+        Cosine of the half-angle; ``-1`` where no cone narrower than a half-space exists.
+    """
+    c = coef.reshape(coef.shape[0], -1, 3)
+    norm = np.linalg.norm(c, axis=2)
+    big = norm.max(axis=1, keepdims=True)
+    keep = norm > 1e-13 * np.maximum(big, 1e-300)
+    unit = np.where(keep[..., None], c / np.maximum(norm, 1e-300)[..., None], 0.0)
+    s = unit.sum(axis=1)
+    sn = np.linalg.norm(s, axis=1)
+    axis = s / np.maximum(sn, 1e-300)[:, None]
+    dots = np.einsum("kmc,kc->km", unit, axis)
+    cos_half = np.where(keep, dots, 2.0).min(axis=1)
+    cos_half = np.where((sn > 1e-12) & (cos_half > 1e-6), cos_half, -1.0)
+    return axis, cos_half
+
+
+# --------------------------------------------------------------------------- prepared surface
+class Prepared:
+    """Bezier form of a :class:`ClosedSurface` for the solvers.
+
+    Attributes
+    ----------
+    nets : (n, P + 1, Q + 1, 4) float
+        Homogeneous nets of all rational Bezier sub-patches at one common degree ``(P, Q)``.
+    ranges : (n, 2, 2) float
+        ``[[u0, u1], [v0, v1]]`` of every sub-patch in its patch's parameters.
+    patch : (n,) int
+    rational : bool
+        Whether some weights differ (rational arithmetic needed for normal cones).
+    scale : float
+        Diagonal of the control-point bounding box.
+    """
+
+    def __init__(self, surface: ClosedSurface) -> None:
+        bez = surface.bezier_patches
+        P = max(b.ctrlw.shape[0] for b in bez) - 1
+        Q = max(b.ctrlw.shape[1] for b in bez) - 1
+        nets = []
+        for b in bez:
+            net = b.ctrlw[None]
+            while net.shape[1] - 1 < P:
+                net = _elevate(net, 0)
+            while net.shape[2] - 1 < Q:
+                net = _elevate(net, 1)
+            nets.append(net[0])
+        self.surface = surface
+        self.P, self.Q = P, Q
+        self.nets = np.ascontiguousarray(np.stack(nets))
+        self.pow_nets = _to_power(self.nets)
+        self.ranges = np.array([[b.u_range, b.v_range] for b in bez], float)
+        self.patch = np.array([b.patch for b in bez], np.intp)
+        w = self.nets[..., 3]
+        self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
+        box = surface.bounding_box
+        self.scale = float(np.linalg.norm(box[1] - box[0]))
+        self.domains = []
+        self.periodic = []
+        self.breaks = []
+        self.grids = []
+        for k, d in enumerate(surface.data):
+            self.domains.append(d.domain)
+            self.periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
+            idx = np.flatnonzero(self.patch == k)
+            bu = np.unique(self.ranges[idx, 0].ravel())
+            bv = np.unique(self.ranges[idx, 1].ravel())
+            grid = np.full((len(bu) - 1, len(bv) - 1), -1, np.intp)
+            for i in idx:
+                iu = int(np.searchsorted(bu, self.ranges[i, 0, 0]))
+                iv = int(np.searchsorted(bv, self.ranges[i, 1, 0]))
+                grid[iu, iv] = i
+            self.breaks.append((bu, bv))
+            self.grids.append(grid)
+        self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
+        self.periodic_arr = np.array(self.periodic, bool)  # (npatch, 2)
+
+    def locate(self, uv: FloatArray, patch: IntArray) -> tuple[IntArray, FloatArray]:
+        """Sub-patch index and local parameters of global parameters.
+
+        Parameters
+        ----------
+        uv : (m, 2) float
+        patch : (m,) int
+
+        Returns
+        -------
+        index : (m,) int
+        local : (m, 2) float
+        """
+        idx = np.empty(uv.shape[0], np.intp)
+        for k in (range(1) if len(self.grids) == 1 else np.unique(patch)):
+            sel = slice(None) if len(self.grids) == 1 else patch == k
+            bu, bv = self.breaks[k]
+            iu = np.clip(np.searchsorted(bu, uv[sel, 0], side="right") - 1, 0, len(bu) - 2)
+            iv = np.clip(np.searchsorted(bv, uv[sel, 1], side="right") - 1, 0, len(bv) - 2)
+            idx[sel] = self.grids[k][iu, iv]
+        r = self.ranges[idx]
+        local = (uv - r[:, :, 0]) / (r[:, :, 1] - r[:, :, 0])
+        return idx, local
+
+    def derivatives(self, uv: FloatArray, patch: IntArray, order: int = 2) -> FloatArray:
+        """Points and derivatives in global patch parameters.
+
+        Parameters
+        ----------
+        uv : (m, 2) float
+        patch : (m,) int
+        order : int
+            1 or 2.
+
+        Returns
+        -------
+        d : (m, 6, 3) float
+            ``S, S_u, S_v, S_uu, S_uv, S_vv`` (second derivatives zero when ``order == 1``).
+        """
+        idx, loc = self.locate(uv, patch)
+        loc = np.clip(loc, 0.0, 1.0)
+        bu = _power_basis(self.P, loc[:, 0], order)
+        bv = _power_basis(self.Q, loc[:, 1], order)
+        tmp = np.matmul(bu[:, None], self.pow_nets[idx].transpose(0, 3, 1, 2))  # (m, 4, k, Q + 1)
+        h = np.matmul(tmp, bv.transpose(0, 2, 1)[:, None])  # (m, 4, k, l)
+        A, w = h[:, :3], h[:, 3:4]
+        r = self.ranges[idx]
+        du = (r[:, 0, 1] - r[:, 0, 0])[:, None]
+        dv = (r[:, 1, 1] - r[:, 1, 0])[:, None]
+        inv = 1.0 / w[:, 0, 0, 0][:, None]
+        out = np.zeros((uv.shape[0], 6, 3))
+        S = A[:, :, 0, 0] * inv
+        Su = (A[:, :, 1, 0] - w[:, :, 1, 0] * S) * inv
+        Sv = (A[:, :, 0, 1] - w[:, :, 0, 1] * S) * inv
+        out[:, 0] = S
+        out[:, 1] = Su / du
+        out[:, 2] = Sv / dv
+        if order >= 2:
+            Suu = (A[:, :, 2, 0] - 2 * w[:, :, 1, 0] * Su - w[:, :, 2, 0] * S) * inv
+            Suv = (A[:, :, 1, 1] - w[:, :, 1, 0] * Sv - w[:, :, 0, 1] * Su - w[:, :, 1, 1] * S) * inv
+            Svv = (A[:, :, 0, 2] - 2 * w[:, :, 0, 1] * Sv - w[:, :, 0, 2] * S) * inv
+            out[:, 3] = Suu / du**2
+            out[:, 4] = Suv / (du * dv)
+            out[:, 5] = Svv / dv**2
+        return out
+
+    def project(self, uv: FloatArray, patch: IntArray) -> FloatArray:
+        """Wrap periodic directions and clamp the others into the patch domains."""
+        dom = self.domain_arr[patch]
+        per = self.periodic_arr[patch]
+        lo, hi = dom[:, :, 0], dom[:, :, 1]
+        span = hi - lo
+        wrapped = lo + np.mod(uv - lo, span)
+        return np.where(per, wrapped, np.clip(uv, lo, hi))
+
+
+def prepare(surface: ClosedSurface) -> Prepared:
+    """The (cached) :class:`Prepared` form of a surface."""
+    try:
+        return _CACHE[surface]
+    except (KeyError, TypeError):
+        pass
+    prep = Prepared(surface)
+    try:
+        _CACHE[surface] = prep
+    except TypeError:  # pragma: no cover - surfaces are weak-referenceable
+        pass
+    return prep
+
+
+# --------------------------------------------------------------------------- node tree
+class NodeTree:
+    """Lazily refined subdivision tree over the Bezier sub-patches of one surface.
+
+    Node arrays grow as nodes are split. A node splits at the middle of the parameter
+    directions whose flatness defect is within a factor 4 of its worst one (2 or 4 children,
+    ``child[i]`` padded with ``-1``); roots are the sub-patches, nodes ``0 .. n_roots - 1``.
+    """
+
+    _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
+               "child", "nchild", "corners", "cone_axis", "cone_cos")
+
+    def __init__(self, prep: Prepared) -> None:
+        self.prep = prep
+        self.n = 0
+        cap = max(64, 4 * prep.nets.shape[0])
+        P1, Q1 = prep.P + 1, prep.Q + 1
+        self.net = np.empty((cap, P1, Q1, 4))
+        self.pts = np.empty((cap, P1 * Q1, 3))
+        self.lo = np.empty((cap, 3))
+        self.hi = np.empty((cap, 3))
+        self.cen = np.empty((cap, 3))
+        self.rad = np.empty(cap)
+        self.score = np.empty(cap)
+        self.dirs = np.empty(cap, np.intp)
+        self.rng = np.empty((cap, 2, 2))
+        self.patch = np.empty(cap, np.intp)
+        self.depth = np.empty((cap, 2), np.intp)
+        self.child = np.empty((cap, 4), np.intp)
+        self.nchild = np.empty(cap, np.intp)
+        self.corners = np.empty((cap, 4, 3))
+        self.cone_axis = np.empty((cap, 3))
+        self.cone_cos = np.empty(cap)
+        self._append(prep.nets, prep.ranges, prep.patch, np.zeros((prep.nets.shape[0], 2), np.intp))
+        self.n_roots = self.n
+
+    def _grow(self, need: int) -> None:
+        cap = self.net.shape[0]
+        if need <= cap:
+            return
+        new = max(need, 2 * cap)
+        for name in self._FIELDS:
+            old = getattr(self, name)
+            arr = np.empty((new,) + old.shape[1:], old.dtype)
+            arr[: self.n] = old[: self.n]
+            setattr(self, name, arr)
+
+    def _append(self, nets: FloatArray, rng: FloatArray, patch: IntArray, depth: IntArray) -> IntArray:
+        k = nets.shape[0]
+        self._grow(self.n + k)
+        sl = slice(self.n, self.n + k)
+        pts = nets[..., :3] / nets[..., 3:4]
+        flat = pts.reshape(k, -1, 3)
+        lo, hi = flat.min(axis=1), flat.max(axis=1)
+        cen = 0.5 * (lo + hi)
+        rad = np.sqrt(np.max(np.sum((flat - cen[:, None]) ** 2, axis=2), axis=1))
+
+        def defect(diff: FloatArray) -> FloatArray:
+            return np.sqrt(np.max(np.sum(diff * diff, axis=3).reshape(k, -1), axis=1))
+
+        # flatness: second differences along u and v, twist; extents as a weak tie-breaker
+        du2 = np.zeros(k) if pts.shape[1] < 3 else defect(pts[:, 2:] - 2 * pts[:, 1:-1] + pts[:, :-2])
+        dv2 = np.zeros(k) if pts.shape[2] < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
+        tw = defect(pts[:, 1:, 1:] - pts[:, 1:, :-1] - pts[:, :-1, 1:] + pts[:, :-1, :-1])
+        eu = defect((pts[:, -1] - pts[:, 0])[:, None])
+        ev = defect((pts[:, :, -1] - pts[:, :, 0])[:, :, None])
+        su = du2 + 0.5 * tw + 1e-6 * eu
+        sv = dv2 + 0.5 * tw + 1e-6 * ev
+        top = np.maximum(su, sv)
+        self.net[sl] = nets
+        self.pts[sl] = flat
+        self.lo[sl], self.hi[sl], self.cen[sl], self.rad[sl] = lo, hi, cen, rad
+        self.score[sl] = top
+        self.dirs[sl] = np.where(su >= 0.25 * top, 1, 0) + np.where(sv >= 0.25 * top, 2, 0)
+        self.rng[sl] = rng
+        self.patch[sl] = patch
+        self.depth[sl] = depth
+        self.child[sl] = -1
+        self.nchild[sl] = 0
+        self.corners[sl] = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, -1]]
+        self.cone_cos[sl] = -2.0  # not computed
+        ids = np.arange(self.n, self.n + k)
+        self.n += k
+        return ids
+
+    def split(self, nodes: IntArray, max_depth: int) -> IntArray:
+        """Children of nodes (created when missing).
+
+        Parameters
+        ----------
+        nodes : (k,) int
+        max_depth : int
+            Splits per parameter direction allowed; a node that cannot split any more has
+            itself as its only child.
+
+        Returns
+        -------
+        children : (k, 4) int
+            Padded with ``-1``.
+        """
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.nchild[nodes] == 0])
+        if todo.size:
+            dirs = self.dirs[todo]
+            ok_u = self.depth[todo, 0] < max_depth
+            ok_v = self.depth[todo, 1] < max_depth
+            want_u = (dirs & 1).astype(bool) & ok_u
+            want_v = (dirs & 2).astype(bool) & ok_v
+            none = ~want_u & ~want_v
+            want_u |= none & ok_u
+            want_v |= none & ~ok_u & ok_v
+            stuck = ~want_u & ~want_v
+            self.child[todo[stuck], 0] = todo[stuck]
+            self.nchild[todo[stuck]] = -1
+            nets, rngs, pats, deps, owners, counts = [], [], [], [], [], []
+            for code in (1, 2, 3):
+                sel = todo[(want_u.astype(int) + 2 * want_v.astype(int)) == code]
+                if sel.size == 0:
+                    continue
+                r = self.rng[sel]
+                dep = self.depth[sel]
+                parts = [(self.net[sel], r.copy(), dep.copy())]
+                for ax in (0, 1):
+                    if not (code >> ax) & 1:
+                        continue
+                    nxt = []
+                    for net, rr, dd in parts:
+                        left, right = split_bezier(net, ax)
+                        mid = 0.5 * (rr[:, ax, 0] + rr[:, ax, 1])
+                        rl, rh = rr.copy(), rr.copy()
+                        rl[:, ax, 1] = mid
+                        rh[:, ax, 0] = mid
+                        d2 = dd.copy()
+                        d2[:, ax] += 1
+                        nxt += [(left, rl, d2), (right, rh, d2)]
+                    parts = nxt
+                for net, rr, dd in parts:
+                    nets.append(net)
+                    rngs.append(rr)
+                    deps.append(dd)
+                    pats.append(self.patch[sel])
+                owners.append(sel)
+                counts.append(len(parts))
+            if nets:
+                ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps))
+                pos = 0
+                for sel, cnt in zip(owners, counts):
+                    block = ids[pos : pos + cnt * sel.size].reshape(cnt, sel.size).T
+                    self.child[sel, :cnt] = block
+                    self.nchild[sel] = cnt
+                    pos += cnt * sel.size
+        return self.child[nodes]
+
+    def normal_cones(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
+        """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.cone_cos[nodes] < -1.5])
+        if todo.size:
+            coef = normal_coefficients(self.net[todo], self.prep.rational)
+            ax, cc = cones(coef)
+            self.cone_axis[todo] = ax
+            self.cone_cos[todo] = cc
+        return self.cone_axis[nodes], self.cone_cos[nodes]
+
+    def centre_uv(self, nodes: IntArray) -> FloatArray:
+        """(k, 2) float: parameter centres of nodes."""
+        return self.rng[nodes].mean(axis=2)
+
+
+def pair_children(
+    ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, split_a: NDArray[np.bool_], split_b: NDArray[np.bool_], max_depth: int
+) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
+    """Child pairs of sub-patch pairs, splitting the chosen sides.
+
+    Parameters
+    ----------
+    ia, ib : (k,) int
+    split_a, split_b : (k,) bool
+        Which side(s) of each pair to split.
+
+    Returns
+    -------
+    ca, cb : (n,) int
+        The child pairs.
+    stuck : (k,) bool
+        Pairs neither of whose chosen sides could be split (depth budget).
+    """
+    k = ia.size
+    ca = np.full((k, 4), -1, np.intp)
+    cb = np.full((k, 4), -1, np.intp)
+    ca[:, 0] = ia
+    cb[:, 0] = ib
+    grew = np.zeros(k, bool)
+    for tree, nodes, split, out in ((ta, ia, split_a, ca), (tb, ib, split_b, cb)):
+        if np.any(split):
+            rows = np.flatnonzero(split)
+            ch = tree.split(nodes[rows], max_depth)
+            real = ch[:, 0] != nodes[rows]
+            out[rows[real]] = ch[real]
+            grew[rows[real]] = True
+    stuck = ~grew
+    na = np.broadcast_to(ca[:, :, None], (k, 4, 4))[grew]
+    nb = np.broadcast_to(cb[:, None, :], (k, 4, 4))[grew]
+    valid = (na >= 0) & (nb >= 0)
+    return na[valid], nb[valid], stuck
+
+
+# --------------------------------------------------------------------------- pair evaluation
+def pair_derivatives(
+    pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray, order: int = 2
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Squared distance, gradient and Hessian of ``f = |S_a - S_b|^2 / 2``.
+
+    Parameters
+    ----------
+    x : (m, 4) float
+        ``(u1, v1, u2, v2)``.
+    ka, kb : (m,) int
+        Patch indices.
+
+    Returns
+    -------
+    f : (m,) float
+    g : (m, 4) float
+        The antipodal system ``<d, Sa_u>, <d, Sa_v>, -<d, Sb_u>, -<d, Sb_v>``.
+    H : (m, 4, 4) float
+        Its Jacobian (the Hessian of f).
+    dsq : (m, 4) float
+        Squared tangent lengths (the Gauss-Newton diagonal), for scaling.
+    d : (m, 3) float
+        ``S_a - S_b``.
+    """
+    A = pa.derivatives(x[:, :2], ka, order)
+    B = pb.derivatives(x[:, 2:], kb, order)
+    d = A[:, 0] - B[:, 0]
+    ta = A[:, 1:3]
+    tb = B[:, 1:3]
+    t = np.concatenate([ta, -tb], axis=1)  # (m, 4, 3): d(d)/dx_i
+    g = np.einsum("mc,mic->mi", d, t)
+    H = np.einsum("mic,mjc->mij", t, t)
+    if order >= 2:
+        H[:, 0, 0] += np.einsum("mc,mc->m", d, A[:, 3])
+        H[:, 0, 1] += np.einsum("mc,mc->m", d, A[:, 4])
+        H[:, 1, 1] += np.einsum("mc,mc->m", d, A[:, 5])
+        H[:, 2, 2] -= np.einsum("mc,mc->m", d, B[:, 3])
+        H[:, 2, 3] -= np.einsum("mc,mc->m", d, B[:, 4])
+        H[:, 3, 3] -= np.einsum("mc,mc->m", d, B[:, 5])
+        H[:, 1, 0] = H[:, 0, 1]
+        H[:, 3, 2] = H[:, 2, 3]
+    dsq = np.einsum("mic,mic->mi", t, t)
+    f = 0.5 * np.einsum("mc,mc->m", d, d)
+    return f, g, H, dsq, d
+
+
+def _project4(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> FloatArray:
+    return np.concatenate([pa.project(x[:, :2], ka), pb.project(x[:, 2:], kb)], axis=1)
+
+
+def polish(
+    pa: Prepared,
+    pb: Prepared,
+    x0: FloatArray,
+    ka: IntArray,
+    kb: IntArray,
+    *,
+    mode: str,
+    max_iter: int,
+    step_tol: float,
+) -> tuple[FloatArray, FloatArray, int]:
+    """Vectorised Levenberg-Marquardt polish of many starting points.
+
+    ``mode="min"`` descends ``f = |S_a - S_b|^2 / 2`` inside the patch domains (a bounded local
+    minimiser: a minimum on a patch boundary is found with the boundary variable clamped);
+    ``mode="root"`` drives the antipodal system ``g = 0`` (Newton on the 4 x 4 system, damped).
+    Periodic directions wrap.
+
+    Parameters
+    ----------
+    x0 : (m, 4) float
+    ka, kb : (m,) int
+    mode : {"min", "root"}
+    max_iter : int
+        Newton iteration budget.
+    step_tol : float
+        Model-space step length under which a point has converged.
+
+    Returns
+    -------
+    x : (m, 4) float
+    f : (m,) float
+        ``|S_a - S_b|^2 / 2`` at ``x``.
+    iterations : int
+    """
+    x = _project4(pa, pb, np.asarray(x0, float), ka, kb)
+    f, g, H, dsq, _ = pair_derivatives(pa, pb, x, ka, kb)
+    m = x.shape[0]
+    lam = np.full(m, 1e-6)
+    active = np.ones(m, bool)
+    eye = np.eye(4)
+
+    def merit(ff, gg, dd):
+        if mode == "min":
+            return ff
+        return np.sum(gg**2 / np.maximum(dd, 1e-300), axis=1)
+
+    dfloor = lambda dd: np.maximum(dd, 1e-12 * np.max(dd, axis=1, keepdims=True) + 1e-300)  # noqa: E731
+    cur = merit(f, g, dsq)
+    it = 0
+    for it in range(1, max_iter + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        D = dfloor(dsq[idx])
+        Hs = H[idx]
+        if mode == "min":
+            M = Hs + lam[idx, None, None] * D[:, :, None] * eye
+            rhs = -g[idx]
+        else:
+            JtJ = np.einsum("mki,mkj->mij", Hs / D[:, :, None] ** 0.5, Hs / D[:, :, None] ** 0.5)
+            M = JtJ + lam[idx, None, None] * np.einsum("mii->mi", JtJ)[:, :, None] * eye + 1e-300 * eye
+            rhs = -np.einsum("mki,mk->mi", Hs / D[:, :, None] ** 0.5, g[idx] / D**0.5)
+        try:
+            step = np.linalg.solve(M, rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            step = np.stack([np.linalg.lstsq(Mi, ri, rcond=None)[0] for Mi, ri in zip(M, rhs)])
+        step = np.where(np.isfinite(step), step, 0.0)
+        xt = _project4(pa, pb, x[idx] + step, ka[idx], kb[idx])
+        ft, gt, Ht, dt, _ = pair_derivatives(pa, pb, xt, ka[idx], kb[idx])
+        mt = merit(ft, gt, dt)
+        cur_old = cur[idx]
+        ok = mt <= cur_old
+        acc = idx[ok]
+        x[acc], f[acc], g[acc], H[acc], dsq[acc], cur[acc] = xt[ok], ft[ok], gt[ok], Ht[ok], dt[ok], mt[ok]
+        lam[acc] = np.maximum(lam[acc] * 0.2, 1e-12)
+        rej = idx[~ok]
+        lam[rej] = lam[rej] * 10.0
+        moved = np.sqrt(np.sum(step**2 * D, axis=1))
+        if mode == "min":
+            stalled = ok & (cur_old - mt <= 1e-15 * cur_old)
+        else:
+            stalled = ok & (cur_old - mt <= 1e-6 * cur_old) & (moved <= 1e3 * step_tol)
+        done = (ok & (moved <= step_tol)) | stalled | (~ok & (moved <= 1e2 * step_tol)) | (lam[idx] > 1e12)
+        if mode == "root":
+            done |= ok & (mt <= (1e-15 * step_tol) ** 2)
+        active[idx[done]] = False
+    return x, f, it

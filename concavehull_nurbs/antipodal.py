@@ -1,0 +1,593 @@
+"""Antipodal points and the certified minimum antipodal line (MAL) of two closed surfaces.
+
+For patches ``S_a(u1, v1)``, ``S_b(u2, v2)`` and ``d = S_a - S_b`` the antipodal points solve
+
+    <d, Sa_u> = <d, Sa_v> = <d, Sb_u> = <d, Sb_v> = 0,   n_a = -n_b,
+
+the critical points of ``|d|^2`` with opposite normals. Both solvers work on pairs of rational
+Bezier sub-patches (exact homogeneous nets from knot insertion, de Casteljau subdivision):
+
+* :func:`minimum_antipodal_line` is a branch-and-bound over sub-patch pairs. A pair's lower
+  bound is the largest of three separations of the two control nets (which contain the
+  sub-patches, weights being positive): their axis-aligned boxes, their projections on the line
+  through the nets' centres, and their projections on the direction of the best pair found so
+  far. A pair is discarded when its bound reaches the best distance minus ``tol.linear``; the
+  best distance comes from points on the surfaces (control-net corners, which interpolate the
+  surface) polished by a bounded Levenberg-Marquardt minimiser. When the loop ends, every
+  discarded region provably lies no closer than the returned distance minus ``tol.linear``: the
+  result is certified. For disjoint, non-nested closed surfaces the global minimum distance is
+  attained at an antipodal pair whose outward normals point at each other (Lemma 1 of the
+  paper), so this minimum is the MAL; on a crease of a multi-patch surface the bounded polish
+  finds the minimum on the patch boundary.
+* :func:`antipodal_points` finds all roots: sub-patch pairs are discarded when their normal
+  cones (Bernstein coefficients of ``S_u x S_v``) cannot contain opposite normals, or when the
+  cone of directions between the two control nets misses both normal cones; surviving pairs
+  whose cones are narrower than ``tol.cone_leaf`` are solved by damped Newton on the 4 x 4
+  system from the pair's centre, and roots are merged by their points.
+
+Degenerate cases: poles are rows of a sub-patch collapsed to a point (their zero normal
+coefficients are ignored by the cones, and the polish scales out the vanishing tangent);
+seams wrap periodically; continua (parallel cylinders, planar parts) are detected from a
+rank-deficient Hessian at the polished root and reported once with ``continuum=True``.
+Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`.
+
+Nested surfaces (one strictly inside the other) do not intersect, but no segment between
+them has outward normals pointing at each other: :func:`minimum_antipodal_line` raises
+:class:`NestedSurfacesError` for them (the hull stage removes contained inputs before it asks
+for MALs). Trimmed faces are not supported.
+"""
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+from weakref import WeakKeyDictionary, ref
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish, prepare
+from .errors import BudgetExceededError, ConcaveHullError, SurfacesIntersectError
+from .surface import ClosedSurface
+from .tolerance import Tolerance, as_tolerance
+
+__all__ = [
+    "AntipodalLine",
+    "NestedSurfacesError",
+    "antipodal_points",
+    "minimum_antipodal_line",
+    "distance_lower_bound",
+    "surfaces_intersect",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+
+class NestedSurfacesError(ConcaveHullError):
+    """One closed surface lies strictly inside the other: they have no minimum antipodal line."""
+
+
+@dataclass(frozen=True)
+class AntipodalLine:
+    """One antipodal pair of two surfaces.
+
+    Attributes
+    ----------
+    distance : float
+        ``|point_b - point_a|``.
+    point_a, point_b : (3,) float
+        The pair's points on the first and the second surface.
+    uv_a, uv_b : (2,) float
+        Their parameters in patch ``patch_a`` of the first and ``patch_b`` of the second surface.
+    patch_a, patch_b : int
+    continuum : bool
+        The pair belongs to a continuum of antipodal pairs (parallel cylinders, planar parts);
+        it is one representative of it.
+    certified : bool
+        Every region discarded by the solver was proven no closer than ``distance - tol``.
+    unique : bool
+        No other minimum (outside a continuum) lies within ``tol`` of this distance.
+    """
+
+    distance: float
+    point_a: np.ndarray
+    point_b: np.ndarray
+    uv_a: np.ndarray
+    uv_b: np.ndarray
+    patch_a: int = 0
+    patch_b: int = 0
+    continuum: bool = False
+    certified: bool = True
+    unique: bool = True
+
+    def swapped(self) -> "AntipodalLine":
+        """The same pair seen from the other surface."""
+        return AntipodalLine(
+            self.distance, self.point_b, self.point_a, self.uv_b, self.uv_a, self.patch_b, self.patch_a,
+            self.continuum, self.certified, self.unique,
+        )
+
+
+# --------------------------------------------------------------------------- helpers
+_KEYS: "WeakKeyDictionary[ClosedSurface, bytes]" = WeakKeyDictionary()
+
+
+def _key(s: ClosedSurface) -> bytes:
+    """Content digest of a surface (canonical argument order)."""
+    try:
+        return _KEYS[s]
+    except KeyError:
+        h = hashlib.sha1()
+        for d in s.data:
+            h.update(np.ascontiguousarray(d.ctrlw).tobytes())
+            h.update(d.knots_u.tobytes())
+            h.update(d.knots_v.tobytes())
+        _KEYS[s] = h.digest()
+        return _KEYS[s]
+
+
+def _tree(prep: Prepared) -> NodeTree:
+    tree = getattr(prep, "_tree", None)
+    if tree is None:
+        tree = NodeTree(prep)
+        prep._tree = tree  # type: ignore[attr-defined]
+    return tree
+
+
+class _Clock:
+    def __init__(self, t: Tolerance, what: str) -> None:
+        self.start = time.perf_counter()
+        self.t = t
+        self.what = what
+        self.boxes = 0
+
+    def tick(self, boxes: int) -> None:
+        self.boxes += boxes
+        if self.boxes > self.t.max_boxes:
+            raise BudgetExceededError(
+                f"{self.what}: more than {self.t.max_boxes} sub-patch pairs examined (Tolerance.max_boxes)"
+            )
+        if self.t.time_budget is not None and time.perf_counter() - self.start > self.t.time_budget:
+            raise BudgetExceededError(f"{self.what}: time budget of {self.t.time_budget:g} s exceeded")
+
+
+def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None) -> FloatArray:
+    """Lower bounds of the distance between sub-patch pairs, from their control nets.
+
+    Parameters
+    ----------
+    ia, ib : (k,) int
+        Node indices.
+    e : (3,) float or None
+        Extra unit projection direction (the direction of the best pair so far).
+
+    Returns
+    -------
+    lb : (k,) float
+    """
+    gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
+    lb = np.sqrt(np.einsum("kc,kc->k", gap, gap))
+    A = ta.pts[ia]
+    B = tb.pts[ib]
+    c = tb.cen[ib] - ta.cen[ia]
+    cn = np.sqrt(np.einsum("kc,kc->k", c, c))
+    ok = cn > 0
+    c = c / np.where(ok, cn, 1.0)[:, None]
+    pa = np.einsum("kmc,kc->km", A, c)
+    pb = np.einsum("kmc,kc->km", B, c)
+    lb = np.maximum(lb, np.where(ok, pb.min(axis=1) - pa.max(axis=1), 0.0))
+    if e is not None:
+        pa = A @ e
+        pb = B @ e
+        lb = np.maximum(lb, np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1)))
+    return np.maximum(lb, 0.0)
+
+
+def _corner_ub(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> tuple[FloatArray, IntArray]:
+    """Smallest distance between corner points (points on the surfaces) of sub-patch pairs.
+
+    Returns
+    -------
+    ub : (k,) float
+    which : (k,) int
+        ``4 * corner_a + corner_b``.
+    """
+    diff = ta.corners[ia][:, :, None, :] - tb.corners[ib][:, None, :, :]
+    d2 = np.einsum("kijc,kijc->kij", diff, diff).reshape(len(ia), 16)
+    which = np.argmin(d2, axis=1)
+    return np.sqrt(d2[np.arange(len(ia)), which]), which
+
+
+def _corner_uv(tree: NodeTree, nodes: IntArray, corner: IntArray) -> FloatArray:
+    r = tree.rng[nodes]
+    u = np.where(corner % 2 == 1, r[:, 0, 1], r[:, 0, 0])
+    v = np.where(corner >= 2, r[:, 1, 1], r[:, 1, 0])
+    return np.column_stack([u, v])
+
+
+def _scaled_hessian_rank_deficient(H: FloatArray, dsq: FloatArray, rank: float) -> bool:
+    """Whether the metric-scaled Hessian of ``|d|^2/2`` is rank deficient (a continuum).
+
+    Directions with a vanishing tangent (pole rows) are left out.
+    """
+    big = float(np.max(dsq))
+    live = dsq > 1e-10 * big
+    if not np.any(live):
+        return False
+    s = 1.0 / np.sqrt(dsq[live])
+    Hs = H[np.ix_(live, live)] * s[:, None] * s[None, :]
+    ev = np.linalg.eigvalsh(0.5 * (Hs + Hs.T))
+    return bool(np.min(np.abs(ev)) <= rank * max(np.max(np.abs(ev)), 1e-300))
+
+
+@dataclass
+class _MinResult:
+    distance: float
+    x: FloatArray
+    ka: int
+    kb: int
+    point_a: FloatArray
+    point_b: FloatArray
+    certified: bool
+    continuum: bool
+    unique: bool
+    early: bool
+    boxes: int = 0
+    ties: list = field(default_factory=list)
+
+
+def _polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float):
+    x, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=t.max_newton, step_tol=1e-10 * scale)
+    return x, np.sqrt(2.0 * np.maximum(f, 0.0))
+
+
+def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float | None) -> _MinResult:
+    """Certified minimum distance between two surfaces (branch-and-bound over sub-patch pairs).
+
+    Parameters
+    ----------
+    stop_below : float or None
+        Stop as soon as a pair of surface points closer than this is found (intersection test).
+    """
+    ta, tb = _tree(pa), _tree(pb)
+    clock = _Clock(t, "minimum distance solve")
+    scale = max(pa.scale, pb.scale)
+    tol = t.linear
+    ia, ib = np.meshgrid(np.arange(ta.n_roots), np.arange(tb.n_roots), indexing="ij")
+    ia, ib = ia.ravel(), ib.ravel()
+    clock.tick(ia.size)
+
+    # upper bound: best corner pair and the centres of the pairs with the lowest bounds, polished
+    lb = _pair_lb(ta, tb, ia, ib, None)
+    cu, which = _corner_ub(ta, tb, ia, ib)
+    seeds_x, seeds_ka, seeds_kb = [], [], []
+    j = int(np.argmin(cu))
+    seeds_x.append(np.concatenate([_corner_uv(ta, ia[[j]], which[[j]] // 4)[0], _corner_uv(tb, ib[[j]], which[[j]] % 4)[0]]))
+    seeds_ka.append(ta.patch[ia[j]])
+    seeds_kb.append(tb.patch[ib[j]])
+    for j in np.argsort(lb, kind="stable")[:3]:
+        seeds_x.append(np.concatenate([ta.centre_uv(ia[[j]])[0], tb.centre_uv(ib[[j]])[0]]))
+        seeds_ka.append(ta.patch[ia[j]])
+        seeds_kb.append(tb.patch[ib[j]])
+    sx, ska, skb = np.array(seeds_x), np.array(seeds_ka, np.intp), np.array(seeds_kb, np.intp)
+    x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale)
+    jb = int(np.argmin(dist))
+    best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+
+    def direction() -> FloatArray | None:
+        A = pa.derivatives(best["x"][None, :2], np.array([best["ka"]]), 1)[0, 0]
+        B = pb.derivatives(best["x"][None, 2:], np.array([best["kb"]]), 1)[0, 0]
+        v = B - A
+        n = float(np.linalg.norm(v))
+        return v / n if n > 1e-12 * scale else None
+
+    e = direction()
+    lb = _pair_lb(ta, tb, ia, ib, e)
+    certified = True
+    ties_a: list[IntArray] = []
+    ties_b: list[IntArray] = []
+    ties_lb: list[FloatArray] = []
+    early = False
+    while ia.size:
+        if stop_below is not None and best["d"] <= stop_below:
+            early = True
+            break
+        ub = best["d"]
+        prune = lb >= ub - tol
+        near = prune & (lb <= ub + tol)
+        if np.any(near):
+            ties_a.append(ia[near])
+            ties_b.append(ib[near])
+            ties_lb.append(lb[near])
+        keep = ~prune
+        ia, ib, lb = ia[keep], ib[keep], lb[keep]
+        if ia.size == 0:
+            break
+        # points on the surfaces: corners of the surviving pairs
+        cu, which = _corner_ub(ta, tb, ia, ib)
+        j = int(np.argmin(cu))
+        if cu[j] < best["d"] - 0.1 * tol:
+            k = int(np.argmin(lb))
+            sx = np.array([
+                np.concatenate([_corner_uv(ta, ia[[j]], which[[j]] // 4)[0], _corner_uv(tb, ib[[j]], which[[j]] % 4)[0]]),
+                np.concatenate([ta.centre_uv(ia[[k]])[0], tb.centre_uv(ib[[k]])[0]]),
+            ])
+            ska = np.array([ta.patch[ia[j]], ta.patch[ia[k]]], np.intp)
+            skb = np.array([tb.patch[ib[j]], tb.patch[ib[k]]], np.intp)
+            x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale)
+            jb = int(np.argmin(dist))
+            if dist[jb] < best["d"]:
+                best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+                e = direction()
+            if cu[j] < best["d"]:  # the polish did not beat its own seed: keep the corner pair
+                best = dict(d=float(cu[j]), x=sx[0], ka=int(ska[0]), kb=int(skb[0]))
+                e = direction()
+            ub = best["d"]
+            keep = lb < ub - tol
+            ia, ib, lb = ia[keep], ib[keep], lb[keep]
+            if ia.size == 0:
+                break
+        # subdivide: the side with the larger flatness defect (both when comparable)
+        sa, sb = ta.score[ia], tb.score[ib]
+        top = np.maximum(sa, sb)
+        ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= 0.25 * top, sb >= 0.25 * top, t.max_depth)
+        if np.any(stuck):
+            # depth budget reached on the chosen sides: the region stays unresolved
+            certified = False
+        clock.tick(ia.size)
+        lb = _pair_lb(ta, tb, ia, ib, e)
+
+    d = best["d"]
+    x = best["x"]
+    ka, kb = best["ka"], best["kb"]
+    f, g, H, dsq, dvec = pair_derivatives(pa, pb, x[None], np.array([ka]), np.array([kb]))
+    point_a = pa.derivatives(x[None, :2], np.array([ka]), 1)[0, 0]
+    point_b = pb.derivatives(x[None, 2:], np.array([kb]), 1)[0, 0]
+    continuum = (not early) and d > tol and _scaled_hessian_rank_deficient(H[0], dsq[0], t.rank)
+    res = _MinResult(d, x, ka, kb, point_a, point_b, certified, continuum, True, early, clock.boxes)
+    if not early and ties_a:
+        res.unique = _check_unique(pa, pb, ta, tb, res, np.concatenate(ties_a), np.concatenate(ties_b), np.concatenate(ties_lb), t, scale)
+    return res
+
+
+def _check_unique(pa, pb, ta, tb, res: _MinResult, ia, ib, lb, t: Tolerance, scale: float) -> bool:
+    """Look for a second minimum within ``tol`` of the best one, away from it."""
+    tol = t.linear
+    sel = lb <= res.distance + tol
+    ia, ib, lb = ia[sel], ib[sel], lb[sel]
+    sep = 1e-3 * min(pa.scale, pb.scale) + 1e3 * tol
+    out_a = np.any((res.point_a < ta.lo[ia] - sep) | (res.point_a > ta.hi[ia] + sep), axis=1)
+    out_b = np.any((res.point_b < tb.lo[ib] - sep) | (res.point_b > tb.hi[ib] + sep), axis=1)
+    far = out_a | out_b
+    if not np.any(far):
+        return True
+    ia, ib, lb = ia[far], ib[far], lb[far]
+    order = np.argsort(lb, kind="stable")[:16]
+    ia, ib = ia[order], ib[order]
+    x0 = np.concatenate([ta.centre_uv(ia), tb.centre_uv(ib)], axis=1)
+    ka, kb = ta.patch[ia], tb.patch[ib]
+    x, dist = _polish_min(pa, pb, x0, ka, kb, t, scale)
+    for j in range(len(dist)):
+        if dist[j] > res.distance + tol:
+            continue
+        A = pa.derivatives(x[j : j + 1, :2], ka[j : j + 1], 1)[0, 0]
+        B = pb.derivatives(x[j : j + 1, 2:], kb[j : j + 1], 1)[0, 0]
+        if np.linalg.norm(A - res.point_a) <= sep and np.linalg.norm(B - res.point_b) <= sep:
+            continue
+        _, _, H, dsq, _ = pair_derivatives(pa, pb, x[j : j + 1], ka[j : j + 1], kb[j : j + 1])
+        if res.continuum and _scaled_hessian_rank_deficient(H[0], dsq[0], t.rank):
+            continue  # another representative of the same kind of continuum
+        return False
+    return True
+
+
+# --------------------------------------------------------------------------- cached pair solve
+_RESULTS: "WeakKeyDictionary[ClosedSurface, dict]" = WeakKeyDictionary()
+
+
+def _solve(a: ClosedSurface, b: ClosedSurface, t: Tolerance, *, stop_below: float | None) -> tuple[_MinResult, bool]:
+    """Minimum distance in canonical argument order; returns (result, swapped)."""
+    if not isinstance(a, ClosedSurface) or not isinstance(b, ClosedSurface):
+        raise TypeError("antipodal solvers take two ClosedSurface objects")
+    swapped = _key(a) > _key(b)
+    p, q = (b, a) if swapped else (a, b)
+    slot = _RESULTS.setdefault(p, {})
+    entry = slot.get((id(q), t))
+    if entry is not None and entry[0]() is q:
+        res = entry[1]
+        if not res.early or (stop_below is not None and res.distance <= stop_below):
+            return res, swapped
+    res = _min_distance(prepare(p), prepare(q), t, stop_below=stop_below)
+    if len(slot) > 64:
+        slot.clear()
+    slot[(id(q), t)] = (ref(q), res)
+    return res, swapped
+
+
+def _line(res: _MinResult, swapped: bool) -> AntipodalLine:
+    line = AntipodalLine(
+        float(res.distance), res.point_a.copy(), res.point_b.copy(), res.x[:2].copy(), res.x[2:].copy(),
+        int(res.ka), int(res.kb), bool(res.continuum), bool(res.certified), bool(res.unique),
+    )
+    return line.swapped() if swapped else line
+
+
+# --------------------------------------------------------------------------- public API
+def distance_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float:
+    """A cheap valid lower bound of the distance between two surfaces.
+
+    The largest of the separations of the control nets' axis-aligned boxes, bounding spheres
+    and projections on the line through the boxes' centres (each net contains its surface).
+
+    Parameters
+    ----------
+    a, b : ClosedSurface
+
+    Returns
+    -------
+    float
+        ``>= 0`` and ``<=`` the surfaces' distance (0 when the bounding volumes overlap).
+
+    Examples
+    --------
+    >>> from concavehull_nurbs import shapes
+    >>> distance_lower_bound(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 1)) <= 1.0
+    True
+    """
+    ba, bb = a.bounding_box, b.bounding_box
+    gap = np.maximum(0.0, np.maximum(bb[0] - ba[1], ba[0] - bb[1]))
+    lb = float(np.linalg.norm(gap))
+    ca, ra = a.bounding_sphere
+    cb, rb = b.bounding_sphere
+    lb = max(lb, float(np.linalg.norm(cb - ca)) - ra - rb)
+    c = 0.5 * (bb[0] + bb[1]) - 0.5 * (ba[0] + ba[1])
+    n = float(np.linalg.norm(c))
+    if n > 0:
+        c = c / n
+        lb = max(lb, float(np.min(b.control_points @ c) - np.max(a.control_points @ c)))
+    return max(lb, 0.0)
+
+
+def surfaces_intersect(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolerance | None" = None) -> bool:
+    """Whether two closed surfaces cross or touch.
+
+    True when two surface points closer than ``tol.linear`` exist, False when the certified
+    minimum distance exceeds it. Nested surfaces (one strictly inside the other) do not
+    intersect.
+
+    Parameters
+    ----------
+    a, b : ClosedSurface
+    tol : float or Tolerance, optional
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    BudgetExceededError
+        When the solve exceeds its subdivision or time budget.
+    """
+    t = as_tolerance(tol)
+    if distance_lower_bound(a, b) > t.linear:
+        return False
+    res, _ = _solve(a, b, t, stop_below=t.linear)
+    return bool(res.distance <= t.linear)
+
+
+def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolerance | None" = None) -> AntipodalLine:
+    """The minimum antipodal line of two disjoint, non-nested closed surfaces.
+
+    The shortest segment between the surfaces; its outward normals point at each other. The
+    result is certified (``certified=True``): every discarded region was proven no closer than
+    ``distance - tol.linear``. Swapping ``a`` and ``b`` gives the same line with the points
+    swapped.
+
+    Parameters
+    ----------
+    a, b : ClosedSurface
+    tol : float or Tolerance, optional
+
+    Returns
+    -------
+    AntipodalLine
+
+    Raises
+    ------
+    SurfacesIntersectError
+        When the surfaces cross or touch (distance within ``tol.linear``).
+    NestedSurfacesError
+        When one surface lies strictly inside the other.
+    BudgetExceededError
+        When the solve exceeds its subdivision or time budget.
+
+    Examples
+    --------
+    >>> from concavehull_nurbs import shapes
+    >>> mal = minimum_antipodal_line(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 0.5))
+    >>> round(mal.distance, 12)
+    1.5
+    """
+    t = as_tolerance(tol)
+    res, swapped = _solve(a, b, t, stop_below=t.linear)
+    if res.distance <= t.linear:
+        raise SurfacesIntersectError(
+            f"{a.label} and {b.label} intersect or touch (closest points {res.distance:.3g} apart, "
+            f"tolerance {t.linear:.3g})"
+        )
+    line = _line(res, swapped)
+    na = a.normals(line.uv_a[None], line.patch_a)[0]
+    nb = b.normals(line.uv_b[None], line.patch_b)[0]
+    e = (line.point_b - line.point_a) / line.distance
+    if not (float(na @ e) > 0 and float(nb @ e) < 0):
+        inner, outer = (a, b) if float(na @ e) > 0 else (b, a)
+        raise NestedSurfacesError(
+            f"{inner.label} lies inside {outer.label}: nested surfaces have no minimum antipodal line "
+            f"(surface distance {line.distance:.6g})"
+        )
+    return line
+
+
+def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolerance | None" = None) -> list[AntipodalLine]:
+    """Every antipodal pair with opposite normals of two disjoint surfaces, ascending distance.
+
+    A continuum of antipodal pairs is reported once, by a representative with
+    ``continuum=True``. The minimum distance pair (the MAL for non-nested surfaces) is always
+    the first element.
+
+    Parameters
+    ----------
+    a, b : ClosedSurface
+    tol : float or Tolerance, optional
+
+    Returns
+    -------
+    list of AntipodalLine
+
+    Raises
+    ------
+    SurfacesIntersectError
+        When the surfaces cross or touch.
+    BudgetExceededError
+        When the subdivision exceeds its budget.
+
+    Examples
+    --------
+    >>> from concavehull_nurbs import shapes
+    >>> pairs = antipodal_points(shapes.sphere((0, 0, 0), 1), shapes.sphere((4, 0, 0), 1))
+    >>> [round(p.distance, 9) for p in pairs]
+    [2.0, 6.0]
+    """
+    t = as_tolerance(tol)
+    res, swapped = _solve(a, b, t, stop_below=t.linear)
+    if res.distance <= t.linear:
+        raise SurfacesIntersectError(
+            f"{a.label} and {b.label} intersect or touch (closest points {res.distance:.3g} apart)"
+        )
+    p, q = (b, a) if swapped else (a, b)
+    from ._roots import all_antipodal_roots
+
+    lines = all_antipodal_roots(prepare(p), prepare(q), _tree(prepare(p)), _tree(prepare(q)), res, t)
+    out = [_line(res, False)] + lines
+    out = _dedupe(out, max(prepare(p).scale, prepare(q).scale), t)
+    out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
+    return [ln.swapped() for ln in out] if swapped else out
+
+
+def _dedupe(lines: list[AntipodalLine], scale: float, t: Tolerance) -> list[AntipodalLine]:
+    """Merge pairs with the same points; one representative per continuum distance."""
+    sep = max(1e-6 * scale, 1e3 * t.linear)
+    kept: list[AntipodalLine] = []
+    for ln in lines:
+        dup = False
+        for k in kept:
+            same_pts = np.linalg.norm(ln.point_a - k.point_a) <= sep and np.linalg.norm(ln.point_b - k.point_b) <= sep
+            same_continuum = ln.continuum and k.continuum and abs(ln.distance - k.distance) <= 10 * t.linear
+            if same_pts or same_continuum:
+                dup = True
+                break
+        if not dup:
+            kept.append(ln)
+    return kept
