@@ -303,3 +303,107 @@ def check_result(hull: ConcaveHull) -> None:
         raise ConcaveHullError(
             f"internal error: {len(hull.bridges)} bridges for {len(hull.components)} components"
         )
+
+
+# ---------------------------------------------------------------------- command line
+OUTPUT_NAMES = {"step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png"}
+
+
+def _summary(hull: ConcaveHull, source: str) -> list[str]:
+    rep = hull.report()
+    lines = [
+        f"{source}: {rep['inputs']} inputs -> {len(rep['components'])} components, "
+        f"{len(rep['bridges'])} bridges, {len(rep['patches'])} DRSPs, volume {rep['volume']:.9g}"
+    ]
+    if rep["removed"]:
+        lines.append(f"  removed (inside another input): {rep['removed']}")
+    for k, c in enumerate(rep["components"]):
+        lines.append(
+            f"  component {k}: inputs {c['inputs']}, genus {c['genus']}, shells {c['shells']}, volume {c['volume']:.9g}"
+        )
+    for b in rep["bridges"]:
+        lines.append(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
+    for w in rep["warnings"]:
+        lines.append(f"  warning: {w}")
+    return lines
+
+
+def _write_outputs(hull: ConcaveHull, outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Path]:
+    written: list[Path] = []
+    outdir.mkdir(parents=True, exist_ok=True)
+    if report is not None:
+        hull.write_report(report)
+        written.append(report)
+    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}
+    for kind in kinds:
+        target = outdir / OUTPUT_NAMES[kind]
+        writers[kind](target)
+        written.append(target)
+    return written
+
+
+def _cli_executor(args):
+    import contextlib
+
+    workers = getattr(args, "workers", None)
+    address = getattr(args, "dask", None)
+    if address:
+        from distributed import Client
+
+        client = Client(address)
+        return contextlib.closing(client), client.get_executor()
+    if workers and workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(workers)
+        return pool, pool
+    return contextlib.nullcontext(), None
+
+
+def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[str], report: Path | None) -> int:
+    import sys
+
+    tol = getattr(args, "tol", None) or 1e-7
+    quiet = bool(getattr(args, "quiet", False))
+    show = (not quiet) and sys.stderr.isatty()
+    guard, executor = _cli_executor(args)
+    with guard:
+        hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show)
+    written = _write_outputs(hull, Path(getattr(args, "outdir", "out")), kinds, report)
+    for line in _summary(hull, source):
+        print(line)
+    for p in written:
+        print(f"  wrote {p}")
+    return 0
+
+
+def run_cli_hull(args) -> int:
+    """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
+    from .scene import load
+
+    surfaces: list[ClosedSurface] = []
+    for path in args.inputs:
+        surfaces.extend(load(path, tol=getattr(args, "tol", None)))
+    kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    report = Path(args.report) if getattr(args, "report", None) else None
+    if report is None and not kinds:
+        report = Path(getattr(args, "outdir", "out")) / "report.json"
+    source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
+    return _cli_run(surfaces, args, source, kinds, report)
+
+
+def default_model_path() -> Path:
+    """The bundled default model (the paper's Fig. 9/10 set)."""
+    from importlib import resources
+
+    return Path(str(resources.files("concavehull_nurbs") / "data" / "paper_fig9.json"))
+
+
+def run_cli_demo(args) -> int:
+    """``concavehull demo``: the bundled default model, every output into ``-o``."""
+    from .scene import load
+
+    path = default_model_path()
+    surfaces = load(path)
+    outdir = Path(getattr(args, "outdir", "out"))
+    return _cli_run(surfaces, args, "demo (paper_fig9.json)", ["step", "iges", "stl", "png"], outdir / "report.json")
