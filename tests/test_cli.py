@@ -1,0 +1,153 @@
+"""The ``concavehull`` command line: info, exit codes and one-line errors."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import concavehull_nurbs as chn
+from concavehull_nurbs.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = sorted((ROOT / "models").glob("*.json"))
+
+
+def run(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    full = {k: v for k, v in os.environ.items() if k != "CONCAVEHULL_DEBUG"}
+    full.update(env or {})
+    return subprocess.run(
+        [sys.executable, "-m", "concavehull_nurbs", *args], capture_output=True, text=True, env=full, timeout=120
+    )
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.name for p in MODELS])
+def test_info_on_every_model(path: Path) -> None:
+    proc = run("info", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    surfaces = chn.load(path)
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith(f"{path}: {len(surfaces)} surface")
+    for i, s in enumerate(surfaces):
+        (line,) = [ln for ln in lines if ln.strip().startswith(f"surface {i}:") or ln.strip().startswith(f"surface {i} ")]
+        assert s.kind in line and f"genus {s.genus}" in line and "volume" in line and "bbox" in line
+        assert line.endswith("valid")
+        if s.name:
+            assert repr(s.name) in line
+
+
+def test_info_on_several_files_and_cad(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    import cadquery as cq
+
+    from concavehull_nurbs.exchange import write_step
+
+    step = write_step(cq.Workplane().box(1, 2, 3).val().wrapped, tmp_path / "box.step")
+    assert main(["info", str(MODELS[0]), str(step)]) == 0
+    out = capsys.readouterr()
+    assert f"{step}: 1 surface" in out.out
+    assert "6 patches" in out.out and "shared" in out.out
+    assert out.err == ""
+
+
+def test_info_prints_closure_kinds(capsys: pytest.CaptureFixture) -> None:
+    assert main(["info", str(ROOT / "models" / "mixed_primitives.json")]) == 0
+    out = capsys.readouterr().out
+    assert "u seam, v pole/pole" in out  # sphere
+    assert "u seam, v seam" in out  # torus
+
+
+def test_missing_input_file_exits_2() -> None:
+    proc = run("info", "no/such/scene.json")
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == ["concavehull: error: no/such/scene.json: file not found"]
+    proc = run("hull", "no/such/scene.json")
+    assert proc.returncode == 2
+    assert len(proc.stderr.splitlines()) == 1 and "no/such/scene.json" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["frobnicate"], [], ["info"], ["hull"], ["hull", "x.json", "--tol", "-1"], ["hull", "x.json", "--workers", "0"],
+     ["demo", "--bogus"]],
+    ids=["unknown-subcommand", "no-subcommand", "info-without-input", "hull-without-input", "bad-tol", "bad-workers",
+         "unknown-option"],
+)
+def test_usage_errors_exit_2(args: list[str]) -> None:
+    proc = run(*args)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip()
+
+
+def test_help_exits_0() -> None:
+    proc = run("--help")
+    assert proc.returncode == 0
+    for word in ("hull", "demo", "info"):
+        assert word in proc.stdout
+
+
+def test_bad_input_message_is_one_line(tmp_path: Path) -> None:
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [0, 0, 0], "radius": 1}] * 3
+                                + [{"type": "sphere", "center": [0, 0, 0], "radius": -1}]}))
+    proc = run("info", str(path))
+    assert proc.returncode == 2
+    assert proc.stderr == f"concavehull: error: {path}: surface 3: radius must be positive, got -1\n"
+    assert proc.stdout == ""
+
+
+def test_internal_failure_exits_1(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
+    import concavehull_nurbs.cli as cli
+
+    def boom(*_a, **_k):
+        raise RuntimeError("something broke\ninside")
+
+    monkeypatch.setattr(cli, "load_inputs", boom)
+    monkeypatch.delenv("CONCAVEHULL_DEBUG", raising=False)
+    assert main(["info", "x.json"]) == 1
+    err = capsys.readouterr().err
+    assert err.splitlines() == ["concavehull: internal error: RuntimeError: something broke inside"]
+    monkeypatch.setenv("CONCAVEHULL_DEBUG", "1")
+    assert main(["info", "x.json"]) == 1
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_hull_and_demo_delegate_or_say_unavailable(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
+    import types
+
+    import concavehull_nurbs.cli as cli
+
+    fake = types.ModuleType("concavehull_nurbs.hull")
+    seen = {}
+
+    def run_cli_hull(args):
+        seen["hull"] = (args.inputs, [len(s) for _, s in args.loaded], args.step, args.tol, args.workers)
+        return 0
+
+    def run_cli_demo(args):
+        seen["demo"] = args.outdir
+        raise chn.InvalidInputError("demo.json: surface 1: bad")
+
+    fake.run_cli_hull = run_cli_hull
+    fake.run_cli_demo = run_cli_demo
+    monkeypatch.setitem(sys.modules, "concavehull_nurbs.hull", fake)
+    monkeypatch.setattr(cli.importlib.util, "find_spec", lambda name: object())
+    model = str(MODELS[0])
+    assert main(["hull", model, "--step", "--tol", "1e-6", "--workers", "2", "-o", "o"]) == 0
+    assert seen["hull"] == ([model], [len(chn.load(model))], True, 1e-6, 2)
+    assert main(["demo", "-o", "somewhere"]) == 2
+    assert seen["demo"] == "somewhere"
+    del fake.run_cli_hull
+    assert main(["hull", model]) == 1
+    assert "hull is not available yet" in capsys.readouterr().err
+
+
+def test_console_script_entry_point() -> None:
+    from importlib.metadata import entry_points
+
+    (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "concavehull"]
+    assert ep.value == "concavehull_nurbs.cli:main"
