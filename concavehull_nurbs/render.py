@@ -163,7 +163,7 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     camera.SetPosition(*(centre + diag * np.array([1.0, -1.4, 0.9])))
     camera.SetViewUp(0.0, 0.0, 1.0)
     renderer.ResetCamera()
-    camera.Zoom(1.15)
+    camera.Zoom(1.35)
     window = vtk.vtkRenderWindow()
     window.SetOffScreenRendering(1)
     window.SetSize(int(size[0]), int(size[1]))
