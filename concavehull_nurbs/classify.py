@@ -22,6 +22,7 @@ from scipy.optimize import linprog
 from scipy.spatial import cKDTree
 
 from . import occ
+from .errors import BudgetExceededError
 from .sampling import SurfaceSampler
 from .surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
@@ -193,7 +194,10 @@ def _surfaces_intersect(a: ClosedSurface, b: ClosedSurface, tol: Tolerance) -> b
         except ImportError:
             pass
         else:
-            return bool(surfaces_intersect(a, b, tol=tol))
+            try:
+                return bool(surfaces_intersect(a, b, tol=tol))
+            except BudgetExceededError:
+                pass  # undecided within its budget: OCCT decides
     return _occt_surfaces_intersect(a, b, tol)
 
 

@@ -126,14 +126,36 @@ def _collocation(knots: FloatArray, n_ctrl: int, params: FloatArray, degree: int
     return mat
 
 
-def _fit_common(curves: Sequence[FloatArray], n_ctrl: int, degree: int = 3) -> tuple[list[FloatArray], FloatArray, float]:
-    """Cubic least-squares fits of several polylines with one knot vector, ends interpolated."""
-    n_ctrl = max(degree + 1, n_ctrl)
-    knots = np.concatenate([np.zeros(degree), np.linspace(0, 1, n_ctrl - degree + 1), np.ones(degree)])
+def _piecewise_params(points: FloatArray, corners: Sequence[int], values: Sequence[float]) -> FloatArray:
+    """Arc-length parameters with the points ``corners`` pinned at the parameters ``values``."""
+    idx = [0, *corners, len(points) - 1]
+    vals = [0.0, *values, 1.0]
+    out = np.zeros(len(points))
+    for (i0, v0), (i1, v1) in zip(zip(idx[:-1], vals[:-1]), zip(idx[1:], vals[1:])):
+        out[i0 : i1 + 1] = v0 + (v1 - v0) * _arclength(points[i0 : i1 + 1])
+    return out
+
+
+def _knots(n_spans: int, breaks: Sequence[float], degree: int = 3) -> FloatArray:
+    """Clamped knots, ``n_spans`` uniform spans overall, ``degree``-fold knots at ``breaks``."""
+    inner = list(np.linspace(0, 1, n_spans + 1)[1:-1])
+    merged = []
+    for b in sorted(breaks):
+        if not merged or b - merged[-1] > 1e-3:
+            merged.append(float(b))
+    inner = [k for k in inner if all(abs(k - b) > 0.5 / n_spans for b in merged)]
+    inner = sorted(inner + [b for b in merged for _ in range(degree)])
+    return np.array([0.0] * (degree + 1) + inner + [1.0] * (degree + 1))
+
+
+def _fit_common(
+    curves: Sequence[FloatArray], params: Sequence[FloatArray], knots: FloatArray, degree: int = 3
+) -> tuple[list[FloatArray], float]:
+    """Least-squares B-spline fits of several polylines with one knot vector, ends interpolated."""
+    n_ctrl = len(knots) - degree - 1
     ctrls, err = [], 0.0
-    for pts in curves:
-        params = _arclength(pts)
-        a = _collocation(knots, n_ctrl, params, degree)
+    for pts, par in zip(curves, params):
+        a = _collocation(knots, n_ctrl, par, degree)
         ctrl = np.zeros((n_ctrl, 3))
         ctrl[0], ctrl[-1] = pts[0], pts[-1]
         rhs = pts - np.outer(a[:, 0], ctrl[0]) - np.outer(a[:, -1], ctrl[-1])
@@ -141,7 +163,7 @@ def _fit_common(curves: Sequence[FloatArray], n_ctrl: int, degree: int = 3) -> t
         ctrl[1:-1] = inner
         err = max(err, float(np.max(np.linalg.norm(a @ ctrl - pts, axis=1))))
         ctrls.append(ctrl)
-    return ctrls, knots, err
+    return ctrls, err
 
 
 def _geomdl_surface(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> NURBS.Surface:
@@ -168,7 +190,14 @@ def _area(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> float:
 
 
 def ruled_patch(
-    half_a: FloatArray, half_b: FloatArray, *, component: int = 0, n_ctrl: int | None = None, **extra
+    half_a: FloatArray,
+    half_b: FloatArray,
+    *,
+    component: int = 0,
+    corners_a: Sequence[int] = (),
+    corners_b: Sequence[int] = (),
+    n_spans: int | None = None,
+    **extra,
 ) -> DrspPatch:
     """The DRSP ``(1 - t) g_A(s) + t g_B(s)`` between two polylines with common end points.
 
@@ -177,12 +206,23 @@ def ruled_patch(
     half_a, half_b : (n, 3), (k, 3) float
         Both from the same start point to the same end point.
     component : int
-    n_ctrl : int, optional
-        Control points per boundary curve (default from the polyline lengths).
+    corners_a, corners_b : sequence of int
+        Indices of crease points (where the polyline passes from one input to the next); they
+        get parameters ``k / (len + 1)`` and C0 knots, so the fit keeps the corners.
+    n_spans : int, optional
+        Uniform knot spans of the boundary curves (default from the polyline lengths).
+    extra
+        Further :class:`DrspPatch` fields.
     """
-    if n_ctrl is None:
-        n_ctrl = int(np.clip(max(len(half_a), len(half_b)) // 3, 8, 40))
-    (ca, cb), knots, err = _fit_common([half_a, half_b], n_ctrl)
+    half_a, half_b = np.asarray(half_a, float), np.asarray(half_b, float)
+    if n_spans is None:
+        n_spans = int(np.clip(max(len(half_a), len(half_b)) // 4, 6, 40))
+    va = [(k + 1) / (len(corners_a) + 1) for k in range(len(corners_a))]
+    vb = [(k + 1) / (len(corners_b) + 1) for k in range(len(corners_b))]
+    pa = _piecewise_params(half_a, list(corners_a), va)
+    pb = _piecewise_params(half_b, list(corners_b), vb)
+    knots = _knots(n_spans, va + vb)
+    (ca, cb), err = _fit_common([half_a, half_b], [pa, pb], knots)
     ctrlw = np.ones((len(ca), 2, 4))
     ctrlw[:, 0, :3] = ca
     ctrlw[:, 1, :3] = cb
@@ -191,7 +231,7 @@ def ruled_patch(
         component=component,
         area=_area(ctrlw, knots, kv),
         surface=_geomdl_surface(ctrlw, knots, kv),
-        boundary=(np.asarray(half_a), np.asarray(half_b)),
+        boundary=(half_a, half_b),
         fit_error=err,
         ctrlw=ctrlw,
         knots_u=knots,
@@ -266,7 +306,7 @@ def geodesic(
     """
     allowed = np.ones(len(grid.points), dtype=bool)
     for o in others:
-        allowed &= o.signed_distance(grid.points) > -slack
+        allowed &= ~o.inside(grid.points, margin=slack)
     rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
     if rough is None:
         return None
@@ -280,7 +320,7 @@ def geodesic(
         y[1:-1] = surface.project(y[1:-1], iterations=6)[2]
         bad = np.zeros(n_points - 2, dtype=bool)
         for o in others:
-            bad |= o.signed_distance(y[1:-1]) < -slack
+            bad |= o.inside(y[1:-1], margin=slack)
         y[1:-1][bad] = x[1:-1][bad]
         x = y
     return x
@@ -390,7 +430,7 @@ def _check_clear(
     pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
     crossed = []
     for k, smp in sorted(samplers.items()):
-        if np.any(smp.signed_distance(pts) < -t.drsp_clearance * size):
+        if np.any(smp.inside(pts, margin=t.drsp_clearance * size)):
             crossed.append(k)
     return crossed
 
@@ -466,9 +506,12 @@ def span_handles(
         h = max(1, m // 2)
         half_a = _join(segments[:h])
         half_b = _join(segments[h:])[::-1]
+        step = t.geodesic_points - 1
+        corners_a = [k * step for k in range(1, h)]
+        corners_b = [k * step for k in range(1, m - h)]
         patch = ruled_patch(
-            half_a, half_b, component=index, inputs=tuple(nodes), loop_points=np.array(pts),
-            n_ctrl=int(np.clip(6 * max(h, m - h), 8, 40)),
+            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
+            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=tuple(nodes), loop_points=np.array(pts),
         )
         patches.append(patch)
         handled += 1
@@ -477,7 +520,7 @@ def span_handles(
             continue
         loop = _own_hole_loop(surfaces[m_], samplers[m_])
         others = [samplers[o] for o in members if o != m_]
-        if loop is None or any(np.any(o.signed_distance(loop) < -slack) for o in others):
+        if loop is None or any(np.any(o.inside(loop, margin=slack)) for o in others):
             notes.append(
                 f"component {index}: the hole of genus-{surfaces[m_].genus} input {m_} could not be "
                 "spanned (no free loop around it)"

@@ -117,7 +117,10 @@ class SurfaceSampler:
                     if accepted.all():
                         break
                     step = 0.5 * step
+                moved = np.max(np.abs(u_next - u)) if len(u) else 0.0
                 u = u_next
+                if moved <= 1e-13 * float(np.max(span)):
+                    break
             uv[sel] = u
             foot[sel] = self.surface.evaluate(u, int(k))
         return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
@@ -134,5 +137,14 @@ class SurfaceSampler:
         return sign * dist
 
     def inside(self, points: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
-        """True for points deeper than ``margin`` inside the surface."""
-        return self.signed_distance(points) < -margin
+        """True for points deeper than ``margin`` inside the surface.
+
+        Points outside the control-point box are outside without a closest-point query.
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        box = self.surface.bounding_box
+        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
+        out = np.zeros(len(x), dtype=bool)
+        if np.any(near):
+            out[near] = self.signed_distance(x[near]) < -margin
+        return out
