@@ -216,13 +216,14 @@ def concave_hull(
 
     from .antipodal import distance_lower_bound, minimum_antipodal_line
 
-    if executor is not None:
-        solve = _PairSolver(surfaces, t)
-    else:
-
-        def solve(a: int, b: int):
-            _check_deadline(deadline, "the spanning tree stage")
-            return minimum_antipodal_line(surfaces[a], surfaces[b], tol=t)
+    def solve(pairs: list[tuple[int, int]]) -> list:
+        _check_deadline(deadline, "the spanning tree stage")
+        if executor is None or len(pairs) == 1:
+            return [minimum_antipodal_line(surfaces[a], surfaces[b], tol=t) for a, b in pairs]
+        # only the two surfaces of a pair travel to the worker
+        return list(
+            executor.map(_solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs))
+        )
 
     tree = minimum_spanning_bridges(
         component_of,
@@ -232,8 +233,7 @@ def concave_hull(
         lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
         solve=solve,
         tol=t.linear,
-        executor=executor,
-        batch=max(1, _workers(executor)),
+        batch=_workers(executor),
         progress=lambda k: report_progress("bridges", k, max(len(components) - 1, 1)),
     )
     warnings.extend(tree.warnings)
@@ -251,17 +251,11 @@ def concave_hull(
     )
 
 
-class _PairSolver:
-    """Picklable exact MAL solve of two inputs (for process pools and Dask)."""
+def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance):
+    """One exact MAL solve, as an executor task (module level, so it pickles)."""
+    from .antipodal import minimum_antipodal_line
 
-    def __init__(self, surfaces: Sequence[ClosedSurface], tol: Tolerance):
-        self.surfaces = list(surfaces)
-        self.tol = tol
-
-    def __call__(self, a: int, b: int):
-        from .antipodal import minimum_antipodal_line
-
-        return minimum_antipodal_line(self.surfaces[a], self.surfaces[b], tol=self.tol)
+    return minimum_antipodal_line(a, b, tol=tol)
 
 
 def _workers(executor: Executor | None) -> int:

@@ -13,7 +13,6 @@ pairs: for solids, dist(union A_i, union B_j) = min_ij dist(A_i, B_j).
 from __future__ import annotations
 
 import heapq
-from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -129,9 +128,8 @@ def minimum_spanning_bridges(
     centres: FloatArray,
     radii: FloatArray,
     lower_bound: Callable[[int, int], float],
-    solve: Callable[[int, int], object],
+    solve: Callable[[list[tuple[int, int]]], list[object]],
     tol: float,
-    executor: Executor | None = None,
     batch: int = 1,
     progress: Callable[[int], None] | None = None,
 ) -> SpanningTree:
@@ -148,15 +146,14 @@ def minimum_spanning_bridges(
         Bounding-sphere radii.
     lower_bound : callable (a, b) -> float
         Valid lower bound of the distance between inputs a and b (cheap).
-    solve : callable (a, b) -> AntipodalLine
-        The exact MAL of inputs a and b (``distance``, ``point_a``, ``point_b``, ``unique``,
-        ``continuum``).
+    solve : callable [(a, b), ...] -> [AntipodalLine, ...]
+        The exact MALs of a batch of input pairs (``distance``, ``point_a``, ``point_b``,
+        ``unique``, ``continuum``); the caller decides where they run.
     tol : float
         Lengths within ``tol`` are ties.
-    executor : concurrent.futures.Executor, optional
-        Runs the exact solves; ``batch`` pending pairs are solved together.
     batch : int
-        Pairs solved per round when an executor is given.
+        Up to this many pending pairs at the top of the heap are solved together (for
+        parallel executors); 1 solves exactly the pairs the tree needs.
     progress : callable, optional
         Called with the number of bridges accepted so far.
 
@@ -197,11 +194,7 @@ def minimum_spanning_bridges(
 
     def solve_many(pairs: list[tuple[int, int]]) -> None:
         nonlocal solves
-        if executor is not None and len(pairs) > 1:
-            results = list(executor.map(_call, [solve] * len(pairs), pairs))
-        else:
-            results = [solve(a, b) for a, b in pairs]
-        for pair, line in zip(pairs, results):
+        for pair, line in zip(pairs, solve(pairs)):
             solves += 1
             exact[pair] = line
             heapq.heappush(heap, (float(line.distance), 1, pair[0], pair[1], _PAIR))
@@ -222,7 +215,7 @@ def minimum_spanning_bridges(
             continue
         if not is_exact:
             todo = [(a, b)]
-            while executor is not None and len(todo) < batch and heap and heap[0][1] == 0 and heap[0][4] == _PAIR:
+            while len(todo) < batch and heap and heap[0][1] == 0 and heap[0][4] == _PAIR:
                 _, _, a2, b2, _ = heapq.heappop(heap)
                 if find(component_of[a2]) != find(component_of[b2]):
                     todo.append((a2, b2))
@@ -292,10 +285,6 @@ def minimum_spanning_bridges(
     if joined < n_components - 1:
         raise RuntimeError("spanning tree incomplete: candidate enumeration ran dry")
     return SpanningTree(bridges, solves, warnings, graph)
-
-
-def _call(fn: Callable, pair: tuple[int, int]):
-    return fn(*pair)
 
 
 def _bridge(component_of: dict[int, int], x: int, y: int, line) -> Bridge:

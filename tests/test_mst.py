@@ -24,12 +24,15 @@ def _sphere_problem(centres, radii):
     """Analytic sphere-sphere MALs and a weaker valid lower bound (bounding spheres inflated)."""
     calls = []
 
-    def solve(a, b):
+    def solve_one(a, b):
         calls.append((a, b))
         d = centres[b] - centres[a]
         n = np.linalg.norm(d)
         u = d / n
         return _Line(n - radii[a] - radii[b], centres[a] + radii[a] * u, centres[b] - radii[b] * u)
+
+    def solve(pairs):
+        return [solve_one(a, b) for a, b in pairs]
 
     def lower_bound(a, b):
         return np.linalg.norm(centres[b] - centres[a]) - 1.1 * (radii[a] + radii[b])

@@ -1,0 +1,49 @@
+"""Same hull whatever runs the tasks: in-process, a process pool, a Dask cluster."""
+from __future__ import annotations
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from concavehull_nurbs import shapes
+from concavehull_nurbs.hull import concave_hull
+
+
+def _scene():
+    rng = np.random.default_rng(4)
+    out = []
+    for k in range(9):
+        c = np.array([(k % 3) * 3.0, (k // 3) * 3.0, 0.0]) + rng.uniform(-0.4, 0.4, 3)
+        out.append(shapes.blob(c, 0.8, amplitude=0.2, seed=k) if k % 3 == 0 else shapes.sphere(c, 0.7))
+    out.append(shapes.sphere(out[1].bounding_sphere[0] + [0.9, 0, 0], 0.5))  # meets input 1
+    return out
+
+
+def _stable(report: dict) -> str:
+    report = dict(report)
+    report.pop("stats")
+    return json.dumps(report, sort_keys=False)
+
+
+@pytest.fixture(scope="module")
+def serial_report():
+    return concave_hull(_scene()).report()
+
+
+def test_process_pool_matches_serial(serial_report):
+    with ProcessPoolExecutor(2) as pool:
+        rep = concave_hull(_scene(), executor=pool).report()
+    assert _stable(rep) == _stable(serial_report)
+    assert len(rep["bridges"]) == len(rep["components"]) - 1 == 8
+
+
+def test_dask_local_cluster_matches_serial(serial_report):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, distributed.Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        rep = concave_hull(_scene(), executor=client.get_executor()).report()
+    assert _stable(rep) == _stable(serial_report)
