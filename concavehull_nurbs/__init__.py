@@ -10,6 +10,8 @@ from .antipodal import (
     minimum_antipodal_line,
     surfaces_intersect,
 )
+from .classify import Classification
+from .drsp import DrspPatch
 from .errors import (
     BudgetExceededError,
     ConcaveHullError,
@@ -20,6 +22,7 @@ from .errors import (
 from .scene import from_cadquery, load, save_scene
 from .surface import ClosedSurface
 from .tolerance import Tolerance
+from .union import Component, UnionResult, unite
 
 __version__ = "0.1.0"
 
@@ -33,6 +36,11 @@ __all__ = [
     "ClosedSurface",
     "Tolerance",
     "shapes",
+    "Classification",
+    "unite",
+    "UnionResult",
+    "Component",
+    "DrspPatch",
     "load",
     "save_scene",
     "from_cadquery",

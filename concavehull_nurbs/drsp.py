@@ -370,7 +370,6 @@ def _fundamental_cycles(members: Sequence[int], pairs: Sequence[tuple[int, int]]
         path_u = pu[: nodes_u.index(meet) + 1]
         # walk: loop k, then from v up to meet, then down to u
         nodes = [a for a, _ in path_v] + [a for a, _ in path_u[::-1][1:]]
-        loops = [k] + [kk for _, kk in path_v[:-1]] + [kk for _, kk in path_u[::-1][1:]][::-1][::-1]
         loops = [k] + [kk for _, kk in path_v[:-1]] + [kk for _, kk in path_u[:-1]][::-1]
         cycles.append((loops, nodes))
     return cycles
