@@ -381,6 +381,47 @@ def prepare(surface: ClosedSurface) -> Prepared:
 
 
 # --------------------------------------------------------------------------- node tree
+_HALF: dict[int, FloatArray] = {}
+
+
+def _half_matrices(n: int) -> FloatArray:
+    """(2, n + 1, n + 1): control points of the two halves of a degree-n Bezier at t = 1/2."""
+    M = _HALF.get(n)
+    if M is None:
+        M = np.zeros((2, n + 1, n + 1))
+        for i in range(n + 1):
+            for j in range(i + 1):
+                M[0, i, j] = comb(i, j) / 2.0**i
+            for j in range(i, n + 1):
+                M[1, i, j] = comb(n - i, j - i) / 2.0 ** (n - i)
+        _HALF[n] = M
+    return M
+
+
+def _halve(net: FloatArray, rng: FloatArray, depth: IntArray, ax: int) -> tuple[FloatArray, FloatArray, IntArray]:
+    """Split every net of ``(k, c, P + 1, Q + 1, 4)`` at the middle of direction ``ax``.
+
+    Returns nets ``(k, 2c, ...)``, ranges ``(k, 2c, 2, 2)`` and depths ``(k, 2c, 2)``.
+    """
+    k, c, P1, Q1, _ = net.shape
+    if ax == 0:
+        M = _half_matrices(P1 - 1)
+        out = np.matmul(M[None, None], net.reshape(k, c, 1, P1, Q1 * 4)).reshape(k, 2 * c, P1, Q1, 4)
+    else:
+        M = _half_matrices(Q1 - 1)
+        tr = net.transpose(0, 1, 3, 2, 4).reshape(k, c, 1, Q1, P1 * 4)
+        out = np.matmul(M[None, None], tr).reshape(k, 2 * c, Q1, P1, 4).transpose(0, 1, 3, 2, 4)
+    mid = 0.5 * (rng[:, :, ax, 0] + rng[:, :, ax, 1])
+    lo = rng.copy()
+    hi = rng.copy()
+    lo[:, :, ax, 1] = mid
+    hi[:, :, ax, 0] = mid
+    r = np.stack([lo, hi], axis=2).reshape(k, 2 * c, 2, 2)
+    d = np.repeat(depth, 2, axis=1)
+    d[:, :, ax] += 1
+    return np.ascontiguousarray(out), r, d
+
+
 class NodeTree:
     """Lazily refined subdivision tree over the Bezier sub-patches of one surface.
 
@@ -435,17 +476,19 @@ class NodeTree:
         flat = pts.reshape(k, -1, 3)
         lo, hi = flat.min(axis=1), flat.max(axis=1)
         cen = 0.5 * (lo + hi)
-        rad = np.sqrt(np.max(np.sum((flat - cen[:, None]) ** 2, axis=2), axis=1))
+        dc = flat - cen[:, None]
+        rad = np.sqrt(np.max(np.einsum("kmc,kmc->km", dc, dc), axis=1))
 
         def defect(diff: FloatArray) -> FloatArray:
-            return np.sqrt(np.max(np.sum(diff * diff, axis=3).reshape(k, -1), axis=1))
+            return np.sqrt(np.max(np.einsum("kijc,kijc->kij", diff, diff).reshape(k, -1), axis=1))
 
         # flatness: second differences along u and v, twist; extents as a weak tie-breaker
         du2 = np.zeros(k) if pts.shape[1] < 3 else defect(pts[:, 2:] - 2 * pts[:, 1:-1] + pts[:, :-2])
         dv2 = np.zeros(k) if pts.shape[2] < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
         tw = defect(pts[:, 1:, 1:] - pts[:, 1:, :-1] - pts[:, :-1, 1:] + pts[:, :-1, :-1])
-        eu = defect((pts[:, -1] - pts[:, 0])[:, None])
-        ev = defect((pts[:, :, -1] - pts[:, :, 0])[:, :, None])
+        corners = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, pts.shape[1] * pts.shape[2] - 1]]
+        eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
+        ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
         su = du2 + 0.5 * tw + 1e-6 * eu
         sv = dv2 + 0.5 * tw + 1e-6 * ev
         top = np.maximum(su, sv)
@@ -459,7 +502,7 @@ class NodeTree:
         self.depth[sl] = depth
         self.child[sl] = -1
         self.nchild[sl] = 0
-        self.corners[sl] = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, -1]]
+        self.corners[sl] = corners
         self.cone_cos[sl] = -2.0  # not computed
         ids = np.arange(self.n, self.n + k)
         self.n += k
@@ -494,41 +537,30 @@ class NodeTree:
             stuck = ~want_u & ~want_v
             self.child[todo[stuck], 0] = todo[stuck]
             self.nchild[todo[stuck]] = -1
+            code = want_u.astype(int) + 2 * want_v.astype(int)
             nets, rngs, pats, deps, owners, counts = [], [], [], [], [], []
-            for code in (1, 2, 3):
-                sel = todo[(want_u.astype(int) + 2 * want_v.astype(int)) == code]
+            for c in (1, 2, 3):
+                sel = todo[code == c]
                 if sel.size == 0:
                     continue
-                r = self.rng[sel]
-                dep = self.depth[sel]
-                parts = [(self.net[sel], r.copy(), dep.copy())]
+                net = self.net[sel][:, None]
+                rr = self.rng[sel][:, None]
+                dd = self.depth[sel][:, None]
                 for ax in (0, 1):
-                    if not (code >> ax) & 1:
-                        continue
-                    nxt = []
-                    for net, rr, dd in parts:
-                        left, right = split_bezier(net, ax)
-                        mid = 0.5 * (rr[:, ax, 0] + rr[:, ax, 1])
-                        rl, rh = rr.copy(), rr.copy()
-                        rl[:, ax, 1] = mid
-                        rh[:, ax, 0] = mid
-                        d2 = dd.copy()
-                        d2[:, ax] += 1
-                        nxt += [(left, rl, d2), (right, rh, d2)]
-                    parts = nxt
-                for net, rr, dd in parts:
-                    nets.append(net)
-                    rngs.append(rr)
-                    deps.append(dd)
-                    pats.append(self.patch[sel])
+                    if (c >> ax) & 1:
+                        net, rr, dd = _halve(net, rr, dd, ax)
+                cnt = net.shape[1]
+                nets.append(net.reshape((-1,) + net.shape[2:]))
+                rngs.append(rr.reshape(-1, 2, 2))
+                deps.append(dd.reshape(-1, 2))
+                pats.append(np.repeat(self.patch[sel], cnt))
                 owners.append(sel)
-                counts.append(len(parts))
+                counts.append(cnt)
             if nets:
                 ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps))
                 pos = 0
                 for sel, cnt in zip(owners, counts):
-                    block = ids[pos : pos + cnt * sel.size].reshape(cnt, sel.size).T
-                    self.child[sel, :cnt] = block
+                    self.child[sel, :cnt] = ids[pos : pos + cnt * sel.size].reshape(sel.size, cnt)
                     self.nchild[sel] = cnt
                     pos += cnt * sel.size
         return self.child[nodes]
@@ -638,6 +670,15 @@ def _project4(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntAr
     return np.concatenate([pa.project(x[:, :2], ka), pb.project(x[:, 2:], kb)], axis=1)
 
 
+def _bounds4(pa: Prepared, pb: Prepared, ka: IntArray, kb: IntArray) -> tuple[FloatArray, FloatArray]:
+    """Lower and upper parameter bounds ``(m, 4)``; periodic directions are unbounded."""
+    da, db = pa.domain_arr[ka], pb.domain_arr[kb]
+    lo = np.concatenate([da[:, :, 0], db[:, :, 0]], axis=1)
+    hi = np.concatenate([da[:, :, 1], db[:, :, 1]], axis=1)
+    per = np.concatenate([pa.periodic_arr[ka], pb.periodic_arr[kb]], axis=1)
+    return np.where(per, -np.inf, lo), np.where(per, np.inf, hi)
+
+
 def polish(
     pa: Prepared,
     pb: Prepared,
@@ -687,6 +728,7 @@ def polish(
 
     dfloor = lambda dd: np.maximum(dd, 1e-12 * np.max(dd, axis=1, keepdims=True) + 1e-300)  # noqa: E731
     cur = merit(f, g, dsq)
+    lo, hi = _bounds4(pa, pb, ka, kb)
     it = 0
     for it in range(1, max_iter + 1):
         idx = np.flatnonzero(active)
@@ -695,8 +737,14 @@ def polish(
         D = dfloor(dsq[idx])
         Hs = H[idx]
         if mode == "min":
+            # active set: a variable on its bound whose descent direction points outward is held
+            span = (hi[idx] - lo[idx])
+            eps = 1e-13 * np.where(np.isfinite(span), span, 1.0)
+            held = ((x[idx] <= lo[idx] + eps) & (g[idx] > 0)) | ((x[idx] >= hi[idx] - eps) & (g[idx] < 0))
+            free = ~held
+            Hs = np.where(free[:, :, None] & free[:, None, :], Hs, 0.0) + held[:, :, None] * eye
             M = Hs + lam[idx, None, None] * D[:, :, None] * eye
-            rhs = -g[idx]
+            rhs = -np.where(free, g[idx], 0.0)
         else:
             JtJ = np.einsum("mki,mkj->mij", Hs / D[:, :, None] ** 0.5, Hs / D[:, :, None] ** 0.5)
             M = JtJ + lam[idx, None, None] * np.einsum("mii->mi", JtJ)[:, :, None] * eye + 1e-300 * eye

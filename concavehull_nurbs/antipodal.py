@@ -168,19 +168,14 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     """
     gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
     lb = np.sqrt(np.einsum("kc,kc->k", gap, gap))
-    A = ta.pts[ia]
-    B = tb.pts[ib]
     c = tb.cen[ib] - ta.cen[ia]
     cn = np.sqrt(np.einsum("kc,kc->k", c, c))
-    ok = cn > 0
-    c = c / np.where(ok, cn, 1.0)[:, None]
-    pa = np.einsum("kmc,kc->km", A, c)
-    pb = np.einsum("kmc,kc->km", B, c)
-    lb = np.maximum(lb, np.where(ok, pb.min(axis=1) - pa.max(axis=1), 0.0))
-    if e is not None:
-        pa = A @ e
-        pb = B @ e
-        lb = np.maximum(lb, np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1)))
+    c = c / np.where(cn > 0, cn, 1.0)[:, None]
+    dirs = c[:, None, :] if e is None else np.stack([c, np.broadcast_to(e, c.shape)], axis=1)  # (k, nd, 3)
+    pa = np.matmul(dirs, ta.pts[ia].transpose(0, 2, 1))  # (k, nd, m)
+    pb = np.matmul(dirs, tb.pts[ib].transpose(0, 2, 1))
+    sep = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))  # (k, nd)
+    lb = np.maximum(lb, sep.max(axis=1))
     return np.maximum(lb, 0.0)
 
 
@@ -237,8 +232,14 @@ class _MinResult:
     ties: list = field(default_factory=list)
 
 
-def _polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float):
-    x, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=t.max_newton, step_tol=1e-10 * scale)
+_SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
+_SEED_ITERATIONS = 10  # seeds only bound the minimum from above; the best one is polished fully
+
+
+def _polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float,
+                max_iter: int | None = None):
+    it = t.max_newton if max_iter is None else min(max_iter, t.max_newton)
+    x, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=it, step_tol=1e-10 * scale)
     return x, np.sqrt(2.0 * np.maximum(f, 0.0))
 
 
@@ -271,9 +272,11 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         seeds_ka.append(ta.patch[ia[j]])
         seeds_kb.append(tb.patch[ib[j]])
     sx, ska, skb = np.array(seeds_x), np.array(seeds_ka, np.intp), np.array(seeds_kb, np.intp)
-    x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale)
+    x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale, _SEED_ITERATIONS)
     jb = int(np.argmin(dist))
-    best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+    x1, d1 = _polish_min(pa, pb, x[jb : jb + 1], ska[jb : jb + 1], skb[jb : jb + 1], t, scale)
+    best = dict(d=float(d1[0]), x=x1[0].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+    polished = True
 
     def direction() -> FloatArray | None:
         A = pa.derivatives(best["x"][None, :2], np.array([best["ka"]]), 1)[0, 0]
@@ -315,13 +318,15 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             ])
             ska = np.array([ta.patch[ia[j]], ta.patch[ia[k]]], np.intp)
             skb = np.array([tb.patch[ib[j]], tb.patch[ib[k]]], np.intp)
-            x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale)
+            x, dist = _polish_min(pa, pb, sx, ska, skb, t, scale, _SEED_ITERATIONS)
             jb = int(np.argmin(dist))
             if dist[jb] < best["d"]:
                 best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+                polished = False
                 e = direction()
             if cu[j] < best["d"]:  # the polish did not beat its own seed: keep the corner pair
                 best = dict(d=float(cu[j]), x=sx[0], ka=int(ska[0]), kb=int(skb[0]))
+                polished = False
                 e = direction()
             ub = best["d"]
             keep = lb < ub - tol
@@ -329,7 +334,10 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             if ia.size == 0:
                 break
         # subdivide: the side with the larger flatness defect (both when comparable)
-        sa, sb = ta.score[ia], tb.score[ib]
+        # a side's need of splitting: its flatness defect, plus a small share of its size so
+        # that flat sides (planar faces) are split too and corners reach every point
+        sa = ta.score[ia] + _SIZE_SHARE * ta.rad[ia]
+        sb = tb.score[ib] + _SIZE_SHARE * tb.rad[ib]
         top = np.maximum(sa, sb)
         ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= 0.25 * top, sb >= 0.25 * top, t.max_depth)
         if np.any(stuck):
@@ -338,6 +346,11 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         clock.tick(ia.size)
         lb = _pair_lb(ta, tb, ia, ib, e)
 
+    if not early and not polished:
+        # full polish of the best pair (it started as a seed or a corner)
+        x, dist = _polish_min(pa, pb, best["x"][None], np.array([best["ka"]]), np.array([best["kb"]]), t, scale)
+        if dist[0] <= best["d"]:
+            best["d"], best["x"] = float(dist[0]), x[0]
     d = best["d"]
     x = best["x"]
     ka, kb = best["ka"], best["kb"]

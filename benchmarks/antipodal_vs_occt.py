@@ -1,0 +1,74 @@
+"""Minimum distance of freeform blob pairs: the antipodal solver against OCCT.
+
+Both solvers run in the same process on the same surfaces: ``minimum_antipodal_line`` on the
+NURBS blobs and ``BRepExtrema_DistShapeShape`` on their validated OCCT solids
+(``occ.surface_to_solid``, built before timing). Every timing is the best of ``--repeat`` runs;
+each run of ours starts from freshly constructed surfaces, so Bezier decomposition and all
+caches are included. Prints one row per pair and the median time ratio ours / OCCT.
+
+Usage::
+
+    python benchmarks/antipodal_vs_occt.py [--pairs 16] [--repeat 3]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+
+from concavehull_nurbs import minimum_antipodal_line, occ, shapes
+
+
+def make_pair(k: int) -> tuple[dict, dict]:
+    """Blob parameters of pair k: random sizes, amplitudes, directions and gaps (seeded)."""
+    rng = np.random.default_rng(1000 + k)
+    r1 = float(rng.uniform(0.8, 1.2))
+    r2 = float(rng.uniform(0.5, 1.5))
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    gap = float(rng.choice([0.01, 0.1, 0.5, 1.0]))
+    amp1, amp2 = (float(x) for x in rng.uniform(0.15, 0.35, size=2))
+    # the blobs' radial extent is at most radius * (1 + amplitude): place them disjoint
+    centre = direction * (r1 * (1 + amp1) + r2 * (1 + amp2) + gap)
+    return (dict(center=(0.0, 0.0, 0.0), radius=r1, amplitude=amp1, seed=2 * k),
+            dict(center=tuple(centre), radius=r2, amplitude=amp2, seed=2 * k + 1))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=16)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    rows = []
+    print(f"{'pair':>4} {'ours ms':>9} {'OCCT ms':>9} {'ratio':>7} {'ours distance':>18} {'OCCT distance':>18} {'ours - OCCT':>12}")
+    for k in range(args.pairs):
+        pa, pb = make_pair(k)
+        a, b = shapes.blob(**pa), shapes.blob(**pb)
+        sa, sb = occ.surface_to_solid(a), occ.surface_to_solid(b)
+        t_occ = float("inf")
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            ext = BRepExtrema_DistShapeShape(sa, sb)
+            ext.Perform()
+            t_occ = min(t_occ, time.perf_counter() - t0)
+        d_occ = float(ext.Value())
+        t_ours = float("inf")
+        for _ in range(args.repeat):
+            a, b = shapes.blob(**pa), shapes.blob(**pb)  # fresh surfaces: no cached decomposition
+            t0 = time.perf_counter()
+            mal = minimum_antipodal_line(a, b)
+            t_ours = min(t_ours, time.perf_counter() - t0)
+        ratio = t_ours / t_occ
+        rows.append((k, t_ours, t_occ, ratio, mal.distance, d_occ))
+        print(f"{k:>4} {t_ours * 1e3:9.2f} {t_occ * 1e3:9.2f} {ratio:7.3f} {mal.distance:18.12f} {d_occ:18.12f} {mal.distance - d_occ:12.2e}")
+    med = statistics.median(r[3] for r in rows)
+    worst = max(r[4] - r[5] for r in rows)
+    print(f"median ratio ours/OCCT: {med:.3f}")
+    print(f"largest (ours - OCCT) distance: {worst:.2e}  ({'ours never longer' if worst <= 1e-9 else 'ours longer somewhere'})")
+
+
+if __name__ == "__main__":
+    main()
