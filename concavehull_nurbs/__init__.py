@@ -1,7 +1,7 @@
 """concavehull_nurbs: the concave hull of a set of closed freeform NURBS surfaces."""
 from __future__ import annotations
 
-from . import shapes
+from . import shapes, testing
 from .antipodal import (
     AntipodalLine,
     NestedSurfacesError,
@@ -12,6 +12,8 @@ from .antipodal import (
 )
 from .classify import Classification
 from .drsp import DrspPatch
+from .hull import ConcaveHull, concave_hull
+from .mst import Bridge
 from .errors import (
     BudgetExceededError,
     ConcaveHullError,
@@ -27,6 +29,9 @@ from .union import Component, UnionResult, unite
 __version__ = "0.1.0"
 
 __all__ = [
+    "concave_hull",
+    "ConcaveHull",
+    "Bridge",
     "AntipodalLine",
     "NestedSurfacesError",
     "antipodal_points",
@@ -36,6 +41,7 @@ __all__ = [
     "ClosedSurface",
     "Tolerance",
     "shapes",
+    "testing",
     "Classification",
     "unite",
     "UnionResult",
