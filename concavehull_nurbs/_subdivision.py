@@ -381,6 +381,7 @@ def prepare(surface: ClosedSurface) -> Prepared:
 
 
 # --------------------------------------------------------------------------- node tree
+_IN_PLANE = 1e-3  # weight of in-plane control-net curvature in a node's split preference
 _HALF: dict[int, FloatArray] = {}
 
 
@@ -479,14 +480,23 @@ class NodeTree:
         dc = flat - cen[:, None]
         rad = np.sqrt(np.max(np.einsum("kmc,kmc->km", dc, dc), axis=1))
 
+        corners = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, pts.shape[1] * pts.shape[2] - 1]]
+        # the node's plane: the lower bounds project on (near) normal directions, so what
+        # needs splitting is the net's defect out of its plane (in-plane curvature, e.g. the
+        # rings of a polar wedge, does not weaken them)
+        nrm = np.cross(corners[:, 3] - corners[:, 0], corners[:, 2] - corners[:, 1])
+        nn = np.linalg.norm(nrm, axis=1)
+        nrm = np.where((nn > 1e-300)[:, None], nrm / np.maximum(nn, 1e-300)[:, None], 0.0)
+
         def defect(diff: FloatArray) -> FloatArray:
-            return np.sqrt(np.max(np.einsum("kijc,kijc->kij", diff, diff).reshape(k, -1), axis=1))
+            full = np.einsum("kijc,kijc->kij", diff, diff).reshape(k, -1)
+            normal = np.abs(np.einsum("kijc,kc->kij", diff, nrm)).reshape(k, -1)
+            return np.max(normal, axis=1) + _IN_PLANE * np.sqrt(np.max(full, axis=1))
 
         # flatness: second differences along u and v, twist; extents as a weak tie-breaker
         du2 = np.zeros(k) if pts.shape[1] < 3 else defect(pts[:, 2:] - 2 * pts[:, 1:-1] + pts[:, :-2])
         dv2 = np.zeros(k) if pts.shape[2] < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
         tw = defect(pts[:, 1:, 1:] - pts[:, 1:, :-1] - pts[:, :-1, 1:] + pts[:, :-1, :-1])
-        corners = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, pts.shape[1] * pts.shape[2] - 1]]
         eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
         ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
         su = du2 + 0.5 * tw + 1e-6 * eu

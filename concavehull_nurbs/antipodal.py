@@ -216,6 +216,11 @@ def _scaled_hessian_rank_deficient(H: FloatArray, dsq: FloatArray, rank: float) 
     return bool(np.min(np.abs(ev)) <= rank * max(np.max(np.abs(ev)), 1e-300))
 
 
+def _on_continuum(pa: Prepared, pb: Prepared, best: dict, t: Tolerance) -> bool:
+    _, _, H, dsq, _ = pair_derivatives(pa, pb, best["x"][None], np.array([best["ka"]]), np.array([best["kb"]]))
+    return _scaled_hessian_rank_deficient(H[0], dsq[0], t.rank)
+
+
 @dataclass
 class _MinResult:
     distance: float
@@ -232,6 +237,7 @@ class _MinResult:
     ties: list = field(default_factory=list)
 
 
+_COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on a curved continuum
 _SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
 _SEED_ITERATIONS = 10  # seeds only bound the minimum from above; the best one is polished fully
 
@@ -288,6 +294,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     e = direction()
     lb = _pair_lb(ta, tb, ia, ib, e)
     certified = True
+    slack = tol  # the certificate: every discarded pair's bound is >= best - slack
     ties_a: list[IntArray] = []
     ties_b: list[IntArray] = []
     ties_lb: list[FloatArray] = []
@@ -297,7 +304,12 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             early = True
             break
         ub = best["d"]
-        prune = lb >= ub - tol
+        if slack < _COARSEST * scale and clock.boxes > t.max_boxes // 4 and _on_continuum(pa, pb, best, t):
+            # a curved continuum of minima (a ring) cannot be resolved to tol by subdivision
+            # within the budget: certify it to a coarser gap instead, and say so
+            slack = min(slack * 10.0, _COARSEST * scale)
+            certified = False
+        prune = lb >= ub - slack
         near = prune & (lb <= ub + tol)
         if np.any(near):
             ties_a.append(ia[near])
@@ -329,7 +341,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
                 polished = False
                 e = direction()
             ub = best["d"]
-            keep = lb < ub - tol
+            keep = lb < ub - slack
             ia, ib, lb = ia[keep], ib[keep], lb[keep]
             if ia.size == 0:
                 break
@@ -584,21 +596,40 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
 
     lines = all_antipodal_roots(prepare(p), prepare(q), _tree(prepare(p)), _tree(prepare(q)), res, t)
     out = [_line(res, False)] + lines
-    out = _dedupe(out, max(prepare(p).scale, prepare(q).scale), t)
+    out = _dedupe(out, prepare(p), prepare(q), t)
     out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
     return [ln.swapped() for ln in out] if swapped else out
 
 
-def _dedupe(lines: list[AntipodalLine], scale: float, t: Tolerance) -> list[AntipodalLine]:
-    """Merge pairs with the same points; one representative per continuum distance."""
+def _dedupe(lines: list[AntipodalLine], pa: Prepared, pb: Prepared, t: Tolerance) -> list[AntipodalLine]:
+    """Merge pairs with the same points, and pairs lying on one continuum.
+
+    A pair is on a continuum's representative's continuum when their distances agree and the
+    pair of parameter midpoints has the same distance too (the end of a cylinder flank, where
+    the Hessian jumps, is caught this way).
+    """
+    scale = max(pa.scale, pb.scale)
     sep = max(1e-6 * scale, 1e3 * t.linear)
+    same_d = 10 * t.linear + 1e-12 * scale
+
+    def on_continuum(ln: AntipodalLine, k: AntipodalLine) -> bool:
+        if ln.patch_a != k.patch_a or ln.patch_b != k.patch_b or abs(ln.distance - k.distance) > same_d:
+            return False
+        for frac in (0.25, 0.5, 0.75):
+            xa = (1 - frac) * k.uv_a + frac * ln.uv_a
+            xb = (1 - frac) * k.uv_b + frac * ln.uv_b
+            A = pa.derivatives(xa[None], np.array([k.patch_a]), 1)[0, 0]
+            B = pb.derivatives(xb[None], np.array([k.patch_b]), 1)[0, 0]
+            if abs(float(np.linalg.norm(B - A)) - k.distance) > same_d:
+                return False
+        return True
+
     kept: list[AntipodalLine] = []
-    for ln in lines:
+    for ln in sorted(lines, key=lambda x: not x.continuum):  # continua first: they absorb
         dup = False
         for k in kept:
             same_pts = np.linalg.norm(ln.point_a - k.point_a) <= sep and np.linalg.norm(ln.point_b - k.point_b) <= sep
-            same_continuum = ln.continuum and k.continuum and abs(ln.distance - k.distance) <= 10 * t.linear
-            if same_pts or same_continuum:
+            if same_pts or (k.continuum and on_continuum(ln, k)):
                 dup = True
                 break
         if not dup:
