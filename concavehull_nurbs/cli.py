@@ -3,7 +3,7 @@
 ::
 
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
-                     [--tol T] [--quiet] [--workers N]
+                     [--tol T] [--quiet] [--workers N] [--dask ADDRESS]
     concavehull demo [-o OUTDIR]
     concavehull info INPUT...
 
@@ -80,10 +80,12 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
     hull.add_argument("--quiet", action="store_true", help="no progress output")
     hull.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
+    hull.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     demo = sub.add_parser("demo", help="the hull of the bundled default model, all outputs")
     demo.add_argument("-o", "--outdir", default="out", metavar="OUTDIR", help="output directory (default: out)")
     demo.add_argument("--quiet", action="store_true", help="no progress output")
     demo.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
+    demo.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     info = sub.add_parser("info", help="what the inputs contain and whether they are valid")
     info.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
     info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
