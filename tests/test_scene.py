@@ -335,3 +335,23 @@ def test_tolerance_is_passed_to_closure(tmp_path: Path) -> None:
         chn.load(path)
     (s,) = chn.load(path, tol=1e-3)
     assert s.volume == pytest.approx(4 / 3 * math.pi, rel=1e-3)
+
+
+def test_iges_in_surface_mode_is_sewn(tmp_path: Path) -> None:
+    """IGES written as loose trimmed surfaces (brep mode 0): faces are sewn into a shell."""
+    import cadquery as cq
+    from OCP.IGESControl import IGESControl_Controller, IGESControl_Writer
+    from OCP.Interface import Interface_Static
+
+    IGESControl_Controller.Init_s()
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    try:
+        writer = IGESControl_Writer("MM", 0)
+        writer.AddShape(cq.Workplane().box(1, 2, 3).val().wrapped)
+        writer.ComputeModel()
+        assert writer.Write(str(tmp_path / "faces.igs"))
+    finally:
+        Interface_Static.SetIVal_s("write.iges.brep.mode", 1)
+    (box,) = chn.load(tmp_path / "faces.igs")
+    assert len(box.patches) == 6
+    assert box.volume == pytest.approx(6.0, rel=1e-12)
