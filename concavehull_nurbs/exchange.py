@@ -17,6 +17,10 @@ approximated, because the kernel's patches are untrimmed.
 Writing: :func:`write_step` and :func:`write_iges` write any OCCT shape (IGES in B-rep mode,
 ``write.iges.brep.mode = 1``), to a temporary file renamed into place, so a failed write
 leaves no partial file.
+
+OCCT's translators print statistics and diagnostics on the process's stdout; reading and
+writing capture them (file descriptors 1 and 2 are redirected for the duration of the call,
+which also hides other threads' output printed meanwhile).
 """
 from __future__ import annotations
 
@@ -448,11 +452,13 @@ def write_step(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
     p = Path(path)
     tmp = _temp_path(p)
     try:
-        writer = STEPControl_Writer()
-        status = writer.Transfer(shape, STEPControl_AsIs)
+        with _quiet_occt():
+            writer = STEPControl_Writer()
+            status = writer.Transfer(shape, STEPControl_AsIs)
+            ok = status == IFSelect_ReturnStatus.IFSelect_RetDone
+            ok = ok and writer.Write(str(tmp)) == IFSelect_ReturnStatus.IFSelect_RetDone
         if status != IFSelect_ReturnStatus.IFSelect_RetDone:
             raise GeometryKernelError(f"OCCT could not translate the shape to STEP ({status.name})")
-        ok = writer.Write(str(tmp)) == IFSelect_ReturnStatus.IFSelect_RetDone
     except Standard_Failure as err:
         tmp.unlink(missing_ok=True)
         raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
@@ -483,11 +489,14 @@ def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
     try:
         IGESControl_Controller.Init_s()
         Interface_Static.SetIVal_s("write.iges.brep.mode", 1)
-        writer = IGESControl_Writer("MM", 1)
-        if not writer.AddShape(shape):
+        with _quiet_occt():
+            writer = IGESControl_Writer("MM", 1)
+            added = bool(writer.AddShape(shape))
+            if added:
+                writer.ComputeModel()
+            ok = added and bool(writer.Write(str(tmp)))
+        if not added:
             raise GeometryKernelError("OCCT could not translate the shape to IGES")
-        writer.ComputeModel()
-        ok = bool(writer.Write(str(tmp)))
     except Standard_Failure as err:
         tmp.unlink(missing_ok=True)
         raise GeometryKernelError(f"OCCT failed writing IGES: {err}") from err
