@@ -2,7 +2,8 @@
 
 Both solvers run in the same process on the same surfaces: ``minimum_antipodal_line`` on the
 NURBS blobs and ``BRepExtrema_DistShapeShape`` on their validated OCCT solids
-(``occ.surface_to_solid``, built before timing). Every timing is the best of ``--repeat`` runs;
+(``occ.surface_to_solid``, built before timing). Every timing is the best of ``--repeat`` runs
+of process CPU time (both solvers are single-threaded; CPU time is robust to other load);
 each run of ours starts from freshly constructed surfaces, so Bezier decomposition and all
 caches are included. Prints one row per pair and the median time ratio ours / OCCT.
 
@@ -50,17 +51,17 @@ def main() -> None:
         sa, sb = occ.surface_to_solid(a), occ.surface_to_solid(b)
         t_occ = float("inf")
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             ext = BRepExtrema_DistShapeShape(sa, sb)
             ext.Perform()
-            t_occ = min(t_occ, time.perf_counter() - t0)
+            t_occ = min(t_occ, time.process_time() - t0)
         d_occ = float(ext.Value())
         t_ours = float("inf")
         for _ in range(args.repeat):
             a, b = shapes.blob(**pa), shapes.blob(**pb)  # fresh surfaces: no cached decomposition
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             mal = minimum_antipodal_line(a, b)
-            t_ours = min(t_ours, time.perf_counter() - t0)
+            t_ours = min(t_ours, time.process_time() - t0)
         ratio = t_ours / t_occ
         rows.append((k, t_ours, t_occ, ratio, mal.distance, d_occ))
         print(f"{k:>4} {t_ours * 1e3:9.2f} {t_occ * 1e3:9.2f} {ratio:7.3f} {mal.distance:18.12f} {d_occ:18.12f} {mal.distance - d_occ:12.2e}")

@@ -100,8 +100,8 @@ def all_antipodal_roots(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, 
         if any(np.linalg.norm(A - sa) <= sep and np.linalg.norm(B - sb) <= sep for sa, sb in seen):
             continue
         seen.append((A, B))
-        na = pa.surface.normals(x[j : j + 1, :2], int(ka[j]))[0]
-        nb = pb.surface.normals(x[j : j + 1, 2:], int(kb[j]))[0]
+        na = pa.normal(x[j, :2], int(ka[j]))
+        nb = pb.normal(x[j, 2:], int(kb[j]))
         if float(na @ nb) >= 0.0:
             continue  # same-direction normals: a critical point, not an antipodal pair
         cont = _scaled_hessian_rank_deficient(H[j], dsq[j], t.rank)

@@ -134,6 +134,51 @@ def _power_basis(n: int, s: FloatArray, order: int) -> FloatArray:
     return out
 
 
+def _evaluate(pow_nets: FloatArray, ranges: FloatArray, loc: FloatArray, P: int, Q: int, order: int) -> FloatArray:
+    """Points and derivatives of rational patches given in power form.
+
+    Parameters
+    ----------
+    pow_nets : (m, P + 1, Q + 1, 4) float
+        Monomial coefficients of the homogeneous patches, one per point.
+    ranges : (m, 2, 2) float
+        Parameter rectangles (the chain rule to global parameters).
+    loc : (m, 2) float
+        Local parameters in [0, 1].
+    order : int
+        1 or 2.
+
+    Returns
+    -------
+    d : (m, 6, 3) float
+        ``S, S_u, S_v, S_uu, S_uv, S_vv``.
+    """
+    loc = np.clip(loc, 0.0, 1.0)
+    bu = _power_basis(P, loc[:, 0], order)
+    bv = _power_basis(Q, loc[:, 1], order)
+    tmp = np.matmul(bu[:, None], pow_nets.transpose(0, 3, 1, 2))  # (m, 4, k, Q + 1)
+    h = np.matmul(tmp, bv.transpose(0, 2, 1)[:, None])  # (m, 4, k, l)
+    A, w = h[:, :3], h[:, 3:4]
+    du = (ranges[:, 0, 1] - ranges[:, 0, 0])[:, None]
+    dv = (ranges[:, 1, 1] - ranges[:, 1, 0])[:, None]
+    inv = 1.0 / w[:, 0, 0, 0][:, None]
+    out = np.zeros((loc.shape[0], 6, 3))
+    S = A[:, :, 0, 0] * inv
+    Su = (A[:, :, 1, 0] - w[:, :, 1, 0] * S) * inv
+    Sv = (A[:, :, 0, 1] - w[:, :, 0, 1] * S) * inv
+    out[:, 0] = S
+    out[:, 1] = Su / du
+    out[:, 2] = Sv / dv
+    if order >= 2:
+        Suu = (A[:, :, 2, 0] - 2 * w[:, :, 1, 0] * Su - w[:, :, 2, 0] * S) * inv
+        Suv = (A[:, :, 1, 1] - w[:, :, 1, 0] * Sv - w[:, :, 0, 1] * Su - w[:, :, 1, 1] * S) * inv
+        Svv = (A[:, :, 0, 2] - 2 * w[:, :, 0, 1] * Sv - w[:, :, 0, 2] * S) * inv
+        out[:, 3] = Suu / du**2
+        out[:, 4] = Suv / (du * dv)
+        out[:, 5] = Svv / dv**2
+    return out
+
+
 def _binom(n: int) -> FloatArray:
     return np.array([comb(n, i) for i in range(n + 1)], float)
 
@@ -330,31 +375,16 @@ class Prepared:
             ``S, S_u, S_v, S_uu, S_uv, S_vv`` (second derivatives zero when ``order == 1``).
         """
         idx, loc = self.locate(uv, patch)
-        loc = np.clip(loc, 0.0, 1.0)
-        bu = _power_basis(self.P, loc[:, 0], order)
-        bv = _power_basis(self.Q, loc[:, 1], order)
-        tmp = np.matmul(bu[:, None], self.pow_nets[idx].transpose(0, 3, 1, 2))  # (m, 4, k, Q + 1)
-        h = np.matmul(tmp, bv.transpose(0, 2, 1)[:, None])  # (m, 4, k, l)
-        A, w = h[:, :3], h[:, 3:4]
-        r = self.ranges[idx]
-        du = (r[:, 0, 1] - r[:, 0, 0])[:, None]
-        dv = (r[:, 1, 1] - r[:, 1, 0])[:, None]
-        inv = 1.0 / w[:, 0, 0, 0][:, None]
-        out = np.zeros((uv.shape[0], 6, 3))
-        S = A[:, :, 0, 0] * inv
-        Su = (A[:, :, 1, 0] - w[:, :, 1, 0] * S) * inv
-        Sv = (A[:, :, 0, 1] - w[:, :, 0, 1] * S) * inv
-        out[:, 0] = S
-        out[:, 1] = Su / du
-        out[:, 2] = Sv / dv
-        if order >= 2:
-            Suu = (A[:, :, 2, 0] - 2 * w[:, :, 1, 0] * Su - w[:, :, 2, 0] * S) * inv
-            Suv = (A[:, :, 1, 1] - w[:, :, 1, 0] * Sv - w[:, :, 0, 1] * Su - w[:, :, 1, 1] * S) * inv
-            Svv = (A[:, :, 0, 2] - 2 * w[:, :, 0, 1] * Sv - w[:, :, 0, 2] * S) * inv
-            out[:, 3] = Suu / du**2
-            out[:, 4] = Suv / (du * dv)
-            out[:, 5] = Svv / dv**2
-        return out
+        return _evaluate(self.pow_nets[idx], self.ranges[idx], loc, self.P, self.Q, order)
+
+    def normal(self, uv: FloatArray, patch: int) -> FloatArray:
+        """(3,) float: the unit outward normal at one parameter pair (pole limit included)."""
+        d = self.derivatives(np.asarray(uv, float).reshape(1, 2), np.array([patch]), 1)[0]
+        n = np.cross(d[1], d[2])
+        nn = float(np.linalg.norm(n))
+        if nn > 1e-10 * max(float(np.linalg.norm(d[1])), float(np.linalg.norm(d[2]))) ** 2:
+            return n / nn
+        return self.surface.normals(np.asarray(uv, float).reshape(1, 2), patch)[0]
 
     def project(self, uv: FloatArray, patch: IntArray) -> FloatArray:
         """Wrap periodic directions and clamp the others into the patch domains."""
@@ -440,7 +470,7 @@ class NodeTree:
         cap = max(64, 4 * prep.nets.shape[0])
         P1, Q1 = prep.P + 1, prep.Q + 1
         self.net = np.empty((cap, P1, Q1, 4))
-        self.pts = np.empty((cap, P1 * Q1, 3))
+        self.pts = np.empty((cap, 3, P1 * Q1))  # component-first Cartesian control points
         self.lo = np.empty((cap, 3))
         self.hi = np.empty((cap, 3))
         self.cen = np.empty((cap, 3))
@@ -473,30 +503,34 @@ class NodeTree:
         k = nets.shape[0]
         self._grow(self.n + k)
         sl = slice(self.n, self.n + k)
-        pts = nets[..., :3] / nets[..., 3:4]
-        flat = pts.reshape(k, -1, 3)
-        lo, hi = flat.min(axis=1), flat.max(axis=1)
+        P1, Q1 = nets.shape[1], nets.shape[2]
+        # Cartesian points component-first, (k, 3, P + 1, Q + 1): reductions run on the last axis
+        pts = np.ascontiguousarray((nets[..., :3] / nets[..., 3:4]).transpose(0, 3, 1, 2))
+        flat = pts.reshape(k, 3, P1 * Q1)
+        lo, hi = flat.min(axis=2), flat.max(axis=2)
         cen = 0.5 * (lo + hi)
-        dc = flat - cen[:, None]
-        rad = np.sqrt(np.max(np.einsum("kmc,kmc->km", dc, dc), axis=1))
-
-        corners = flat[:, [0, (pts.shape[1] - 1) * pts.shape[2], pts.shape[2] - 1, pts.shape[1] * pts.shape[2] - 1]]
+        dc = flat - cen[:, :, None]
+        rad = np.sqrt(np.max(dc[:, 0] ** 2 + dc[:, 1] ** 2 + dc[:, 2] ** 2, axis=1))
+        corners = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
         # the node's plane: the lower bounds project on (near) normal directions, so what
         # needs splitting is the net's defect out of its plane (in-plane curvature, e.g. the
         # rings of a polar wedge, does not weaken them)
-        nrm = np.cross(corners[:, 3] - corners[:, 0], corners[:, 2] - corners[:, 1])
-        nn = np.linalg.norm(nrm, axis=1)
-        nrm = np.where((nn > 1e-300)[:, None], nrm / np.maximum(nn, 1e-300)[:, None], 0.0)
+        d1, d2 = corners[:, 3] - corners[:, 0], corners[:, 2] - corners[:, 1]
+        nrm = np.stack([d1[:, 1] * d2[:, 2] - d1[:, 2] * d2[:, 1], d1[:, 2] * d2[:, 0] - d1[:, 0] * d2[:, 2],
+                        d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]], axis=1)
+        nn = np.sqrt(np.einsum("kc,kc->k", nrm, nrm))
+        nrm = nrm / np.maximum(nn, 1e-300)[:, None]
 
         def defect(diff: FloatArray) -> FloatArray:
-            full = np.einsum("kijc,kijc->kij", diff, diff).reshape(k, -1)
-            normal = np.abs(np.einsum("kijc,kc->kij", diff, nrm)).reshape(k, -1)
+            d = diff.reshape(k, 3, -1)
+            normal = np.abs(nrm[:, 0, None] * d[:, 0] + nrm[:, 1, None] * d[:, 1] + nrm[:, 2, None] * d[:, 2])
+            full = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2
             return np.max(normal, axis=1) + _IN_PLANE * np.sqrt(np.max(full, axis=1))
 
         # flatness: second differences along u and v, twist; extents as a weak tie-breaker
-        du2 = np.zeros(k) if pts.shape[1] < 3 else defect(pts[:, 2:] - 2 * pts[:, 1:-1] + pts[:, :-2])
-        dv2 = np.zeros(k) if pts.shape[2] < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
-        tw = defect(pts[:, 1:, 1:] - pts[:, 1:, :-1] - pts[:, :-1, 1:] + pts[:, :-1, :-1])
+        du2 = np.zeros(k) if P1 < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
+        dv2 = np.zeros(k) if Q1 < 3 else defect(pts[:, :, :, 2:] - 2 * pts[:, :, :, 1:-1] + pts[:, :, :, :-2])
+        tw = defect(pts[:, :, 1:, 1:] - pts[:, :, 1:, :-1] - pts[:, :, :-1, 1:] + pts[:, :, :-1, :-1])
         eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
         ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
         su = du2 + 0.5 * tw + 1e-6 * eu
@@ -654,8 +688,18 @@ def pair_derivatives(
     d : (m, 3) float
         ``S_a - S_b``.
     """
-    A = pa.derivatives(x[:, :2], ka, order)
-    B = pb.derivatives(x[:, 2:], kb, order)
+    if pa.P == pb.P and pa.Q == pb.Q:  # one batched evaluation of both sides
+        m = x.shape[0]
+        ia, la = pa.locate(x[:, :2], ka)
+        ib, lb = pb.locate(x[:, 2:], kb)
+        both = _evaluate(
+            np.concatenate([pa.pow_nets[ia], pb.pow_nets[ib]]), np.concatenate([pa.ranges[ia], pb.ranges[ib]]),
+            np.concatenate([la, lb]), pa.P, pa.Q, order,
+        )
+        A, B = both[:m], both[m:]
+    else:
+        A = pa.derivatives(x[:, :2], ka, order)
+        B = pb.derivatives(x[:, 2:], kb, order)
     d = A[:, 0] - B[:, 0]
     ta = A[:, 1:3]
     tb = B[:, 1:3]

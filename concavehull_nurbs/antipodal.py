@@ -155,6 +155,9 @@ class _Clock:
 def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None) -> FloatArray:
     """Lower bounds of the distance between sub-patch pairs, from their control nets.
 
+    The separation of the two nets' projections on the line through their box centres and on
+    ``e`` (each net contains its sub-patch, so any projection separation bounds the distance).
+
     Parameters
     ----------
     ia, ib : (k,) int
@@ -166,16 +169,14 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     -------
     lb : (k,) float
     """
-    gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
-    lb = np.sqrt(np.einsum("kc,kc->k", gap, gap))
     c = tb.cen[ib] - ta.cen[ia]
     cn = np.sqrt(np.einsum("kc,kc->k", c, c))
     c = c / np.where(cn > 0, cn, 1.0)[:, None]
     dirs = c[:, None, :] if e is None else np.stack([c, np.broadcast_to(e, c.shape)], axis=1)  # (k, nd, 3)
-    pa = np.matmul(dirs, ta.pts[ia].transpose(0, 2, 1))  # (k, nd, m)
-    pb = np.matmul(dirs, tb.pts[ib].transpose(0, 2, 1))
+    pa = np.matmul(dirs, ta.pts[ia])  # (k, nd, m)
+    pb = np.matmul(dirs, tb.pts[ib])
     sep = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))  # (k, nd)
-    lb = np.maximum(lb, sep.max(axis=1))
+    lb = sep.max(axis=1)
     return np.maximum(lb, 0.0)
 
 
@@ -237,6 +238,7 @@ class _MinResult:
     ties: list = field(default_factory=list)
 
 
+_CORNER_PAIRS = 64  # pairs whose corners are tried as upper bounds per iteration
 _COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on a curved continuum
 _SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
 _SEED_ITERATIONS = 10  # seeds only bound the minimum from above; the best one is polished fully
@@ -319,13 +321,16 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         ia, ib, lb = ia[keep], ib[keep], lb[keep]
         if ia.size == 0:
             break
-        # points on the surfaces: corners of the surviving pairs
-        cu, which = _corner_ub(ta, tb, ia, ib)
-        j = int(np.argmin(cu))
-        if cu[j] < best["d"] - 0.1 * tol:
+        # points on the surfaces: corners of the surviving pairs with the lowest bounds
+        # (only to improve the upper bound; the certificate does not depend on it)
+        sub = np.argpartition(lb, _CORNER_PAIRS)[:_CORNER_PAIRS] if ia.size > _CORNER_PAIRS else np.arange(ia.size)
+        cu, which = _corner_ub(ta, tb, ia[sub], ib[sub])
+        jj = int(np.argmin(cu))
+        j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
+        if c_ub < best["d"] - 0.1 * tol:
             k = int(np.argmin(lb))
             sx = np.array([
-                np.concatenate([_corner_uv(ta, ia[[j]], which[[j]] // 4)[0], _corner_uv(tb, ib[[j]], which[[j]] % 4)[0]]),
+                np.concatenate([_corner_uv(ta, ia[[j]], c_which // 4)[0], _corner_uv(tb, ib[[j]], c_which % 4)[0]]),
                 np.concatenate([ta.centre_uv(ia[[k]])[0], tb.centre_uv(ib[[k]])[0]]),
             ])
             ska = np.array([ta.patch[ia[j]], ta.patch[ia[k]]], np.intp)
@@ -336,8 +341,8 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
                 best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
                 polished = False
                 e = direction()
-            if cu[j] < best["d"]:  # the polish did not beat its own seed: keep the corner pair
-                best = dict(d=float(cu[j]), x=sx[0], ka=int(ska[0]), kb=int(skb[0]))
+            if c_ub < best["d"]:  # the polish did not beat its own seed: keep the corner pair
+                best = dict(d=c_ub, x=sx[0], ka=int(ska[0]), kb=int(skb[0]))
                 polished = False
                 e = direction()
             ub = best["d"]
@@ -543,8 +548,8 @@ def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: "float | 
             f"tolerance {t.linear:.3g})"
         )
     line = _line(res, swapped)
-    na = a.normals(line.uv_a[None], line.patch_a)[0]
-    nb = b.normals(line.uv_b[None], line.patch_b)[0]
+    na = prepare(a).normal(line.uv_a, line.patch_a)
+    nb = prepare(b).normal(line.uv_b, line.patch_b)
     e = (line.point_b - line.point_a) / line.distance
     if not (float(na @ e) > 0 and float(nb @ e) < 0):
         inner, outer = (a, b) if float(na @ e) > 0 else (b, a)
