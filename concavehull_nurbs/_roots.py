@@ -48,6 +48,8 @@ def all_antipodal_roots(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, 
     leaves_b: list[np.ndarray] = []
     while ia.size:
         clock.tick(ia.size)
+        ta.details(ia)
+        tb.details(ib)
         axa, cosa = ta.normal_cones(ia)
         axb, cosb = tb.normal_cones(ib)
         alpha, beta = _angle(cosa), _angle(cosb)

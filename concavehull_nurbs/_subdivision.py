@@ -462,7 +462,7 @@ class NodeTree:
     """
 
     _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
-               "child", "nchild", "corners", "cone_axis", "cone_cos")
+               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail")
 
     def __init__(self, prep: Prepared) -> None:
         self.prep = prep
@@ -485,6 +485,7 @@ class NodeTree:
         self.corners = np.empty((cap, 4, 3))
         self.cone_axis = np.empty((cap, 3))
         self.cone_cos = np.empty(cap)
+        self.detail = np.empty(cap, bool)
         self._append(prep.nets, prep.ranges, prep.patch, np.zeros((prep.nets.shape[0], 2), np.intp))
         self.n_roots = self.n
 
@@ -509,9 +510,33 @@ class NodeTree:
         flat = pts.reshape(k, 3, P1 * Q1)
         lo, hi = flat.min(axis=2), flat.max(axis=2)
         cen = 0.5 * (lo + hi)
-        dc = flat - cen[:, :, None]
-        rad = np.sqrt(np.max(dc[:, 0] ** 2 + dc[:, 1] ** 2 + dc[:, 2] ** 2, axis=1))
-        corners = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
+        self.net[sl] = nets
+        self.pts[sl] = flat
+        self.lo[sl], self.hi[sl], self.cen[sl] = lo, hi, cen
+        self.rad[sl] = 0.5 * np.sqrt(np.einsum("kc,kc->k", hi - lo, hi - lo))  # the box's half-diagonal
+        self.corners[sl] = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
+        self.detail[sl] = False
+        self.rng[sl] = rng
+        self.patch[sl] = patch
+        self.depth[sl] = depth
+        self.child[sl] = -1
+        self.nchild[sl] = 0
+        self.cone_cos[sl] = -2.0  # not computed
+        ids = np.arange(self.n, self.n + k)
+        self.n += k
+        return ids
+
+    def details(self, nodes: IntArray) -> None:
+        """Compute the split preferences of nodes (lazily: most children are discarded by
+        their bounds before these are needed)."""
+        todo = np.unique(nodes[~self.detail[nodes]])
+        if todo.size == 0:
+            return
+        k = todo.size
+        P1, Q1 = self.prep.P + 1, self.prep.Q + 1
+        flat = self.pts[todo]
+        pts = flat.reshape(k, 3, P1, Q1)
+        corners = self.corners[todo]
         # the node's plane: the lower bounds project on (near) normal directions, so what
         # needs splitting is the net's defect out of its plane (in-plane curvature, e.g. the
         # rings of a polar wedge, does not weaken them)
@@ -536,21 +561,9 @@ class NodeTree:
         su = du2 + 0.5 * tw + 1e-6 * eu
         sv = dv2 + 0.5 * tw + 1e-6 * ev
         top = np.maximum(su, sv)
-        self.net[sl] = nets
-        self.pts[sl] = flat
-        self.lo[sl], self.hi[sl], self.cen[sl], self.rad[sl] = lo, hi, cen, rad
-        self.score[sl] = top
-        self.dirs[sl] = np.where(su >= 0.25 * top, 1, 0) + np.where(sv >= 0.25 * top, 2, 0)
-        self.rng[sl] = rng
-        self.patch[sl] = patch
-        self.depth[sl] = depth
-        self.child[sl] = -1
-        self.nchild[sl] = 0
-        self.corners[sl] = corners
-        self.cone_cos[sl] = -2.0  # not computed
-        ids = np.arange(self.n, self.n + k)
-        self.n += k
-        return ids
+        self.score[todo] = top
+        self.dirs[todo] = np.where(su >= 0.25 * top, 1, 0) + np.where(sv >= 0.25 * top, 2, 0)
+        self.detail[todo] = True
 
     def split(self, nodes: IntArray, max_depth: int) -> IntArray:
         """Children of nodes (created when missing).
@@ -570,6 +583,7 @@ class NodeTree:
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.nchild[nodes] == 0])
         if todo.size:
+            self.details(todo)
             dirs = self.dirs[todo]
             ok_u = self.depth[todo, 0] < max_depth
             ok_v = self.depth[todo, 1] < max_depth

@@ -176,7 +176,8 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     pa = np.matmul(dirs, ta.pts[ia])  # (k, nd, m)
     pb = np.matmul(dirs, tb.pts[ib])
     sep = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))  # (k, nd)
-    lb = sep.max(axis=1)
+    gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
+    lb = np.maximum(sep.max(axis=1), np.sqrt(np.einsum("kc,kc->k", gap, gap)))
     return np.maximum(lb, 0.0)
 
 
@@ -241,7 +242,8 @@ class _MinResult:
 _CORNER_PAIRS = 64  # pairs whose corners are tried as upper bounds per iteration
 _COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on a curved continuum
 _SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
-_SEED_ITERATIONS = 10  # seeds only bound the minimum from above; the best one is polished fully
+_SEEDS = 2  # lowest-bound pairs whose centres seed the upper bound (with the closest corner pair)
+_SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is polished fully
 
 
 def _polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float,
@@ -275,7 +277,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     seeds_x.append(np.concatenate([_corner_uv(ta, ia[[j]], which[[j]] // 4)[0], _corner_uv(tb, ib[[j]], which[[j]] % 4)[0]]))
     seeds_ka.append(ta.patch[ia[j]])
     seeds_kb.append(tb.patch[ib[j]])
-    for j in np.argsort(lb, kind="stable")[:3]:
+    for j in np.argsort(lb, kind="stable")[:_SEEDS]:
         seeds_x.append(np.concatenate([ta.centre_uv(ia[[j]])[0], tb.centre_uv(ib[[j]])[0]]))
         seeds_ka.append(ta.patch[ia[j]])
         seeds_kb.append(tb.patch[ib[j]])
@@ -353,6 +355,8 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         # subdivide: the side with the larger flatness defect (both when comparable)
         # a side's need of splitting: its flatness defect, plus a small share of its size so
         # that flat sides (planar faces) are split too and corners reach every point
+        ta.details(ia)
+        tb.details(ib)
         sa = ta.score[ia] + _SIZE_SHARE * ta.rad[ia]
         sb = tb.score[ib] + _SIZE_SHARE * tb.rad[ib]
         top = np.maximum(sa, sb)

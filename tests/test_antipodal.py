@@ -276,7 +276,7 @@ def test_minimum_next_to_a_pole():
     # the polar parametrisation is singular at the pole: a minimum 1e-5 rad from it is
     # polished less accurately than elsewhere, but stays within the certified gap
     theta = 1e-5
-    direction = np.array([np.sin(theta), 0.0, np.cos(theta)])
+    direction = np.array([np.sin(theta) * np.cos(0.3), np.sin(theta) * np.sin(0.3), np.cos(theta)])
     a, b = shapes.sphere((0, 0, 0), 2.0), shapes.sphere(4.0001 * direction, 2.0)
     mal = minimum_antipodal_line(a, b)
     assert 0.0 <= mal.distance - 1e-4 <= 1e-7
