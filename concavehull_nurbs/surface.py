@@ -279,7 +279,8 @@ def _close_single_patch(
         for key, row, cg in ((lo, a, ca), (hi, b, cb)):
             if cg <= gap:
                 kinds[key] = "pole"
-                centre = row.mean(axis=0)
+                # an exact pole stays bit-identical (snapping is idempotent)
+                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
                 idx = 0 if key.endswith("0") else -1
                 if axis == 0:
                     snapped[idx] = centre
