@@ -115,3 +115,15 @@ def test_assert_hull_matches_reports_differences():
     with pytest.raises(AssertionError, match="length") as err:
         assert_hull_matches(hull, bad, rtol=1e-6)
     assert "genus" in str(err.value)
+
+
+def test_time_budget_raises_a_clear_error():
+    surfaces = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((3, 0, 0), 1.0)]
+    with pytest.raises(chn.BudgetExceededError, match="time budget"):
+        concave_hull(surfaces, tol=chn.Tolerance(time_budget=1e-9))
+    assert issubclass(chn.BudgetExceededError, chn.ConcaveHullError)
+
+
+def test_non_surface_input_is_rejected_with_its_index():
+    with pytest.raises(chn.InvalidInputError, match="surface 1"):
+        concave_hull([shapes.sphere((0, 0, 0), 1.0), "not a surface"])
