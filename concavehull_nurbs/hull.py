@@ -375,9 +375,10 @@ def run_cli_hull(args) -> int:
     """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
     from .scene import load
 
-    surfaces: list[ClosedSurface] = []
-    for path in args.inputs:
-        surfaces.extend(load(path, tol=getattr(args, "tol", None)))
+    loaded = getattr(args, "loaded", None)
+    if loaded is None:  # called directly rather than through the command line's loader
+        loaded = [(path, load(path, tol=getattr(args, "tol", None))) for path in args.inputs]
+    surfaces = [s for _, group in loaded for s in group]
     kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
     if report is None and not kinds:
