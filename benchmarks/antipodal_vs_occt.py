@@ -4,8 +4,11 @@ Both solvers run in the same process on the same surfaces: ``minimum_antipodal_l
 NURBS blobs and ``BRepExtrema_DistShapeShape`` on their validated OCCT solids
 (``occ.surface_to_solid``, built before timing). Every timing is the best of ``--repeat`` runs
 of process CPU time (both solvers are single-threaded; CPU time is robust to other load);
-each run of ours starts from freshly constructed surfaces, so Bezier decomposition and all
-caches are included. Prints one row per pair and the median time ratio ours / OCCT.
+each run of ours starts from freshly constructed surfaces. Two timings of ours are printed:
+"cold" includes the Bezier decomposition of both surfaces, "prepared" starts from surfaces
+whose Bezier decomposition (``_subdivision.prepare``, done once per input by the hull) is
+built, like OCCT's solids; no subdivision tree or result is cached in either. Prints one row
+per pair and the median time ratios ours / OCCT.
 
 Usage::
 
@@ -21,6 +24,7 @@ import numpy as np
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 
 from concavehull_nurbs import minimum_antipodal_line, occ, shapes
+from concavehull_nurbs._subdivision import prepare
 
 
 def make_pair(k: int) -> tuple[dict, dict]:
@@ -44,7 +48,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     rows = []
-    print(f"{'pair':>4} {'ours ms':>9} {'OCCT ms':>9} {'ratio':>7} {'ours distance':>18} {'OCCT distance':>18} {'ours - OCCT':>12}")
+    print(f"{'pair':>4} {'cold ms':>8} {'prep. ms':>8} {'OCCT ms':>8} {'cold/OCCT':>9} {'prep./OCCT':>10}"
+          f" {'ours distance':>16} {'OCCT distance':>16} {'ours - OCCT':>12}")
     for k in range(args.pairs):
         pa, pb = make_pair(k)
         a, b = shapes.blob(**pa), shapes.blob(**pb)
@@ -56,18 +61,24 @@ def main() -> None:
             ext.Perform()
             t_occ = min(t_occ, time.process_time() - t0)
         d_occ = float(ext.Value())
-        t_ours = float("inf")
+        t_cold = t_prep = float("inf")
         for _ in range(args.repeat):
-            a, b = shapes.blob(**pa), shapes.blob(**pb)  # fresh surfaces: no cached decomposition
+            a, b = shapes.blob(**pa), shapes.blob(**pb)  # fresh surfaces: nothing cached
             t0 = time.process_time()
             mal = minimum_antipodal_line(a, b)
-            t_ours = min(t_ours, time.process_time() - t0)
-        ratio = t_ours / t_occ
-        rows.append((k, t_ours, t_occ, ratio, mal.distance, d_occ))
-        print(f"{k:>4} {t_ours * 1e3:9.2f} {t_occ * 1e3:9.2f} {ratio:7.3f} {mal.distance:18.12f} {d_occ:18.12f} {mal.distance - d_occ:12.2e}")
-    med = statistics.median(r[3] for r in rows)
+            t_cold = min(t_cold, time.process_time() - t0)
+            a, b = shapes.blob(**pa), shapes.blob(**pb)
+            prepare(a), prepare(b)
+            t0 = time.process_time()
+            mal = minimum_antipodal_line(a, b)
+            t_prep = min(t_prep, time.process_time() - t0)
+        rows.append((k, t_cold, t_prep, t_occ, mal.distance, d_occ))
+        print(f"{k:>4} {t_cold * 1e3:8.2f} {t_prep * 1e3:8.2f} {t_occ * 1e3:8.2f} {t_cold / t_occ:9.3f} {t_prep / t_occ:10.3f}"
+              f" {mal.distance:16.12f} {d_occ:16.12f} {mal.distance - d_occ:12.2e}")
+    med_cold = statistics.median(r[1] / r[3] for r in rows)
+    med_prep = statistics.median(r[2] / r[3] for r in rows)
     worst = max(r[4] - r[5] for r in rows)
-    print(f"median ratio ours/OCCT: {med:.3f}")
+    print(f"median ratio ours/OCCT: cold {med_cold:.3f}, prepared {med_prep:.3f}")
     print(f"largest (ours - OCCT) distance: {worst:.2e}  ({'ours never longer' if worst <= 1e-9 else 'ours longer somewhere'})")
 
 

@@ -486,6 +486,9 @@ class NodeTree:
         self.cone_axis = np.empty((cap, 3))
         self.cone_cos = np.empty(cap)
         self.detail = np.empty(cap, bool)
+        self._proj_dir: FloatArray | None = None
+        self._proj_n = 0
+        self._proj = np.empty((0, 2))
         self._append(prep.nets, prep.ranges, prep.patch, np.zeros((prep.nets.shape[0], 2), np.intp))
         self.n_roots = self.n
 
@@ -526,6 +529,28 @@ class NodeTree:
         self.n += k
         return ids
 
+    def extent_along(self, e: FloatArray, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
+        """Smallest and largest projections of nodes' control points on a direction.
+
+        Cached for one direction at a time (the solver's best direction changes rarely);
+        nodes appended since the last call are projected in one batch.
+        """
+        if self._proj_dir is None or not np.array_equal(self._proj_dir, e):
+            self._proj_dir = np.array(e, float)
+            self._proj_n = 0
+            self._proj = np.empty((self.net.shape[0], 2))
+        if self._proj.shape[0] < self.n:
+            grown = np.empty((self.net.shape[0], 2))
+            grown[: self._proj_n] = self._proj[: self._proj_n]
+            self._proj = grown
+        if self._proj_n < self.n:
+            pr = np.einsum("c,kcm->km", self._proj_dir, self.pts[self._proj_n : self.n])
+            self._proj[self._proj_n : self.n, 0] = pr.min(axis=1)
+            self._proj[self._proj_n : self.n, 1] = pr.max(axis=1)
+            self._proj_n = self.n
+        ext = self._proj[nodes]
+        return ext[:, 0], ext[:, 1]
+
     def details(self, nodes: IntArray) -> None:
         """Compute the split preferences of nodes (lazily: most children are discarded by
         their bounds before these are needed)."""
@@ -546,16 +571,22 @@ class NodeTree:
         nn = np.sqrt(np.einsum("kc,kc->k", nrm, nrm))
         nrm = nrm / np.maximum(nn, 1e-300)[:, None]
 
-        def defect(diff: FloatArray) -> FloatArray:
-            d = diff.reshape(k, 3, -1)
-            normal = np.abs(nrm[:, 0, None] * d[:, 0] + nrm[:, 1, None] * d[:, 1] + nrm[:, 2, None] * d[:, 2])
-            full = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2
-            return np.max(normal, axis=1) + _IN_PLANE * np.sqrt(np.max(full, axis=1))
-
-        # flatness: second differences along u and v, twist; extents as a weak tie-breaker
-        du2 = np.zeros(k) if P1 < 3 else defect(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
-        dv2 = np.zeros(k) if Q1 < 3 else defect(pts[:, :, :, 2:] - 2 * pts[:, :, :, 1:-1] + pts[:, :, :, :-2])
-        tw = defect(pts[:, :, 1:, 1:] - pts[:, :, 1:, :-1] - pts[:, :, :-1, 1:] + pts[:, :, :-1, :-1])
+        # flatness: second differences along u and v and the twist of the net, measured out of
+        # the node's plane (plus a small in-plane share); extents as a weak tie-breaker
+        parts = [pts[:, :, 1:, 1:] - pts[:, :, 1:, :-1] - pts[:, :, :-1, 1:] + pts[:, :, :-1, :-1]]
+        if P1 >= 3:
+            parts.append(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
+        if Q1 >= 3:
+            parts.append(pts[:, :, :, 2:] - 2 * pts[:, :, :, 1:-1] + pts[:, :, :, :-2])
+        sizes = [p.shape[2] * p.shape[3] for p in parts]
+        d = np.concatenate([p.reshape(k, 3, -1) for p in parts], axis=2)
+        normal = np.abs(nrm[:, 0, None] * d[:, 0] + nrm[:, 1, None] * d[:, 1] + nrm[:, 2, None] * d[:, 2])
+        full = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2
+        starts = np.cumsum([0] + sizes[:-1])
+        dfx = np.maximum.reduceat(normal, starts, axis=1) + _IN_PLANE * np.sqrt(np.maximum.reduceat(full, starts, axis=1))
+        tw = dfx[:, 0]
+        du2 = dfx[:, 1] if P1 >= 3 else np.zeros(k)
+        dv2 = dfx[:, -1] if Q1 >= 3 else np.zeros(k)
         eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
         ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
         su = du2 + 0.5 * tw + 1e-6 * eu
@@ -583,8 +614,7 @@ class NodeTree:
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.nchild[nodes] == 0])
         if todo.size:
-            self.details(todo)
-            dirs = self.dirs[todo]
+            dirs = self.dirs[todo]  # callers have computed the nodes' details
             ok_u = self.depth[todo, 0] < max_depth
             ok_v = self.depth[todo, 1] < max_depth
             want_u = (dirs & 1).astype(bool) & ok_u

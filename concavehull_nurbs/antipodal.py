@@ -172,12 +172,15 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     c = tb.cen[ib] - ta.cen[ia]
     cn = np.sqrt(np.einsum("kc,kc->k", c, c))
     c = c / np.where(cn > 0, cn, 1.0)[:, None]
-    dirs = c[:, None, :] if e is None else np.stack([c, np.broadcast_to(e, c.shape)], axis=1)  # (k, nd, 3)
-    pa = np.matmul(dirs, ta.pts[ia])  # (k, nd, m)
-    pb = np.matmul(dirs, tb.pts[ib])
-    sep = np.maximum(pb.min(axis=2) - pa.max(axis=2), pa.min(axis=2) - pb.max(axis=2))  # (k, nd)
+    pa = np.einsum("kc,kcm->km", c, ta.pts[ia])
+    pb = np.einsum("kc,kcm->km", c, tb.pts[ib])
+    lb = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
+    if e is not None:
+        alo, ahi = ta.extent_along(e, ia)
+        blo, bhi = tb.extent_along(e, ib)
+        lb = np.maximum(lb, np.maximum(blo - ahi, alo - bhi))
     gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
-    lb = np.maximum(sep.max(axis=1), np.sqrt(np.einsum("kc,kc->k", gap, gap)))
+    lb = np.maximum(lb, np.sqrt(np.einsum("kc,kc->k", gap, gap)))
     return np.maximum(lb, 0.0)
 
 
