@@ -326,10 +326,7 @@ class Prepared:
             bu = np.unique(self.ranges[idx, 0].ravel())
             bv = np.unique(self.ranges[idx, 1].ravel())
             grid = np.full((len(bu) - 1, len(bv) - 1), -1, np.intp)
-            for i in idx:
-                iu = int(np.searchsorted(bu, self.ranges[i, 0, 0]))
-                iv = int(np.searchsorted(bv, self.ranges[i, 1, 0]))
-                grid[iu, iv] = i
+            grid[np.searchsorted(bu, self.ranges[idx, 0, 0]), np.searchsorted(bv, self.ranges[idx, 1, 0])] = idx
             self.breaks.append((bu, bv))
             self.grids.append(grid)
         self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
@@ -827,6 +824,10 @@ def polish(
     dfloor = lambda dd: np.maximum(dd, 1e-12 * np.max(dd, axis=1, keepdims=True) + 1e-300)  # noqa: E731
     cur = merit(f, g, dsq)
     lo, hi = _bounds4(pa, pb, ka, kb)
+    da, db = pa.domain_arr[ka], pb.domain_arr[kb]
+    plo = np.concatenate([da[:, :, 0], db[:, :, 0]], axis=1)
+    pspan = np.concatenate([da[:, :, 1], db[:, :, 1]], axis=1) - plo
+    periodic = ~np.isfinite(lo)
     it = 0
     for it in range(1, max_iter + 1):
         idx = np.flatnonzero(active)
@@ -852,7 +853,8 @@ def polish(
         except np.linalg.LinAlgError:
             step = np.stack([np.linalg.lstsq(Mi, ri, rcond=None)[0] for Mi, ri in zip(M, rhs)])
         step = np.where(np.isfinite(step), step, 0.0)
-        xt = _project4(pa, pb, x[idx] + step, ka[idx], kb[idx])
+        xt = x[idx] + step
+        xt = np.where(periodic[idx], plo[idx] + np.mod(xt - plo[idx], pspan[idx]), np.clip(xt, lo[idx], hi[idx]))
         ft, gt, Ht, dt, _ = pair_derivatives(pa, pb, xt, ka[idx], kb[idx])
         mt = merit(ft, gt, dt)
         cur_old = cur[idx]

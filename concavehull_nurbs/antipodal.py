@@ -306,6 +306,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     ties_b: list[IntArray] = []
     ties_lb: list[FloatArray] = []
     early = False
+    level = 0
     while ia.size:
         if stop_below is not None and best["d"] <= stop_below:
             early = True
@@ -326,12 +327,16 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         ia, ib, lb = ia[keep], ib[keep], lb[keep]
         if ia.size == 0:
             break
-        # points on the surfaces: corners of the surviving pairs with the lowest bounds
-        # (only to improve the upper bound; the certificate does not depend on it)
-        sub = np.argpartition(lb, _CORNER_PAIRS)[:_CORNER_PAIRS] if ia.size > _CORNER_PAIRS else np.arange(ia.size)
-        cu, which = _corner_ub(ta, tb, ia[sub], ib[sub])
-        jj = int(np.argmin(cu))
-        j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
+        # points on the surfaces: corners of the surviving pairs with the lowest bounds, every
+        # other level (only to improve the upper bound; the certificate does not depend on it)
+        level += 1
+        if level % 2:
+            sub = np.argpartition(lb, _CORNER_PAIRS)[:_CORNER_PAIRS] if ia.size > _CORNER_PAIRS else np.arange(ia.size)
+            cu, which = _corner_ub(ta, tb, ia[sub], ib[sub])
+            jj = int(np.argmin(cu))
+            j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
+        else:
+            c_ub = np.inf
         if c_ub < best["d"] - 0.1 * tol:
             k = int(np.argmin(lb))
             sx = np.array([
