@@ -427,9 +427,13 @@ def _check_clear(
     tt = np.linspace(0, 1, 17)[1:-1]
     ss, tg = np.meshgrid(s, tt, indexing="ij")
     pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
     crossed = []
-    for k, smp in sorted(samplers.items()):
-        if np.any(smp.inside(pts, margin=t.drsp_clearance * size)):
+    for k in sorted(samplers):
+        box = samplers.surface(k).bounding_box
+        if np.any(box[0] > hi) or np.any(box[1] < lo):
+            continue  # the input's control-net box misses the patch: it cannot contain a point of it
+        if np.any(samplers[k].inside(pts, margin=t.drsp_clearance * size)):
             crossed.append(k)
     return crossed
 

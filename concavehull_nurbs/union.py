@@ -14,6 +14,7 @@ genera (the contact points add no handle; a cycle of point contacts is reported 
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -186,6 +187,39 @@ class UnionResult:
     patches: list
     warnings: list[str]
     classification: Classification
+
+
+class _Samplers(Mapping):
+    """Closest-point samplers of the kept inputs, built on first use (most are never needed)."""
+
+    def __init__(self, surfaces: Sequence[ClosedSurface], kept: Sequence[int]):
+        self._surfaces = surfaces
+        self._kept = list(kept)
+        self._built: dict[int, SurfaceSampler] = {}
+
+    def surface(self, k: int) -> ClosedSurface:
+        return self._surfaces[k]
+
+    def __getitem__(self, k: int) -> SurfaceSampler:
+        if k not in self._built:
+            if k not in set(self._kept):
+                raise KeyError(k)
+            self._built[k] = SurfaceSampler(self._surfaces[k])
+        return self._built[k]
+
+    def __iter__(self):
+        return iter(self._kept)
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+
+def _single_component(k: int, surface: ClosedSurface, solid) -> Component:
+    """A component of one single-patch input: its topology is known from the patch layout."""
+    return Component(
+        inputs=(k,), solid=solid, fused=solid, genus=surface.genus, shells=1,
+        volume=surface.volume, surfaces=(surface,),
+    )
 
 
 def _size(surfaces: Sequence[ClosedSurface]) -> float:
@@ -368,11 +402,14 @@ def unite(
     graph.add_edges_from(p for p in cls.pairs(INTERSECTING) if p[0] in graph and p[1] in graph)
     groups = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
     solids = {k: occ.surface_to_solid(surfaces[k], tol=t.linear) for k in kept}
-    samplers = {k: SurfaceSampler(surfaces[k]) for k in kept}
+    samplers = _Samplers(surfaces, kept)
     components = []
     all_patches = []
     for index, members in enumerate(groups):
-        comp = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
+        if len(members) == 1 and len(surfaces[members[0]].data) == 1:
+            comp = _single_component(members[0], surfaces[members[0]], solids[members[0]])
+        else:
+            comp = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
         components.append(comp)
         if patches and comp.genus > 0:
             found, notes = span_handles(comp, index, surfaces, kept, samplers, tol=t)
