@@ -42,14 +42,17 @@ def all_antipodal_roots(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, 
     clock = _Clock(t, "antipodal points solve")
     scale = max(pa.scale, pb.scale)
     margin = 1e-9
-    ia, ib = np.meshgrid(np.arange(ta.n_roots), np.arange(tb.n_roots), indexing="ij")
+    ia, ib = np.meshgrid(ta.roots[0], tb.roots[-1], indexing="ij")
     ia, ib = ia.ravel(), ib.ravel()
     leaves_a: list[np.ndarray] = []
     leaves_b: list[np.ndarray] = []
     while ia.size:
         clock.tick(ia.size)
         ta.details(ia)
-        tb.details(ib)
+        if tb is not ta:
+            tb.details(ib)
+        else:
+            ta.details(ib)
         axa, cosa = ta.normal_cones(ia)
         axb, cosb = tb.normal_cones(ib)
         alpha, beta = _angle(cosa), _angle(cosb)

@@ -451,21 +451,36 @@ def _halve(net: FloatArray, rng: FloatArray, depth: IntArray, ax: int) -> tuple[
 
 
 class NodeTree:
-    """Lazily refined subdivision tree over the Bezier sub-patches of one surface.
+    """Lazily refined subdivision tree over the Bezier sub-patches of one or more surfaces.
 
     Node arrays grow as nodes are split. A node splits at the middle of the parameter
     directions whose flatness defect is within a factor 4 of its worst one (2 or 4 children,
-    ``child[i]`` padded with ``-1``); roots are the sub-patches, nodes ``0 .. n_roots - 1``.
+    ``child[i]`` padded with ``-1``); the roots are the sub-patches, ``roots[s]`` those of
+    surface ``s``; ``patch`` indexes the patches of each node's own surface.
     """
 
     _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
                "child", "nchild", "corners", "cone_axis", "cone_cos", "detail")
 
-    def __init__(self, prep: Prepared) -> None:
-        self.prep = prep
+    def __init__(self, *preps: Prepared) -> None:
+        # one tree for all sides of a solve: every split and bound then runs as one batch;
+        # the sides' sub-patches are degree-elevated to a common degree (exact)
+        self.P = max(p.P for p in preps)
+        self.Q = max(p.Q for p in preps)
+        self.rational = any(p.rational for p in preps)
         self.n = 0
-        cap = max(64, 4 * prep.nets.shape[0])
-        P1, Q1 = prep.P + 1, prep.Q + 1
+        nets = []
+        for p in preps:
+            net = p.nets
+            while net.shape[1] - 1 < self.P:
+                net = _elevate(net, 0)
+            while net.shape[2] - 1 < self.Q:
+                net = _elevate(net, 1)
+            nets.append(net)
+        counts = [p.nets.shape[0] for p in preps]
+        self.roots = [np.arange(a, a + c) for a, c in zip(np.cumsum([0] + counts[:-1]), counts)]
+        cap = max(64, 4 * sum(counts))
+        P1, Q1 = self.P + 1, self.Q + 1
         self.net = np.empty((cap, P1, Q1, 4))
         self.pts = np.empty((cap, 3, P1 * Q1))  # component-first Cartesian control points
         self.lo = np.empty((cap, 3))
@@ -486,8 +501,8 @@ class NodeTree:
         self._proj_dir: FloatArray | None = None
         self._proj_n = 0
         self._proj = np.empty((0, 2))
-        self._append(prep.nets, prep.ranges, prep.patch, np.zeros((prep.nets.shape[0], 2), np.intp))
-        self.n_roots = self.n
+        self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]),
+                     np.concatenate([p.patch for p in preps]), np.zeros((sum(counts), 2), np.intp))
 
     def _grow(self, need: int) -> None:
         cap = self.net.shape[0]
@@ -555,7 +570,7 @@ class NodeTree:
         if todo.size == 0:
             return
         k = todo.size
-        P1, Q1 = self.prep.P + 1, self.prep.Q + 1
+        P1, Q1 = self.P + 1, self.Q + 1
         flat = self.pts[todo]
         pts = flat.reshape(k, 3, P1, Q1)
         corners = self.corners[todo]
@@ -655,7 +670,7 @@ class NodeTree:
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.cone_cos[nodes] < -1.5])
         if todo.size:
-            coef = normal_coefficients(self.net[todo], self.prep.rational)
+            coef = normal_coefficients(self.net[todo], self.rational)
             ax, cc = cones(coef)
             self.cone_axis[todo] = ax
             self.cone_cos[todo] = cc
@@ -690,13 +705,24 @@ def pair_children(
     ca[:, 0] = ia
     cb[:, 0] = ib
     grew = np.zeros(k, bool)
-    for tree, nodes, split, out in ((ta, ia, split_a, ca), (tb, ib, split_b, cb)):
-        if np.any(split):
-            rows = np.flatnonzero(split)
-            ch = tree.split(nodes[rows], max_depth)
-            real = ch[:, 0] != nodes[rows]
-            out[rows[real]] = ch[real]
-            grew[rows[real]] = True
+    if ta is tb:  # one tree: one batched split of both sides
+        ra, rb = np.flatnonzero(split_a), np.flatnonzero(split_b)
+        ch = ta.split(np.concatenate([ia[ra], ib[rb]]), max_depth)
+        cha, chb = ch[: ra.size], ch[ra.size :]
+        real = cha[:, 0] != ia[ra]
+        ca[ra[real]] = cha[real]
+        grew[ra[real]] = True
+        real = chb[:, 0] != ib[rb]
+        cb[rb[real]] = chb[real]
+        grew[rb[real]] = True
+    else:
+        for tree, nodes, split, out in ((ta, ia, split_a, ca), (tb, ib, split_b, cb)):
+            if np.any(split):
+                rows = np.flatnonzero(split)
+                ch = tree.split(nodes[rows], max_depth)
+                real = ch[:, 0] != nodes[rows]
+                out[rows[real]] = ch[real]
+                grew[rows[real]] = True
     stuck = ~grew
     na = np.broadcast_to(ca[:, :, None], (k, 4, 4))[grew]
     nb = np.broadcast_to(cb[:, None, :], (k, 4, 4))[grew]

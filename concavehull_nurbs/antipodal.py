@@ -127,14 +127,6 @@ def _key(s: ClosedSurface) -> bytes:
         return _KEYS[s]
 
 
-def _tree(prep: Prepared) -> NodeTree:
-    tree = getattr(prep, "_tree", None)
-    if tree is None:
-        tree = NodeTree(prep)
-        prep._tree = tree  # type: ignore[attr-defined]
-    return tree
-
-
 class _Clock:
     def __init__(self, t: Tolerance, what: str) -> None:
         self.start = time.perf_counter()
@@ -264,11 +256,11 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     stop_below : float or None
         Stop as soon as a pair of surface points closer than this is found (intersection test).
     """
-    ta, tb = _tree(pa), _tree(pb)
+    ta = tb = NodeTree(pa, pb)
     clock = _Clock(t, "minimum distance solve")
     scale = max(pa.scale, pb.scale)
     tol = t.linear
-    ia, ib = np.meshgrid(np.arange(ta.n_roots), np.arange(tb.n_roots), indexing="ij")
+    ia, ib = np.meshgrid(ta.roots[0], tb.roots[1], indexing="ij")
     ia, ib = ia.ravel(), ib.ravel()
     clock.tick(ia.size)
 
@@ -363,8 +355,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         # subdivide: the side with the larger flatness defect (both when comparable)
         # a side's need of splitting: its flatness defect, plus a small share of its size so
         # that flat sides (planar faces) are split too and corners reach every point
-        ta.details(ia)
-        tb.details(ib)
+        ta.details(np.concatenate([ia, ib]))  # one tree for both sides
         sa = ta.score[ia] + _SIZE_SHARE * ta.rad[ia]
         sb = tb.score[ib] + _SIZE_SHARE * tb.rad[ib]
         top = np.maximum(sa, sb)
@@ -611,7 +602,8 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
     p, q = (b, a) if swapped else (a, b)
     from ._roots import all_antipodal_roots
 
-    lines = all_antipodal_roots(prepare(p), prepare(q), _tree(prepare(p)), _tree(prepare(q)), res, t)
+    tree = NodeTree(prepare(p), prepare(q))
+    lines = all_antipodal_roots(prepare(p), prepare(q), tree, tree, res, t)
     out = [_line(res, False)] + lines
     out = _dedupe(out, prepare(p), prepare(q), t)
     out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
