@@ -389,7 +389,9 @@ def _check_unique(pa, pb, ta, tb, res: _MinResult, ia, ib, lb, t: Tolerance, sca
     tol = t.linear
     sel = lb <= res.distance + tol
     ia, ib, lb = ia[sel], ib[sel], lb[sel]
-    sep = 1e-3 * min(pa.scale, pb.scale) + 1e3 * tol
+    # minima closer than this count as one: the region where the distance stays within tol of
+    # its minimum reaches about sqrt(tol * size), and coarse pruned boxes reach further
+    sep = max(1e-3 * min(pa.scale, pb.scale), 30.0 * np.sqrt(tol * scale))
     out_a = np.any((res.point_a < ta.lo[ia] - sep) | (res.point_a > ta.hi[ia] + sep), axis=1)
     out_b = np.any((res.point_b < tb.lo[ib] - sep) | (res.point_b > tb.hi[ib] + sep), axis=1)
     far = out_a | out_b

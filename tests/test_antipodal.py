@@ -321,3 +321,12 @@ def test_budget_exceeded():
     b = shapes.blob((2.5, 0.2, 0), 1.0, seed=2)
     with pytest.raises(BudgetExceededError):
         minimum_antipodal_line(a, b, tol=Tolerance(max_boxes=500))
+
+
+def test_symmetric_minima_are_not_unique():
+    a = shapes.dumbbell((-4, 0, 0), (4, 0, 0), 1.0, 0.3)
+    tie = minimum_antipodal_line(a, shapes.sphere((0, 0, 5.0), 0.5))  # above the neck: both bulbs
+    assert not tie.unique and not tie.continuum and tie.certified
+    assert abs(tie.point_a[0]) > 1.0  # on a bulb, not on the neck
+    off = minimum_antipodal_line(a, shapes.sphere((0.3, 0, 5.0), 0.5))
+    assert off.unique and off.point_a[0] > 1.0 and off.distance < tie.distance
