@@ -118,7 +118,9 @@ def _to_power(nets: FloatArray) -> FloatArray:
                 M[i, j] = comb(n, j) * comb(n - j, i - j) * (-1) ** (i - j)
         return M
 
-    return np.einsum("ai,bj,kijc->kabc", matrix(p), matrix(q), nets)
+    tmp = np.matmul(matrix(p), nets.reshape(nets.shape[0], p + 1, -1)).reshape(nets.shape)  # along u
+    return np.matmul(matrix(q), tmp.transpose(0, 2, 1, 3).reshape(nets.shape[0], q + 1, -1)).reshape(
+        nets.shape[0], q + 1, p + 1, nets.shape[3]).transpose(0, 2, 1, 3)
 
 
 def _power_basis(n: int, s: FloatArray, order: int) -> FloatArray:
@@ -299,6 +301,9 @@ class Prepared:
         Q = max(b.ctrlw.shape[1] for b in bez) - 1
         nets = []
         for b in bez:
+            if b.ctrlw.shape[0] == P + 1 and b.ctrlw.shape[1] == Q + 1:
+                nets.append(b.ctrlw)
+                continue
             net = b.ctrlw[None]
             while net.shape[1] - 1 < P:
                 net = _elevate(net, 0)
