@@ -29,7 +29,13 @@ Degenerate cases: poles are rows of a sub-patch collapsed to a point (their zero
 coefficients are ignored by the cones, and the polish scales out the vanishing tangent);
 seams wrap periodically; continua (parallel cylinders, planar parts) are detected from a
 rank-deficient Hessian at the polished root and reported once with ``continuum=True``.
-Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`.
+A curved continuum of minima (a sphere on the axis of a torus: a ring) cannot be resolved to
+``tol.linear`` within the box budget; once a quarter of the budget is spent on a continuum the
+certificate gap is widened step by step (up to 1e-3 of the size) and the result says
+``certified=False``. Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`
+(``max_boxes``, ``max_depth``, ``max_newton``, ``time_budget``); exceeding the box or time
+budget raises :class:`~concavehull_nurbs.errors.BudgetExceededError`, reaching the depth budget
+leaves the region unresolved and the result uncertified.
 
 Nested surfaces (one strictly inside the other) do not intersect, but no segment between
 them has outward normals pointing at each other: :func:`minimum_antipodal_line` raises
@@ -109,7 +115,7 @@ class AntipodalLine:
         )
 
 
-# --------------------------------------------------------------------------- helpers
+# --------------------------------------------------------------------------- internals
 _KEYS: "WeakKeyDictionary[ClosedSurface, bytes]" = WeakKeyDictionary()
 
 
