@@ -7,9 +7,10 @@
     concavehull demo [-o OUTDIR]
     concavehull info INPUT...
 
-``hull`` loads and validates every input first (``args.loaded``: ``[(path, surfaces), ...]``)
-and then hands over to ``concavehull_nurbs.hull.run_cli_hull(args)``; ``demo`` hands over to
-``run_cli_demo(args)``. Exceptions they raise are mapped to exit codes here.
+``hull`` loads and validates every input first (``args.loaded``: ``[(path, surfaces), ...]``),
+so a rejected input writes nothing; then it computes the hull and writes the requested outputs
+(each to a temporary name, renamed into place). ``demo`` does the same for the bundled default
+model with every output. Exceptions are mapped to exit codes here.
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the surface index and
 the defect; usage errors also exit 2); 1 an internal failure (one line on stderr; set
@@ -18,17 +19,20 @@ the defect; usage errors also exit 2); 1 an internal failure (one line on stderr
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
+import contextlib
 import os
 import sys
 import traceback
-from typing import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .errors import InvalidInputError
 from .surface import ClosedSurface
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .hull import ConcaveHull
 
 __all__ = ["main", "build_parser", "load_inputs", "describe_surface", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
@@ -152,16 +156,99 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _delegate(args: argparse.Namespace, name: str) -> int:
-    if importlib.util.find_spec("concavehull_nurbs.hull") is None:
-        print(f"{PROG}: {args.command} is not available yet", file=sys.stderr)
-        return EXIT_INTERNAL
-    module = importlib.import_module("concavehull_nurbs.hull")
-    func = getattr(module, name, None)
-    if func is None:
-        print(f"{PROG}: {args.command} is not available yet", file=sys.stderr)
-        return EXIT_INTERNAL
-    return int(func(args))
+OUTPUT_NAMES = {"step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png"}
+
+
+def _summary(hull: "ConcaveHull", source: str) -> list[str]:
+    rep = hull.report()
+    lines = [
+        f"{source}: {rep['inputs']} inputs -> {len(rep['components'])} components, "
+        f"{len(rep['bridges'])} bridges, {len(rep['patches'])} DRSPs, volume {rep['volume']:.9g}"
+    ]
+    if rep["removed"]:
+        lines.append(f"  removed (inside another input): {rep['removed']}")
+    for k, c in enumerate(rep["components"]):
+        lines.append(
+            f"  component {k}: inputs {c['inputs']}, genus {c['genus']}, shells {c['shells']}, volume {c['volume']:.9g}"
+        )
+    for b in rep["bridges"]:
+        lines.append(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
+    for w in rep["warnings"]:
+        lines.append(f"  warning: {w}")
+    return lines
+
+
+def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Path]:
+    written: list[Path] = []
+    outdir.mkdir(parents=True, exist_ok=True)
+    if report is not None:
+        hull.write_report(report)
+        written.append(report)
+    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}
+    for kind in kinds:
+        target = outdir / OUTPUT_NAMES[kind]
+        writers[kind](target)
+        written.append(target)
+    return written
+
+
+def _cli_executor(args):
+    workers = getattr(args, "workers", None)
+    address = getattr(args, "dask", None)
+    if address:
+        from distributed import Client
+
+        client = Client(address)
+        return contextlib.closing(client), client.get_executor()
+    if workers and workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(workers)
+        return pool, pool
+    return contextlib.nullcontext(), None
+
+
+def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[str], report: Path | None) -> int:
+    from .hull import concave_hull
+
+    tol = getattr(args, "tol", None) or 1e-7
+    quiet = bool(getattr(args, "quiet", False))
+    show = (not quiet) and sys.stderr.isatty()
+    guard, executor = _cli_executor(args)
+    with guard:
+        hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show)
+    written = _write_outputs(hull, Path(getattr(args, "outdir", "out")), kinds, report)
+    for line in _summary(hull, source):
+        print(line)
+    for p in written:
+        print(f"  wrote {p}")
+    return 0
+
+
+def _cmd_hull(args: argparse.Namespace) -> int:
+    """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
+    from .scene import load
+
+    loaded = getattr(args, "loaded", None)
+    if loaded is None:  # called directly rather than through the command line's loader
+        loaded = [(path, load(path, tol=getattr(args, "tol", None))) for path in args.inputs]
+    surfaces = [s for _, group in loaded for s in group]
+    kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    report = Path(args.report) if getattr(args, "report", None) else None
+    if report is None and not kinds:
+        report = Path(getattr(args, "outdir", "out")) / "report.json"
+    source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
+    return _cli_run(surfaces, args, source, kinds, report)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    """``concavehull demo``: the bundled default model, every output into ``-o``."""
+    from .scene import default_model_path, load
+
+    path = default_model_path()
+    surfaces = load(path)
+    outdir = Path(getattr(args, "outdir", "out"))
+    return _cli_run(surfaces, args, "demo (paper_fig9.json)", ["step", "iges", "stl", "png"], outdir / "report.json")
 
 
 def _one_line(err: BaseException) -> str:
@@ -197,8 +284,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "hull":
             # every input is validated before any work starts or any output is written
             args.loaded = load_inputs(args.inputs, args.tol)
-            return _delegate(args, "run_cli_hull")
-        return _delegate(args, "run_cli_demo")
+            return _cmd_hull(args)
+        return _cmd_demo(args)
     except InvalidInputError as err:
         if debug:
             traceback.print_exc()

@@ -622,3 +622,9 @@ def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Pa
         tmp.unlink(missing_ok=True)
     return p
 
+
+def default_model_path() -> Path:
+    """The bundled default model (the paper's Fig. 9/10 set)."""
+    from importlib import resources
+
+    return Path(str(resources.files("concavehull_nurbs") / "data" / "paper_fig9.json"))

@@ -13,7 +13,8 @@ import concavehull_nurbs as chn
 from concavehull_nurbs.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = sorted((ROOT / "models").glob("*.json"))
+MODELS_DIR = ROOT / "models"
+MODELS = sorted(MODELS_DIR.glob("*.json"))
 
 
 def run(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
@@ -116,34 +117,37 @@ def test_internal_failure_exits_1(monkeypatch: pytest.MonkeyPatch, capsys: pytes
     assert "Traceback" in capsys.readouterr().err
 
 
-def test_hull_and_demo_delegate_or_say_unavailable(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
-    import types
+def test_hull_writes_the_requested_outputs(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    model = str(MODELS_DIR / "paper_fig4.json")
+    out = tmp_path / "out"
+    report = tmp_path / "r.json"
+    code = main(["hull", model, "-o", str(out), "--report", str(report), "--step", "--stl", "--quiet"])
+    assert code == 0
+    rep = json.loads(report.read_text())
+    assert rep["inputs"] == 2 and len(rep["bridges"]) == 1
+    assert sorted(p.name for p in out.iterdir()) == ["hull.step", "hull.stl"]
+    stdout = capsys.readouterr().out
+    assert "1 bridges" in stdout and "wrote" in stdout
 
-    import concavehull_nurbs.cli as cli
 
-    fake = types.ModuleType("concavehull_nurbs.hull")
-    seen = {}
+def test_hull_without_outputs_writes_the_report_into_outdir(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    assert main(["hull", str(MODELS_DIR / "paper_fig6.json"), "-o", str(out), "--tol", "1e-6"]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert [c["inputs"] for c in rep["components"]] == [[0, 1]]
 
-    def run_cli_hull(args):
-        seen["hull"] = (args.inputs, [len(s) for _, s in args.loaded], args.step, args.tol, args.workers)
-        return 0
 
-    def run_cli_demo(args):
-        seen["demo"] = args.outdir
-        raise chn.InvalidInputError("demo.json: surface 1: bad")
-
-    fake.run_cli_hull = run_cli_hull
-    fake.run_cli_demo = run_cli_demo
-    monkeypatch.setitem(sys.modules, "concavehull_nurbs.hull", fake)
-    monkeypatch.setattr(cli.importlib.util, "find_spec", lambda name: object())
-    model = str(MODELS[0])
-    assert main(["hull", model, "--step", "--tol", "1e-6", "--workers", "2", "-o", "o"]) == 0
-    assert seen["hull"] == ([model], [len(chn.load(model))], True, 1e-6, 2)
-    assert main(["demo", "-o", "somewhere"]) == 2
-    assert seen["demo"] == "somewhere"
-    del fake.run_cli_hull
-    assert main(["hull", model]) == 1
-    assert "hull is not available yet" in capsys.readouterr().err
+def test_demo_writes_every_output(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    proc = subprocess.run(
+        [sys.executable, "-m", "concavehull_nurbs", "demo", "-o", str(out)], capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["hull.iges", "hull.png", "hull.step", "hull.stl", "report.json"]
+    assert (out / "hull.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["inputs"] == 7 and rep["removed"] == [6]
+    assert "Statistics on Transfer" not in proc.stdout  # OCCT's own chatter is kept off the output
 
 
 def test_console_script_entry_point() -> None:

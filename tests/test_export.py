@@ -102,7 +102,7 @@ def test_cadquery_assembly(hull, tmp_path):
 
 
 def test_drsp_exported_as_face(tmp_path):
-    from concavehull_nurbs.hull import default_model_path
+    from concavehull_nurbs.scene import default_model_path
 
     h = concave_hull(chn.load(default_model_path()))
     if not h.patches:
