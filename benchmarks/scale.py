@@ -48,18 +48,18 @@ def main() -> None:
     ap.add_argument("--no-parallel", action="store_true")
     args = ap.parse_args()
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
-    print("| n | pair solves | solves / n | seconds | s / surface | 2 workers (s) | speed-up |")
+    print("| n | pair solves | solves / n | seconds | s / surface | 2 workers: s (solves) | speed-up |")
     print("|---|---|---|---|---|---|---|")
     first = None
     for n in args.sizes:
-        surfaces = scene(n, blobs=args.blobs)
-        secs, solves = run(surfaces)
+        # fresh surfaces for every run: nothing prepared by one run is reused by the next
+        secs, solves = run(scene(n, blobs=args.blobs))
         par = ""
         speed = ""
         if not args.no_parallel:
             with ProcessPoolExecutor(2) as pool:
-                psecs, psolves = run(surfaces, pool)
-            par = f"{psecs:.2f}"
+                psecs, psolves = run(scene(n, blobs=args.blobs), pool)
+            par = f"{psecs:.2f} ({psolves} solves)"
             speed = f"{secs / psecs:.2f}x"
         first = first or (n, secs)
         print(f"| {n} | {solves} | {solves / n:.2f} | {secs:.2f} | {secs / n * 1e3:.1f} ms | {par} | {speed} |", flush=True)

@@ -192,13 +192,17 @@ def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], repo
     return written
 
 
-def _cli_executor(args):
+def _cli_executor(args: argparse.Namespace):
+    """(context guard, executor) for ``--dask ADDRESS`` or ``--workers N`` (N > 1)."""
     workers = getattr(args, "workers", None)
     address = getattr(args, "dask", None)
     if address:
         from distributed import Client
 
-        client = Client(address)
+        try:
+            client = Client(address, timeout=30)
+        except (OSError, TimeoutError) as err:
+            raise InvalidInputError(f"cannot reach the Dask scheduler at {address}: {err}") from err
         return contextlib.closing(client), client.get_executor()
     if workers and workers > 1:
         from concurrent.futures import ProcessPoolExecutor
@@ -216,7 +220,7 @@ def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[s
     show = (not quiet) and sys.stderr.isatty()
     guard, executor = _cli_executor(args)
     with guard:
-        hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show)
+        hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show, workers=getattr(args, "workers", None))
     written = _write_outputs(hull, Path(getattr(args, "outdir", "out")), kinds, report)
     for line in _summary(hull, source):
         print(line)

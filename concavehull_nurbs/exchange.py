@@ -52,6 +52,7 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, 
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
+from ._files import atomic_path
 from .errors import GeometryKernelError, InvalidInputError
 from .surface import ClosedSurface
 from .tolerance import Tolerance
@@ -420,17 +421,6 @@ def _sew(faces: list, source: str | None) -> list:
 
 
 # ---------------------------------------------------------------------------- writing
-def _temp_path(path: Path) -> Path:
-    return path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
-
-
-def _finish(tmp: Path, path: Path, ok: bool, what: str) -> None:
-    if not ok or not tmp.exists():
-        tmp.unlink(missing_ok=True)
-        raise GeometryKernelError(f"OCCT could not write the {what} file {path}")
-    os.replace(tmp, path)
-
-
 def write_step(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
     """Write an OCCT shape to a STEP file (AP214, as is), atomically.
 
@@ -450,19 +440,16 @@ def write_step(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
         When OCCT cannot translate or write the shape.
     """
     p = Path(path)
-    tmp = _temp_path(p)
     try:
-        with _quiet_occt():
+        with atomic_path(p) as tmp, _quiet_occt():
             writer = STEPControl_Writer()
             status = writer.Transfer(shape, STEPControl_AsIs)
-            ok = status == IFSelect_ReturnStatus.IFSelect_RetDone
-            ok = ok and writer.Write(str(tmp)) == IFSelect_ReturnStatus.IFSelect_RetDone
-        if status != IFSelect_ReturnStatus.IFSelect_RetDone:
-            raise GeometryKernelError(f"OCCT could not translate the shape to STEP ({status.name})")
+            if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+                raise GeometryKernelError(f"OCCT could not translate the shape to STEP ({status.name})")
+            if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
+                raise GeometryKernelError(f"OCCT could not write the STEP file {p}")
     except Standard_Failure as err:
-        tmp.unlink(missing_ok=True)
         raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
-    _finish(tmp, p, ok, "STEP")
     return p
 
 
@@ -485,20 +472,16 @@ def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
         When OCCT cannot translate or write the shape.
     """
     p = Path(path)
-    tmp = _temp_path(p)
     try:
         IGESControl_Controller.Init_s()
         Interface_Static.SetIVal_s("write.iges.brep.mode", 1)
-        with _quiet_occt():
+        with atomic_path(p) as tmp, _quiet_occt():
             writer = IGESControl_Writer("MM", 1)
-            added = bool(writer.AddShape(shape))
-            if added:
-                writer.ComputeModel()
-            ok = added and bool(writer.Write(str(tmp)))
-        if not added:
-            raise GeometryKernelError("OCCT could not translate the shape to IGES")
+            if not writer.AddShape(shape):
+                raise GeometryKernelError("OCCT could not translate the shape to IGES")
+            writer.ComputeModel()
+            if not writer.Write(str(tmp)):
+                raise GeometryKernelError(f"OCCT could not write the IGES file {p}")
     except Standard_Failure as err:
-        tmp.unlink(missing_ok=True)
         raise GeometryKernelError(f"OCCT failed writing IGES: {err}") from err
-    _finish(tmp, p, ok, "IGES")
     return p

@@ -25,6 +25,7 @@ from .tolerance import Tolerance, as_tolerance
 __all__ = ["ConcaveHull", "concave_hull"]
 
 REPORT_VERSION = 1
+PARALLEL_FROM = 256  # components from which the embedded default uses a process pool
 
 
 def _round(x: float, digits: int = 12) -> float:
@@ -108,7 +109,7 @@ class ConcaveHull:
 
     def write_report(self, path: str | os.PathLike) -> None:
         """Write :meth:`report` as JSON (temporary file, then rename)."""
-        from .export import atomic_write_text
+        from ._files import atomic_write_text
 
         atomic_write_text(Path(path), json.dumps(self.report(), indent=2) + "\n")
 
@@ -152,6 +153,7 @@ def concave_hull(
     tol: float | Tolerance = 1e-7,
     executor: Executor | None = None,
     progress: bool | Callable[[str, int, int], None] = False,
+    workers: int | None = None,
 ) -> ConcaveHull:
     """The concave hull of a set of closed surfaces.
 
@@ -162,10 +164,17 @@ def concave_hull(
     tol : float or Tolerance
         Linear tolerance (touching, ties, certification), default 1e-7.
     executor : concurrent.futures.Executor, optional
-        Runs exact pair solves and unions as independent tasks (a process pool, or a Dask
-        ``distributed.Client(...).get_executor()``); ``None`` runs them in this process.
+        Runs exact pair solves and pair tests as independent tasks (a process pool, or a Dask
+        ``distributed.Client(...).get_executor()``). ``None`` is the embedded default: in this
+        process for small scenes, a process pool over ``workers`` cores when there are at least
+        ``PARALLEL_FROM`` components to join.
     progress : bool or callable
         ``True`` shows a progress bar on stderr; a callable receives ``(stage, done, total)``.
+    workers : int, optional
+        Cores of the embedded default (``None``: all of them; 1: never a process pool).
+        Ignored when ``executor`` is given.
+
+    The result is the same whatever runs the tasks.
 
     Returns
     -------
@@ -208,34 +217,18 @@ def concave_hull(
         for i in comp.inputs:
             component_of[int(i)] = ci
 
-    centres = np.zeros((len(surfaces), 3))
-    radii = np.zeros(len(surfaces))
-    for i, s in enumerate(surfaces):
-        c, r = s.bounding_sphere
-        centres[i], radii[i] = c, r
+    own_pool = None
+    if executor is None and len(components) >= PARALLEL_FROM:
+        n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
+        if n_workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
 
-    from .antipodal import distance_lower_bound, minimum_antipodal_line
-
-    def solve(pairs: list[tuple[int, int]]) -> list:
-        _check_deadline(deadline, "the spanning tree stage")
-        if executor is None or len(pairs) == 1:
-            return [minimum_antipodal_line(surfaces[a], surfaces[b], tol=t) for a, b in pairs]
-        # only the two surfaces of a pair travel to the worker
-        return list(
-            executor.map(_solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs))
-        )
-
-    tree = minimum_spanning_bridges(
-        component_of,
-        len(components),
-        centres=centres,
-        radii=radii,
-        lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
-        solve=solve,
-        tol=t.linear,
-        batch=_workers(executor),
-        progress=lambda k: report_progress("bridges", k, max(len(components) - 1, 1)),
-    )
+            own_pool = executor = ProcessPoolExecutor(n_workers)
+    try:
+        tree = _spanning_tree(surfaces, components, component_of, t, executor, deadline, report_progress)
+    finally:
+        if own_pool is not None:
+            own_pool.shutdown()
     warnings.extend(tree.warnings)
     volume = float(sum(c.volume for c in components))
     stats = {"pair_solves": int(tree.pair_solves), "seconds": round(time.perf_counter() - t0, 3)}
@@ -251,6 +244,38 @@ def concave_hull(
     )
 
 
+def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, deadline, report_progress):
+    """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run."""
+    from .antipodal import distance_lower_bound, minimum_antipodal_line
+
+    centres = np.zeros((len(surfaces), 3))
+    radii = np.zeros(len(surfaces))
+    for i, s in enumerate(surfaces):
+        c, r = s.bounding_sphere
+        centres[i], radii[i] = c, r
+
+    def solve(pairs: list[tuple[int, int]]) -> list:
+        _check_deadline(deadline, "the spanning tree stage")
+        if executor is None or len(pairs) == 1:
+            return [minimum_antipodal_line(surfaces[a], surfaces[b], tol=t) for a, b in pairs]
+        # only the two surfaces of a pair travel to the worker
+        return list(
+            executor.map(_solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs))
+        )
+
+    return minimum_spanning_bridges(
+        component_of,
+        len(components),
+        centres=centres,
+        radii=radii,
+        lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
+        solve=solve,
+        tol=t.linear,
+        batch=_workers(executor),
+        progress=lambda k: report_progress("bridges", k, max(len(components) - 1, 1)),
+    )
+
+
 def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance):
     """One exact MAL solve, as an executor task (module level, so it pickles)."""
     from .antipodal import minimum_antipodal_line
@@ -259,10 +284,11 @@ def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance):
 
 
 def _workers(executor: Executor | None) -> int:
+    """Pairs solved per round: a few per worker keeps a parallel executor busy."""
     if executor is None:
         return 1
     n = getattr(executor, "_max_workers", None)
-    return int(n) if n else 2
+    return 4 * (int(n) if n else 2)
 
 
 def _check_deadline(deadline: float | None, stage: str) -> None:

@@ -185,6 +185,17 @@ def minimum_spanning_bridges(
             # every pair (i, x) not yet pushed has centre distance >= d
             heapq.heappush(heap, (d - float(radii[i]) - nb.r_max, 0, i, -1, _TOKEN))
 
+    def advance(i: int) -> None:
+        """Push input i's next neighbour pair with its bound, then i's next token."""
+        got = nb.next(i)
+        if got is not None:
+            j = got[1]
+            pair = (min(i, j), max(i, j))
+            if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
+                seen.add(pair)
+                heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
+        push_token(i)
+
     for i in active:
         push_token(i)
     exact: dict[tuple[int, int], object] = {}
@@ -202,23 +213,26 @@ def minimum_spanning_bridges(
     while heap and joined < n_components - 1:
         key, is_exact, a, b, kind = heapq.heappop(heap)
         if kind == _TOKEN:
-            got = nb.next(a)
-            if got is not None:
-                _, j = got
-                pair = (min(a, j), max(a, j))
-                if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
-                    seen.add(pair)
-                    heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
-            push_token(a)
+            advance(a)
             continue
         if find(component_of[a]) == find(component_of[b]):
             continue
         if not is_exact:
+            # with parallel workers, solve the next bounded pairs in heap order together; an
+            # extra exact key never changes the tree, only the number of solves
             todo = [(a, b)]
-            while len(todo) < batch and heap and heap[0][1] == 0 and heap[0][4] == _PAIR:
-                _, _, a2, b2, _ = heapq.heappop(heap)
-                if find(component_of[a2]) != find(component_of[b2]):
+            held = []
+            while len(todo) < batch and heap and len(held) < 4 * batch:
+                entry = heapq.heappop(heap)
+                _, ex2, a2, b2, kind2 = entry
+                if kind2 == _TOKEN:
+                    advance(a2)
+                elif ex2:
+                    held.append(entry)
+                elif find(component_of[a2]) != find(component_of[b2]):
                     todo.append((a2, b2))
+            for entry in held:
+                heapq.heappush(heap, entry)
             solve_many(todo)
             continue
         # an exact key popped: gather every candidate within tol of it, resolving bounds first
@@ -227,14 +241,7 @@ def minimum_spanning_bridges(
         while heap and heap[0][0] <= limit:
             k2, ex2, a2, b2, kind2 = heapq.heappop(heap)
             if kind2 == _TOKEN:
-                got = nb.next(a2)
-                if got is not None:
-                    _, j = got
-                    pair = (min(a2, j), max(a2, j))
-                    if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
-                        seen.add(pair)
-                        heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
-                push_token(a2)
+                advance(a2)
                 continue
             if find(component_of[a2]) == find(component_of[b2]):
                 continue

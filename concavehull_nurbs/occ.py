@@ -171,23 +171,9 @@ def surface_to_solid(surface: ClosedSurface, *, tol: float = 1e-7) -> TopoDS_Sol
             for f in shapes_of(sewed, TopAbs_FACE):
                 builder.Add(shell, f)
             shell.Closed(True)
-        maker = BRepBuilderAPI_MakeSolid(shell)
-        if not maker.IsDone():
-            raise GeometryKernelError(f"OCCT could not make a solid of {surface.label}")
-        fixer = ShapeFix_Solid(maker.Solid())
-        fixer.Perform()
-        solids = shapes_of(fixer.Solid(), TopAbs_SOLID)
     except Standard_Failure as err:
         raise GeometryKernelError(f"OCCT failed on {surface.label}: {err}") from err
-    if len(solids) != 1:
-        raise GeometryKernelError(f"OCCT made {len(solids)} solids of {surface.label}, expected 1")
-    solid = solids[0]
-    if not is_valid(solid):
-        raise GeometryKernelError(f"OCCT reports the solid of {surface.label} as invalid")
-    vol = solid_volume(solid)
-    if not vol > 0:
-        raise GeometryKernelError(f"the solid of {surface.label} has non-positive volume {vol:g}")
-    return solid
+    return solid_from_shell(shell, label=surface.label)
 
 
 def compound(shapes: Iterable[TopoDS_Shape]) -> TopoDS_Compound:
@@ -322,24 +308,33 @@ def outer_shell(solid: TopoDS_Solid) -> TopoDS_Shell:
     return shell
 
 
-def solid_from_shell(shell: TopoDS_Shell) -> TopoDS_Solid:
-    """A validated solid bounded by one closed shell (oriented to positive volume)."""
+def solid_from_shell(shell: TopoDS_Shell, *, label: str = "a shell") -> TopoDS_Solid:
+    """A validated solid bounded by one closed shell, oriented to positive volume.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT cannot make exactly one valid solid of non-zero volume.
+    """
     try:
         maker = BRepBuilderAPI_MakeSolid(shell)
         if not maker.IsDone():
-            raise GeometryKernelError("OCCT could not make a solid of a shell")
+            raise GeometryKernelError(f"OCCT could not make a solid of {label}")
         fixer = ShapeFix_Solid(maker.Solid())
         fixer.Perform()
         solids = shapes_of(fixer.Solid(), TopAbs_SOLID)
     except Standard_Failure as err:
-        raise GeometryKernelError(f"OCCT could not make a solid of a shell: {err}") from err
+        raise GeometryKernelError(f"OCCT could not make a solid of {label}: {err}") from err
     if len(solids) != 1:
-        raise GeometryKernelError(f"a shell gave {len(solids)} solids, expected 1")
+        raise GeometryKernelError(f"OCCT made {len(solids)} solids of {label}, expected 1")
     solid = solids[0]
-    if solid_volume(solid) < 0:
+    vol = solid_volume(solid)
+    if vol < 0:
         solid = TopoDS.Solid_s(solid.Reversed())
+    if vol == 0 or not np.isfinite(vol):
+        raise GeometryKernelError(f"the solid of {label} has no volume ({vol:g})")
     if not is_valid(solid):
-        raise GeometryKernelError("the solid made of a shell is invalid")
+        raise GeometryKernelError(f"OCCT reports the solid of {label} as invalid")
     return solid
 
 

@@ -13,7 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bspline import surface_derivatives
-from .export import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR, atomic_path
+from ._files import atomic_path
+from .export import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR
 from .surface import ClosedSurface
 
 if TYPE_CHECKING:  # pragma: no cover

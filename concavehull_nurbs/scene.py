@@ -28,6 +28,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import shapes
+from ._files import atomic_write_text
 from .errors import InvalidInputError
 from .surface import ClosedSurface
 from .tolerance import Tolerance
@@ -614,12 +615,7 @@ def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Pa
         text = json.dumps({"version": SCENE_VERSION, "surfaces": entries}, indent=1, allow_nan=False)
     except ValueError as err:
         raise InvalidInputError(f"a surface holds a non-finite number ({err})", source=str(p)) from err
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.partial")
-    try:
-        tmp.write_text(text + "\n", encoding="utf-8")
-        os.replace(tmp, p)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_write_text(p, text + "\n")
     return p
 
 

@@ -165,6 +165,26 @@ class Component:
     manifold: bool = True
 
 
+def _lazy_shape(name: str) -> property:
+    """A Component attribute that may be given as a builder (a callable) and built on first use."""
+    slot = f"_{name}"
+
+    def get(self):
+        value = self.__dict__.get(slot)
+        if callable(value):
+            value = self.__dict__[slot] = value()
+        return value
+
+    def set(self, value) -> None:
+        self.__dict__[slot] = value
+
+    return property(get, set, doc=f"The component's {name} OCCT shape (built on first use).")
+
+
+Component.solid = _lazy_shape("solid")  # type: ignore[assignment]
+Component.fused = _lazy_shape("fused")  # type: ignore[assignment]
+
+
 @dataclass
 class UnionResult:
     """Output of :func:`unite`.
@@ -189,22 +209,32 @@ class UnionResult:
     classification: Classification
 
 
-class _Samplers(Mapping):
-    """Closest-point samplers of the kept inputs, built on first use (most are never needed)."""
+class _OnDemand(Mapping):
+    """Per-input objects built on first use (most singletons never need a sampler or solid).
 
-    def __init__(self, surfaces: Sequence[ClosedSurface], kept: Sequence[int]):
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    kept : sequence of int
+        The keys: indices of the inputs that survive containment removal.
+    factory : callable ClosedSurface -> object
+    """
+
+    def __init__(self, surfaces: Sequence[ClosedSurface], kept: Sequence[int], factory):
         self._surfaces = surfaces
         self._kept = list(kept)
-        self._built: dict[int, SurfaceSampler] = {}
+        self._keys = set(self._kept)
+        self._factory = factory
+        self._built: dict[int, object] = {}
 
     def surface(self, k: int) -> ClosedSurface:
         return self._surfaces[k]
 
-    def __getitem__(self, k: int) -> SurfaceSampler:
+    def __getitem__(self, k: int):
         if k not in self._built:
-            if k not in set(self._kept):
+            if k not in self._keys:
                 raise KeyError(k)
-            self._built[k] = SurfaceSampler(self._surfaces[k])
+            self._built[k] = self._factory(self._surfaces[k])
         return self._built[k]
 
     def __iter__(self):
@@ -214,10 +244,13 @@ class _Samplers(Mapping):
         return len(self._kept)
 
 
-def _single_component(k: int, surface: ClosedSurface, solid) -> Component:
-    """A component of one single-patch input: its topology is known from the patch layout."""
+def _single_component(k: int, surface: ClosedSurface, solids: _OnDemand) -> Component:
+    """A component of one single-patch input: its topology is known from the patch layout.
+
+    Its OCCT solid is built when first asked for (exports), not during the hull computation.
+    """
     return Component(
-        inputs=(k,), solid=solid, fused=solid, genus=surface.genus, shells=1,
+        inputs=(k,), solid=lambda: solids[k], fused=lambda: solids[k], genus=surface.genus, shells=1,
         volume=surface.volume, surfaces=(surface,),
     )
 
@@ -401,13 +434,13 @@ def unite(
     graph.add_nodes_from(kept)
     graph.add_edges_from(p for p in cls.pairs(INTERSECTING) if p[0] in graph and p[1] in graph)
     groups = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
-    solids = {k: occ.surface_to_solid(surfaces[k], tol=t.linear) for k in kept}
-    samplers = _Samplers(surfaces, kept)
+    solids = _OnDemand(surfaces, kept, lambda s: occ.surface_to_solid(s, tol=t.linear))
+    samplers = _OnDemand(surfaces, kept, SurfaceSampler)
     components = []
     all_patches = []
     for index, members in enumerate(groups):
         if len(members) == 1 and len(surfaces[members[0]].data) == 1:
-            comp = _single_component(members[0], surfaces[members[0]], solids[members[0]])
+            comp = _single_component(members[0], surfaces[members[0]], solids)
         else:
             comp = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
         components.append(comp)

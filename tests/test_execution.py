@@ -47,3 +47,12 @@ def test_dask_local_cluster_matches_serial(serial_report):
         assert len(client.scheduler_info()["workers"]) == 2
         rep = concave_hull(_scene(), executor=client.get_executor()).report()
     assert _stable(rep) == _stable(serial_report)
+
+
+def test_embedded_default_pool_matches_serial(serial_report, monkeypatch):
+    import concavehull_nurbs.hull as hull_module
+
+    monkeypatch.setattr(hull_module, "PARALLEL_FROM", 3)  # use the embedded pool on this small scene
+    rep = concave_hull(_scene(), workers=2).report()
+    assert _stable(rep) == _stable(serial_report)
+    assert rep["stats"]["pair_solves"] >= serial_report["stats"]["pair_solves"]
