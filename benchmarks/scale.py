@@ -1,7 +1,7 @@
 """Scaling of the hull with the number of scattered surfaces.
 
 For each n, a jittered grid of disjoint spheres and blobs (every 5th a blob), hull computed
-serially and with a 2-worker process pool; prints exact pair solves, seconds, seconds per
+in this process (``workers=1``) and with a 2-worker process pool; prints exact pair solves, seconds, seconds per
 surface and the parallel speed-up.
 
     python benchmarks/scale.py [--sizes 30 100 300 1000 3000] [--blobs] [--no-parallel]
@@ -37,7 +37,8 @@ def scene(n: int, *, blobs: bool, seed: int = 0) -> list[chn.ClosedSurface]:
 
 def run(surfaces, executor=None) -> tuple[float, int]:
     t0 = time.perf_counter()
-    hull = chn.concave_hull(surfaces, executor=executor)
+    # workers=1: the serial column never uses the embedded process pool
+    hull = chn.concave_hull(surfaces, executor=executor, workers=1)
     return time.perf_counter() - t0, hull.stats["pair_solves"]
 
 
