@@ -15,10 +15,10 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; rename it into place only if the block succeeds.
 
     The temporary file is removed whatever happens, so a failure never leaves a half-written
-    file under either name. The result gets the usual permissions (``0o666 & ~umask``).
+    file under either name. The result gets the usual permissions (``0o666 & ~umask``). Like
+    ``open``, it does not create missing directories.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".partial{path.suffix}", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)

@@ -182,6 +182,7 @@ def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], repo
     written: list[Path] = []
     outdir.mkdir(parents=True, exist_ok=True)
     if report is not None:
+        report.parent.mkdir(parents=True, exist_ok=True)
         hull.write_report(report)
         written.append(report)
     writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}

@@ -27,7 +27,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from . import occ
-from .classify import INTERSECTING, Classification, classify
+from .classify import INTERSECTING, Classification, _probe, classify
 from .errors import GeometryKernelError
 from .sampling import SurfaceSampler
 from .surface import ClosedSurface
@@ -437,15 +437,52 @@ def unite(
     solids = _OnDemand(surfaces, kept, lambda s: occ.surface_to_solid(s, tol=t.linear))
     samplers = _OnDemand(surfaces, kept, SurfaceSampler)
     components = []
-    all_patches = []
     for index, members in enumerate(groups):
         if len(members) == 1 and len(surfaces[members[0]].data) == 1:
-            comp = _single_component(members[0], surfaces[members[0]], solids)
+            components.append(_single_component(members[0], surfaces[members[0]], solids))
         else:
-            comp = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
-        components.append(comp)
+            components.append(_fuse_component(members, surfaces, solids, samplers, t, index, warnings))
+    components, in_voids = _drop_components_in_voids(components, surfaces, t)
+    removed = sorted(set(removed) | set(in_voids))
+    kept = [k for k in kept if k not in set(in_voids)]
+    all_patches = []
+    for index, comp in enumerate(components):
         if patches and comp.genus > 0:
             found, notes = span_handles(comp, index, surfaces, kept, samplers, tol=t)
             all_patches.extend(found)
             warnings.extend(notes)
     return UnionResult(components, removed, all_patches, warnings, cls)
+
+
+def _drop_components_in_voids(
+    components: list[Component], surfaces: Sequence[ClosedSurface], t: Tolerance
+) -> tuple[list[Component], list[int]]:
+    """Remove components lying in the filled void of a multiply connected union.
+
+    Such a component is inside no single input (so classification keeps it) but inside the
+    hull once the void is filled. Returns the remaining components and the removed inputs.
+    """
+    hosts = [c for c in components if c.shells > 1]
+    if not hosts:
+        return components, []
+    dropped: list[int] = []
+    keep: list[Component] = []
+    for comp in components:
+        box = np.array([surfaces[i].bounding_box for i in comp.inputs])
+        lo, hi = box[:, 0].min(axis=0), box[:, 1].max(axis=0)
+        inside = False
+        for host in hosts:
+            if host is comp:
+                continue
+            hbox = np.array([surfaces[i].bounding_box for i in host.inputs])
+            if np.any(lo < hbox[:, 0].min(axis=0)) or np.any(hi > hbox[:, 1].max(axis=0)):
+                continue  # not within the host's box: cannot be inside it
+            probe = _probe(surfaces[comp.inputs[0]])
+            if occ.classify_point(host.solid, probe, tol=t.linear) == "in":
+                inside = True
+                break
+        if inside:
+            dropped.extend(comp.inputs)
+        else:
+            keep.append(comp)
+    return keep, sorted(dropped)

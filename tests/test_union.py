@@ -112,3 +112,17 @@ def test_mesh_topology_counts_and_detects_open_meshes():
     assert topo.manifold and topo.genus == 0 and topo.euler == 2 and topo.components == 1
     open_mesh = mesh_topology(verts, tris[:-5], weld=1e-9)
     assert not open_mesh.manifold
+
+
+def test_input_inside_the_void_of_a_union_is_removed():
+    from concavehull_nurbs import shapes
+    from concavehull_nurbs.union import unite
+
+    lower = shapes.bowl((0, 0, 0), (0, 0, 1), 1.0, 0.2)
+    upper = shapes.bowl((0.02, 0, 0.01), (0, 0, -1), 1.05, 0.2)
+    pea = shapes.sphere((0.05, 0.03, 0.0), 0.3)  # in the void between the bowls, touching neither
+    far = shapes.sphere((4, 0, 0), 0.5)
+    result = unite([lower, upper, pea, far])
+    assert result.removed == [2]
+    assert [c.inputs for c in result.components] == [(0, 1), (3,)]
+    assert result.components[0].shells == 2
