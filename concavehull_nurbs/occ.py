@@ -5,12 +5,15 @@ and OCCT failures are wrapped into :class:`GeometryKernelError`.
 """
 from __future__ import annotations
 
+import io
+
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from OCP.BinTools import BinTools
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse, BRepAlgoAPI_Section
@@ -31,6 +34,7 @@ from OCP.Standard import Standard_Failure
 from OCP.TColgp import TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
 from OCP.TopAbs import (
+    TopAbs_COMPOUND,
     TopAbs_EDGE,
     TopAbs_FACE,
     TopAbs_IN,
@@ -66,6 +70,8 @@ __all__ = [
     "shape_distance",
     "section_is_empty",
     "bspline_surface_face",
+    "shape_to_bytes",
+    "shape_from_bytes",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -450,3 +456,28 @@ def bspline_surface_face(patch: PatchData, *, tol: float = 1e-7):
     if not maker.IsDone():
         raise GeometryKernelError("OCCT could not make a face of a NURBS patch")
     return maker.Face()
+
+
+def shape_to_bytes(shape: TopoDS_Shape) -> bytes:
+    """Binary form of a shape (``BinTools``), so it can travel to and from executor workers."""
+    buf = io.BytesIO()
+    try:
+        BinTools.Write_s(shape, buf)
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT could not serialise a shape: {err}") from err
+    return buf.getvalue()
+
+
+def shape_from_bytes(data: bytes) -> TopoDS_Shape:
+    """The shape written by :func:`shape_to_bytes`, downcast to its type (solid, edge, ...)."""
+    shape = TopoDS_Shape()
+    try:
+        BinTools.Read_s(shape, io.BytesIO(data))
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT could not read a serialised shape: {err}") from err
+    cast = {
+        TopAbs_SOLID: TopoDS.Solid_s, TopAbs_SHELL: TopoDS.Shell_s, TopAbs_FACE: TopoDS.Face_s,
+        TopAbs_EDGE: TopoDS.Edge_s, TopAbs_COMPOUND: TopoDS.Compound_s,
+    }.get(shape.ShapeType())
+    return cast(shape) if cast else shape
+

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Sequence
 
 import networkx as nx
@@ -409,7 +409,8 @@ def unite(
     surfaces : sequence of ClosedSurface
     tol : float or Tolerance, optional
     executor : concurrent.futures.Executor, optional
-        Runs the exact pair tests of the classification.
+        Runs the exact pair tests of the classification and the Boolean union of each
+        multi-input component as independent tasks (``None``: in this process).
     patches : bool
         Build DRSPs for genus > 0 components.
 
@@ -436,12 +437,20 @@ def unite(
     groups = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
     solids = _OnDemand(surfaces, kept, lambda s: occ.surface_to_solid(s, tol=t.linear))
     samplers = _OnDemand(surfaces, kept, SurfaceSampler)
-    components = []
+    components: list[Component | None] = [None] * len(groups)
+    remote = []
     for index, members in enumerate(groups):
         if len(members) == 1 and len(surfaces[members[0]].data) == 1:
-            components.append(_single_component(members[0], surfaces[members[0]], solids))
+            components[index] = _single_component(members[0], surfaces[members[0]], solids)
+        elif executor is None:
+            components[index] = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
         else:
-            components.append(_fuse_component(members, surfaces, solids, samplers, t, index, warnings))
+            remote.append(index)
+    if remote:  # each union is an independent task; its shapes travel in binary form
+        tasks = [(groups[i], {m: surfaces[m] for m in groups[i]}, t, i) for i in remote]
+        for index, (packed, notes) in zip(remote, executor.map(_fuse_task, tasks)):
+            components[index] = _unpack(packed)
+            warnings.extend(notes)
     components, in_voids = _drop_components_in_voids(components, surfaces, t)
     removed = sorted(set(removed) | set(in_voids))
     kept = [k for k in kept if k not in set(in_voids)]
@@ -452,6 +461,33 @@ def unite(
             all_patches.extend(found)
             warnings.extend(notes)
     return UnionResult(components, removed, all_patches, warnings, cls)
+
+
+def _fuse_task(task: tuple) -> tuple[dict, list[str]]:
+    """Executor task: fuse one component from its member surfaces (runs in a worker)."""
+    members, member_surfaces, t, index = task
+    warnings: list[str] = []
+    solids = _OnDemand(member_surfaces, members, lambda s: occ.surface_to_solid(s, tol=t.linear))
+    samplers = _OnDemand(member_surfaces, members, SurfaceSampler)
+    comp = _fuse_component(members, member_surfaces, solids, samplers, t, index, warnings)
+    return _pack(comp), warnings
+
+
+def _pack(comp: Component) -> dict:
+    """A picklable form of a component: its OCCT shapes as bytes."""
+    out = {f.name: getattr(comp, f.name) for f in fields(Component)}
+    out["solid"] = occ.shape_to_bytes(comp.solid)
+    out["fused"] = occ.shape_to_bytes(comp.fused)
+    out["section_edges"] = [occ.shape_to_bytes(e) for e in comp.section_edges]
+    return out
+
+
+def _unpack(packed: dict) -> Component:
+    values = dict(packed)
+    values["solid"] = occ.shape_from_bytes(values["solid"])
+    values["fused"] = occ.shape_from_bytes(values["fused"])
+    values["section_edges"] = [occ.shape_from_bytes(e) for e in values["section_edges"]]
+    return Component(**values)
 
 
 def _drop_components_in_voids(

@@ -56,3 +56,23 @@ def test_embedded_default_pool_matches_serial(serial_report, monkeypatch):
     rep = concave_hull(_scene(), workers=2).report()
     assert _stable(rep) == _stable(serial_report)
     assert rep["stats"]["pair_solves"] >= serial_report["stats"]["pair_solves"]
+
+
+class _RecordingPool(ProcessPoolExecutor):
+    """A real process pool that records which task functions it ran."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.tasks: list[str] = []
+
+    def map(self, fn, *iterables, **kwargs):
+        self.tasks.append(fn.__name__)
+        return super().map(fn, *iterables, **kwargs)
+
+
+def test_unions_and_pair_solves_run_as_executor_tasks(serial_report):
+    with _RecordingPool(2) as pool:
+        rep = concave_hull(_scene(), executor=pool).report()
+    assert "_fuse_task" in pool.tasks and "_solve_pair" in pool.tasks
+    assert _stable(rep) == _stable(serial_report)
+    assert [c["inputs"] for c in rep["components"]][1] == [1, 9]
