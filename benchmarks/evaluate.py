@@ -42,8 +42,8 @@ def main() -> None:
     }
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} python {platform.python_version()}")
     print(f"# {args.points} points; geomdl timed on {len(sub)} and scaled")
-    print(f"| surface | order | ours (ms) | geomdl (ms) | speed-up |")
-    print(f"|---|---|---|---|---|")
+    print("| surface | order | ours (ms) | geomdl (ms) | speed-up |")
+    print("|---|---|---|---|---|")
     for name, s in cases.items():
         g = s.nurbs
         for order in (1, 2):

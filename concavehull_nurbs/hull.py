@@ -17,7 +17,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .errors import BudgetExceededError, ConcaveHullError, InvalidInputError
+from .errors import BudgetExceededError, InvalidInputError
 from .mst import Bridge, minimum_spanning_bridges
 from .surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
@@ -315,12 +315,3 @@ def _progress_callback(progress) -> Callable[[str, int, int], None]:
             bar.close()
 
     return update
-
-
-def check_result(hull: ConcaveHull) -> None:
-    """Internal consistency of a hull (bridges = components - 1, volumes positive)."""
-    if hull.components and len(hull.bridges) != len(hull.components) - 1:
-        raise ConcaveHullError(
-            f"internal error: {len(hull.bridges)} bridges for {len(hull.components)} components"
-        )
-

@@ -33,7 +33,9 @@ from .errors import InvalidInputError
 from .surface import ClosedSurface
 from .tolerance import Tolerance
 
-__all__ = ["load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "SCENE_TYPES", "MAX_FILE_BYTES"]
+__all__ = [
+    "load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
+]
 
 MAX_FILE_BYTES = 256 * 1024 * 1024
 SCENE_VERSION = 1

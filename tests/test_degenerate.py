@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import concavehull_nurbs as chn
 from concavehull_nurbs import shapes
 from concavehull_nurbs.hull import concave_hull
 
