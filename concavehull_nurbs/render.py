@@ -94,6 +94,35 @@ def _render(meshes, lines, patches, path: Path, size) -> None:
         _render_matplotlib(meshes, lines, patches, path, size)
 
 
+DEFAULT_VIEW = np.array([1.0, -1.4, 0.9]) / np.linalg.norm([1.0, -1.4, 0.9])
+
+
+def _view_direction(patches: list[Mesh]) -> np.ndarray:
+    """Unit direction from the scene centre to the camera.
+
+    The default three-quarter view, turned towards the mean normal of the DRSPs when there are
+    some, so that the patches spanning holes face the camera instead of hiding edge-on.
+    """
+    if not patches:
+        return DEFAULT_VIEW
+    total = np.zeros(3)
+    for v, f, _ in patches:
+        n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]).sum(axis=0)
+        if np.dot(n, DEFAULT_VIEW) < 0:
+            n = -n
+        total += n
+    norm = np.linalg.norm(total)
+    if norm <= 1e-300:
+        return DEFAULT_VIEW
+    d = total / norm + 0.6 * DEFAULT_VIEW
+    return d / np.linalg.norm(d)
+
+
+def _up_for(view: np.ndarray) -> np.ndarray:
+    """z up unless the view looks along z."""
+    return np.array([0.0, 1.0, 0.0]) if abs(view[2]) > 0.95 else np.array([0.0, 0.0, 1.0])
+
+
 def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
@@ -161,10 +190,11 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     camera = renderer.GetActiveCamera()
     centre = 0.5 * (lo + hi)
     camera.SetFocalPoint(*centre)
-    camera.SetPosition(*(centre + diag * np.array([1.0, -1.4, 0.9])))
-    camera.SetViewUp(0.0, 0.0, 1.0)
+    view = _view_direction(patches)
+    camera.SetPosition(*(centre + diag * view))
+    camera.SetViewUp(*(_up_for(view)))
     renderer.ResetCamera()
-    camera.Zoom(1.35)
+    camera.Zoom(1.15)
     window = vtk.vtkRenderWindow()
     window.SetOffScreenRendering(1)
     window.SetSize(int(size[0]), int(size[1]))
