@@ -140,7 +140,11 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
         pd.SetPoints(pts)
         cells = np.column_stack([np.full(len(f), 3), f]).astype(np.int64).ravel()
         ca = vtk.vtkCellArray()
-        ca.SetCells(len(f), numpy_to_vtkIdTypeArray(cells, deep=True))
+        ids = numpy_to_vtkIdTypeArray(cells, deep=True)
+        if hasattr(ca, "ImportLegacyFormat"):
+            ca.ImportLegacyFormat(ids)
+        else:  # VTK < 9
+            ca.SetCells(len(f), ids)
         pd.SetPolys(ca)
         clean = vtk.vtkCleanPolyData()
         clean.SetInputData(pd)
