@@ -10,8 +10,6 @@ from .antipodal import (
     minimum_antipodal_line,
     surfaces_intersect,
 )
-from .classify import Classification
-from .drsp import DrspPatch
 from .hull import ConcaveHull, concave_hull
 from .mst import Bridge
 from .errors import (
@@ -24,9 +22,28 @@ from .errors import (
 from .scene import from_cadquery, load, save_scene
 from .surface import ClosedSurface
 from .tolerance import Tolerance
-from .union import Component, UnionResult, unite
 
 __version__ = "0.1.0"
+
+# The union stage reaches OCCT; its names load on first use, so that reading and checking
+# scenes (``concavehull info``) does not pay for importing OCP.
+_LAZY = {
+    "Classification": ".classify",
+    "DrspPatch": ".drsp",
+    "unite": ".union",
+    "UnionResult": ".union",
+    "Component": ".union",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "concave_hull",
