@@ -17,7 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._bernstein import _elevate, _evaluate, _halve, _to_power, cones, normal_coefficients
+from .bezier import BezierPatch
 from .surface import ClosedSurface
+from .trim import BOUNDARY, INSIDE, OUTSIDE
 
 __all__ = ["Prepared", "NodeTree", "pair_children", "prepare", "pair_derivatives", "polish"]
 
@@ -45,7 +47,15 @@ class Prepared:
     """
 
     def __init__(self, surface: ClosedSurface) -> None:
-        bez = surface.bezier_patches
+        bez = list(surface.bezier_patches)
+        nf = len(surface.data)
+        # boundary edges of trimmed faces join as degenerate patches (constant along v): the
+        # solvers then treat face-face, edge-face and edge-edge pairs alike
+        edge_ranges, edge_patch = [], []
+        for e, edge in enumerate(surface.edges):
+            breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
+            for piece, a, b in zip(edge.pieces(), breaks[:-1], breaks[1:]):
+                bez.append(BezierPatch(piece[:, None, :], (float(a), float(b)), (0.0, 1.0), nf + e))
         P = max(b.ctrlw.shape[0] for b in bez) - 1
         Q = max(b.ctrlw.shape[1] for b in bez) - 1
         nets = []
@@ -69,13 +79,20 @@ class Prepared:
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
         box = surface.bounding_box
         self.scale = float(np.linalg.norm(box[1] - box[0]))
+        self.n_faces = nf
+        self.edges = surface.edges
+        self.trims = [d.trim for d in surface.data] + [None] * len(surface.edges)
         self.domains = []
         self.periodic = []
         self.breaks = []
         self.grids = []
-        for k, d in enumerate(surface.data):
+        for d in surface.data:
             self.domains.append(d.domain)
             self.periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
+        for edge in surface.edges:
+            self.domains.append(np.array([edge.domain, (0.0, 1.0)]))
+            self.periodic.append((False, False))
+        for k in range(len(self.domains)):
             idx = np.flatnonzero(self.patch == k)
             bu = np.unique(self.ranges[idx, 0].ravel())
             bv = np.unique(self.ranges[idx, 1].ravel())
@@ -128,8 +145,38 @@ class Prepared:
         idx, loc = self.locate(uv, patch)
         return _evaluate(self.pow_nets[idx], self.ranges[idx], loc, self.P, self.Q, order)
 
+    def face_point(self, uv: FloatArray, patch: int) -> tuple[FloatArray, int]:
+        """Parameters and patch of a point on a face: edge points move to the edge's first face."""
+        if patch < self.n_faces:
+            return np.asarray(uv, float), int(patch)
+        face, fuv = self.edges[patch - self.n_faces].face_uv([float(uv[0])])
+        return fuv[0], face
+
+    def valid(self, uv: FloatArray, patch: IntArray) -> NDArray[np.bool_]:
+        """(m,) bool: which parameter points lie on the surface (inside their face's trim)."""
+        uv = np.asarray(uv, float).reshape(-1, 2)
+        patch = np.asarray(patch, np.intp)
+        ok = np.ones(uv.shape[0], bool)
+        for k in np.unique(patch):
+            trim = self.trims[k]
+            if trim is not None:
+                sel = patch == k
+                ok[sel] = trim.classify_points(uv[sel]) == INSIDE
+        return ok
+
     def normal(self, uv: FloatArray, patch: int) -> FloatArray:
-        """(3,) float: the unit outward normal at one parameter pair (pole limit included)."""
+        """(3,) float: the unit outward normal at one parameter pair (pole limit included).
+
+        On a boundary edge: the normalised sum of its faces' normals (a direction inside the
+        normal fan of a convex crease).
+        """
+        if patch >= self.n_faces:
+            edge = self.edges[patch - self.n_faces]
+            n = np.zeros(3)
+            for which in range(len(edge.faces)):
+                face, fuv = edge.face_uv([float(uv[0])], which)
+                n += self.normal(fuv[0], face)
+            return n / max(float(np.linalg.norm(n)), 1e-300)
         d = self.derivatives(np.asarray(uv, float).reshape(1, 2), np.array([patch]), 1)[0]
         n = np.cross(d[1], d[2])
         nn = float(np.linalg.norm(n))
@@ -173,7 +220,7 @@ class NodeTree:
     """
 
     _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
-               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail")
+               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok")
 
     def __init__(self, *preps: Prepared) -> None:
         # one tree for all sides of a solve: every split and bound then runs as one batch;
@@ -191,7 +238,12 @@ class NodeTree:
                 net = _elevate(net, 1)
             nets.append(net)
         counts = [p.nets.shape[0] for p in preps]
-        self.roots = [np.arange(a, a + c) for a, c in zip(np.cumsum([0] + counts[:-1]), counts)]
+        starts = np.cumsum([0] + counts[:-1])
+        faces = [int(np.count_nonzero(p.patch < p.n_faces)) for p in preps]
+        self.roots = [np.arange(a, a + f) for a, f in zip(starts, faces)]  # face sub-patches
+        self.edge_roots = [np.arange(a + f, a + c) for a, f, c in zip(starts, faces, counts)]
+        self.trims = [p.trims for p in preps]
+        self.has_trims = any(tr is not None for p in preps for tr in p.trims)
         cap = max(64, 4 * sum(counts))
         P1, Q1 = self.P + 1, self.Q + 1
         self.net = np.empty((cap, P1, Q1, 4))
@@ -211,11 +263,17 @@ class NodeTree:
         self.cone_axis = np.empty((cap, 3))
         self.cone_cos = np.empty(cap)
         self.detail = np.empty(cap, bool)
+        self.owner = np.empty(cap, np.intp)
+        self.state = np.empty(cap, np.int8)  # trim state: INSIDE, OUTSIDE, BOUNDARY, -1 unknown
+        self.corner_ok = np.empty((cap, 4), bool)  # corners usable as surface points
         self._proj_dir: FloatArray | None = None
         self._proj_n = 0
         self._proj = np.empty((0, 2))
-        self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]),
-                     np.concatenate([p.patch for p in preps]), np.zeros((sum(counts), 2), np.intp))
+        owner = np.repeat(np.arange(len(preps)), counts)
+        patch = np.concatenate([p.patch for p in preps])
+        trimmed = np.array([self.trims[o][k] is not None for o, k in zip(owner, patch)], bool)
+        self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
+                     np.zeros((sum(counts), 2), np.intp), owner, np.where(trimmed, -1, INSIDE).astype(np.int8))
 
     def _grow(self, need: int) -> None:
         cap = self.net.shape[0]
@@ -228,7 +286,8 @@ class NodeTree:
             arr[: self.n] = old[: self.n]
             setattr(self, name, arr)
 
-    def _append(self, nets: FloatArray, rng: FloatArray, patch: IntArray, depth: IntArray) -> IntArray:
+    def _append(self, nets: FloatArray, rng: FloatArray, patch: IntArray, depth: IntArray,
+                owner: IntArray, state: NDArray[np.int8]) -> IntArray:
         k = nets.shape[0]
         self._grow(self.n + k)
         sl = slice(self.n, self.n + k)
@@ -250,6 +309,9 @@ class NodeTree:
         self.child[sl] = -1
         self.nchild[sl] = 0
         self.cone_cos[sl] = -2.0  # not computed
+        self.owner[sl] = owner
+        self.state[sl] = state
+        self.corner_ok[sl] = (np.asarray(state) == INSIDE)[:, None]
         ids = np.arange(self.n, self.n + k)
         self.n += k
         return ids
@@ -351,7 +413,7 @@ class NodeTree:
             self.child[todo[stuck], 0] = todo[stuck]
             self.nchild[todo[stuck]] = -1
             code = want_u.astype(int) + 2 * want_v.astype(int)
-            nets, rngs, pats, deps, owners, counts = [], [], [], [], [], []
+            nets, rngs, pats, deps, owners, counts, whose, states = [], [], [], [], [], [], [], []
             for c in (1, 2, 3):
                 sel = todo[code == c]
                 if sel.size == 0:
@@ -367,10 +429,14 @@ class NodeTree:
                 rngs.append(rr.reshape(-1, 2, 2))
                 deps.append(dd.reshape(-1, 2))
                 pats.append(np.repeat(self.patch[sel], cnt))
+                whose.append(np.repeat(self.owner[sel], cnt))
+                # children of a node inside its trim are inside; others are classified on demand
+                states.append(np.repeat(np.where(self.state[sel] == INSIDE, INSIDE, -1).astype(np.int8), cnt))
                 owners.append(sel)
                 counts.append(cnt)
             if nets:
-                ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps))
+                ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps),
+                                   np.concatenate(whose), np.concatenate(states))
                 pos = 0
                 for sel, cnt in zip(owners, counts):
                     self.child[sel, :cnt] = ids[pos : pos + cnt * sel.size].reshape(sel.size, cnt)
@@ -388,6 +454,32 @@ class NodeTree:
             self.cone_axis[todo] = ax
             self.cone_cos[todo] = cc
         return self.cone_axis[nodes], self.cone_cos[nodes]
+
+    def trim_states(self, nodes: IntArray) -> NDArray[np.int8]:
+        """(k,) int8: where nodes lie relative to their face's trim (classified on demand).
+
+        ``INSIDE`` for every node of an untrimmed patch or an edge; for a ``BOUNDARY`` node
+        the corners inside the trim are recorded in ``corner_ok``.
+        """
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.state[nodes] < 0])
+        if todo.size:
+            keys = self.owner[todo] * (1 << 32) + self.patch[todo]
+            for key in np.unique(keys):
+                sel = todo[keys == key]
+                trim = self.trims[int(self.owner[sel[0]])][int(self.patch[sel[0]])]
+                st = trim.classify_rects(self.rng[sel])
+                self.state[sel] = st
+                bnd = sel[st == BOUNDARY]
+                if bnd.size:
+                    r = self.rng[bnd]
+                    cu = np.stack([r[:, 0, 0], r[:, 0, 1], r[:, 0, 0], r[:, 0, 1]], axis=1)
+                    cv = np.stack([r[:, 1, 0], r[:, 1, 0], r[:, 1, 1], r[:, 1, 1]], axis=1)
+                    cs = trim.classify_points(np.column_stack([cu.ravel(), cv.ravel()]))
+                    self.corner_ok[bnd] = (cs == INSIDE).reshape(-1, 4)
+                self.corner_ok[sel[st == OUTSIDE]] = False
+                self.corner_ok[sel[st == INSIDE]] = True
+        return self.state[nodes]
 
     def centre_uv(self, nodes: IntArray) -> FloatArray:
         """(k, 2) float: parameter centres of nodes."""

@@ -56,6 +56,7 @@ from ._subdivision import NodeTree, Prepared, pair_children, pair_derivatives, p
 from .errors import BudgetExceededError, ConcaveHullError, SurfacesIntersectError
 from .surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
+from .trim import BOUNDARY, OUTSIDE
 
 __all__ = [
     "AntipodalLine",
@@ -129,6 +130,10 @@ def _key(s: ClosedSurface) -> bytes:
             h.update(np.ascontiguousarray(d.ctrlw).tobytes())
             h.update(d.knots_u.tobytes())
             h.update(d.knots_v.tobytes())
+            if d.trim is not None:
+                for cw, kv, _ in d.trim.curves:
+                    h.update(np.ascontiguousarray(cw).tobytes())
+                    h.update(kv.tobytes())
         _KEYS[s] = h.digest()
         return _KEYS[s]
 
@@ -153,7 +158,8 @@ class _Clock:
 def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None) -> FloatArray:
     """Lower bounds of the distance between sub-patch pairs, from their control nets.
 
-    The separation of the two nets' projections on the line through their box centres and on
+    The separation of the two nets' axis-aligned boxes, of their projections on the line
+    between the boxes' nearest points (through the centres when the boxes overlap) and on
     ``e`` (each net contains its sub-patch, so any projection separation bounds the distance).
 
     Parameters
@@ -167,8 +173,15 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     -------
     lb : (k,) float
     """
-    c = tb.cen[ib] - ta.cen[ia]
+    # the direction between the boxes' nearest points (the line through the centres when the
+    # boxes overlap): for long thin nets (a cylinder's straight flank) the centre line is tilted
+    near_a = np.clip(tb.cen[ib], ta.lo[ia], ta.hi[ia])
+    c = np.clip(near_a, tb.lo[ib], tb.hi[ib]) - near_a
     cn = np.sqrt(np.einsum("kc,kc->k", c, c))
+    flat = cn <= 1e-12 * (ta.rad[ia] + tb.rad[ib])
+    if np.any(flat):
+        c[flat] = tb.cen[ib[flat]] - ta.cen[ia[flat]]
+        cn[flat] = np.sqrt(np.einsum("kc,kc->k", c[flat], c[flat]))
     c = c / np.where(cn > 0, cn, 1.0)[:, None]
     pa = np.einsum("kc,kcm->km", c, ta.pts[ia])
     pb = np.einsum("kc,kcm->km", c, tb.pts[ib])
@@ -192,9 +205,56 @@ def _corner_ub(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> tuple[
         ``4 * corner_a + corner_b``.
     """
     diff = ta.corners[ia][:, :, None, :] - tb.corners[ib][:, None, :, :]
-    d2 = np.einsum("kijc,kijc->kij", diff, diff).reshape(len(ia), 16)
+    d2 = np.einsum("kijc,kijc->kij", diff, diff)
+    if ta.has_trims or tb.has_trims:  # corners outside a trim are not surface points
+        d2 = np.where(ta.corner_ok[ia][:, :, None] & tb.corner_ok[ib][:, None, :], d2, np.inf)
+    d2 = d2.reshape(len(ia), 16)
     which = np.argmin(d2, axis=1)
     return np.sqrt(d2[np.arange(len(ia)), which]), which
+
+
+_CONE_MARGIN = 1e-9  # radians added to the cone test's angles (rounding)
+
+
+def _screen(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> NDArray[np.bool_]:
+    """Which sub-patch pairs can hold the minimum, as far as trims tell.
+
+    A pair is dropped when a side lies outside its face's trim (it holds no surface point),
+    or when a side straddles its trim boundary and cannot hold a point where the connecting
+    vector is parallel to its normal: the minimum over the trimmed face is then either such
+    a point elsewhere, or it lies on the face's boundary, whose edges are solved as patches
+    of their own. The test is the normal cone of the side (Bernstein coefficients of
+    ``S_u x S_v``) against the cone of directions between the two control nets.
+
+    Returns
+    -------
+    keep : (k,) bool
+    """
+    if not (ta.has_trims or tb.has_trims):
+        return np.ones(ia.size, bool)
+    sa, sb = ta.trim_states(ia), tb.trim_states(ib)
+    keep = (sa != OUTSIDE) & (sb != OUTSIDE)
+    for side, tree, mine, other, st in ((0, ta, ia, ib, sa), (1, tb, ib, ia, sb)):
+        rows = np.flatnonzero(keep & (st == BOUNDARY))
+        if rows.size == 0:
+            continue
+        otree = tb if side == 0 else ta
+        axis, cos = tree.normal_cones(mine[rows])
+        alpha = np.where(cos <= -1.0, np.pi, np.arccos(np.clip(cos, -1.0, 1.0)))
+        c = otree.cen[other[rows]] - tree.cen[mine[rows]]
+        dist = np.sqrt(np.einsum("kc,kc->k", c, c))
+        r = tree.rad[mine[rows]] + otree.rad[other[rows]]
+        sep = dist > r * (1.0 + 1e-12)
+        gamma = np.arcsin(np.clip(r / np.maximum(dist, 1e-300), 0.0, 1.0))
+        e = c / np.maximum(dist, 1e-300)[:, None]
+        line = np.arccos(np.clip(np.abs(np.einsum("kc,kc->k", e, axis)), 0.0, 1.0))
+        keep[rows[sep & (line > alpha + gamma + _CONE_MARGIN)]] = False
+    return keep
+
+
+def _valid(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> NDArray[np.bool_]:
+    """(m,) bool: which parameter quadruples are pairs of surface points (inside the trims)."""
+    return pa.valid(x[:, :2], ka) & pb.valid(x[:, 2:], kb)
 
 
 def _corner_uv(tree: NodeTree, nodes: IntArray, corner: IntArray) -> FloatArray:
@@ -245,13 +305,16 @@ _COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on 
 _SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
 _SEEDS = 2  # lowest-bound pairs whose centres seed the upper bound (with the closest corner pair)
 _SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is polished fully
+_CROWDED = 256  # surviving pairs above which the lowest-bound pairs are polished every 4th level
 
 
 def _polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float,
                 max_iter: int | None = None):
     it = t.max_newton if max_iter is None else min(max_iter, t.max_newton)
     x, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=it, step_tol=1e-10 * scale)
-    return x, np.sqrt(2.0 * np.maximum(f, 0.0))
+    d = np.sqrt(2.0 * np.maximum(f, 0.0))
+    # a polished point that left its trimmed face is no surface point: it bounds nothing
+    return x, np.where(_valid(pa, pb, x, ka, kb), d, np.inf)
 
 
 def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float | None) -> _MinResult:
@@ -266,9 +329,11 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     clock = _Clock(t, "minimum distance solve")
     scale = max(pa.scale, pb.scale)
     tol = t.linear
-    ia, ib = np.meshgrid(ta.roots[0], tb.roots[1], indexing="ij")
+    ia, ib = np.meshgrid(np.concatenate([ta.roots[0], ta.edge_roots[0]]), np.concatenate([tb.roots[1], tb.edge_roots[1]]), indexing="ij")
     ia, ib = ia.ravel(), ib.ravel()
     clock.tick(ia.size)
+    keep = _screen(ta, tb, ia, ib)
+    ia, ib = ia[keep], ib[keep]
 
     # upper bound: best corner pair and the centres of the pairs with the lowest bounds, polished
     lb = _pair_lb(ta, tb, ia, ib, None)
@@ -287,6 +352,8 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     jb = int(np.argmin(dist))
     x1, d1 = _polish_min(pa, pb, x[jb : jb + 1], ska[jb : jb + 1], skb[jb : jb + 1], t, scale)
     best = dict(d=float(d1[0]), x=x1[0].copy(), ka=int(ska[jb]), kb=int(skb[jb]))
+    if not np.isfinite(best["d"]):  # trimmed faces: every seed left its face; start from a point of one
+        best = _any_surface_pair(pa, pb, ta, tb)
     polished = True
 
     def direction() -> FloatArray | None:
@@ -310,10 +377,10 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             early = True
             break
         ub = best["d"]
-        if slack < _COARSEST * scale and clock.boxes > t.max_boxes // 4 and _on_continuum(pa, pb, best, t):
+        if slack < _COARSEST * scale and clock.boxes > t.max_boxes // 8 and _on_continuum(pa, pb, best, t):
             # a curved continuum of minima (a ring) cannot be resolved to tol by subdivision
             # within the budget: certify it to a coarser gap instead, and say so
-            slack = min(slack * 10.0, _COARSEST * scale)
+            slack = min(slack * 100.0, _COARSEST * scale)
             certified = False
         prune = lb >= ub - slack
         near = prune & (lb <= ub + tol)
@@ -335,6 +402,17 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
         else:
             c_ub = np.inf
+            if level % 4 == 0 and ia.size > _CROWDED:
+                # many pairs survive: the upper bound may sit at a far local minimum (corners of
+                # long flat sub-patches are far from it); polish from the lowest-bound pairs
+                low = np.argsort(lb, kind="stable")[:_SEEDS]
+                sx = np.concatenate([ta.centre_uv(ia[low]), tb.centre_uv(ib[low])], axis=1)
+                x, dist = _polish_min(pa, pb, sx, ta.patch[ia[low]], tb.patch[ib[low]], t, scale, _SEED_ITERATIONS)
+                jb = int(np.argmin(dist))
+                if dist[jb] < best["d"]:
+                    best = dict(d=float(dist[jb]), x=x[jb].copy(), ka=int(ta.patch[ia[low[jb]]]), kb=int(tb.patch[ib[low[jb]]]))
+                    polished = False
+                    e = direction()
         if c_ub < best["d"] - 0.1 * tol:
             k = int(np.argmin(lb))
             sx = np.array([
@@ -364,12 +442,19 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         ta.details(np.concatenate([ia, ib]))  # one tree for both sides
         sa = ta.score[ia] + _SIZE_SHARE * ta.rad[ia]
         sb = tb.score[ib] + _SIZE_SHARE * tb.rad[ib]
+        if ta.has_trims or tb.has_trims:
+            # a sub-patch straddling its trim boundary is resolved by splitting it (into parts
+            # inside and outside the trim, or small enough for the normal-cone test)
+            sa = np.where(ta.state[ia] == BOUNDARY, np.maximum(sa, ta.rad[ia]), sa)
+            sb = np.where(tb.state[ib] == BOUNDARY, np.maximum(sb, tb.rad[ib]), sb)
         top = np.maximum(sa, sb)
         ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= 0.25 * top, sb >= 0.25 * top, t.max_depth)
         if np.any(stuck):
             # depth budget reached on the chosen sides: the region stays unresolved
             certified = False
         clock.tick(ia.size)
+        keep = _screen(ta, tb, ia, ib)
+        ia, ib = ia[keep], ib[keep]
         lb = _pair_lb(ta, tb, ia, ib, e)
 
     if not early and not polished:
@@ -388,6 +473,21 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     if not early and ties_a:
         res.unique = _check_unique(pa, pb, ta, tb, res, np.concatenate(ties_a), np.concatenate(ties_b), np.concatenate(ties_lb), t, scale)
     return res
+
+
+def _any_surface_pair(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree) -> dict:
+    """The closest pair of edge-curve end points (always surface points) as a first bound."""
+    best = dict(d=np.inf, x=np.zeros(4), ka=0, kb=0)
+    ea = np.concatenate([ta.roots[0], ta.edge_roots[0]])
+    eb = np.concatenate([tb.roots[1], tb.edge_roots[1]])
+    ia, ib = np.meshgrid(ea, eb, indexing="ij")
+    ia, ib = ia.ravel(), ib.ravel()
+    cu, which = _corner_ub(ta, tb, ia, ib)
+    j = int(np.argmin(cu))
+    if np.isfinite(cu[j]):
+        x = np.concatenate([_corner_uv(ta, ia[[j]], which[[j]] // 4)[0], _corner_uv(tb, ib[[j]], which[[j]] % 4)[0]])
+        best = dict(d=float(cu[j]), x=x, ka=int(ta.patch[ia[j]]), kb=int(tb.patch[ib[j]]))
+    return best
 
 
 def _check_unique(pa, pb, ta, tb, res: _MinResult, ia, ib, lb, t: Tolerance, scale: float) -> bool:
@@ -446,10 +546,13 @@ def _solve(a: ClosedSurface, b: ClosedSurface, t: Tolerance, *, stop_below: floa
     return res, swapped
 
 
-def _line(res: _MinResult, swapped: bool) -> AntipodalLine:
+def _line(res: _MinResult, swapped: bool, pa: Prepared, pb: Prepared) -> AntipodalLine:
+    """The result as an AntipodalLine (points on boundary edges given in a face's parameters)."""
+    uv_a, ka = pa.face_point(res.x[:2], res.ka)
+    uv_b, kb = pb.face_point(res.x[2:], res.kb)
     line = AntipodalLine(
-        float(res.distance), res.point_a.copy(), res.point_b.copy(), res.x[:2].copy(), res.x[2:].copy(),
-        int(res.ka), int(res.kb), bool(res.continuum), bool(res.certified), bool(res.unique),
+        float(res.distance), res.point_a.copy(), res.point_b.copy(), uv_a.copy(), uv_b.copy(),
+        int(ka), int(kb), bool(res.continuum), bool(res.certified), bool(res.unique),
     )
     return line.swapped() if swapped else line
 
@@ -558,9 +661,11 @@ def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: "float | 
             f"{a.label} and {b.label} intersect or touch (closest points {res.distance:.3g} apart, "
             f"tolerance {t.linear:.3g})"
         )
-    line = _line(res, swapped)
-    na = prepare(a).normal(line.uv_a, line.patch_a)
-    nb = prepare(b).normal(line.uv_b, line.patch_b)
+    p, q = (b, a) if swapped else (a, b)
+    pp, pq = prepare(p), prepare(q)
+    line = _line(res, swapped, pp, pq)
+    n_p, n_q = pp.normal(res.x[:2], res.ka), pq.normal(res.x[2:], res.kb)
+    na, nb = (n_q, n_p) if swapped else (n_p, n_q)
     e = (line.point_b - line.point_a) / line.distance
     if not (float(na @ e) > 0 and float(nb @ e) < 0):
         inner, outer = (a, b) if float(na @ e) > 0 else (b, a)
@@ -610,9 +715,12 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
     p, q = (b, a) if swapped else (a, b)
     from ._roots import all_antipodal_roots
 
-    tree = NodeTree(prepare(p), prepare(q))
-    lines = all_antipodal_roots(prepare(p), prepare(q), tree, tree, res, t)
-    out = [_line(res, False)] + lines
+    pp, pq = prepare(p), prepare(q)
+    tree = NodeTree(pp, pq)
+    lines = all_antipodal_roots(pp, pq, tree, tree, res, t)
+    # on trimmed faces only the roots inside the trims are pairs of surface points
+    lines = [ln for ln in lines if pp.valid(ln.uv_a[None], [ln.patch_a])[0] and pq.valid(ln.uv_b[None], [ln.patch_b])[0]]
+    out = [_line(res, False, pp, pq)] + lines
     out = _dedupe(out, prepare(p), prepare(q), t)
     out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
     return [ln.swapped() for ln in out] if swapped else out

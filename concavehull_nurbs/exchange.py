@@ -48,8 +48,12 @@ from OCP.Interface import Interface_Static
 from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
 from OCP.Standard import Standard_Failure
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
-from OCP.TopExp import TopExp_Explorer
+from OCP.Geom import Geom_TrimmedCurve
+from OCP.Geom2d import Geom2d_TrimmedCurve
+from OCP.Geom2dConvert import Geom2dConvert
+from OCP.GeomConvert import GeomConvert
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE
+from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from ._files import atomic_path
@@ -262,26 +266,9 @@ def _bspline_arrays(surf: Geom_BSplineSurface) -> tuple[FloatArray, FloatArray, 
     return net, ku, kv, int(surf.UDegree()), int(surf.VDegree())
 
 
-def face_to_arrays(face: Any, *, where: str = "face") -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
-    """Convert one OCCT face to an untrimmed NURBS patch, oriented as the face.
-
-    Parameters
-    ----------
-    face : TopoDS_Face
-    where : str
-        How to name the face in messages (``"face 3 of shell 0"``).
-
-    Returns
-    -------
-    ctrlw, knots_u, knots_v, degree_u, degree_v
-        Homogeneous control net ``(nu, nv, 4)``; the u direction is reversed for a reversed
-        face so that the patch normal is the face's outward normal.
-
-    Raises
-    ------
-    InvalidInputError
-        When the face is trimmed to less than its parameter rectangle, or cannot be converted.
-    """
+def _face_bspline(face: Any, where: str) -> tuple[Geom_BSplineSurface, bool]:
+    """The face's surface as a non-periodic B-spline cut to its UV bounds, and whether the face
+    is trimmed to less than that rectangle."""
     try:
         converted = TopoDS.Face_s(BRepBuilderAPI_NurbsConvert(face, True).Shape())
         surf = BRep_Tool.Surface_s(converted)
@@ -309,19 +296,172 @@ def face_to_arrays(face: Any, *, where: str = "face") -> tuple[FloatArray, Float
         a_face, a_full = _area(converted), _area(full.Face())
     except Standard_Failure as err:
         raise InvalidInputError(f"{where} could not be converted to NURBS ({err})") from err
-    if not (a_full > 0 and abs(a_face - a_full) <= 1e-6 * a_full):
-        raise InvalidInputError(
-            f"{where} is a trimmed face covering {a_face / a_full:.1%} of its underlying surface; "
-            "only faces that cover their whole parameter rectangle are supported "
-            "(e.g. boxes, spheres, tori, untrimmed NURBS)"
-            if a_full > 0
-            else f"{where} has a degenerate underlying surface"
-        )
+    if not a_full > 0:
+        raise InvalidInputError(f"{where} has a degenerate underlying surface")
+    return surf, not abs(a_face - a_full) <= 1e-6 * a_full
+
+
+def _oriented_arrays(surf: Geom_BSplineSurface, reversed_: bool) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
     net, ku, kv, pu, pv = _bspline_arrays(surf)
-    if face.Orientation() == TopAbs_REVERSED:
+    if reversed_:
         net = np.ascontiguousarray(net[::-1])
         ku = (ku[0] + ku[-1]) - ku[::-1]
     return net, ku, kv, pu, pv
+
+
+def face_to_arrays(face: Any, *, where: str = "face") -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """Convert one untrimmed OCCT face to a NURBS patch, oriented as the face.
+
+    Parameters
+    ----------
+    face : TopoDS_Face
+    where : str
+        How to name the face in messages (``"face 3 of shell 0"``).
+
+    Returns
+    -------
+    ctrlw, knots_u, knots_v, degree_u, degree_v
+        Homogeneous control net ``(nu, nv, 4)``; the u direction is reversed for a reversed
+        face so that the patch normal is the face's outward normal.
+
+    Raises
+    ------
+    InvalidInputError
+        When the face is trimmed to less than its parameter rectangle (shells with trimmed
+        faces are read by :func:`shape_to_surfaces`), or cannot be converted.
+    """
+    surf, trimmed = _face_bspline(face, where)
+    if trimmed:
+        raise InvalidInputError(f"{where} is a trimmed face; read its shell with shape_to_surfaces")
+    return _oriented_arrays(surf, face.Orientation() == TopAbs_REVERSED)
+
+
+# ---------------------------------------------------------------------------- trimmed B-reps
+def _curve_arrays(curve: Any, first: float, last: float, dim: int) -> tuple[FloatArray, FloatArray, int]:
+    """Homogeneous control points ``(n, dim + 1)``, knots and degree of a curve on [first, last]."""
+    if dim == 2:
+        bs = Geom2dConvert.CurveToBSplineCurve_s(Geom2d_TrimmedCurve(curve, first, last))
+    else:
+        bs = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
+    if bs.IsPeriodic():
+        bs.SetNotPeriodic()
+    n = bs.NbPoles()
+    rational = bs.IsRational()
+    cw = np.empty((n, dim + 1))
+    for i in range(n):
+        p = bs.Pole(i + 1)
+        w = bs.Weight(i + 1) if rational else 1.0
+        xyz = (p.X(), p.Y()) if dim == 2 else (p.X(), p.Y(), p.Z())
+        cw[i, :dim] = np.asarray(xyz) * w
+        cw[i, dim] = w
+    knots: list[float] = []
+    for k in range(1, bs.NbKnots() + 1):
+        knots.extend([bs.Knot(k)] * bs.Multiplicity(k))
+    return cw, np.asarray(knots, float), int(bs.Degree())
+
+
+def _euler_genus(solid: Any) -> int:
+    """Genus of a closed B-rep shell from V - E + sum over faces of (2 - wires); degenerate
+    (pole) edges count as points."""
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    vmap, emap = TopTools_IndexedMapOfShape(), TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(solid, TopAbs_VERTEX, vmap)
+    TopExp.MapShapes_s(solid, TopAbs_EDGE, emap)
+    edges = sum(1 for i in range(1, emap.Extent() + 1) if not BRep_Tool.Degenerated_s(TopoDS.Edge_s(emap.FindKey(i))))
+    chi = vmap.Extent() - edges
+    for f in _explore(solid, TopAbs_FACE):
+        chi += 2 - _count(f, TopAbs_WIRE)
+    return max(0, (2 - chi) // 2)
+
+
+def _trimmed_surface(shell: Any, index: int, source: str | None, tol: "float | Tolerance | None") -> ClosedSurface:
+    """A closed shell with trimmed faces: patches, trims in parameter space, boundary edges."""
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+
+    from . import occ
+    from .trim import EdgeCurve, TrimRegion
+
+    where = f"shell {index}"
+    try:
+        original = occ.solid_from_shell(TopoDS.Shell_s(shell), label=where)
+        # one conversion of the whole solid: faces, edges and their parameter-space curves
+        # then all refer to the same (B-spline) geometry; the original solid (exact analytic
+        # surfaces where it has them) is kept for volume, area and the Boolean stage
+        solid = TopoDS.Solid_s(BRepBuilderAPI_NurbsConvert(original, True).Shape())
+    except GeometryKernelError as err:
+        raise InvalidInputError(f"{where}: {err}", surface=index, source=source) from err
+    except Standard_Failure as err:
+        raise InvalidInputError(f"{where} could not be converted to NURBS ({err})", surface=index, source=source) from err
+    fmap = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(solid, TopAbs_FACE, fmap)
+    faces = [TopoDS.Face_s(fmap.FindKey(i)) for i in range(1, fmap.Extent() + 1)]
+    patches, trims, umaps = [], [], []
+    try:
+        for k, f in enumerate(faces):
+            surf, trimmed = _face_bspline(f, f"face {k} of {where}")
+            rev = f.Orientation() == TopAbs_REVERSED
+            arrays = _oriented_arrays(surf, rev)
+            patches.append(arrays)
+            ku = arrays[1]
+            umaps.append(float(ku[0] + ku[-1]) if rev else None)
+            if not trimmed:
+                trims.append(None)
+                continue
+            curves = []
+            for edge in occ.shapes_of(f, TopAbs_EDGE):
+                c2d, first, last = BRep_Tool.CurveOnSurface_s(edge, f, 0.0, 0.0), *BRep_Tool.Range_s(edge, f)
+                curves.append(_flip_u(_curve_arrays(c2d, first, last, 2), umaps[-1]))
+            span = float(max(ku[-1] - ku[0], arrays[2][-1] - arrays[2][0]))
+            trims.append(TrimRegion(curves, resolution=1e-12 * span))
+        ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndAncestors_s(solid, TopAbs_EDGE, TopAbs_FACE, ancestors)
+        edges = []
+        for i in range(1, ancestors.Extent() + 1):
+            edge = TopoDS.Edge_s(ancestors.FindKey(i))
+            if BRep_Tool.Degenerated_s(edge):
+                continue
+            first, last = BRep_Tool.Range_s(edge)
+            c3d = BRep_Tool.Curve_s(edge, 0.0, 0.0)
+            if c3d is None:
+                continue
+            cw, kv, p = _curve_arrays(c3d, first, last, 3)
+            on_faces = []
+            for anc in ancestors.FindFromIndex(i):
+                fi = fmap.FindIndex(anc) - 1
+                if fi < 0 or any(fi == g for g, _ in on_faces):
+                    continue
+                face = faces[fi]
+                c2d = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
+                f0, f1 = BRep_Tool.Range_s(edge, face)
+                on_faces.append((fi, _flip_u(_curve_arrays(c2d, f0, f1, 2), umaps[fi])))
+            if on_faces:
+                edges.append(EdgeCurve(cw, kv, p, on_faces))
+        volume = occ.solid_volume(original, eps=1e-12)
+        area = float(sum(_area(f) for f in occ.shapes_of(original, TopAbs_FACE)))
+        genus = _euler_genus(solid)
+        brep = occ.shape_to_bytes(original)
+    except InvalidInputError as err:
+        raise err.located(surface=index, source=source) from err
+    except (Standard_Failure, ValueError) as err:
+        raise InvalidInputError(f"{where}: a trimmed face could not be converted ({err})", surface=index, source=source) from err
+    try:
+        return ClosedSurface.from_arrays(
+            patches, homogeneous=True, tol=tol, kind="brep", name=None, genus=genus,
+            trims=trims, edges=edges, brep=brep, volume=volume, area=area,
+        )
+    except InvalidInputError as err:
+        raise InvalidInputError(f"{where}: {err.defect}", surface=index, source=source) from err
+
+
+def _flip_u(curve: tuple[FloatArray, FloatArray, int], umap: float | None) -> tuple[FloatArray, FloatArray, int]:
+    """A parameter-space curve of a reversed face: ``u -> umap - u`` (homogeneous)."""
+    if umap is None:
+        return curve
+    cw, kv, p = curve
+    cw = cw.copy()
+    cw[:, 0] = umap * cw[:, 2] - cw[:, 0]
+    return cw, kv, p
 
 
 def _free_edge_count(shell: Any, tol: float) -> int:
@@ -344,9 +484,12 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: "float | 
     patches = []
     for k, f in enumerate(faces):
         try:
-            patches.append(face_to_arrays(f, where=f"face {k} of shell {index}"))
+            surf, trimmed = _face_bspline(f, f"face {k} of shell {index}")
         except InvalidInputError as err:
             raise err.located(surface=index, source=source) from err
+        if trimmed:
+            return _trimmed_surface(shell, index, source, tol)
+        patches.append(_oriented_arrays(surf, f.Orientation() == TopAbs_REVERSED))
     try:
         return ClosedSurface.from_arrays(patches, homogeneous=True, tol=tol, kind="nurbs", name=None)
     except InvalidInputError as err:

@@ -54,6 +54,7 @@ __all__ = [
     "patch_to_bspline",
     "surface_to_faces",
     "surface_to_solid",
+    "transform_shape",
     "solid_volume",
     "is_valid",
     "shapes_of",
@@ -142,10 +143,11 @@ def is_valid(shape: TopoDS_Shape) -> bool:
     return bool(BRepCheck_Analyzer(shape).IsValid())
 
 
-def solid_volume(shape: TopoDS_Shape) -> float:
-    """Volume with ``eps = 1e-9`` (the default is ~1% off on rational surfaces)."""
+def solid_volume(shape: TopoDS_Shape, *, eps: float = 1e-9) -> float:
+    """Volume with an explicit integration tolerance (OCCT's default is ~1% off on rational
+    surfaces; ``eps=1e-9`` is good to ~1e-7 relative on them, ``1e-12`` to ~1e-9)."""
     props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props, 1e-9)
+    BRepGProp.VolumeProperties_s(shape, props, eps)
     return float(props.Mass())
 
 
@@ -160,6 +162,8 @@ def surface_to_solid(surface: ClosedSurface, *, tol: float = 1e-7) -> TopoDS_Sol
     GeometryKernelError
         When OCCT cannot make a valid solid of positive volume.
     """
+    if surface.brep is not None:  # a B-rep input keeps its trimmed faces: its own solid
+        return TopoDS.Solid_s(shape_from_bytes(surface.brep))
     try:
         faces = surface_to_faces(surface, tol=tol)
         sewing = BRepBuilderAPI_Sewing(max(tol, 1e-6 * _size(surface)))
@@ -180,6 +184,33 @@ def surface_to_solid(surface: ClosedSurface, *, tol: float = 1e-7) -> TopoDS_Sol
     except Standard_Failure as err:
         raise GeometryKernelError(f"OCCT failed on {surface.label}: {err}") from err
     return solid_from_shell(shell, label=surface.label)
+
+
+def transform_shape(shape: TopoDS_Shape, matrix: FloatArray, translation: FloatArray) -> TopoDS_Shape:
+    """The image of a shape under ``x -> matrix @ x + translation``.
+
+    Similarities (rotations, reflections, uniform scaling) keep the geometry's type
+    (``BRepBuilderAPI_Transform``); other affine maps convert it to NURBS
+    (``BRepBuilderAPI_GTransform``).
+    """
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_GTransform, BRepBuilderAPI_Transform
+    from OCP.gp import gp_GTrsf, gp_Mat, gp_Trsf, gp_XYZ
+
+    m = np.asarray(matrix, float).reshape(3, 3)
+    t = np.asarray(translation, float).reshape(3)
+    gram = m.T @ m
+    s2 = float(np.trace(gram)) / 3.0
+    try:
+        if np.allclose(gram, s2 * np.eye(3), rtol=0, atol=1e-12 * s2):
+            trsf = gp_Trsf()
+            trsf.SetValues(*m[0], t[0], *m[1], t[1], *m[2], t[2])
+            return BRepBuilderAPI_Transform(shape, trsf, True).Shape()
+        g = gp_GTrsf()
+        g.SetVectorialPart(gp_Mat(*m.ravel()))
+        g.SetTranslationPart(gp_XYZ(*t))
+        return BRepBuilderAPI_GTransform(shape, g, True).Shape()
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT could not transform the shape: {err}") from err
 
 
 def compound(shapes: Iterable[TopoDS_Shape]) -> TopoDS_Compound:

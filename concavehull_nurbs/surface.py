@@ -6,7 +6,7 @@ arrays (:mod:`concavehull_nurbs.bspline`), about two orders of magnitude faster 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any, Iterable, Literal, Sequence
 
@@ -18,6 +18,7 @@ from .bezier import BezierPatch, bezier_decompose
 from .bspline import insert_knot_curve, surface_derivatives
 from .errors import ConcaveHullError, InvalidInputError
 from .tolerance import Tolerance, as_tolerance
+from .trim import INSIDE, EdgeCurve, TrimRegion
 
 __all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
 
@@ -40,6 +41,10 @@ class PatchData:
         For each of ``"u0", "u1", "v0", "v1"`` how the boundary closes: ``"seam"`` (it meets the
         opposite boundary), ``"pole"`` (it collapses to a point) or ``"shared"`` (it meets
         another patch).
+    cartesian : (nu, nv, 3) float or None
+        Exactly snapped Cartesian control points (seams and poles), when they were snapped.
+    trim : TrimRegion or None
+        For a trimmed face, the part of the parameter rectangle that belongs to the surface.
     """
 
     ctrlw: FloatArray
@@ -49,6 +54,7 @@ class PatchData:
     degree_v: int
     boundaries: dict[str, BoundaryKind]
     cartesian: FloatArray | None = None
+    trim: "TrimRegion | None" = None
 
     @property
     def points(self) -> FloatArray:
@@ -371,11 +377,22 @@ class ClosedSurface:
         spec: dict | None = None,
         genus: int | None = None,
         homogeneous: bool = True,
+        trims: "Sequence[TrimRegion | None] | None" = None,
+        edges: Sequence[EdgeCurve] = (),
+        brep: bytes | None = None,
+        volume: float | None = None,
+        area: float | None = None,
     ) -> "ClosedSurface":
         """Build from arrays ``(control_points, knots_u, knots_v, degree_u, degree_v)`` per patch.
 
         ``control_points`` is ``(nu, nv, 4)``: homogeneous ``(w x, w y, w z, w)`` when
         ``homogeneous`` else Cartesian ``(x, y, z, w)`` as in scene files.
+
+        A B-rep with trimmed faces (see :mod:`concavehull_nurbs.exchange`) also passes ``trims``
+        (one :class:`~concavehull_nurbs.trim.TrimRegion` or None per patch), its boundary
+        ``edges``, the validated solid as ``brep`` bytes, and its ``volume``, ``area`` and
+        ``genus``: the patches are then taken as outward oriented and watertight along their
+        edges (checked on the B-rep), not along their parameter rectangles.
         """
         datas = []
         plist = list(patches)
@@ -389,11 +406,40 @@ class ClosedSurface:
         if not datas:
             raise _defect("a closed surface needs at least one patch")
         self = cls.__new__(cls)
+        if trims is not None and any(tr is not None for tr in trims):
+            if len(trims) != len(datas) or volume is None or brep is None:
+                raise ValueError("a trimmed surface needs one trim entry per patch, its B-rep and its volume")
+            self._init_trimmed(datas, list(trims), list(edges), brep, float(volume), area, name=name, tol=tol, kind=kind, genus=genus)
+            return self
         self._init_from_arrays(datas, name=name, tol=tol, kind=kind, spec=spec, genus=genus)
         return self
 
+    def _init_trimmed(self, datas, trims, edges, brep, volume, area, *, name, tol, kind, genus) -> None:
+        t = as_tolerance(tol)
+        allpts = np.concatenate([(cw[..., :3] / cw[..., 3:4]).reshape(-1, 3) for cw, *_ in datas])
+        size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
+        if size <= 0:
+            raise _defect("the surface is degenerate: all control points coincide")
+        if not (np.isfinite(volume) and volume > 1e-12 * size**3):
+            raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
+        patches = _close_multi_patch(datas, max(t.linear, t.closure * size), strict=False)
+        self.name = name
+        self.kind = kind
+        self.spec = None
+        self.tolerance = t
+        self._data = [replace(p, trim=tr) for p, tr in zip(patches, trims)]
+        self.genus = int(genus or 0)
+        self._volume = float(volume)
+        self._edges = tuple(edges)
+        self._brep = bytes(brep)
+        if area is not None:
+            self.__dict__["area"] = float(area)
+        self._patches = tuple(_to_geomdl(p) for p in self._data)
+
     def _init_from_arrays(self, datas, *, name, tol, kind, spec, genus) -> None:
         t = as_tolerance(tol)
+        self._edges = ()
+        self._brep = None
         allpts = np.concatenate([(cw[..., :3] / cw[..., 3:4]).reshape(-1, 3) for cw, *_ in datas])
         size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
         if size <= 0:
@@ -442,6 +488,32 @@ class ClosedSurface:
     def data(self) -> tuple[PatchData, ...]:
         """Array form of the patches (what the solvers use)."""
         return tuple(self._data)
+
+    @property
+    def trimmed(self) -> bool:
+        """Whether some patch is a trimmed face (a B-rep input from STEP, IGES or cadquery)."""
+        return any(p.trim is not None for p in self._data)
+
+    @property
+    def edges(self) -> tuple[EdgeCurve, ...]:
+        """Boundary edges of the trimmed faces (empty for untrimmed surfaces)."""
+        return self.__dict__.get("_edges", ())
+
+    @property
+    def brep(self) -> bytes | None:
+        """The validated OCCT solid of a trimmed surface (``BinTools`` bytes), else None."""
+        return self.__dict__.get("_brep")
+
+    def inside_trim(self, uv: ArrayLike, patch: int) -> NDArray[np.bool_]:
+        """(m,) bool: which parameter points of a patch lie on the surface (inside its trim).
+
+        Points within the trim's resolution of a trimming curve count as outside.
+        """
+        uv = np.atleast_2d(np.asarray(uv, float))
+        trim = self._data[patch].trim
+        if trim is None:
+            return np.ones(uv.shape[0], bool)
+        return trim.classify_points(uv) == INSIDE
 
     @property
     def label(self) -> str:
@@ -528,7 +600,7 @@ class ClosedSurface:
         )
 
     def sample(self, n: int = 16) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
-        """A uniform parameter grid per patch.
+        """A uniform parameter grid per patch (the points inside the trims of trimmed faces).
 
         Returns
         -------
@@ -543,19 +615,31 @@ class ClosedSurface:
             v = np.linspace(dom[1, 0], dom[1, 1], n)
             uu, vv = np.meshgrid(u, v, indexing="ij")
             uv = np.column_stack([uu.ravel(), vv.ravel()])
+            if p.trim is not None:
+                uv = uv[self.inside_trim(uv, k)]
+                if uv.shape[0] == 0:
+                    continue
             pts.append(self.evaluate(uv, k))
             uvs.append(uv)
             idx.append(np.full(len(uv), k))
         return np.concatenate(pts), np.concatenate(uvs), np.concatenate(idx)
 
     def tessellate(self, n: int = 24) -> tuple[FloatArray, NDArray[np.intp]]:
-        """A triangle mesh of the surface (``n x n`` grid per patch, not welded).
+        """A triangle mesh of the surface (``n x n`` grid per patch, not welded; an OCCT mesh of
+        similar density for trimmed surfaces).
 
         Returns
         -------
         vertices : (m, 3) float
         faces : (k, 3) int
         """
+        if self.brep is not None:
+            from . import occ
+
+            box = self.bounding_box
+            shape = occ.shape_from_bytes(self.brep)
+            v, f, _ = occ.triangulate(shape, deflection=float(np.linalg.norm(box[1] - box[0])) / (4.0 * n), angle=0.3)
+            return v, f
         verts, faces = [], []
         offset = 0
         for k, p in enumerate(self._data):
@@ -579,6 +663,13 @@ class ClosedSurface:
         t = np.zeros(3) if translation is None else np.asarray(translation, float).reshape(3)
         if abs(np.linalg.det(m)) < 1e-300:
             raise InvalidInputError("the transformation matrix is singular")
+        if self.brep is not None:
+            from . import exchange, occ
+
+            shape = occ.transform_shape(occ.shape_from_bytes(self.brep), m, t)
+            out = exchange.shape_to_surfaces(shape, tol=self.tolerance)[0]
+            out.name = self.name
+            return out
         datas = []
         for p in self._data:
             pts = p.points @ m.T + t
@@ -651,8 +742,12 @@ def _reverse_u(p: PatchData) -> PatchData:
     return PatchData(np.ascontiguousarray(p.ctrlw[::-1]), ku, p.knots_v.copy(), p.degree_u, p.degree_v, kinds, cart)
 
 
-def _close_multi_patch(datas, gap: float) -> list[PatchData]:
-    """Check that a set of patches is watertight: every boundary is a pole or meets another one."""
+def _close_multi_patch(datas, gap: float, strict: bool = True) -> list[PatchData]:
+    """Check that a set of patches is watertight: every boundary is a pole or meets another one.
+
+    With ``strict=False`` (trimmed B-rep faces, watertight along their edges) a boundary that
+    meets no other one is labelled ``"shared"`` instead of rejected.
+    """
     samples = np.linspace(0.0, 1.0, 9)
     edges = []  # (patch, key, points (9, 3))
     for k, (cw, ku, kv, pu, pv) in enumerate(datas):
@@ -678,6 +773,8 @@ def _close_multi_patch(datas, gap: float) -> list[PatchData]:
             if min(d_same, d_rev) <= gap:
                 found = "seam" if k2 == k else "shared"
                 break
+        if found is None and not strict:
+            found = "shared"
         if found is None:
             raise _defect(
                 f"the surface is open: boundary {key} of patch {k} meets no other patch boundary "

@@ -97,7 +97,7 @@ CASES: dict[str, tuple[int | None, tuple[str, ...]]] = {
     "garbage.igs": (None, ("not an IGES file",)),
     "truncated.iges": (None, ("IGES file is truncated",)),
     "open_shell.step": (0, ("shell 0 is open", "4 edges bound only one face")),
-    "trimmed_faces.step": (0, ("face 1 of shell 0 is a trimmed face", "78.5%")),
+    "open_trimmed_shell.step": (0, ("shell 0 is open", "1 edge bounds only one face")),
 }
 
 

@@ -290,15 +290,13 @@ def test_from_cadquery_takes_the_outer_shell_of_a_hollow_solid() -> None:
     assert s.volume == pytest.approx(8.0, rel=1e-12)
 
 
-def test_from_cadquery_rejects_non_shapes_and_trimmed_faces() -> None:
+def test_from_cadquery_rejects_non_shapes() -> None:
     import cadquery as cq
 
     with pytest.raises(InvalidInputError, match="expects a cadquery"):
         chn.from_cadquery("box")
     with pytest.raises(InvalidInputError, match="holds no solid"):
         chn.from_cadquery(cq.Workplane())
-    with pytest.raises(InvalidInputError, match="surface 0: face .* is a trimmed face"):
-        chn.from_cadquery(cq.Workplane().cylinder(1.0, 0.5))
 
 
 # ---------------------------------------------------------------------------- models

@@ -206,7 +206,13 @@ def write_cad() -> None:
     for f in faces[:-1]:
         builder.Add(shell, f)
     write_step(shell, HERE / "open_shell.step")
-    write_step(cq.Workplane().cylinder(2.0, 1.0).val().wrapped, HERE / "trimmed_faces.step")
+    # a shell of trimmed faces (cylinder wall and one planar disc) missing its other disc
+    cyl = cq.Workplane().cylinder(2.0, 1.0).val().wrapped
+    shell = TopoDS_Shell()
+    builder.MakeShell(shell)
+    for f in [f for f in shapes_of(cyl, TopAbs_FACE)][:-1]:
+        builder.Add(shell, f)
+    write_step(shell, HERE / "open_trimmed_shell.step")
 
 
 if __name__ == "__main__":
