@@ -40,7 +40,21 @@ leaves the region unresolved and the result uncertified.
 Nested surfaces (one strictly inside the other) do not intersect, but no segment between
 them has outward normals pointing at each other: :func:`minimum_antipodal_line` raises
 :class:`NestedSurfacesError` for them (the hull stage removes contained inputs before it asks
-for MALs). Trimmed faces are not supported.
+for MALs).
+
+Trimmed faces (B-rep inputs from STEP, IGES or cadquery) add two things. Their boundary
+edges join the solve as patches of their own (degenerate: constant along one parameter), so
+edge-face and edge-edge pairs - the curve-surface (3 equations) and curve-curve (2 equations)
+cases of the antipodal conditions on creases - run through the same branch-and-bound, their
+end points (vertices) included through the bounded polish. A sub-patch of a trimmed face is
+classified against its trim (:mod:`concavehull_nurbs.trim`): outside, it is dropped (it holds
+no surface point); straddling the trim boundary, it is split preferentially, its corners and
+polished points count as upper bounds only when they lie inside, and a pair is dropped when
+the straddling side's normal cone misses the cone of directions to the other side (no point
+of it can be a stationary point of the distance, so the trimmed face's minimum in that region
+lies on its boundary - on the edges solved separately). The certificate is unchanged: every
+discarded pair is provably no closer than ``distance - tol.linear`` or holds no surface point
+that could be the minimum.
 """
 from __future__ import annotations
 

@@ -288,6 +288,10 @@ def classify(
 
 def _probe(s: ClosedSurface) -> np.ndarray:
     """A point on the surface away from poles and seams."""
-    d = s.data[0].domain
-    uv = np.array([[d[0, 0] + 0.37 * (d[0, 1] - d[0, 0]), d[1, 0] + 0.41 * (d[1, 1] - d[1, 0])]])
-    return s.evaluate(uv, 0)[0]
+    for k, p in enumerate(s.data):
+        d = p.domain
+        uv = np.array([[d[0, 0] + 0.37 * (d[0, 1] - d[0, 0]), d[1, 0] + 0.41 * (d[1, 1] - d[1, 0])]])
+        if s.inside_trim(uv, k)[0]:
+            return s.evaluate(uv, k)[0]
+    pts, _, _ = s.sample(9)  # every probe fell outside its face's trim: a sample inside one
+    return pts[len(pts) // 2]

@@ -114,6 +114,9 @@ def _fmt(x: float) -> str:
 
 
 def _closure(surface: ClosedSurface) -> str:
+    if surface.trimmed:
+        k = sum(p.trim is not None for p in surface.data)
+        return f"B-rep with {k} trimmed face{'s' if k != 1 else ''} and {len(surface.edges)} edges"
     if len(surface.data) == 1:
         b = surface.data[0].boundaries
         parts = []
@@ -143,7 +146,7 @@ def describe_surface(index: int, surface: ClosedSurface) -> str:
         f"  surface {index}{name}: {surface.kind}, {n} patch{'es' if n != 1 else ''}, "
         f"degree {'/'.join(degrees)}, control net {net}, {'rational' if rational else 'polynomial'}, "
         f"closure {_closure(surface)}, genus {surface.genus}, volume {_fmt(surface.volume)}, "
-        f"bbox [{', '.join(map(_fmt, box[0]))}] .. [{', '.join(map(_fmt, box[1]))}]: valid"
+        f"control-net box [{', '.join(map(_fmt, box[0]))}] .. [{', '.join(map(_fmt, box[1]))}]: valid"
     )
 
 

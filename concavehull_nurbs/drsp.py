@@ -245,8 +245,10 @@ class _Grid:
     """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
 
     def __init__(self, surface: ClosedSurface, n: int) -> None:
-        pts, uv, patch = surface.sample(n)
+        pts, uv, patch = surface.sample(n, trimmed=False)
         self.points = pts
+        # grid nodes outside a trimmed face's trim are no surface points: never on a path
+        self.on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
         box = surface.bounding_box
         size = float(np.linalg.norm(box[1] - box[0]))
         rows, cols = [], []
@@ -267,6 +269,7 @@ class _Grid:
 
     def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
         """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
+        allowed = allowed & self.on_surface
         idx = np.flatnonzero(allowed)
         if len(idx) < 2:
             return None
@@ -398,6 +401,47 @@ def _join(segments: Sequence[FloatArray]) -> FloatArray:
     return np.vstack(out)
 
 
+def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> list[FloatArray]:
+    """One closed boundary edge around each hole of a trimmed B-rep (shortest first).
+
+    A closed edge goes around a hole when its centroid lies outside the solid (the rim of a
+    through hole); two rims belong to the same hole when the segment between their centroids
+    stays outside (it runs through the hole).
+    """
+    size = sampler.size
+    candidates = []
+    for edge in surface.edges:
+        t0, t1 = edge.domain
+        pts = edge.evaluate(np.linspace(t0, t1, n))
+        if np.linalg.norm(pts[0] - pts[-1]) > 1e-7 * size:
+            continue
+        centre = pts[:-1].mean(axis=0)
+        if sampler.signed_distance(centre[None])[0] <= 1e-6 * size:
+            continue
+        candidates.append((float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))), pts[:-1], centre))
+    chosen: list[tuple[FloatArray, FloatArray]] = []
+    for _, pts, centre in sorted(candidates, key=lambda c: c[0]):
+        if len(chosen) >= surface.genus:
+            break
+        same = False
+        for _, c2 in chosen:
+            probe = centre[None] + np.linspace(0.0, 1.0, 17)[:, None] * (c2 - centre)[None]
+            if np.all(sampler.signed_distance(probe) > 0):
+                same = True
+                break
+        if not same:
+            chosen.append((pts, centre))
+    return [pts for pts, _ in chosen]
+
+
+def _own_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler) -> list[FloatArray]:
+    """Loops around the holes of a genus > 0 input (a torus, or a B-rep with through holes)."""
+    if surface.edges:
+        return _brep_hole_loops(surface, sampler)
+    loop = _own_hole_loop(surface, sampler)
+    return [] if loop is None else [loop]
+
+
 def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> FloatArray | None:
     """Shortest iso-parameter loop of a doubly closed patch whose centroid lies outside."""
     if len(surface.data) != 1 or any(k != "seam" for k in surface.data[0].boundaries.values()):
@@ -521,23 +565,23 @@ def span_handles(
     for m_ in members:
         if surfaces[m_].genus <= 0:
             continue
-        loop = _own_hole_loop(surfaces[m_], samplers[m_])
         others = [samplers[o] for o in members if o != m_]
-        if loop is None or any(np.any(o.inside(loop, margin=slack)) for o in others):
+        loops_m = [lp for lp in _own_hole_loops(surfaces[m_], samplers[m_]) if not any(np.any(o.inside(lp, margin=slack)) for o in others)]
+        if len(loops_m) < surfaces[m_].genus:
             notes.append(
-                f"component {index}: the hole of genus-{surfaces[m_].genus} input {m_} could not be "
-                "spanned (no free loop around it)"
+                f"component {index}: {surfaces[m_].genus - len(loops_m)} hole(s) of genus-{surfaces[m_].genus} "
+                f"input {m_} could not be spanned (no free loop around it)"
             )
-            continue
-        closed = np.vstack([loop, loop[:1]])
-        cut = len(loop) // 2
-        half_a = closed[: cut + 1]
-        half_b = closed[cut:][::-1]
-        patch = ruled_patch(
-            half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
-        )
-        patches.append(patch)
-        handled += 1
+        for loop in loops_m:
+            closed = np.vstack([loop, loop[:1]])
+            cut = len(loop) // 2
+            half_a = closed[: cut + 1]
+            half_b = closed[cut:][::-1]
+            patch = ruled_patch(
+                half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
+            )
+            patches.append(patch)
+            handled += 1
     for patch in patches:
         crossed = _check_clear(patch, samplers, size, t)
         if crossed:

@@ -3,16 +3,24 @@
 Reading: every shell of a STEP or IGES file becomes one :class:`ClosedSurface`, its faces
 converted to NURBS (``BRepBuilderAPI_NurbsConvert``) and used as the patches of that surface.
 Faces that are not part of any shell (IGES files written in surface mode) are sewn into shells
-first. An open shell (free edges), a file OCCT cannot read, and a trimmed face that does not
-cover its whole parameter rectangle are rejected with :class:`InvalidInputError`.
+first. An open shell (free edges) and a file OCCT cannot read are rejected with
+:class:`InvalidInputError`.
 
 Trimmed faces
 -------------
-A face is converted exactly when it covers the full rectangle of its (converted) B-spline
-surface in parameter space, possibly after cutting the surface down to the face's UV bounds:
-boxes, spheres, tori, surfaces of revolution and every untrimmed NURBS face qualify. Any other
-trimmed face (a planar disc capping a cylinder, a face with a hole) is rejected: it is not
-approximated, because the kernel's patches are untrimmed.
+A face that covers the full rectangle of its (converted) B-spline surface in parameter space,
+possibly after cutting the surface down to the face's UV bounds, becomes a plain patch: boxes,
+spheres, tori, surfaces of revolution, untrimmed NURBS. A shell with any other face (a planar
+disc capping a cylinder, a face with a hole, the faces of a filleted part) is read as a
+trimmed B-rep, exactly, nothing approximated: the solid is validated (``ShapeFix_Solid``,
+``BRepCheck_Analyzer``) and converted to NURBS as a whole, so that faces, edges and the edges'
+parameter-space curves all refer to one geometry. Each trimmed face keeps its patch plus a
+:class:`~concavehull_nurbs.trim.TrimRegion` built from its pcurves; every non-degenerate edge
+becomes an :class:`~concavehull_nurbs.trim.EdgeCurve` (3D B-spline plus its curves on the
+adjacent faces), which the solvers treat as a boundary of the trimmed faces. Volume and area
+come from OCCT on the original solid (``eps = 1e-12``), the genus from the B-rep's Euler
+characteristic (faces with ``w`` wires count ``2 - w``, degenerate edges count as points), and
+the original solid is kept for the Boolean stage and the exports.
 
 Writing: :func:`write_step` and :func:`write_iges` write any OCCT shape (IGES in B-rep mode,
 ``write.iges.brep.mode = 1``), to a temporary file renamed into place, so a failed write

@@ -55,6 +55,7 @@ __all__ = [
     "surface_to_faces",
     "surface_to_solid",
     "transform_shape",
+    "PointClassifier",
     "solid_volume",
     "is_valid",
     "shapes_of",
@@ -327,6 +328,29 @@ def classify_point(solid: TopoDS_Shape, point: Sequence[float], *, tol: float = 
     if state == TopAbs_ON:
         return "on"
     raise GeometryKernelError("OCCT could not classify a point (unknown state)")
+
+
+class PointClassifier:
+    """Repeated point-in-solid queries against one solid (``BRepClass3d_SolidClassifier``
+    built once)."""
+
+    def __init__(self, solid: TopoDS_Shape) -> None:
+        self._solid = solid
+        try:
+            self._clf = BRepClass3d_SolidClassifier(solid)
+        except Standard_Failure as err:  # pragma: no cover - only damaged solids
+            raise GeometryKernelError(f"OCCT could not prepare a point classifier: {err}") from err
+
+    def inside(self, points: Sequence[Sequence[float]], *, tol: float = 1e-7) -> NDArray[np.bool_]:
+        """(m,) bool: points strictly inside the solid."""
+        out = np.zeros(len(points), bool)
+        try:
+            for k, p in enumerate(points):
+                self._clf.Perform(gp_Pnt(*map(float, p)), float(tol))
+                out[k] = self._clf.State() == TopAbs_IN
+        except Standard_Failure as err:
+            raise GeometryKernelError(f"OCCT could not classify a point: {err}") from err
+        return out
 
 
 def shells_of(shape: TopoDS_Shape) -> list[TopoDS_Shell]:

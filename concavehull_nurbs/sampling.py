@@ -40,6 +40,7 @@ class SurfaceSampler:
         ]
         box = surface.bounding_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
+        self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -121,14 +122,25 @@ class SurfaceSampler:
                 u = u_next
                 if moved <= 1e-13 * float(np.max(span)):
                     break
-            uv[sel] = u
-            foot[sel] = self.surface.evaluate(u, int(k))
+            on = self.surface.inside_trim(u, int(k))  # a foot that left its trimmed face
+            uv[sel[on]] = u[on]  # falls back to the nearest sample
+            foot[sel[on]] = self.surface.evaluate(u[on], int(k))
         return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
 
     def signed_distance(self, points: ArrayLike) -> FloatArray:
-        """Signed distance ``(m,)``: positive outside the closed surface, negative inside."""
+        """Signed distance ``(m,)``: positive outside the closed surface, negative inside.
+
+        For a trimmed B-rep surface the sign comes from OCCT's solid classifier (a foot
+        point's normal is ambiguous next to a crease).
+        """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         patch, uv, foot, dist = self.project(x)
+        if self.surface.brep is not None:
+            from . import occ
+
+            if self._classifier is None:
+                self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
+            return np.where(self._classifier.inside(x, tol=1e-9 * self.size), -1.0, 1.0) * dist
         sign = np.ones(len(x))
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)

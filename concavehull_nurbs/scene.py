@@ -610,6 +610,10 @@ def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Pa
     for i, s in enumerate(surfaces):
         if not isinstance(s, ClosedSurface):
             raise InvalidInputError(f"expected a ClosedSurface, got {type(s).__name__}", surface=i)
+        if s.trimmed:
+            raise InvalidInputError(
+                f"{s.label} has trimmed faces, which scene files cannot hold; write it to STEP instead", surface=i
+            )
         entries.append(_entry_of(s))
     if not entries:
         raise InvalidInputError("save_scene needs at least one surface")

@@ -599,8 +599,9 @@ class ClosedSurface:
             sum(_quadrature(p, lambda skl: np.linalg.norm(np.cross(skl[:, 1, 0], skl[:, 0, 1]), axis=1)) for p in self._data)
         )
 
-    def sample(self, n: int = 16) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
-        """A uniform parameter grid per patch (the points inside the trims of trimmed faces).
+    def sample(self, n: int = 16, *, trimmed: bool = True) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+        """A uniform parameter grid per patch (only the points inside the trims of trimmed faces
+        unless ``trimmed=False``: then ``n * n`` points per patch, row-major).
 
         Returns
         -------
@@ -615,7 +616,7 @@ class ClosedSurface:
             v = np.linspace(dom[1, 0], dom[1, 1], n)
             uu, vv = np.meshgrid(u, v, indexing="ij")
             uv = np.column_stack([uu.ravel(), vv.ravel()])
-            if p.trim is not None:
+            if trimmed and p.trim is not None:
                 uv = uv[self.inside_trim(uv, k)]
                 if uv.shape[0] == 0:
                     continue

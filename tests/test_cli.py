@@ -35,7 +35,7 @@ def test_info_on_every_model(path: Path) -> None:
     assert lines[0].startswith(f"{path}: {len(surfaces)} surface")
     for i, s in enumerate(surfaces):
         (line,) = [ln for ln in lines if ln.strip().startswith(f"surface {i}:") or ln.strip().startswith(f"surface {i} ")]
-        assert s.kind in line and f"genus {s.genus}" in line and "volume" in line and "bbox" in line
+        assert s.kind in line and f"genus {s.genus}" in line and "volume" in line and "box" in line
         assert line.endswith("valid")
         if s.name:
             assert repr(s.name) in line
