@@ -101,6 +101,14 @@ class Prepared:
             self.breaks.append((bu, bv))
             self.grids.append(grid)
         self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
+        # sides of a face's rectangle that are edges of the B-rep (solved as edge patches):
+        # (npatch, 2, 2) bool, [direction, low/high]
+        self.crease_sides = np.zeros((len(self.domains), 2, 2), bool)
+        if surface.edges:
+            for k, d in enumerate(surface.data):
+                for ax, name in enumerate("uv"):
+                    for side in (0, 1):
+                        self.crease_sides[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
         self.periodic_arr = np.array(self.periodic, bool)  # (npatch, 2)
 
     def locate(self, uv: FloatArray, patch: IntArray) -> tuple[IntArray, FloatArray]:
@@ -210,6 +218,7 @@ def prepare(surface: ClosedSurface) -> Prepared:
 
 # --------------------------------------------------------------------------- node tree
 _IN_PLANE = 1e-3  # weight of in-plane control-net curvature in a node's split preference
+_EXTENT = 1e-4  # weight of a node's extent along a direction in its split preference (long flat sides split too)
 class NodeTree:
     """Lazily refined subdivision tree over the Bezier sub-patches of one or more surfaces.
 
@@ -220,7 +229,7 @@ class NodeTree:
     """
 
     _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
-               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok")
+               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok", "crease")
 
     def __init__(self, *preps: Prepared) -> None:
         # one tree for all sides of a solve: every split and bound then runs as one batch;
@@ -243,7 +252,9 @@ class NodeTree:
         self.roots = [np.arange(a, a + f) for a, f in zip(starts, faces)]  # face sub-patches
         self.edge_roots = [np.arange(a + f, a + c) for a, f, c in zip(starts, faces, counts)]
         self.trims = [p.trims for p in preps]
-        self.has_trims = any(tr is not None for p in preps for tr in p.trims)
+        self.has_trims = any(tr is not None for p in preps for tr in p.trims) or any(p.crease_sides.any() for p in preps)
+        self._crease_sides = [p.crease_sides for p in preps]
+        self._domains = [p.domain_arr for p in preps]
         cap = max(64, 4 * sum(counts))
         P1, Q1 = self.P + 1, self.Q + 1
         self.net = np.empty((cap, P1, Q1, 4))
@@ -266,6 +277,7 @@ class NodeTree:
         self.owner = np.empty(cap, np.intp)
         self.state = np.empty(cap, np.int8)  # trim state: INSIDE, OUTSIDE, BOUNDARY, -1 unknown
         self.corner_ok = np.empty((cap, 4), bool)  # corners usable as surface points
+        self.crease = np.empty(cap, bool)  # touches a rectangle side that is a B-rep edge
         self._proj_dir: FloatArray | None = None
         self._proj_n = 0
         self._proj = np.empty((0, 2))
@@ -312,6 +324,17 @@ class NodeTree:
         self.owner[sl] = owner
         self.state[sl] = state
         self.corner_ok[sl] = (np.asarray(state) == INSIDE)[:, None]
+        crease = np.zeros(k, bool)
+        for o in np.unique(owner):
+            sides = self._crease_sides[int(o)]
+            if not sides.any():
+                continue
+            sel = np.flatnonzero(owner == o)
+            dom = self._domains[int(o)][patch[sel]]  # (m, 2, 2)
+            span = dom[:, :, 1] - dom[:, :, 0]
+            at = np.abs(rng[sel] - dom) <= 1e-12 * span[:, :, None]  # node side on the patch side
+            crease[sel] = np.any(at & sides[patch[sel]], axis=(1, 2))
+        self.crease[sl] = crease
         ids = np.arange(self.n, self.n + k)
         self.n += k
         return ids
@@ -376,8 +399,8 @@ class NodeTree:
         dv2 = dfx[:, -1] if Q1 >= 3 else np.zeros(k)
         eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
         ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
-        su = du2 + 0.5 * tw + 1e-6 * eu
-        sv = dv2 + 0.5 * tw + 1e-6 * ev
+        su = du2 + 0.5 * tw + _EXTENT * eu
+        sv = dv2 + 0.5 * tw + _EXTENT * ev
         top = np.maximum(su, sv)
         self.score[todo] = top
         self.dirs[todo] = np.where(su >= 0.25 * top, 1, 0) + np.where(sv >= 0.25 * top, 2, 0)

@@ -169,12 +169,31 @@ class _Clock:
             raise BudgetExceededError(f"{self.what}: time budget of {self.t.time_budget:g} s exceeded")
 
 
-def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None) -> FloatArray:
+def _plane_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
+    """Separations of pairs' nets along each side's corner-plane normal (tight when one side is
+    a long flat strip facing the other, e.g. a cone's flank around a ball in its hole)."""
+    out = np.zeros(ia.size)
+    for tree, nodes in ((ta, ia), (tb, ib)):
+        c = tree.corners[nodes]
+        n = np.cross(c[:, 3] - c[:, 0], c[:, 2] - c[:, 1])
+        nn = np.sqrt(np.einsum("kc,kc->k", n, n))
+        n = n / np.where(nn > 0, nn, 1.0)[:, None]
+        pa = np.einsum("kc,kcm->km", n, ta.pts[ia])
+        pb = np.einsum("kc,kcm->km", n, tb.pts[ib])
+        sep = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
+        out = np.maximum(out, np.where(nn > 0, sep, 0.0))
+    return out
+
+
+def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None,
+             refine_below: float | None = None) -> FloatArray:
     """Lower bounds of the distance between sub-patch pairs, from their control nets.
 
     The separation of the two nets' axis-aligned boxes, of their projections on the line
     between the boxes' nearest points (through the centres when the boxes overlap) and on
-    ``e`` (each net contains its sub-patch, so any projection separation bounds the distance).
+    ``e`` (each net contains its sub-patch, so any projection separation bounds the distance);
+    with ``refine_below``, pairs whose bound is below it also try both sides' corner-plane
+    normals.
 
     Parameters
     ----------
@@ -206,6 +225,10 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
         lb = np.maximum(lb, np.maximum(blo - ahi, alo - bhi))
     gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
     lb = np.maximum(lb, np.sqrt(np.einsum("kc,kc->k", gap, gap)))
+    if refine_below is not None:
+        low = np.flatnonzero(lb < refine_below)
+        if low.size:
+            lb[low] = np.maximum(lb[low], _plane_lb(ta, tb, ia[low], ib[low]))
     return np.maximum(lb, 0.0)
 
 
@@ -234,10 +257,10 @@ def _screen(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> NDArray[n
     """Which sub-patch pairs can hold the minimum, as far as trims tell.
 
     A pair is dropped when a side lies outside its face's trim (it holds no surface point),
-    or when a side straddles its trim boundary and cannot hold a point where the connecting
-    vector is parallel to its normal: the minimum over the trimmed face is then either such
-    a point elsewhere, or it lies on the face's boundary, whose edges are solved as patches
-    of their own. The test is the normal cone of the side (Bernstein coefficients of
+    or when a side straddles its trim boundary (or touches a side of its rectangle that is a
+    B-rep edge) and cannot hold a point where the connecting vector is parallel to its
+    normal: the minimum over the face is then either such a point elsewhere, or it lies on
+    the face's boundary, whose edges are solved as patches of their own. The test is the normal cone of the side (Bernstein coefficients of
     ``S_u x S_v``) against the cone of directions between the two control nets.
 
     Returns
@@ -249,7 +272,7 @@ def _screen(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> NDArray[n
     sa, sb = ta.trim_states(ia), tb.trim_states(ib)
     keep = (sa != OUTSIDE) & (sb != OUTSIDE)
     for side, tree, mine, other, st in ((0, ta, ia, ib, sa), (1, tb, ib, ia, sb)):
-        rows = np.flatnonzero(keep & (st == BOUNDARY))
+        rows = np.flatnonzero(keep & ((st == BOUNDARY) | tree.crease[mine]))
         if rows.size == 0:
             continue
         otree = tb if side == 0 else ta
@@ -459,8 +482,8 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         if ta.has_trims or tb.has_trims:
             # a sub-patch straddling its trim boundary is resolved by splitting it (into parts
             # inside and outside the trim, or small enough for the normal-cone test)
-            sa = np.where(ta.state[ia] == BOUNDARY, np.maximum(sa, ta.rad[ia]), sa)
-            sb = np.where(tb.state[ib] == BOUNDARY, np.maximum(sb, tb.rad[ib]), sb)
+            sa = np.where((ta.state[ia] == BOUNDARY) | ta.crease[ia], np.maximum(sa, ta.rad[ia]), sa)
+            sb = np.where((tb.state[ib] == BOUNDARY) | tb.crease[ib], np.maximum(sb, tb.rad[ib]), sb)
         top = np.maximum(sa, sb)
         ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= 0.25 * top, sb >= 0.25 * top, t.max_depth)
         if np.any(stuck):
@@ -469,7 +492,7 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         clock.tick(ia.size)
         keep = _screen(ta, tb, ia, ib)
         ia, ib = ia[keep], ib[keep]
-        lb = _pair_lb(ta, tb, ia, ib, e)
+        lb = _pair_lb(ta, tb, ia, ib, e, refine_below=best["d"] - slack if ia.size > _CROWDED else None)
 
     if not early and not polished:
         # full polish of the best pair (it started as a seed or a corner)
@@ -681,13 +704,27 @@ def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: "float | 
     n_p, n_q = pp.normal(res.x[:2], res.ka), pq.normal(res.x[2:], res.kb)
     na, nb = (n_q, n_p) if swapped else (n_p, n_q)
     e = (line.point_b - line.point_a) / line.distance
-    if not (float(na @ e) > 0 and float(nb @ e) < 0):
+    if not (float(na @ e) > 0 and float(nb @ e) < 0) and _nested(a, b, line):
         inner, outer = (a, b) if float(na @ e) > 0 else (b, a)
         raise NestedSurfacesError(
             f"{inner.label} lies inside {outer.label}: nested surfaces have no minimum antipodal line "
             f"(surface distance {line.distance:.6g})"
         )
     return line
+
+
+def _nested(a: ClosedSurface, b: ClosedSurface, line: AntipodalLine) -> bool:
+    """Whether the closest segment runs inside one of the solids (then they are nested).
+
+    Asked only when the normals at the segment's ends do not point at each other, which on a
+    crease (a point on the edge between two faces) happens without nesting: the segment's
+    midpoint is classified by OCCT against both solids.
+    """
+    from . import occ
+
+    mid = 0.5 * (line.point_a + line.point_b)
+    tol = 1e-3 * line.distance
+    return any(occ.classify_point(occ.surface_to_solid(s), mid, tol=tol) == "in" for s in (a, b))
 
 
 def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolerance | None" = None) -> list[AntipodalLine]:
