@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from weakref import WeakKeyDictionary, ref
 
 import numpy as np
@@ -91,7 +91,10 @@ class AntipodalLine:
         The pair belongs to a continuum of antipodal pairs (parallel cylinders, planar parts);
         it is one representative of it.
     certified : bool
-        Every region discarded by the solver was proven no closer than ``distance - tol``.
+        From :func:`minimum_antipodal_line`: every region discarded by the solver was proven
+        no closer than ``distance - tol``. From :func:`antipodal_points`: in addition, the
+        sub-patch pair that produced this root was proven (Krawczyk test) to hold exactly one
+        root, and every other pair was excluded or certified too (no root can be missing).
     unique : bool
         No other minimum (outside a continuum) lies within ``tol`` of this distance.
     """
@@ -611,9 +614,10 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
     from ._roots import all_antipodal_roots
 
     tree = NodeTree(prepare(p), prepare(q))
-    lines = all_antipodal_roots(prepare(p), prepare(q), tree, tree, res, t)
-    out = [_line(res, False)] + lines
-    out = _dedupe(out, prepare(p), prepare(q), t)
+    lines, complete = all_antipodal_roots(prepare(p), prepare(q), tree, tree, res, t)
+    out = _dedupe([_line(res, False)] + lines, prepare(p), prepare(q), t)
+    if not complete:
+        out = [replace(ln, certified=False) for ln in out]
     out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
     return [ln.swapped() for ln in out] if swapped else out
 
@@ -644,10 +648,12 @@ def _dedupe(lines: list[AntipodalLine], pa: Prepared, pb: Prepared, t: Tolerance
     kept: list[AntipodalLine] = []
     for ln in sorted(lines, key=lambda x: not x.continuum):  # continua first: they absorb
         dup = False
-        for k in kept:
+        for i, k in enumerate(kept):
             same_pts = np.linalg.norm(ln.point_a - k.point_a) <= sep and np.linalg.norm(ln.point_b - k.point_b) <= sep
             if same_pts or (k.continuum and on_continuum(ln, k)):
                 dup = True
+                if k.certified and not ln.certified:  # a merged pair is certified only if all its copies are
+                    kept[i] = replace(k, certified=False)
                 break
         if not dup:
             kept.append(ln)

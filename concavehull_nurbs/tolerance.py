@@ -46,6 +46,9 @@ class Tolerance:
     cone_leaf : float
         Normal-cone half-angle (radians) under which the all-roots antipodal subdivision stops
         splitting a sub-patch pair and solves it by Newton's method. Default 0.05.
+    cert_depth : int
+        Subdivision depth (per parameter direction) beyond which an all-roots leaf that still
+        fails its single-root test is solved as it is and reported uncertified. Default 16.
     mesh_deflection : float
         Linear deflection of the triangulations used for topology (genus) and checks, relative
         to the component's size. Default 4e-3.
@@ -73,6 +76,7 @@ class Tolerance:
     time_budget: float | None = None
     rank: float = 1e-8
     cone_leaf: float = 0.05
+    cert_depth: int = 16
     mesh_deflection: float = 4e-3
     weld: float = 1e-9
     curve_samples: int = 96
