@@ -60,7 +60,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from weakref import WeakKeyDictionary, ref
 
 import numpy as np
@@ -106,7 +106,10 @@ class AntipodalLine:
         The pair belongs to a continuum of antipodal pairs (parallel cylinders, planar parts);
         it is one representative of it.
     certified : bool
-        Every region discarded by the solver was proven no closer than ``distance - tol``.
+        From :func:`minimum_antipodal_line`: every region discarded by the solver was proven
+        no closer than ``distance - tol``. From :func:`antipodal_points`: in addition, the
+        sub-patch pair that produced this root was proven (Krawczyk test) to hold exactly one
+        root, and every other pair was excluded or certified too (no root can be missing).
     unique : bool
         No other minimum (outside a continuum) lies within ``tol`` of this distance.
     """
@@ -768,11 +771,12 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
 
     pp, pq = prepare(p), prepare(q)
     tree = NodeTree(pp, pq)
-    lines = all_antipodal_roots(pp, pq, tree, tree, res, t)
+    lines, complete = all_antipodal_roots(pp, pq, tree, tree, res, t)
     # on trimmed faces only the roots inside the trims are pairs of surface points
     lines = [ln for ln in lines if pp.valid(ln.uv_a[None], [ln.patch_a])[0] and pq.valid(ln.uv_b[None], [ln.patch_b])[0]]
-    out = [_line(res, False, pp, pq)] + lines
-    out = _dedupe(out, prepare(p), prepare(q), t)
+    out = _dedupe([_line(res, False, pp, pq)] + lines, pp, pq, t)
+    if not complete:
+        out = [replace(ln, certified=False) for ln in out]
     out.sort(key=lambda ln: (ln.distance, tuple(ln.point_a), tuple(ln.point_b)))
     return [ln.swapped() for ln in out] if swapped else out
 
@@ -803,10 +807,12 @@ def _dedupe(lines: list[AntipodalLine], pa: Prepared, pb: Prepared, t: Tolerance
     kept: list[AntipodalLine] = []
     for ln in sorted(lines, key=lambda x: not x.continuum):  # continua first: they absorb
         dup = False
-        for k in kept:
+        for i, k in enumerate(kept):
             same_pts = np.linalg.norm(ln.point_a - k.point_a) <= sep and np.linalg.norm(ln.point_b - k.point_b) <= sep
             if same_pts or (k.continuum and on_continuum(ln, k)):
                 dup = True
+                if k.certified and not ln.certified:  # a merged pair is certified only if all its copies are
+                    kept[i] = replace(k, certified=False)
                 break
         if not dup:
             kept.append(ln)
