@@ -179,31 +179,34 @@ def bern_mul(a: FloatArray, b: FloatArray) -> FloatArray:
 
     Parameters
     ----------
-    a : (k, m1 + 1, m2 + 1) float
-    b : (k, n1 + 1, n2 + 1) float
+    a : (k, m1 + 1, m2 + 1, ...) float
+    b : (k, n1 + 1, n2 + 1, ...) float
+        Trailing axes (vector components) broadcast against each other.
 
     Returns
     -------
-    c : (k, m1 + n1 + 1, m2 + n2 + 1) float
+    c : (k, m1 + n1 + 1, m2 + n2 + 1, ...) float
         Bernstein coefficients of the product (exact).
     """
     m1, m2 = a.shape[1] - 1, a.shape[2] - 1
     n1, n2 = b.shape[1] - 1, b.shape[2] - 1
-    A = a * _binom(m1)[:, None] * _binom(m2)[None, :]
-    B = b * _binom(n1)[:, None] * _binom(n2)[None, :]
-    c = np.zeros((a.shape[0], m1 + n1 + 1, m2 + n2 + 1))
+    extra = (1,) * (max(a.ndim, b.ndim) - 3)
+    A = a * (_binom(m1)[:, None] * _binom(m2)[None, :]).reshape((m1 + 1, m2 + 1) + extra[: a.ndim - 3])
+    B = b * (_binom(n1)[:, None] * _binom(n2)[None, :]).reshape((n1 + 1, n2 + 1) + extra[: b.ndim - 3])
+    tail = np.broadcast_shapes(a.shape[3:], b.shape[3:])
+    c = np.zeros((max(a.shape[0], b.shape[0]), m1 + n1 + 1, m2 + n2 + 1) + tail)
     for i in range(m1 + 1):
         for j in range(m2 + 1):
-            c[:, i : i + n1 + 1, j : j + n2 + 1] += A[:, i, j, None, None] * B
-    return c / (_binom(m1 + n1)[:, None] * _binom(m2 + n2)[None, :])
+            c[:, i : i + n1 + 1, j : j + n2 + 1] += A[:, i : i + 1, j : j + 1] * B
+    return c / (_binom(m1 + n1)[:, None] * _binom(m2 + n2)[None, :]).reshape((m1 + n1 + 1, m2 + n2 + 1) + (1,) * len(tail))
+
+
+_NEXT, _PREV = [1, 2, 0], [2, 0, 1]
 
 
 def _bern_cross(x: FloatArray, y: FloatArray) -> FloatArray:
     """Cross product of two Bernstein vector fields ``(k, a, b, 3)`` x ``(k, c, d, 3)``."""
-    comps = []
-    for i, j in ((1, 2), (2, 0), (0, 1)):
-        comps.append(bern_mul(x[..., i], y[..., j]) - bern_mul(x[..., j], y[..., i]))
-    return np.stack(comps, axis=-1)
+    return bern_mul(x[..., _NEXT], y[..., _PREV]) - bern_mul(x[..., _PREV], y[..., _NEXT])
 
 
 def normal_coefficients(nets: FloatArray, rational: bool) -> FloatArray:
@@ -233,10 +236,7 @@ def normal_coefficients(nets: FloatArray, rational: bool) -> FloatArray:
     t1 = _bern_cross(Pu, Pv)
     t2 = _bern_cross(P, Pu)
     t3 = _bern_cross(Pv, P)
-    out = np.stack([bern_mul(w, t1[..., c]) for c in range(3)], axis=-1)
-    out += np.stack([bern_mul(wv, t2[..., c]) for c in range(3)], axis=-1)
-    out += np.stack([bern_mul(wu, t3[..., c]) for c in range(3)], axis=-1)
-    return out
+    return bern_mul(w[..., None], t1) + bern_mul(wv[..., None], t2) + bern_mul(wu[..., None], t3)
 
 
 def cones(coef: FloatArray) -> tuple[FloatArray, FloatArray]:

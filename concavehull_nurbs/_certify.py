@@ -108,7 +108,7 @@ def _mul(x: FloatArray, y: FloatArray) -> FloatArray:
     """Product of a scalar Bernstein polynomial ``(k, a, b)`` and a scalar or vector one."""
     if y.ndim == 3:
         return bern_mul(x, y)
-    return np.stack([bern_mul(x, y[..., c]) for c in range(y.shape[-1])], axis=-1)
+    return bern_mul(x[..., None], y)
 
 
 def _add(*terms: tuple[float, FloatArray]) -> FloatArray:

@@ -82,6 +82,8 @@ class Prepared:
         self.n_faces = nf
         self.edges = surface.edges
         self.trims = [d.trim for d in surface.data] + [None] * len(surface.edges)
+        self.has_trims = any(tr is not None for tr in self.trims)
+        self.trimmed_patch = np.array([tr is not None for tr in self.trims], bool)
         self.domains = []
         self.periodic = []
         self.breaks = []
@@ -101,6 +103,19 @@ class Prepared:
             self.breaks.append((bu, bv))
             self.grids.append(grid)
         self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
+        # planar faces (the caps of a cylinder, a box's sides): their normal cone is one exact
+        # direction, S_u x S_v at the centre (zeros when not planar)
+        self.plane_normal = np.zeros((len(self.domains), 3))
+        for k, d in enumerate(surface.data):
+            pts = d.points.reshape(-1, 3)
+            c = pts.mean(axis=0)
+            _, sv, vt = np.linalg.svd(pts - c, full_matrices=False)
+            if sv[-1] <= 1e-13 * max(self.scale, 1e-300):
+                uv = d.domain.mean(axis=1)[None]
+                der = self.derivatives(uv, np.array([k]), 1)[0]
+                n = np.cross(der[1], der[2])
+                if np.linalg.norm(n) > 0:
+                    self.plane_normal[k] = n / np.linalg.norm(n)
         # sides of a face's rectangle that are edges of the B-rep (solved as edge patches):
         # (npatch, 2, 2) bool, [direction, low/high]
         self.crease_sides = np.zeros((len(self.domains), 2, 2), bool)
@@ -163,8 +178,10 @@ class Prepared:
     def valid(self, uv: FloatArray, patch: IntArray) -> NDArray[np.bool_]:
         """(m,) bool: which parameter points lie on the surface (inside their face's trim)."""
         uv = np.asarray(uv, float).reshape(-1, 2)
-        patch = np.asarray(patch, np.intp)
         ok = np.ones(uv.shape[0], bool)
+        if not self.has_trims:
+            return ok
+        patch = np.asarray(patch, np.intp)
         for k in np.unique(patch):
             trim = self.trims[k]
             if trim is not None:
@@ -252,8 +269,10 @@ class NodeTree:
         self.roots = [np.arange(a, a + f) for a, f in zip(starts, faces)]  # face sub-patches
         self.edge_roots = [np.arange(a + f, a + c) for a, f, c in zip(starts, faces, counts)]
         self.trims = [p.trims for p in preps]
-        self.has_trims = any(tr is not None for p in preps for tr in p.trims) or any(p.crease_sides.any() for p in preps)
+        self.has_creases = any(p.crease_sides.any() for p in preps)
+        self.has_trims = any(p.has_trims for p in preps) or self.has_creases
         self._crease_sides = [p.crease_sides for p in preps]
+        self._plane_normals = [p.plane_normal for p in preps]
         self._domains = [p.domain_arr for p in preps]
         cap = max(64, 4 * sum(counts))
         P1, Q1 = self.P + 1, self.Q + 1
@@ -283,7 +302,7 @@ class NodeTree:
         self._proj = np.empty((0, 2))
         owner = np.repeat(np.arange(len(preps)), counts)
         patch = np.concatenate([p.patch for p in preps])
-        trimmed = np.array([self.trims[o][k] is not None for o, k in zip(owner, patch)], bool)
+        trimmed = np.concatenate([p.trimmed_patch[p.patch] for p in preps])
         self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
                      np.zeros((sum(counts), 2), np.intp), owner, np.where(trimmed, -1, INSIDE).astype(np.int8))
 
@@ -325,7 +344,7 @@ class NodeTree:
         self.state[sl] = state
         self.corner_ok[sl] = (np.asarray(state) == INSIDE)[:, None]
         crease = np.zeros(k, bool)
-        for o in np.unique(owner):
+        for o in (np.unique(owner) if self.has_creases else ()):
             sides = self._crease_sides[int(o)]
             if not sides.any():
                 continue
@@ -471,6 +490,13 @@ class NodeTree:
         """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.cone_cos[nodes] < -1.5])
+        if todo.size:
+            plane = np.stack([self._plane_normals[int(o)][int(k)] for o, k in zip(self.owner[todo], self.patch[todo])])
+            flat = np.any(plane != 0, axis=1)
+            if np.any(flat):
+                self.cone_axis[todo[flat]] = plane[flat]
+                self.cone_cos[todo[flat]] = 1.0
+                todo = todo[~flat]
         if todo.size:
             coef = normal_coefficients(self.net[todo], self.rational)
             ax, cc = cones(coef)
@@ -708,7 +734,7 @@ def polish(
             step = np.stack([np.linalg.lstsq(Mi, ri, rcond=None)[0] for Mi, ri in zip(M, rhs)])
         step = np.where(np.isfinite(step), step, 0.0)
         xt = x[idx] + step
-        xt = np.where(periodic[idx], plo[idx] + np.mod(xt - plo[idx], pspan[idx]), np.clip(xt, lo[idx], hi[idx]))
+        xt = np.where(periodic[idx], plo[idx] + np.mod(xt - plo[idx], pspan[idx]), np.minimum(np.maximum(xt, lo[idx]), hi[idx]))
         ft, gt, Ht, dt, _ = pair_derivatives(pa, pb, xt, ka[idx], kb[idx])
         mt = merit(ft, gt, dt)
         cur_old = cur[idx]

@@ -211,8 +211,8 @@ def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArr
     """
     # the direction between the boxes' nearest points (the line through the centres when the
     # boxes overlap): for long thin nets (a cylinder's straight flank) the centre line is tilted
-    near_a = np.clip(tb.cen[ib], ta.lo[ia], ta.hi[ia])
-    c = np.clip(near_a, tb.lo[ib], tb.hi[ib]) - near_a
+    near_a = np.minimum(np.maximum(tb.cen[ib], ta.lo[ia]), ta.hi[ia])
+    c = np.minimum(np.maximum(near_a, tb.lo[ib]), tb.hi[ib]) - near_a
     cn = np.sqrt(np.einsum("kc,kc->k", c, c))
     flat = cn <= 1e-12 * (ta.rad[ia] + tb.rad[ib])
     if np.any(flat):
@@ -290,6 +290,18 @@ def _screen(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> NDArray[n
         line = np.arccos(np.clip(np.abs(np.einsum("kc,kc->k", e, axis)), 0.0, 1.0))
         keep[rows[sep & (line > alpha + gamma + _CONE_MARGIN)]] = False
     return keep
+
+
+def _split_by_extent(tree: NodeTree, nodes: IntArray) -> None:
+    """Make not yet split nodes split along their longer extent (both when comparable)."""
+    nodes = nodes[tree.nchild[nodes] == 0]
+    if nodes.size == 0:
+        return
+    c = tree.corners[nodes]
+    eu = np.maximum(np.linalg.norm(c[:, 1] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 2], axis=1))
+    ev = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
+    top = np.maximum(eu, ev)
+    tree.dirs[nodes] = np.where(eu >= 0.5 * top, 1, 0) + np.where(ev >= 0.5 * top, 2, 0)
 
 
 def _valid(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> NDArray[np.bool_]:
@@ -485,8 +497,14 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
         if ta.has_trims or tb.has_trims:
             # a sub-patch straddling its trim boundary is resolved by splitting it (into parts
             # inside and outside the trim, or small enough for the normal-cone test)
-            sa = np.where((ta.state[ia] == BOUNDARY) | ta.crease[ia], np.maximum(sa, ta.rad[ia]), sa)
-            sb = np.where((tb.state[ib] == BOUNDARY) | tb.crease[ib], np.maximum(sb, tb.rad[ib]), sb)
+            # inside and outside the trim, or small enough for the normal-cone test); the cone
+            # test needs both sides small next to their distance, so both split by size there,
+            # along their longer extent
+            edgy = (ta.state[ia] == BOUNDARY) | ta.crease[ia] | (tb.state[ib] == BOUNDARY) | tb.crease[ib]
+            if np.any(edgy):
+                sa = np.where(edgy, np.maximum(sa, ta.rad[ia]), sa)
+                sb = np.where(edgy, np.maximum(sb, tb.rad[ib]), sb)
+                _split_by_extent(ta, np.unique(np.concatenate([ia[edgy], ib[edgy]])))
         top = np.maximum(sa, sb)
         ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= 0.25 * top, sb >= 0.25 * top, t.max_depth)
         if np.any(stuck):
