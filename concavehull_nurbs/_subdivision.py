@@ -342,6 +342,12 @@ class NodeTree:
         self.cone_cos[sl] = -2.0  # not computed
         self.owner[sl] = owner
         self.state[sl] = state
+        if not self.has_trims:  # nothing trimmed, no B-rep edges: every node is inside
+            self.corner_ok[sl] = True
+            self.crease[sl] = False
+            ids = np.arange(self.n, self.n + k)
+            self.n += k
+            return ids
         self.corner_ok[sl] = (np.asarray(state) == INSIDE)[:, None]
         crease = np.zeros(k, bool)
         for o in (np.unique(owner) if self.has_creases else ()):
@@ -473,12 +479,13 @@ class NodeTree:
                 pats.append(np.repeat(self.patch[sel], cnt))
                 whose.append(np.repeat(self.owner[sel], cnt))
                 # children of a node inside its trim are inside; others are classified on demand
-                states.append(np.repeat(np.where(self.state[sel] == INSIDE, INSIDE, -1).astype(np.int8), cnt))
+                if self.has_trims:
+                    states.append(np.repeat(np.where(self.state[sel] == INSIDE, INSIDE, -1).astype(np.int8), cnt))
                 owners.append(sel)
                 counts.append(cnt)
             if nets:
                 ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps),
-                                   np.concatenate(whose), np.concatenate(states))
+                                   np.concatenate(whose), np.concatenate(states) if self.has_trims else INSIDE)
                 pos = 0
                 for sel, cnt in zip(owners, counts):
                     self.child[sel, :cnt] = ids[pos : pos + cnt * sel.size].reshape(sel.size, cnt)

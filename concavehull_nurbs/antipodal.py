@@ -511,8 +511,9 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
             # depth budget reached on the chosen sides: the region stays unresolved
             certified = False
         clock.tick(ia.size)
-        keep = _screen(ta, tb, ia, ib)
-        ia, ib = ia[keep], ib[keep]
+        if ta.has_trims or tb.has_trims:
+            keep = _screen(ta, tb, ia, ib)
+            ia, ib = ia[keep], ib[keep]
         lb = _pair_lb(ta, tb, ia, ib, e, refine_below=best["d"] - slack if ia.size > _CROWDED else None)
 
     if not early and not polished:
