@@ -58,6 +58,25 @@ def _decompose_axis(ctrlw: FloatArray, knots: FloatArray, degree: int) -> tuple[
     return ctrlw, knots
 
 
+_EXTRACTION: dict[tuple[bytes, int, int], tuple[FloatArray, FloatArray]] = {}
+
+
+def _extraction(knots: FloatArray, degree: int, n: int) -> tuple[FloatArray, FloatArray]:
+    """Bezier extraction operator of a knot vector: ``(m, n)`` matrix taking the ``n`` control
+    points to the ``m`` control points of the Bezier decomposition, and the refined knots.
+
+    Knot insertion is linear in the control points, so it is computed once per knot vector
+    (on the identity) and cached: surfaces of one family share it.
+    """
+    key = (knots.tobytes(), int(degree), int(n))
+    hit = _EXTRACTION.get(key)
+    if hit is None:
+        if len(_EXTRACTION) > 256:
+            _EXTRACTION.clear()
+        hit = _EXTRACTION[key] = _decompose_axis(np.eye(n), knots, degree)
+    return hit
+
+
 def bezier_decompose(
     ctrlw: FloatArray,
     knots_u: FloatArray,
@@ -83,10 +102,12 @@ def bezier_decompose(
     list of BezierPatch
         Row-major over (u span, v span); empty spans are skipped.
     """
-    cw, ku = _decompose_axis(np.asarray(ctrlw, float), np.asarray(knots_u, float), degree_u)
-    cw = np.swapaxes(cw, 0, 1)
-    cw, kv = _decompose_axis(cw, np.asarray(knots_v, float), degree_v)
-    cw = np.swapaxes(cw, 0, 1)
+    ctrlw = np.asarray(ctrlw, float)
+    Cu, ku = _extraction(np.asarray(knots_u, float), degree_u, ctrlw.shape[0])
+    Cv, kv = _extraction(np.asarray(knots_v, float), degree_v, ctrlw.shape[1])
+    nu, nv, d = ctrlw.shape
+    cw = (Cu @ ctrlw.reshape(nu, nv * d)).reshape(-1, nv, d)
+    cw = np.matmul(Cv[None], cw).reshape(cw.shape[0], Cv.shape[0], d)
     bu = np.unique(ku)
     bv = np.unique(kv)
     out: list[BezierPatch] = []
