@@ -511,6 +511,24 @@ class NodeTree:
             self.cone_cos[todo] = cc
         return self.cone_axis[nodes], self.cone_cos[nodes]
 
+    def enclosures(self, nodes: IntArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """Bounds ``(k, 6, 3)`` of ``S`` and its derivatives up to order 2 over nodes (local
+        parameters; :func:`concavehull_nurbs._certify.derivative_enclosures`), cached."""
+        from ._certify import derivative_enclosures
+
+        nodes = np.asarray(nodes, np.intp)
+        if not hasattr(self, "_enc"):
+            self._enc = {}
+        todo = np.unique([n for n in np.unique(nodes).tolist() if n not in self._enc])
+        if todo.size:
+            lo, hi, ok = derivative_enclosures(self.net[todo], self.rational)
+            for j, n in enumerate(todo.tolist()):
+                self._enc[n] = (lo[j], hi[j], ok[j])
+        lo = np.stack([self._enc[n][0] for n in nodes.tolist()])
+        hi = np.stack([self._enc[n][1] for n in nodes.tolist()])
+        ok = np.array([self._enc[n][2] for n in nodes.tolist()], bool)
+        return lo, hi, ok
+
     def trim_states(self, nodes: IntArray) -> NDArray[np.int8]:
         """(k,) int8: where nodes lie relative to their face's trim (classified on demand).
 

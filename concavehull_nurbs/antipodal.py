@@ -304,6 +304,52 @@ def _split_by_extent(tree: NodeTree, nodes: IntArray) -> None:
     tree.dirs[nodes] = np.where(eu >= 0.5 * top, 1, 0) + np.where(ev >= 0.5 * top, 2, 0)
 
 
+def _second_order_lb(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
+    """Lower bounds of the distance over sub-patch pairs from a second-order Taylor form.
+
+    With ``f = |S_a - S_b|^2 / 2`` in the pair's local parameters ``y in [0, 1]^4``, centre
+    ``c`` and ``delta = y - c``: ``f(y) = f(c) + g . delta + delta^T H(xi) delta / 2`` with
+    ``H(xi)`` inside the interval Hessian ``[H]`` of the box (exact Bernstein enclosures,
+    :mod:`concavehull_nurbs._certify`). Writing ``[H] = H_c +- R`` and ``H_c = V diag(l) V^T``,
+    ``f(y) >= f(c) + sum_i min_{|t| <= rho_i} (gamma_i t + l_i t^2 / 2) - sum_ij R_ij / 8`` with
+    ``gamma = V^T g`` and ``rho_i = sum_j |V_ji| / 2`` (the box seen in the eigenbasis). Near a
+    continuum of minima (a ring) this bound is off by ``O(size^3)`` of the sub-patches where
+    the control-net bounds are off by ``O(size^2)``: the ring is certified at the tolerance with
+    far fewer sub-patches.
+
+    Returns
+    -------
+    lb : (k,) float
+        ``0`` where an enclosure is not available.
+    """
+    from ._certify import interval_jacobian
+
+    alo, ahi, aok = ta.enclosures(ia)
+    blo, bhi, bok = tb.enclosures(ib)
+    Jlo, Jhi = interval_jacobian((alo, ahi), (blo, bhi))
+    Hc = 0.5 * (Jlo + Jhi)
+    Hc = 0.5 * (Hc + Hc.transpose(0, 2, 1))
+    R = 0.5 * (Jhi - Jlo)
+    xa, xb = ta.centre_uv(ia), tb.centre_uv(ib)
+    A = pa.derivatives(xa, ta.patch[ia], 1)
+    B = pb.derivatives(xb, tb.patch[ib], 1)
+    ra, rb = ta.rng[ia], tb.rng[ib]
+    la = np.stack([(ra[:, 0, 1] - ra[:, 0, 0])[:, None] * A[:, 1], (ra[:, 1, 1] - ra[:, 1, 0])[:, None] * A[:, 2]], axis=1)
+    lb_ = np.stack([(rb[:, 0, 1] - rb[:, 0, 0])[:, None] * B[:, 1], (rb[:, 1, 1] - rb[:, 1, 0])[:, None] * B[:, 2]], axis=1)
+    d = A[:, 0] - B[:, 0]
+    f = 0.5 * np.einsum("kc,kc->k", d, d)
+    g = np.concatenate([np.einsum("kc,kic->ki", d, la), -np.einsum("kc,kic->ki", d, lb_)], axis=1)
+    lam, V = np.linalg.eigh(Hc)
+    gamma = np.einsum("kji,kj->ki", V, g)
+    rho = 0.5 * np.abs(V).sum(axis=1)
+    tstar = np.where(lam > 0, np.clip(-gamma / np.where(lam > 0, lam, 1.0), -rho, rho), -np.sign(gamma) * rho)
+    m = gamma * tstar + 0.5 * lam * tstar**2
+    lbf = f + m.sum(axis=1) - R.sum(axis=(1, 2)) / 8.0
+    lbf -= 1e-12 * (f + np.abs(m).sum(axis=1))  # rounding of the point evaluations
+    out = np.sqrt(2.0 * np.maximum(lbf, 0.0))
+    return np.where(aok & bok & np.all(np.isfinite(Jlo), axis=(1, 2)) & np.all(np.isfinite(Jhi), axis=(1, 2)), out, 0.0)
+
+
 def _valid(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> NDArray[np.bool_]:
     """(m,) bool: which parameter quadruples are pairs of surface points (inside the trims)."""
     return pa.valid(x[:, :2], ka) & pb.valid(x[:, 2:], kb)
@@ -423,18 +469,27 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     ties_b: list[IntArray] = []
     ties_lb: list[FloatArray] = []
     early = False
+    ring = False
     level = 0
     while ia.size:
         if stop_below is not None and best["d"] <= stop_below:
             early = True
             break
         ub = best["d"]
-        if slack < _COARSEST * scale and clock.boxes > t.max_boxes // 8 and _on_continuum(pa, pb, best, t):
-            # a curved continuum of minima (a ring) cannot be resolved to tol by subdivision
-            # within the budget: certify it to a coarser gap instead, and say so
-            slack = min(slack * 100.0, _COARSEST * scale)
-            certified = False
+        if not ring and clock.boxes > t.max_boxes // 32 and _on_continuum(pa, pb, best, t):
+            ring = True  # a continuum of minima: second-order bounds from now on
+        if ring:
+            low = np.flatnonzero(lb < ub - slack)
+            if low.size:
+                lb[low] = np.maximum(lb[low], _second_order_lb(pa, pb, ta, tb, ia[low], ib[low]))
         prune = lb >= ub - slack
+        while ring and slack < _COARSEST * scale and clock.boxes + 4 * int(np.count_nonzero(~prune)) > t.max_boxes:
+            # a curved continuum of minima (a ring) that even the second-order bounds cannot
+            # resolve to tol within the budget (the next level would exceed it): certify it
+            # to a coarser gap, and say so
+            slack = min(slack * 10.0, _COARSEST * scale)
+            certified = False
+            prune = lb >= ub - slack
         near = prune & (lb <= ub + tol)
         if np.any(near):
             ties_a.append(ia[near])

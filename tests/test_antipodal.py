@@ -186,8 +186,39 @@ def test_sphere_on_torus_axis_is_a_continuum():
     mal = minimum_antipodal_line(a, b)
     assert abs(mal.distance - (np.hypot(1.0, 2.0) - 0.25 - 0.5)) <= 1e-10
     assert mal.continuum
-    # a curved ring of minima is certified to a coarser gap than tol, and the flag says so
-    assert not mal.certified
+    # a curved ring of minima: certified at tol through second-order (Taylor) bounds
+    assert mal.certified
+
+
+def test_second_order_bounds_are_lower_bounds():
+    """The Taylor-form bounds used on rings never exceed the true minimum over a pair of
+    sub-patches (checked against a dense sample of each pair)."""
+    from concavehull_nurbs._subdivision import NodeTree, pair_children, prepare
+    from concavehull_nurbs.antipodal import _second_order_lb
+
+    a = shapes.torus((0, 0, 0), (0, 0, 1), 1.0, 0.25)
+    b = shapes.sphere((0.05, -0.02, 1.2), 0.5)
+    pa, pb = prepare(a), prepare(b)
+    tree = NodeTree(pa, pb)
+    ia, ib = np.meshgrid(tree.roots[0], tree.roots[1], indexing="ij")
+    ia, ib = ia.ravel(), ib.ravel()
+    for _ in range(2):
+        tree.details(np.concatenate([ia, ib]))
+        ia, ib, _ = pair_children(tree, tree, ia, ib, np.ones(ia.size, bool), np.ones(ib.size, bool), 30)
+    rng = np.random.default_rng(0)
+    pick = rng.choice(ia.size, min(ia.size, 120), replace=False)
+    ia, ib = ia[pick], ib[pick]
+    lb = _second_order_lb(pa, pb, tree, tree, ia, ib)
+    s = np.linspace(0, 1, 9)
+    uu, vv = np.meshgrid(s, s, indexing="ij")
+    grid = np.column_stack([uu.ravel(), vv.ravel()])
+    for k in range(ia.size):
+        ra, rb = tree.rng[ia[k]], tree.rng[ib[k]]
+        A = a.evaluate(ra[:, 0] + grid * (ra[:, 1] - ra[:, 0]), int(tree.patch[ia[k]]))
+        B = b.evaluate(rb[:, 0] + grid * (rb[:, 1] - rb[:, 0]), int(tree.patch[ib[k]]))
+        sampled = np.min(np.linalg.norm(A[:, None] - B[None], axis=2))
+        assert lb[k] <= sampled + 1e-12
+    assert np.median(lb) > 0  # and they are not vacuous
 
 
 # --------------------------------------------------------------------------- creases (multi-patch)

@@ -146,11 +146,11 @@ def test_minimum_over_the_hole_goes_to_the_rim(plate):
     assert mal.distance == pytest.approx(0.25 - np.hypot(0.05, 0.01) - 0.1, abs=1e-10)
 
 
-def test_ring_of_minima_around_a_rim_is_flagged(plate):
-    # coaxial above the hole: every rim point is closest; exact distance, flagged uncertified
+def test_ring_of_minima_around_a_rim_is_certified(plate):
+    # coaxial above the hole: every rim point is closest (a ring of minima on an edge)
     mal = chn.minimum_antipodal_line(plate, shapes.sphere((0.0, 0.0, 1.6), 0.05))
     assert mal.distance == pytest.approx(np.hypot(0.25, 0.1) - 0.05, abs=1e-10)
-    assert mal.continuum and not mal.certified
+    assert mal.continuum and mal.certified
 
 
 @pytest.mark.parametrize("seed", range(3))
