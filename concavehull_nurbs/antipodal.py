@@ -29,10 +29,13 @@ Degenerate cases: poles are rows of a sub-patch collapsed to a point (their zero
 coefficients are ignored by the cones, and the polish scales out the vanishing tangent);
 seams wrap periodically; continua (parallel cylinders, planar parts) are detected from a
 rank-deficient Hessian at the polished root and reported once with ``continuum=True``.
-A curved continuum of minima (a sphere on the axis of a torus: a ring) cannot be resolved to
-``tol.linear`` within the box budget; once a quarter of the budget is spent on a continuum the
-certificate gap is widened step by step (up to 1e-3 of the size) and the result says
-``certified=False``. Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`
+A curved continuum of minima (a sphere on the axis of a torus, or coaxial over a round rim:
+a ring) defeats the control-net bounds, whose error is quadratic in the sub-patch size all
+along the ring; once the best pair is on a continuum, the surviving pairs also get
+second-order Taylor bounds from interval Hessians (:func:`_second_order_lb`), whose error is
+cubic, and the ring is certified at ``tol.linear``. Only when even that would exceed the box
+budget is the certificate gap widened (up to 1e-3 of the size), with ``certified=False``.
+Minima at or next to a pole are finished by :func:`_refine_near_poles`. Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`
 (``max_boxes``, ``max_depth``, ``max_newton``, ``time_budget``); exceeding the box or time
 budget raises :class:`~concavehull_nurbs.errors.BudgetExceededError`, reaching the depth budget
 leaves the region unresolved and the result uncertified.
