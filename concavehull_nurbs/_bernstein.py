@@ -144,7 +144,7 @@ def _evaluate(pow_nets: FloatArray, ranges: FloatArray, loc: FloatArray, P: int,
     d : (m, 6, 3) float
         ``S, S_u, S_v, S_uu, S_uv, S_vv``.
     """
-    loc = np.clip(loc, 0.0, 1.0)
+    loc = np.minimum(np.maximum(loc, 0.0), 1.0)
     bu = _power_basis(P, loc[:, 0], order)
     bv = _power_basis(Q, loc[:, 1], order)
     tmp = np.matmul(bu[:, None], pow_nets.transpose(0, 3, 1, 2))  # (m, 4, k, Q + 1)

@@ -143,8 +143,8 @@ class Prepared:
         for k in (range(1) if len(self.grids) == 1 else np.unique(patch)):
             sel = slice(None) if len(self.grids) == 1 else patch == k
             bu, bv = self.breaks[k]
-            iu = np.clip(np.searchsorted(bu, uv[sel, 0], side="right") - 1, 0, len(bu) - 2)
-            iv = np.clip(np.searchsorted(bv, uv[sel, 1], side="right") - 1, 0, len(bv) - 2)
+            iu = np.minimum(np.maximum(np.searchsorted(bu, uv[sel, 0], side="right") - 1, 0), len(bu) - 2)
+            iv = np.minimum(np.maximum(np.searchsorted(bv, uv[sel, 1], side="right") - 1, 0), len(bv) - 2)
             idx[sel] = self.grids[k][iu, iv]
         r = self.ranges[idx]
         local = (uv - r[:, :, 0]) / (r[:, :, 1] - r[:, :, 0])
@@ -216,7 +216,7 @@ class Prepared:
         lo, hi = dom[:, :, 0], dom[:, :, 1]
         span = hi - lo
         wrapped = lo + np.mod(uv - lo, span)
-        return np.where(per, wrapped, np.clip(uv, lo, hi))
+        return np.where(per, wrapped, np.minimum(np.maximum(uv, lo), hi))
 
 
 def prepare(surface: ClosedSurface) -> Prepared:
