@@ -69,11 +69,13 @@ from weakref import WeakKeyDictionary, ref
 import numpy as np
 from numpy.typing import NDArray
 
+from ._bounds import _pair_lb, _screen, _second_order_lb, _split_by_extent, _valid
+from ._poles import _refine_near_poles
 from ._subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish, prepare
 from .errors import BudgetExceededError, ConcaveHullError, SurfacesIntersectError
 from .surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
-from .trim import BOUNDARY, OUTSIDE
+from .trim import BOUNDARY
 
 __all__ = [
     "AntipodalLine",
@@ -175,69 +177,6 @@ class _Clock:
             raise BudgetExceededError(f"{self.what}: time budget of {self.t.time_budget:g} s exceeded")
 
 
-def _plane_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
-    """Separations of pairs' nets along each side's corner-plane normal (tight when one side is
-    a long flat strip facing the other, e.g. a cone's flank around a ball in its hole)."""
-    out = np.zeros(ia.size)
-    for tree, nodes in ((ta, ia), (tb, ib)):
-        c = tree.corners[nodes]
-        n = np.cross(c[:, 3] - c[:, 0], c[:, 2] - c[:, 1])
-        nn = np.sqrt(np.einsum("kc,kc->k", n, n))
-        n = n / np.where(nn > 0, nn, 1.0)[:, None]
-        pa = np.einsum("kc,kcm->km", n, ta.pts[ia])
-        pb = np.einsum("kc,kcm->km", n, tb.pts[ib])
-        sep = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
-        out = np.maximum(out, np.where(nn > 0, sep, 0.0))
-    return out
-
-
-def _pair_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e: FloatArray | None,
-             refine_below: float | None = None) -> FloatArray:
-    """Lower bounds of the distance between sub-patch pairs, from their control nets.
-
-    The separation of the two nets' axis-aligned boxes, of their projections on the line
-    between the boxes' nearest points (through the centres when the boxes overlap) and on
-    ``e`` (each net contains its sub-patch, so any projection separation bounds the distance);
-    with ``refine_below``, pairs whose bound is below it also try both sides' corner-plane
-    normals.
-
-    Parameters
-    ----------
-    ia, ib : (k,) int
-        Node indices.
-    e : (3,) float or None
-        Extra unit projection direction (the direction of the best pair so far).
-
-    Returns
-    -------
-    lb : (k,) float
-    """
-    # the direction between the boxes' nearest points (the line through the centres when the
-    # boxes overlap): for long thin nets (a cylinder's straight flank) the centre line is tilted
-    near_a = np.minimum(np.maximum(tb.cen[ib], ta.lo[ia]), ta.hi[ia])
-    c = np.minimum(np.maximum(near_a, tb.lo[ib]), tb.hi[ib]) - near_a
-    cn = np.sqrt(np.einsum("kc,kc->k", c, c))
-    flat = cn <= 1e-12 * (ta.rad[ia] + tb.rad[ib])
-    if np.any(flat):
-        c[flat] = tb.cen[ib[flat]] - ta.cen[ia[flat]]
-        cn[flat] = np.sqrt(np.einsum("kc,kc->k", c[flat], c[flat]))
-    c = c / np.where(cn > 0, cn, 1.0)[:, None]
-    pa = np.einsum("kc,kcm->km", c, ta.pts[ia])
-    pb = np.einsum("kc,kcm->km", c, tb.pts[ib])
-    lb = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
-    if e is not None:
-        alo, ahi = ta.extent_along(e, ia)
-        blo, bhi = tb.extent_along(e, ib)
-        lb = np.maximum(lb, np.maximum(blo - ahi, alo - bhi))
-    gap = np.maximum(0.0, np.maximum(tb.lo[ib] - ta.hi[ia], ta.lo[ia] - tb.hi[ib]))
-    lb = np.maximum(lb, np.sqrt(np.einsum("kc,kc->k", gap, gap)))
-    if refine_below is not None:
-        low = np.flatnonzero(lb < refine_below)
-        if low.size:
-            lb[low] = np.maximum(lb[low], _plane_lb(ta, tb, ia[low], ib[low]))
-    return np.maximum(lb, 0.0)
-
-
 def _corner_ub(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> tuple[FloatArray, IntArray]:
     """Smallest distance between corner points (points on the surfaces) of sub-patch pairs.
 
@@ -254,108 +193,6 @@ def _corner_ub(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> tuple[
     d2 = d2.reshape(len(ia), 16)
     which = np.argmin(d2, axis=1)
     return np.sqrt(d2[np.arange(len(ia)), which]), which
-
-
-_CONE_MARGIN = 1e-9  # radians added to the cone test's angles (rounding)
-
-
-def _screen(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> NDArray[np.bool_]:
-    """Which sub-patch pairs can hold the minimum, as far as trims tell.
-
-    A pair is dropped when a side lies outside its face's trim (it holds no surface point),
-    or when a side straddles its trim boundary (or touches a side of its rectangle that is a
-    B-rep edge) and cannot hold a point where the connecting vector is parallel to its
-    normal: the minimum over the face is then either such a point elsewhere, or it lies on
-    the face's boundary, whose edges are solved as patches of their own. The test is the normal cone of the side (Bernstein coefficients of
-    ``S_u x S_v``) against the cone of directions between the two control nets.
-
-    Returns
-    -------
-    keep : (k,) bool
-    """
-    if not (ta.has_trims or tb.has_trims):
-        return np.ones(ia.size, bool)
-    sa, sb = ta.trim_states(ia), tb.trim_states(ib)
-    keep = (sa != OUTSIDE) & (sb != OUTSIDE)
-    for side, tree, mine, other, st in ((0, ta, ia, ib, sa), (1, tb, ib, ia, sb)):
-        rows = np.flatnonzero(keep & ((st == BOUNDARY) | tree.crease[mine]))
-        if rows.size == 0:
-            continue
-        otree = tb if side == 0 else ta
-        axis, cos = tree.normal_cones(mine[rows])
-        alpha = np.where(cos <= -1.0, np.pi, np.arccos(np.clip(cos, -1.0, 1.0)))
-        c = otree.cen[other[rows]] - tree.cen[mine[rows]]
-        dist = np.sqrt(np.einsum("kc,kc->k", c, c))
-        r = tree.rad[mine[rows]] + otree.rad[other[rows]]
-        sep = dist > r * (1.0 + 1e-12)
-        gamma = np.arcsin(np.clip(r / np.maximum(dist, 1e-300), 0.0, 1.0))
-        e = c / np.maximum(dist, 1e-300)[:, None]
-        line = np.arccos(np.clip(np.abs(np.einsum("kc,kc->k", e, axis)), 0.0, 1.0))
-        keep[rows[sep & (line > alpha + gamma + _CONE_MARGIN)]] = False
-    return keep
-
-
-def _split_by_extent(tree: NodeTree, nodes: IntArray) -> None:
-    """Make not yet split nodes split along their longer extent (both when comparable)."""
-    nodes = nodes[tree.nchild[nodes] == 0]
-    if nodes.size == 0:
-        return
-    c = tree.corners[nodes]
-    eu = np.maximum(np.linalg.norm(c[:, 1] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 2], axis=1))
-    ev = np.maximum(np.linalg.norm(c[:, 2] - c[:, 0], axis=1), np.linalg.norm(c[:, 3] - c[:, 1], axis=1))
-    top = np.maximum(eu, ev)
-    tree.dirs[nodes] = np.where(eu >= 0.5 * top, 1, 0) + np.where(ev >= 0.5 * top, 2, 0)
-
-
-def _second_order_lb(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
-    """Lower bounds of the distance over sub-patch pairs from a second-order Taylor form.
-
-    With ``f = |S_a - S_b|^2 / 2`` in the pair's local parameters ``y in [0, 1]^4``, centre
-    ``c`` and ``delta = y - c``: ``f(y) = f(c) + g . delta + delta^T H(xi) delta / 2`` with
-    ``H(xi)`` inside the interval Hessian ``[H]`` of the box (exact Bernstein enclosures,
-    :mod:`concavehull_nurbs._certify`). Writing ``[H] = H_c +- R`` and ``H_c = V diag(l) V^T``,
-    ``f(y) >= f(c) + sum_i min_{|t| <= rho_i} (gamma_i t + l_i t^2 / 2) - sum_ij R_ij / 8`` with
-    ``gamma = V^T g`` and ``rho_i = sum_j |V_ji| / 2`` (the box seen in the eigenbasis). Near a
-    continuum of minima (a ring) this bound is off by ``O(size^3)`` of the sub-patches where
-    the control-net bounds are off by ``O(size^2)``: the ring is certified at the tolerance with
-    far fewer sub-patches.
-
-    Returns
-    -------
-    lb : (k,) float
-        ``0`` where an enclosure is not available.
-    """
-    from ._certify import interval_jacobian
-
-    alo, ahi, aok = ta.enclosures(ia)
-    blo, bhi, bok = tb.enclosures(ib)
-    Jlo, Jhi = interval_jacobian((alo, ahi), (blo, bhi))
-    Hc = 0.5 * (Jlo + Jhi)
-    Hc = 0.5 * (Hc + Hc.transpose(0, 2, 1))
-    R = 0.5 * (Jhi - Jlo)
-    xa, xb = ta.centre_uv(ia), tb.centre_uv(ib)
-    A = pa.derivatives(xa, ta.patch[ia], 1)
-    B = pb.derivatives(xb, tb.patch[ib], 1)
-    ra, rb = ta.rng[ia], tb.rng[ib]
-    la = np.stack([(ra[:, 0, 1] - ra[:, 0, 0])[:, None] * A[:, 1], (ra[:, 1, 1] - ra[:, 1, 0])[:, None] * A[:, 2]], axis=1)
-    lb_ = np.stack([(rb[:, 0, 1] - rb[:, 0, 0])[:, None] * B[:, 1], (rb[:, 1, 1] - rb[:, 1, 0])[:, None] * B[:, 2]], axis=1)
-    d = A[:, 0] - B[:, 0]
-    f = 0.5 * np.einsum("kc,kc->k", d, d)
-    g = np.concatenate([np.einsum("kc,kic->ki", d, la), -np.einsum("kc,kic->ki", d, lb_)], axis=1)
-    lam, V = np.linalg.eigh(Hc)
-    gamma = np.einsum("kji,kj->ki", V, g)
-    rho = 0.5 * np.abs(V).sum(axis=1)
-    tstar = np.where(lam > 0, np.clip(-gamma / np.where(lam > 0, lam, 1.0), -rho, rho), -np.sign(gamma) * rho)
-    m = gamma * tstar + 0.5 * lam * tstar**2
-    lbf = f + m.sum(axis=1) - R.sum(axis=(1, 2)) / 8.0
-    lbf -= 1e-12 * (f + np.abs(m).sum(axis=1))  # rounding of the point evaluations
-    out = np.sqrt(2.0 * np.maximum(lbf, 0.0))
-    return np.where(aok & bok & np.all(np.isfinite(Jlo), axis=(1, 2)) & np.all(np.isfinite(Jhi), axis=(1, 2)), out, 0.0)
-
-
-def _valid(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> NDArray[np.bool_]:
-    """(m,) bool: which parameter quadruples are pairs of surface points (inside the trims)."""
-    return pa.valid(x[:, :2], ka) & pb.valid(x[:, 2:], kb)
 
 
 def _corner_uv(tree: NodeTree, nodes: IntArray, corner: IntArray) -> FloatArray:
@@ -592,117 +429,6 @@ def _min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float
     if not early and ties_a:
         res.unique = _check_unique(pa, pb, ta, tb, res, np.concatenate(ties_a), np.concatenate(ties_b), np.concatenate(ties_lb), t, scale)
     return res
-
-
-_NEAR_POLE = 1e-2  # parameter distance (relative to the patch's span) that counts as near a pole
-_POLE_ITERATIONS = 3  # times max_newton for the polish next to a pole
-
-
-def _pole_coordinates(prep: Prepared, x2: FloatArray, k: int) -> list[tuple[int, float]]:
-    """``(axis, value)`` of the poles of patch ``k`` near parameters ``x2``."""
-    if k >= prep.n_faces:
-        return []
-    out = []
-    dom = prep.domain_arr[k]
-    for key, kind in prep.surface.data[k].boundaries.items():
-        if kind != "pole":
-            continue
-        axis, side = "uv".index(key[0]), int(key[1])
-        bound = dom[axis, side]
-        if abs(x2[axis] - bound) <= _NEAR_POLE * (dom[axis, 1] - dom[axis, 0]):
-            out.append((axis, float(bound)))
-    return out
-
-
-def _polar_foot(prep: Prepared, k: int, axis: int, bound: float, q: FloatArray, n: int = 64) -> FloatArray | None:
-    """Parameters near a pole of patch ``k`` whose point is (to first order) the foot of ``q``.
-
-    At the pole ``P`` the tangent ``T(s)`` along the collapsed row's direction turns with the
-    row parameter ``s``; the point at parameter distance ``t`` from the pole is ``P + t T(s)``
-    to first order. The foot of ``q`` is ``P`` plus the part of ``q - P`` in the tangent plane,
-    ``w``: ``s`` is where ``T(s)`` points along ``w`` (bisection on the row), ``t = |w| / |T|``.
-    Returns None when no row direction matches (the pole's fan is split between patches).
-    """
-    dom = prep.domain_arr[k]
-    other = 1 - axis
-    sign = 1.0 if bound == dom[axis, 0] else -1.0  # tangent pointing into the patch
-    ks = np.full(n + 1, k)
-
-    def tangents(row: FloatArray) -> FloatArray:
-        uv = np.empty((row.size, 2))
-        uv[:, axis] = bound
-        uv[:, other] = row
-        return prep.derivatives(uv, ks[: row.size], 1)
-
-    row = np.linspace(dom[other, 0], dom[other, 1], n + 1)
-    d = tangents(row)
-    P = d[0, 0]
-    nrm = prep.normal(np.array([bound, row[0]] if axis == 0 else [row[0], bound]), k)
-    w = (q - P) - float((q - P) @ nrm) * nrm
-    if float(np.linalg.norm(w)) <= 1e-300:
-        return None
-    e1 = w / np.linalg.norm(w)
-    e2 = np.cross(nrm, e1)
-    for _ in range(7):  # bracket the row parameter where the tangent points along w, refine
-        T = sign * d[:, 1 + axis]
-        ang = np.arctan2(T @ e2, T @ e1)
-        hit = np.flatnonzero((np.sign(ang[:-1]) != np.sign(ang[1:])) & (np.abs(ang[:-1] - ang[1:]) < np.pi))
-        if hit.size == 0:
-            return None
-        j = int(hit[0])
-        row = np.linspace(row[j], row[j + 1], n + 1)
-        d = tangents(row)
-    p = np.empty(2)
-    p[other] = row[n // 2]
-    p[axis] = bound + sign * float(np.linalg.norm(w)) / max(float(np.linalg.norm(d[n // 2, 1 + axis])), 1e-300)
-    return p
-
-
-def _refine_near_poles(pa: Prepared, pb: Prepared, best: dict, t: Tolerance, scale: float) -> dict:
-    """Finish a minimum next to a pole, where the polar parametrisation is singular.
-
-    The bounded polish converges only linearly there (the tangent along the collapsed row
-    vanishes). Two candidates are tried and the closest pair kept: the point moved onto the
-    pole itself (the polish then holds it there, as the pole row is a bound, and solves the
-    other side's point-surface problem: exact when the minimum is at the pole), and a longer
-    polish with a tighter step tolerance (a minimum beside the pole).
-    """
-    x = best["x"]
-    near = [(0, ax, v) for ax, v in _pole_coordinates(pa, x[:2], best["ka"])]
-    near += [(2, ax, v) for ax, v in _pole_coordinates(pb, x[2:], best["kb"])]
-    if not near:
-        return best
-    starts = [x.copy()]
-    for off, ax, v in near:
-        y = x.copy()
-        y[off + ax] = v
-        starts.append(y)
-    # a start inside Newton's basin: each side near a pole moved to the foot of the other
-    # side's point in the pole's polar chart (first order: the point at distance rho along the
-    # pole tangent pointing at it), alternating between the sides
-    y = x.copy()
-    for _ in range(3):
-        moved = False
-        for off, ax, v in near:
-            prep, k = (pa, best["ka"]) if off == 0 else (pb, best["kb"])
-            oprep, ok, ox = (pb, best["kb"], y[2:]) if off == 0 else (pa, best["ka"], y[:2])
-            q = oprep.derivatives(ox[None], np.array([ok]), 1)[0, 0]
-            uv = _polar_foot(prep, k, ax, v, q)
-            if uv is not None:
-                y[off : off + 2] = uv
-                moved = True
-        if not moved:
-            break
-    starts.append(y)
-    x0 = np.array(starts)
-    ka = np.full(len(starts), best["ka"], np.intp)
-    kb = np.full(len(starts), best["kb"], np.intp)
-    xs, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=_POLE_ITERATIONS * t.max_newton, step_tol=1e-16 * scale)
-    dist = np.where(_valid(pa, pb, xs, ka, kb), np.sqrt(2.0 * np.maximum(f, 0.0)), np.inf)
-    j = int(np.argmin(dist))
-    if dist[j] <= best["d"]:
-        best = dict(best, d=float(dist[j]), x=xs[j].copy())
-    return best
 
 
 def _any_surface_pair(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree) -> dict:
