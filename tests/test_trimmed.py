@@ -257,3 +257,20 @@ def test_command_line_reads_a_trimmed_step_file(tmp_path):
 
     rep = json.loads((tmp_path / "out" / "report.json").read_text())
     assert [b["length"] for b in rep["bridges"]] == pytest.approx([3.0 - 0.15 - R], abs=1e-9)
+
+
+def test_frame_of_trimmed_cylinders_gets_its_hole_spanned():
+    # four cylinders (trimmed end discs) overlapping at the corners of a square: a genus-1
+    # union whose hole is spanned through geodesics on the trimmed inputs
+    parts = []
+    for c, d in [((0, -1, 0), (1, 0, 0)), ((1, 0, 0), (0, 1, 0)), ((0, 1, 0), (1, 0, 0)), ((-1, 0, 0), (0, 1, 0))]:
+        solid = cq.Solid.makeCylinder(0.3, 2.5, cq.Vector(*c) - 1.25 * cq.Vector(*d), cq.Vector(*d))
+        parts += chn.from_cadquery(cq.Workplane().add(solid))
+    hull = chn.concave_hull(parts)
+    rep = hull.report()
+    assert [c["inputs"] for c in rep["components"]] == [[0, 1, 2, 3]]
+    assert rep["components"][0]["genus"] == 1
+    assert not rep["warnings"]
+    assert len(rep["patches"]) == 1
+    # the patch spans the square hole between the inner flanks: (2 - 2 * 0.3)^2
+    assert rep["patches"][0]["area"] == pytest.approx(1.4**2, rel=2e-2)
