@@ -651,7 +651,10 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: "float | Tolera
 
     A continuum of antipodal pairs is reported once, by a representative with
     ``continuum=True``. The minimum distance pair (the MAL for non-nested surfaces) is always
-    the first element.
+    the first element. On trimmed B-rep surfaces the pairs are the solutions of the system on
+    the faces, inside their trims; the first element may lie on an edge (a crease), where the
+    normals are those of the faces meeting there. Each pair is ``certified`` when its leaf
+    passed the single-root test (see :mod:`concavehull_nurbs._roots`).
 
     Parameters
     ----------

@@ -35,6 +35,28 @@ IntArray = NDArray[np.intp]
 
 OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
 _MAX_ROUNDS = 64  # halvings of a piece before a query counts as ambiguous
+_CHUNK = 512  # queries classified together (bounds the memory of the query-piece frontier)
+_MAX_PIECES = 200_000  # refined pieces kept between queries (the refinement is a cache)
+
+
+def _segment_meets_rect(a: FloatArray, b: FloatArray, r: FloatArray, eps: float) -> NDArray[np.bool_]:
+    """(k,) bool: whether segments ``a -> b`` meet closed rectangles ``r`` (grown by ``eps``)."""
+    t0 = np.zeros(a.shape[0])
+    t1 = np.ones(a.shape[0])
+    ok = np.ones(a.shape[0], bool)
+    d = b - a
+    for ax in (0, 1):
+        lo, hi = r[:, ax, 0] - eps, r[:, ax, 1] + eps
+        par = d[:, ax] == 0
+        ok &= ~par | ((a[:, ax] >= lo) & (a[:, ax] <= hi))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (lo - a[:, ax]) / d[:, ax]
+            tb = (hi - a[:, ax]) / d[:, ax]
+        t_in = np.where(par, 0.0, np.minimum(ta, tb))
+        t_out = np.where(par, 1.0, np.maximum(ta, tb))
+        t0 = np.maximum(t0, t_in)
+        t1 = np.minimum(t1, t_out)
+    return ok & (t0 <= t1)
 
 
 def _elevate_curve(net: FloatArray, to: int) -> FloatArray:
@@ -99,6 +121,9 @@ class TrimRegion:
         self.net = np.empty((cap, deg + 1, 3))
         self.lo = np.empty((cap, 2))
         self.hi = np.empty((cap, 2))
+        self.p0 = np.empty((cap, 2))  # end points (on the curve)
+        self.p1 = np.empty((cap, 2))
+        self.straight = np.empty(cap, bool)
         self.child = np.empty((cap, 2), np.intp)
         self.roots = self._append(nets)
         pts = nets[..., :2] / nets[..., 2:]
@@ -115,7 +140,7 @@ class TrimRegion:
         k = nets.shape[0]
         if self.n + k > self.net.shape[0]:
             new = max(self.n + k, 2 * self.net.shape[0])
-            for name in ("net", "lo", "hi", "child"):
+            for name in ("net", "lo", "hi", "p0", "p1", "straight", "child"):
                 old = getattr(self, name)
                 arr = np.empty((new,) + old.shape[1:], old.dtype)
                 arr[: self.n] = old[: self.n]
@@ -125,6 +150,14 @@ class TrimRegion:
         self.net[sl] = nets
         self.lo[sl] = pts.min(axis=1)
         self.hi[sl] = pts.max(axis=1)
+        self.p0[sl] = pts[:, 0]
+        self.p1[sl] = pts[:, -1]
+        # straight pieces (every control point on the chord): decided exactly, never split
+        chord = pts[:, -1] - pts[:, 0]
+        rel = pts - pts[:, :1]
+        cross = np.abs(rel[..., 0] * chord[:, None, 1] - rel[..., 1] * chord[:, None, 0])
+        length = np.sqrt(np.einsum("kc,kc->k", chord, chord))
+        self.straight[sl] = (length > 0) & (cross.max(axis=1) <= 1e-14 * length**2)
         self.child[sl] = -1
         ids = np.arange(self.n, self.n + k)
         self.n += k
@@ -141,11 +174,16 @@ class TrimRegion:
         return self.child[ids]
 
     def _ends(self, ids: IntArray) -> tuple[FloatArray, FloatArray]:
-        net = self.net[ids]
-        return net[:, 0, :2] / net[:, 0, 2:], net[:, -1, :2] / net[:, -1, 2:]
+        return self.p0[ids], self.p1[ids]
 
     def _small(self, ids: IntArray) -> NDArray[np.bool_]:
         return np.max(self.hi[ids] - self.lo[ids], axis=1) <= self.resolution
+
+    def _evict(self) -> None:
+        """Drop the refinement (keep the root pieces) once it holds too many pieces."""
+        if self.n > _MAX_PIECES:
+            self.n = int(self.roots[-1]) + 1
+            self.child[: self.n] = -1
 
     # ------------------------------------------------------------------ queries
     def classify_points(self, uv: ArrayLike) -> NDArray[np.int8]:
@@ -162,6 +200,13 @@ class TrimRegion:
             trimming curve, or undecided).
         """
         uv = np.asarray(uv, float).reshape(-1, 2)
+        out = []
+        for k in range(0, len(uv), _CHUNK):
+            self._evict()
+            out.append(self._classify_points(uv[k : k + _CHUNK]))
+        return np.concatenate(out) if out else np.zeros(0, np.int8)
+
+    def _classify_points(self, uv: FloatArray) -> NDArray[np.int8]:
         m = uv.shape[0]
         parity = np.zeros(m, np.intp)
         ambiguous = np.zeros(m, bool)
@@ -173,12 +218,22 @@ class TrimRegion:
             p = uv[q]
             lo, hi = self.lo[pc], self.hi[pc]
             off = (hi[:, 0] < p[:, 0]) | (lo[:, 1] > p[:, 1]) | (hi[:, 1] <= p[:, 1])
+            a, b = self._ends(pc)
+            above_a, above_b = a[:, 1] > p[:, 1], b[:, 1] > p[:, 1]
             right = ~off & (lo[:, 0] > p[:, 0])
-            if np.any(right):
-                a, b = self._ends(pc[right])
-                flips = (a[:, 1] > p[right, 1]) != (b[:, 1] > p[right, 1])
-                np.add.at(parity, q[right][flips], 1)
-            split = ~off & ~right
+            # a straight piece in the point's box: its crossing with the ray is exact
+            line = ~off & ~right & self.straight[pc]
+            cross = np.zeros(q.size, bool)
+            if np.any(line):
+                dy = b[line, 1] - a[line, 1]
+                t = (p[line, 1] - a[line, 1]) / np.where(dy != 0, dy, 1.0)
+                x = a[line, 0] + t * (b[line, 0] - a[line, 0])
+                on = np.abs(x - p[line, 0]) <= self.resolution
+                ambiguous[q[line][on]] = True
+                cross[np.flatnonzero(line)[~on]] = (x[~on] > p[line, 0][~on]) & (above_a[line][~on] != above_b[line][~on])
+            flips = (right & (above_a != above_b)) | cross
+            np.add.at(parity, q[flips], 1)
+            split = ~off & ~right & ~line
             small = split & self._small(pc)
             ambiguous[q[small]] = True
             split &= ~small
@@ -204,6 +259,13 @@ class TrimRegion:
             True also when undecided within ``resolution`` (conservative).
         """
         rects = np.asarray(rects, float).reshape(-1, 2, 2)
+        out = []
+        for k in range(0, len(rects), _CHUNK):
+            self._evict()
+            out.append(self._touches(rects[k : k + _CHUNK]))
+        return np.concatenate(out) if out else np.zeros(0, bool)
+
+    def _touches(self, rects: FloatArray) -> NDArray[np.bool_]:
         m = rects.shape[0]
         hit = np.zeros(m, bool)
         q = np.repeat(np.arange(m), self.roots.size)
@@ -217,9 +279,12 @@ class TrimRegion:
             q, pc, r = q[overlap], pc[overlap], r[overlap]
             a, b = self._ends(pc)
             inside = np.all((a >= r[:, :, 0]) & (a <= r[:, :, 1]), axis=1) | np.all((b >= r[:, :, 0]) & (b <= r[:, :, 1]), axis=1)
+            line = ~inside & self.straight[pc]
+            if np.any(line):  # a straight piece: clip the segment to the rectangle (Liang-Barsky)
+                inside[line] = _segment_meets_rect(a[line], b[line], r[line], self.resolution)
             small = self._small(pc)
             hit[q[inside | small]] = True
-            go = ~inside & ~small
+            go = ~inside & ~small & ~line
             ch = self._children(pc[go])
             q = np.repeat(q[go], 2)
             pc = ch.ravel()

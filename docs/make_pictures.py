@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def main() -> None:
     out = ROOT / "docs" / "images"
     out.mkdir(parents=True, exist_ok=True)
-    for model in sorted((ROOT / "models").glob("*.json")):
+    for model in sorted([*(ROOT / "models").glob("*.json"), *(ROOT / "models").glob("*.step")]):
         hull = chn.concave_hull(chn.load(model))
         hull.to_png(out / f"{model.stem}.png", size=(900, 650))
         rep = hull.report()

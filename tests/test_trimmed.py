@@ -274,3 +274,17 @@ def test_frame_of_trimmed_cylinders_gets_its_hole_spanned():
     assert len(rep["patches"]) == 1
     # the patch spans the square hole between the inner flanks: (2 - 2 * 0.3)^2
     assert rep["patches"][0]["area"] == pytest.approx(1.4**2, rel=2e-2)
+
+
+def test_bundled_cad_parts_model():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "models" / "cad_parts.step"
+    surfaces = chn.load(path)
+    assert len(surfaces) == 5 and all(s.trimmed for s in surfaces)
+    rep = chn.concave_hull(surfaces).report()
+    assert [(c["inputs"], c["genus"]) for c in rep["components"]] == [([0, 1], 2), ([2], 0), ([3], 0), ([4], 1)]
+    assert len(rep["bridges"]) == 3
+    # the bracket's two holes (diameter 0.4) and the ring's hole (inner radius 0.5) are spanned
+    areas = sorted(p["area"] for p in rep["patches"])
+    assert areas == pytest.approx([np.pi * 0.2**2, np.pi * 0.2**2, np.pi * 0.5**2], rel=1e-3)
