@@ -51,6 +51,8 @@ def main() -> None:
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
     print("| n | pair solves | solves / n | seconds | s / surface | 2 workers: s (solves) | speed-up |")
     print("|---|---|---|---|---|---|---|")
+    # warm-up: the union stage (and OCCT) loads on first use; keep that out of the timings
+    chn.concave_hull([chn.shapes.sphere((0, 0, 0), 1.0), chn.shapes.sphere((0.5, 0, 0), 1.0)], workers=1)
     first = None
     for n in args.sizes:
         # fresh surfaces for every run: nothing prepared by one run is reused by the next
