@@ -82,10 +82,13 @@ def _refine_near_poles(pa: Prepared, pb: Prepared, best: dict, t: Tolerance, sca
     """Finish a minimum next to a pole, where the polar parametrisation is singular.
 
     The bounded polish converges only linearly there (the tangent along the collapsed row
-    vanishes). Two candidates are tried and the closest pair kept: the point moved onto the
-    pole itself (the polish then holds it there, as the pole row is a bound, and solves the
-    other side's point-surface problem: exact when the minimum is at the pole), and a longer
-    polish with a tighter step tolerance (a minimum beside the pole).
+    vanishes). Candidates, the closest pair kept: the point moved onto the pole itself (the
+    polish then holds it there, as the pole row is a bound, and solves the other side's
+    point-surface problem: exact when the minimum is at the pole), a longer polish with a
+    tighter step tolerance from the current pair and from the poles' polar feet (a minimum
+    beside the pole), and, when both closest points are next to poles and the pair is not yet
+    stationary, least squares in both poles' tangent-plane charts
+    (:func:`_chart_least_squares`).
     """
     x = best["x"]
     near = [(0, ax, v) for ax, v in _pole_coordinates(pa, x[:2], best["ka"])]
@@ -122,4 +125,116 @@ def _refine_near_poles(pa: Prepared, pb: Prepared, best: dict, t: Tolerance, sca
     j = int(np.argmin(dist))
     if dist[j] <= best["d"]:
         best = dict(best, d=float(dist[j]), x=xs[j].copy())
+    if len({off for off, _, _ in near}) == 2 and not _stationary(pa, pb, best):
+        # both closest points next to poles: the sides' polar feet depend on each other and
+        # the polish crawls; least squares in both poles' Cartesian tangent charts instead
+        y, d = _chart_least_squares(pa, pb, best, near, scale)
+        if y is not None and d <= best["d"] and _valid(pa, pb, y[None], np.array([best["ka"]]), np.array([best["kb"]]))[0]:
+            best = dict(best, d=d, x=y)
     return best
+
+
+def _stationary(pa: Prepared, pb: Prepared, best: dict, tol: float = 1e-10) -> bool:
+    """Whether the segment of ``best`` is along both surfaces' normals (a polished minimum)."""
+    x = best["x"]
+    A = pa.derivatives(x[None, :2], np.array([best["ka"]]), 1)[0, 0]
+    B = pb.derivatives(x[None, 2:], np.array([best["kb"]]), 1)[0, 0]
+    d = B - A
+    nd = float(np.linalg.norm(d))
+    if nd <= 0:
+        return True
+    d /= nd
+    na, nb = pa.normal(x[:2], best["ka"]), pb.normal(x[2:], best["kb"])
+    return bool(np.linalg.norm(np.cross(d, na)) <= tol and np.linalg.norm(np.cross(d, nb)) <= tol)
+
+
+def _chart_least_squares(pa: Prepared, pb: Prepared, best: dict, near: list, scale: float, iterations: int = 40):
+    """Levenberg-Marquardt on ``|S_a - S_b|^2`` with each side near a pole parametrised by its
+    tangent-plane offset from the pole, finite-difference Jacobian.
+
+    The chart of a pole: the offset ``z`` (2D, in the tangent plane) has polar angle ``phi``
+    and length ``rho``; the row parameter ``s`` is where the pole tangent ``T(s)`` points along
+    ``phi`` (a cubic spline of the tabulated inverse), the distance from the pole row
+    ``rho / |T(s)|``. Any smooth chart will do - the residual is evaluated on the surface
+    itself - this one is regular at the pole. Returns the parameters and distance reached, or
+    ``(None, inf)`` when a chart cannot be built (the pole's fan split between patches).
+    """
+    from scipy.interpolate import CubicSpline
+
+    charts = {}
+    x = best["x"].copy()
+    z = np.empty(4)
+    for off, ax, v in near:
+        prep, k = (pa, best["ka"]) if off == 0 else (pb, best["kb"])
+        dom = prep.domain_arr[k]
+        other = 1 - ax
+        sign = 1.0 if v == dom[ax, 0] else -1.0
+        row = np.linspace(dom[other, 0], dom[other, 1], 2049)
+        uv = np.empty((row.size, 2))
+        uv[:, ax], uv[:, other] = v, row
+        d = prep.derivatives(uv, np.full(row.size, k), 1)
+        P = d[0, 0]
+        n = prep.normal(uv[0], k)
+        e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n, e1)
+        T = sign * d[:, 1 + ax]
+        ang = np.unwrap(np.arctan2(T @ e2, T @ e1))
+        if not (np.all(np.diff(ang) > 0) or np.all(np.diff(ang) < 0)):
+            return None, np.inf
+        row_s = row
+        if ang[-1] < ang[0]:
+            ang, row_s = ang[::-1], row[::-1]
+        charts[off] = (ax, v, sign, P, e1, e2, ang[0], ang[-1], CubicSpline(ang, row_s), CubicSpline(row, np.linalg.norm(T, axis=1)))
+        X = prep.derivatives(x[None, off : off + 2], np.array([k]), 1)[0, 0]
+        z[off : off + 2] = [(X - P) @ e1, (X - P) @ e2]
+
+    def params(zz: FloatArray) -> FloatArray | None:
+        y = x.copy()
+        for off, (ax, v, sign, P, e1, e2, a0, a1, s_of, t_of) in charts.items():
+            phi = np.arctan2(zz[off + 1], zz[off])
+            phi = a0 + np.mod(phi - a0, 2 * np.pi)
+            if phi > a1:
+                return None
+            srow = float(s_of(phi))
+            y[off + 1 - ax] = srow
+            y[off + ax] = v + sign * float(np.hypot(zz[off], zz[off + 1])) / max(float(t_of(srow)), 1e-300)
+        return y
+
+    def residual(zz: FloatArray) -> FloatArray | None:
+        y = params(zz)
+        if y is None:
+            return None
+        A = pa.derivatives(y[None, :2], np.array([best["ka"]]), 1)[0, 0]
+        B = pb.derivatives(y[None, 2:], np.array([best["kb"]]), 1)[0, 0]
+        return A - B
+
+    r = residual(z)
+    if r is None:
+        return None, np.inf
+    cur = float(r @ r)
+    lam = 1e-6
+    h = 1e-7 * scale
+    for _ in range(iterations):
+        J = np.empty((3, 4))
+        for i in range(4):
+            dz = np.zeros(4)
+            dz[i] = h
+            rp, rm = residual(z + dz), residual(z - dz)
+            if rp is None or rm is None:
+                return None, np.inf
+            J[:, i] = (rp - rm) / (2 * h)
+        JtJ = J.T @ J
+        step = np.linalg.solve(JtJ + lam * (np.trace(JtJ) / 4 + 1e-300) * np.eye(4), -J.T @ r)
+        rn = residual(z + step)
+        if rn is not None and float(rn @ rn) < cur:
+            z, r, cur = z + step, rn, float(rn @ rn)
+            lam = max(lam * 0.1, 1e-12)
+            if np.linalg.norm(step) <= 1e-15 * scale:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e6:
+                break
+    y = params(z)
+    return (None, np.inf) if y is None else (y, float(np.sqrt(cur)))

@@ -304,13 +304,13 @@ def test_rigid_motion_invariance():
 
 
 def test_minimum_next_to_a_pole():
-    # the polar parametrisation is singular at the pole: a minimum 1e-5 rad from it is
-    # polished less accurately than elsewhere, but stays within the certified gap
+    # the polar parametrisation is singular at the pole: a minimum 1e-5 rad from it (on both
+    # spheres) is finished in the poles' tangent-plane charts, to rounding
     theta = 1e-5
     direction = np.array([np.sin(theta) * np.cos(0.3), np.sin(theta) * np.sin(0.3), np.cos(theta)])
     a, b = shapes.sphere((0, 0, 0), 2.0), shapes.sphere(4.0001 * direction, 2.0)
     mal = minimum_antipodal_line(a, b)
-    assert 0.0 <= mal.distance - 1e-4 <= 1e-7
+    assert abs(mal.distance - 1e-4) <= 1e-13
     assert mal.certified
 
 

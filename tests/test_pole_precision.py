@@ -1,5 +1,6 @@
 """Minima at and next to poles, where the polar parametrisation is singular (S_u = 0 on the
-collapsed row): the final polish moves onto the pole or starts from the pole's polar chart."""
+collapsed row): the final polish moves onto the pole, starts from the pole's polar chart, or
+(both closest points next to poles) solves in the poles' tangent-plane charts."""
 from __future__ import annotations
 
 import numpy as np
@@ -21,7 +22,7 @@ def test_unit_gap_next_to_the_poles(theta):
     assert mal.certified
 
 
-@pytest.mark.parametrize("theta", [0.0, 1e-7, 1e-3])
+@pytest.mark.parametrize("theta", [0.0, 1e-7, 1e-5, 1e-3])
 def test_small_gap_next_to_the_poles(theta):
     a, b = _pair(theta, 1e-4)
     mal = minimum_antipodal_line(a, b)
@@ -35,3 +36,9 @@ def test_tiny_gap_at_the_pole_of_one_side():
     b = shapes.sphere((0.0, 0.0, 1.0 + 1e-6 + 0.5), 0.5)
     mal = minimum_antipodal_line(a, b)
     assert abs(mal.distance - 1e-6) <= 1e-15
+
+
+def test_tiny_gap_with_both_points_beside_poles():
+    a, b = _pair(1e-5, 1e-6)
+    mal = minimum_antipodal_line(a, b)
+    assert abs(mal.distance - 1e-6) <= 1e-14
