@@ -51,7 +51,6 @@ class Prepared:
         nf = len(surface.data)
         # boundary edges of trimmed faces join as degenerate patches (constant along v): the
         # solvers then treat face-face, edge-face and edge-edge pairs alike
-        edge_ranges, edge_patch = [], []
         for e, edge in enumerate(surface.edges):
             breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
             for piece, a, b in zip(edge.pieces(), breaks[:-1], breaks[1:]):
