@@ -47,6 +47,7 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_NurbsConvert, BRepBuilderAPI_Sewing
 from OCP.BRepClass3d import BRepClass3d
 from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_BSplineSurface
 from OCP.GProp import GProp_GProps
@@ -397,6 +398,9 @@ def _trimmed_surface(shell: Any, index: int, source: str | None, tol: "float | T
         # then all refer to the same (B-spline) geometry; the original solid (exact analytic
         # surfaces where it has them) is kept for volume, area and the Boolean stage
         solid = TopoDS.Solid_s(BRepBuilderAPI_NurbsConvert(original, True).Shape())
+        # every edge needs its 3D curve (some files carry only the curves on the faces): the
+        # solver's exclusions next to trims and creases rely on all edges being solved
+        BRepLib.BuildCurves3d_s(solid)
     except GeometryKernelError as err:
         raise InvalidInputError(f"{where}: {err}", surface=index, source=source) from err
     except Standard_Failure as err:
@@ -432,7 +436,7 @@ def _trimmed_surface(shell: Any, index: int, source: str | None, tol: "float | T
             first, last = BRep_Tool.Range_s(edge)
             c3d = BRep_Tool.Curve_s(edge, 0.0, 0.0)
             if c3d is None:
-                continue
+                raise InvalidInputError(f"{where}: an edge has no 3D curve and none could be built")
             cw, kv, p = _curve_arrays(c3d, first, last, 3)
             on_faces = []
             for anc in ancestors.FindFromIndex(i):
