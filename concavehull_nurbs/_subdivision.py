@@ -182,10 +182,9 @@ class Prepared:
             return ok
         patch = np.asarray(patch, np.intp)
         for k in np.unique(patch):
-            trim = self.trims[k]
-            if trim is not None:
+            if self.trims[k] is not None:  # edges (k >= n_faces) carry no trim
                 sel = patch == k
-                ok[sel] = trim.classify_points(uv[sel]) == INSIDE
+                ok[sel] = self.surface.inside_trim(uv[sel], int(k))
         return ok
 
     def normal(self, uv: FloatArray, patch: int) -> FloatArray:
@@ -245,7 +244,7 @@ class NodeTree:
     """
 
     _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
-               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok", "crease")
+               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok", "crease", "enc_lo", "enc_hi", "enc_ok", "enc_done")
 
     def __init__(self, *preps: Prepared) -> None:
         # one tree for all sides of a solve: every split and bound then runs as one batch;
@@ -296,6 +295,10 @@ class NodeTree:
         self.state = np.empty(cap, np.int8)  # trim state: INSIDE, OUTSIDE, BOUNDARY, -1 unknown
         self.corner_ok = np.empty((cap, 4), bool)  # corners usable as surface points
         self.crease = np.empty(cap, bool)  # touches a rectangle side that is a B-rep edge
+        self.enc_lo = np.empty((cap, 6, 3))  # derivative enclosures, computed on demand
+        self.enc_hi = np.empty((cap, 6, 3))
+        self.enc_ok = np.empty(cap, bool)
+        self.enc_done = np.empty(cap, bool)
         self._proj_dir: FloatArray | None = None
         self._proj_n = 0
         self._proj = np.empty((0, 2))
@@ -341,6 +344,7 @@ class NodeTree:
         self.cone_cos[sl] = -2.0  # not computed
         self.owner[sl] = owner
         self.state[sl] = state
+        self.enc_done[sl] = False
         if not self.has_trims:  # nothing trimmed, no B-rep edges: every node is inside
             self.corner_ok[sl] = True
             self.crease[sl] = False
@@ -512,21 +516,17 @@ class NodeTree:
 
     def enclosures(self, nodes: IntArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
         """Bounds ``(k, 6, 3)`` of ``S`` and its derivatives up to order 2 over nodes (local
-        parameters; :func:`concavehull_nurbs._certify.derivative_enclosures`), cached."""
+        parameters; :func:`concavehull_nurbs._certify.derivative_enclosures`), computed on
+        demand, and whether each is valid."""
         from ._certify import derivative_enclosures
 
         nodes = np.asarray(nodes, np.intp)
-        if not hasattr(self, "_enc"):
-            self._enc = {}
-        todo = np.unique([n for n in np.unique(nodes).tolist() if n not in self._enc])
+        todo = np.unique(nodes[~self.enc_done[nodes]])
         if todo.size:
             lo, hi, ok = derivative_enclosures(self.net[todo], self.rational)
-            for j, n in enumerate(todo.tolist()):
-                self._enc[n] = (lo[j], hi[j], ok[j])
-        lo = np.stack([self._enc[n][0] for n in nodes.tolist()])
-        hi = np.stack([self._enc[n][1] for n in nodes.tolist()])
-        ok = np.array([self._enc[n][2] for n in nodes.tolist()], bool)
-        return lo, hi, ok
+            self.enc_lo[todo], self.enc_hi[todo], self.enc_ok[todo] = lo, hi, ok
+            self.enc_done[todo] = True
+        return self.enc_lo[nodes], self.enc_hi[nodes], self.enc_ok[nodes]
 
     def trim_states(self, nodes: IntArray) -> NDArray[np.int8]:
         """(k,) int8: where nodes lie relative to their face's trim (classified on demand).
