@@ -4,7 +4,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TESTSTAMP := $(VENV)/.installed-test
 
-.PHONY: demo test install bench clean
+.PHONY: demo test test-slow layers install bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,12 @@ demo: $(STAMP)
 
 test: $(TESTSTAMP)
 	$(BIN)/python -m pytest -q
+
+test-slow: $(TESTSTAMP)
+	$(BIN)/python -m pytest -q -m slow
+
+layers: $(STAMP)
+	$(BIN)/python tools/check_layers.py
 
 bench: $(TESTSTAMP)
 	$(BIN)/python benchmarks/evaluate.py

@@ -23,8 +23,9 @@ import time
 import numpy as np
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 
-from concavehull_nurbs import minimum_antipodal_line, occ, shapes
-from concavehull_nurbs._subdivision import prepare
+from concavehull_nurbs import minimum_antipodal_line, shapes
+from concavehull_nurbs.kernel import occ
+from concavehull_nurbs.solver.subdivision import prepare
 
 
 def make_pair(k: int) -> tuple[dict, dict]:

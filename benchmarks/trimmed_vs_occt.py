@@ -26,8 +26,9 @@ import numpy as np
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 
 import concavehull_nurbs as chn
-from concavehull_nurbs import occ, shapes
-from concavehull_nurbs._subdivision import prepare
+from concavehull_nurbs import shapes
+from concavehull_nurbs.kernel import occ
+from concavehull_nurbs.solver.subdivision import prepare
 
 
 def parts() -> dict[str, cq.Workplane]:
@@ -86,7 +87,7 @@ def main() -> None:
                 t0 = time.process_time()
                 mal = chn.minimum_antipodal_line(a, b)
                 best = min(best, time.process_time() - t0)
-                chn.antipodal._RESULTS.clear()  # no cached result between runs
+                chn.solver.antipodal._RESULTS.clear()  # no cached result between runs
             t_ours.append(best)
             t_occ.append(to)
             diffs.append(mal.distance - d_occ)

@@ -1,38 +1,40 @@
 """concavehull_nurbs: the concave hull of a set of closed freeform NURBS surfaces."""
 from __future__ import annotations
 
-from . import shapes, testing
-from .antipodal import (
-    AntipodalLine,
-    NestedSurfacesError,
-    antipodal_points,
-    distance_lower_bound,
-    minimum_antipodal_line,
-    surfaces_intersect,
-)
-from .hull import ConcaveHull, concave_hull
-from .mst import Bridge
+import sys as _sys
+
+from . import testing
+from .diagnostics import HullWarning
 from .errors import (
     BudgetExceededError,
     ConcaveHullError,
     GeometryKernelError,
     InvalidInputError,
+    NestedSurfacesError,
     SurfacesIntersectError,
 )
+from .geometry import shapes
+from .geometry.surface import ClosedSurface
+from .hull import ConcaveHull, concave_hull
 from .scene import from_cadquery, load, save_scene
-from .surface import ClosedSurface
+from .solver.antipodal import AntipodalLine, antipodal_points, distance_lower_bound, minimum_antipodal_line, surfaces_intersect
+from .stages.mst import Bridge
 from .tolerance import Tolerance
+
+# ``concavehull_nurbs.shapes`` stays importable by its public name
+_sys.modules[__name__ + ".shapes"] = shapes
 
 __version__ = "0.1.0"
 
 # The union stage reaches OCCT; its names load on first use, so that reading and checking
 # scenes (``concavehull info``) does not pay for importing OCP.
 _LAZY = {
-    "Classification": ".classify",
-    "DrspPatch": ".drsp",
-    "unite": ".union",
-    "UnionResult": ".union",
-    "Component": ".union",
+    "Classification": ".stages.classify",
+    "Relation": ".stages.classify",
+    "DrspPatch": ".stages.drsp",
+    "unite": ".stages.union",
+    "UnionResult": ".stages.union",
+    "Component": ".stages.components",
 }
 
 
@@ -44,6 +46,10 @@ def __getattr__(name: str):
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "concave_hull",
@@ -60,6 +66,8 @@ __all__ = [
     "shapes",
     "testing",
     "Classification",
+    "Relation",
+    "HullWarning",
     "unite",
     "UnionResult",
     "Component",

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from .errors import InvalidInputError
-from .surface import ClosedSurface
+from .geometry.surface import ClosedSurface
 
 if TYPE_CHECKING:  # pragma: no cover
     from .hull import ConcaveHull

@@ -12,6 +12,7 @@ __all__ = [
     "SurfacesIntersectError",
     "BudgetExceededError",
     "GeometryKernelError",
+    "NestedSurfacesError",
 ]
 
 
@@ -60,6 +61,10 @@ class InvalidInputError(ConcaveHullError, ValueError):
 
 class SurfacesIntersectError(ConcaveHullError):
     """Two surfaces intersect or touch, so they have no minimum antipodal line."""
+
+
+class NestedSurfacesError(ConcaveHullError):
+    """One closed surface lies strictly inside the other: they have no minimum antipodal line."""
 
 
 class BudgetExceededError(ConcaveHullError):

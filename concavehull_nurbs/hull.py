@@ -17,9 +17,10 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .diagnostics import HullWarning, WarningKind, emit
 from .errors import BudgetExceededError, InvalidInputError
-from .mst import Bridge, minimum_spanning_bridges
-from .surface import ClosedSurface
+from .stages.mst import Bridge, minimum_spanning_bridges
+from .geometry.surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
 
 __all__ = ["ConcaveHull", "concave_hull"]
@@ -60,8 +61,12 @@ class ConcaveHull:
     volume : float
         Enclosed volume of the hull (inner voids filled; lines and DRSPs add none).
     warnings : list of str
+        The messages of ``hull_warnings`` (the report's ``warnings``).
     stats : dict
         ``pair_solves`` (exact antipodal solves) and ``seconds``.
+    hull_warnings : list of HullWarning
+        The warnings with their kind, component and inputs (each also issued through
+        :func:`warnings.warn` and logged on the ``concavehull_nurbs`` logger).
     """
 
     inputs: list[ClosedSurface]
@@ -72,6 +77,7 @@ class ConcaveHull:
     volume: float
     warnings: list[str]
     stats: dict[str, Any] = field(default_factory=dict)
+    hull_warnings: list[HullWarning] = field(default_factory=list, repr=False)
 
     # ------------------------------------------------------------------ report
     def report(self) -> dict[str, Any]:
@@ -116,27 +122,27 @@ class ConcaveHull:
     # ------------------------------------------------------------------ exports
     def to_step(self, path: str | os.PathLike) -> None:
         """Write the hull to STEP: component solids, bridges as line edges, DRSPs as faces."""
-        from .export import hull_compound
-        from .exchange import write_step
+        from .kernel.export import hull_compound
+        from .kernel.exchange import write_step
 
         write_step(hull_compound(self), Path(path))
 
     def to_iges(self, path: str | os.PathLike) -> None:
         """Write the hull to IGES (B-rep mode, so solids stay solids)."""
-        from .export import hull_compound
-        from .exchange import write_iges
+        from .kernel.export import hull_compound
+        from .kernel.exchange import write_iges
 
         write_iges(hull_compound(self), Path(path))
 
     def to_stl(self, path: str | os.PathLike, *, tolerance: float | None = None) -> None:
         """Write the tessellated component solids to binary STL."""
-        from .export import write_stl
+        from .kernel.export import write_stl
 
         write_stl(self, Path(path), tolerance=tolerance)
 
     def to_cadquery(self):
         """A ``cadquery.Assembly`` with named, coloured parts (components, bridges, DRSPs)."""
-        from .export import to_assembly
+        from .kernel.export import to_assembly
 
         return to_assembly(self)
 
@@ -203,14 +209,17 @@ def concave_hull(
     if not surfaces:
         return ConcaveHull([], [], [], [], [], 0.0, [], {"pair_solves": 0, "seconds": 0.0})
 
-    from .union import unite
+    from .stages.drsp import span_union
+    from .stages.union import unite
 
     report_progress("union", 0, 1)
     union = unite(surfaces, tol=t, executor=executor)
     report_progress("union", 1, 1)
     _check_deadline(deadline, "the Boolean union stage")
+    patches, drsp_warnings = span_union(union, surfaces, tol=t)
+    _check_deadline(deadline, "the DRSP stage")
     components = list(union.components)
-    warnings = list(union.warnings)
+    found: list[HullWarning] = list(union.warnings) + drsp_warnings
 
     component_of: dict[int, int] = {}
     for ci, comp in enumerate(components):
@@ -229,24 +238,41 @@ def concave_hull(
     finally:
         if own_pool is not None:
             own_pool.shutdown()
-    warnings.extend(tree.warnings)
+    found.extend(tree.warnings)
+    found.extend(_uncertified(tree.bridges))
+    emit(found)
     volume = float(sum(c.volume for c in components))
     stats = {"pair_solves": int(tree.pair_solves), "seconds": round(time.perf_counter() - t0, 3)}
     return ConcaveHull(
         inputs=surfaces,
         components=components,
         bridges=tree.bridges,
-        patches=list(union.patches),
+        patches=patches,
         removed=sorted(int(i) for i in union.removed),
         volume=volume,
-        warnings=warnings,
+        warnings=[w.message for w in found],
         stats=stats,
+        hull_warnings=found,
     )
+
+
+def _uncertified(bridges: Sequence[Bridge]) -> list[HullWarning]:
+    """One warning per bridge whose minimum antipodal line is not certified."""
+    out = []
+    for b in bridges:
+        if not getattr(b.line, "certified", True):
+            x, y = (int(i) for i in b.inputs)
+            out.append(HullWarning(
+                WarningKind.UNCERTIFIED,
+                f"the minimum antipodal line between inputs {x} and {y} is not certified (a solver budget was "
+                f"reached); its length {b.length:.9g} is an upper bound", inputs=(x, y),
+            ))
+    return out
 
 
 def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, deadline, report_progress):
     """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run."""
-    from .antipodal import distance_lower_bound, minimum_antipodal_line
+    from .solver.antipodal import distance_lower_bound, minimum_antipodal_line
 
     centres = np.zeros((len(surfaces), 3))
     radii = np.zeros(len(surfaces))
@@ -278,7 +304,7 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
 
 def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance):
     """One exact MAL solve, as an executor task (module level, so it pickles)."""
-    from .antipodal import minimum_antipodal_line
+    from .solver.antipodal import minimum_antipodal_line
 
     return minimum_antipodal_line(a, b, tol=tol)
 

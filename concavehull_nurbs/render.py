@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .bspline import surface_derivatives
+from .geometry.bspline import surface_derivatives
 from ._files import atomic_path
-from .export import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR
-from .surface import ClosedSurface
+from .palette import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR
+from .geometry.surface import ClosedSurface
 
 if TYPE_CHECKING:  # pragma: no cover
     from .hull import ConcaveHull

@@ -27,11 +27,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import shapes
+from .geometry import shapes
 from ._files import atomic_write_text
 from .errors import InvalidInputError
-from .surface import ClosedSurface
-from .tolerance import Tolerance
+from .geometry.surface import ClosedSurface
+from ._typing import TolLike
 
 __all__ = [
     "load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
@@ -55,7 +55,7 @@ SCENE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "bowl": (("center", "axis", "radius", "thickness"), ()),
     "revolution": (("profile", "knots", "degree"), ("weights", "center", "axis")),
 }
-Tol = "float | Tolerance | None"
+
 
 
 # ---------------------------------------------------------------------------- strict JSON
@@ -271,7 +271,7 @@ def _patch_spec(cp: Any, ku: Any, kv: Any, pu: Any, pv: Any) -> dict:
     return {"degree_u": pu, "degree_v": pv, "knots_u": ku, "knots_v": kv, "control_points": cp}
 
 
-def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
+def _build_nurbs(e: dict, base: Path, tol: TolLike) -> ClosedSurface:
     name = e.get("name")
     given = [k for k in ("file", "patches") if k in e]
     inline = [k for k in _INLINE if k in e]
@@ -373,7 +373,7 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
     return out
 
 
-def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = None) -> ClosedSurface:
+def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: TolLike = None) -> ClosedSurface:
     """Build one surface from a scene entry.
 
     Parameters
@@ -429,7 +429,7 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = N
 
 
 # ---------------------------------------------------------------------------- load
-def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
+def load_scene(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
     """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches)."""
     p = Path(path)
     source = str(path)
@@ -470,7 +470,7 @@ def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurfac
     return [scene_entry(e, i, base=base, source=source, tol=tol) for i, e in enumerate(entries)]
 
 
-def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
+def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
     Parameters
@@ -500,7 +500,7 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
     suffix = p.suffix.lower()
     if suffix == ".json":
         return load_scene(p, tol=tol)
-    from .exchange import CAD_SUFFIXES, read_cad_file
+    from .kernel.exchange import CAD_SUFFIXES, read_cad_file
 
     if suffix in CAD_SUFFIXES:
         _read_bytes(p, source)[:0]  # existence and readability, with the scene's messages
@@ -517,7 +517,7 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
 
 
 # ---------------------------------------------------------------------------- cadquery
-def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
+def from_cadquery(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface]:
     """The closed solids of a cadquery object as :class:`ClosedSurface` objects.
 
     Parameters
@@ -530,33 +530,11 @@ def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
     ------
     InvalidInputError
         When the object holds no closed solid, or a face is trimmed (see
-        :mod:`concavehull_nurbs.exchange`).
+        :mod:`concavehull_nurbs.kernel.exchange`).
     """
-    from OCP.TopoDS import TopoDS_Shape
+    from .kernel.exchange import cadquery_to_surfaces
 
-    from .exchange import shape_to_surfaces
-    from .occ import compound
-
-    shapes_: list[Any] = []
-    if isinstance(obj, TopoDS_Shape):
-        shapes_ = [obj]
-    else:
-        import cadquery as cq
-
-        if isinstance(obj, cq.Workplane):
-            shapes_ = [v.wrapped for v in obj.vals() if isinstance(v, cq.Shape)]
-            if not shapes_:
-                raise InvalidInputError("the cadquery workplane holds no solid")
-        elif isinstance(obj, cq.Assembly):
-            shapes_ = [obj.toCompound().wrapped]
-        elif isinstance(obj, cq.Shape):
-            shapes_ = [obj.wrapped]
-        else:
-            raise InvalidInputError(
-                f"from_cadquery expects a cadquery Workplane, Shape or Assembly, got {type(obj).__name__}"
-            )
-    shape = shapes_[0] if len(shapes_) == 1 else compound(shapes_)
-    return shape_to_surfaces(shape, tol=tol, outer_only=True)
+    return cadquery_to_surfaces(obj, tol=tol)
 
 
 # ---------------------------------------------------------------------------- save

@@ -2,13 +2,63 @@
 
 All geometric comparisons in concavehull_nurbs read their thresholds from a
 :class:`Tolerance`; functions take ``tol`` as either a float (the linear tolerance) or a
-:class:`Tolerance`.
+:class:`Tolerance`. Its fields fall into three groups by meaning, each also available as a
+frozen view: :attr:`Tolerance.accuracy` (what counts as equal: distances, angles, ranks),
+:attr:`Tolerance.budgets` (how much work a solver may do: boxes, depth, Newton steps, time) and
+:attr:`Tolerance.resolution` (how finely things are discretised: meshes, samples, grids), as
+trimesh keeps ``tol`` apart from ``res``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
+from dataclasses import dataclass, fields, replace
+from numbers import Integral, Real
+from typing import Any
 
-__all__ = ["Tolerance", "as_tolerance", "DEFAULT"]
+from ._typing import TolLike
+from .errors import InvalidInputError
+
+__all__ = ["Tolerance", "Accuracy", "Budgets", "Resolution", "as_tolerance", "DEFAULT"]
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """The accuracy fields of a :class:`Tolerance` (see there)."""
+
+    linear: float
+    parametric: float
+    angular: float
+    relative: float
+    closure: float
+    rank: float
+    cone_leaf: float
+    weld: float
+    drsp_clearance: float
+
+
+@dataclass(frozen=True)
+class Budgets:
+    """The budget fields of a :class:`Tolerance` (see there)."""
+
+    max_newton: int
+    max_boxes: int
+    max_depth: int
+    cert_depth: int
+    time_budget: float | None
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """The resolution fields of a :class:`Tolerance` (see there)."""
+
+    mesh_deflection: float
+    curve_samples: int
+    geodesic_grid: int
+    geodesic_points: int
+
+
+def _field_names(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(cls))
 
 
 @dataclass(frozen=True)
@@ -85,10 +135,40 @@ class Tolerance:
     drsp_clearance: float = 2e-3
 
     def __post_init__(self) -> None:
-        for name in ("linear", "parametric", "angular", "relative", "closure", "rank", "cone_leaf"):
+        for name in _field_names(Accuracy) + ("mesh_deflection",):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
-                raise ValueError(f"tolerance {name} must be a positive finite number, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, Real) or not (0 < value < math.inf):
+                raise InvalidInputError(f"tolerance {name} must be a positive finite number, got {value!r}")
+        for name in ("max_newton", "max_boxes", "max_depth", "cert_depth", "curve_samples", "geodesic_grid", "geodesic_points"):
+            value = getattr(self, name)
+            low = 0 if name in ("max_depth", "cert_depth") else 1  # depth 0: no subdivision (uncertified)
+            if isinstance(value, bool) or not isinstance(value, Integral) or value < low:
+                raise InvalidInputError(f"tolerance {name} must be an integer >= {low}, got {value!r}")
+        tb = self.time_budget
+        if tb is not None and (isinstance(tb, bool) or not isinstance(tb, Real) or not (0 < tb < math.inf)):
+            raise InvalidInputError(f"tolerance time_budget must be None or a positive finite number of seconds, got {tb!r}")
+        if self.cone_leaf >= math.pi / 2:
+            raise InvalidInputError(f"tolerance cone_leaf must be below pi/2 radians, got {self.cone_leaf!r}")
+        if self.geodesic_grid < 3 or self.geodesic_points < 3:
+            raise InvalidInputError("tolerance geodesic_grid and geodesic_points must be at least 3")
+
+    @property
+    def accuracy(self) -> Accuracy:
+        """What counts as equal: distances, angles, ranks."""
+        return self._view(Accuracy)
+
+    @property
+    def budgets(self) -> Budgets:
+        """How much work each solver may do."""
+        return self._view(Budgets)
+
+    @property
+    def resolution(self) -> Resolution:
+        """How finely meshes, curves and geodesics are discretised."""
+        return self._view(Resolution)
+
+    def _view(self, cls: type) -> Any:
+        return cls(**{name: getattr(self, name) for name in _field_names(cls)})
 
     def with_linear(self, linear: float) -> "Tolerance":
         """Return a copy with another linear tolerance."""
@@ -98,14 +178,16 @@ class Tolerance:
 DEFAULT = Tolerance()
 
 
-def as_tolerance(tol: "float | Tolerance | None") -> Tolerance:
+def as_tolerance(tol: TolLike) -> Tolerance:
     """Normalise a ``tol`` argument: None -> default, float -> linear tolerance."""
     if tol is None:
         return DEFAULT
     if isinstance(tol, Tolerance):
         return tol
+    if isinstance(tol, bool):
+        raise InvalidInputError(f"tol must be a positive number or a Tolerance, got {tol!r}")
     try:
         value = float(tol)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"tol must be a positive number or a Tolerance, got {tol!r}") from err
+    except (TypeError, ValueError, OverflowError) as err:
+        raise InvalidInputError(f"tol must be a positive number or a Tolerance, got {tol!r}") from err
     return DEFAULT.with_linear(value)

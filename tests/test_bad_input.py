@@ -193,7 +193,7 @@ def test_pickle_is_not_a_scene(tmp_path: Path) -> None:
 
 def test_loader_source_has_no_code_execution() -> None:
     """The loaders use no pickle, eval, exec or templates."""
-    import concavehull_nurbs.exchange as exchange
+    import concavehull_nurbs.kernel.exchange as exchange
     import concavehull_nurbs.scene as scene
 
     for module in (scene, exchange):

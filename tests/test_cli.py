@@ -44,7 +44,7 @@ def test_info_on_every_model(path: Path) -> None:
 def test_info_on_several_files_and_cad(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     import cadquery as cq
 
-    from concavehull_nurbs.exchange import write_step
+    from concavehull_nurbs.kernel.exchange import write_step
 
     step = write_step(cq.Workplane().box(1, 2, 3).val().wrapped, tmp_path / "box.step")
     assert main(["info", str(MODELS[0]), str(step)]) == 0

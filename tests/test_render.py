@@ -5,7 +5,7 @@ import numpy as np
 from matplotlib.image import imread
 
 from concavehull_nurbs import shapes
-from concavehull_nurbs.export import BRIDGE_COLOUR, DRSP_COLOUR
+from concavehull_nurbs.palette import BRIDGE_COLOUR, DRSP_COLOUR
 from concavehull_nurbs.hull import concave_hull
 
 

@@ -196,7 +196,7 @@ def test_save_scene_rejects_non_surfaces(tmp_path: Path) -> None:
 
 # ---------------------------------------------------------------------------- STEP / IGES
 def _step_iges_round_trip(shape, tmp_path: Path, stem: str) -> list[list[chn.ClosedSurface]]:
-    from concavehull_nurbs.exchange import write_iges, write_step
+    from concavehull_nurbs.kernel.exchange import write_iges, write_step
 
     out = []
     for suffix, writer in ((".step", write_step), (".stp", write_step), (".iges", write_iges), (".igs", write_iges)):
@@ -208,10 +208,10 @@ def _step_iges_round_trip(shape, tmp_path: Path, stem: str) -> list[list[chn.Clo
 
 
 def test_step_iges_round_trip_of_a_sphere_solid(tmp_path: Path) -> None:
-    from concavehull_nurbs.occ import surface_to_solid
+    from concavehull_nurbs.kernel.occ import surface_to_solid
 
     sphere = shapes.sphere((1, -2, 0.5), 1.5)
-    for loaded in _step_iges_round_trip(surface_to_solid(sphere), tmp_path, "sphere"):
+    for loaded in _step_iges_round_trip(surface_to_solid(sphere, tol=1e-7), tmp_path, "sphere"):
         assert len(loaded) == 1
         assert loaded[0].volume == pytest.approx(sphere.volume, rel=1e-9)
         assert loaded[0].genus == 0
@@ -221,10 +221,10 @@ def test_step_iges_round_trip_of_a_sphere_solid(tmp_path: Path) -> None:
 
 
 def test_step_iges_round_trip_of_a_torus_solid(tmp_path: Path) -> None:
-    from concavehull_nurbs.occ import surface_to_solid
+    from concavehull_nurbs.kernel.occ import surface_to_solid
 
     torus = shapes.torus((0, 0, 0), (0, 0, 1), 2.0, 0.5)
-    for loaded in _step_iges_round_trip(surface_to_solid(torus), tmp_path, "torus"):
+    for loaded in _step_iges_round_trip(surface_to_solid(torus, tol=1e-7), tmp_path, "torus"):
         assert loaded[0].volume == pytest.approx(torus.volume, rel=1e-9)
         assert loaded[0].genus == 1
 
@@ -243,7 +243,7 @@ def test_step_iges_round_trip_of_a_cadquery_box(tmp_path: Path) -> None:
 def test_step_with_two_solids_gives_two_surfaces(tmp_path: Path) -> None:
     import cadquery as cq
 
-    from concavehull_nurbs.exchange import write_step
+    from concavehull_nurbs.kernel.exchange import write_step
 
     both = cq.Workplane().box(1, 1, 1).union(cq.Workplane().sphere(0.5).translate((3, 0, 0)))
     path = write_step(both.val().wrapped, tmp_path / "two.step")
@@ -253,12 +253,12 @@ def test_step_with_two_solids_gives_two_surfaces(tmp_path: Path) -> None:
 
 def test_write_failure_leaves_no_file(tmp_path: Path) -> None:
     from concavehull_nurbs.errors import ConcaveHullError
-    from concavehull_nurbs.exchange import write_step
-    from concavehull_nurbs.occ import surface_to_solid
+    from concavehull_nurbs.kernel.exchange import write_step
+    from concavehull_nurbs.kernel.occ import surface_to_solid
 
     target = tmp_path / "missing_dir" / "x.step"
     with pytest.raises((ConcaveHullError, OSError)):
-        write_step(surface_to_solid(shapes.sphere()), target)
+        write_step(surface_to_solid(shapes.sphere(), tol=1e-7), target)
     assert not target.exists()
 
 

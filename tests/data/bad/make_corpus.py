@@ -181,8 +181,8 @@ def write_cad() -> None:
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopoDS import TopoDS_Shell
 
-    from concavehull_nurbs.exchange import write_iges, write_step
-    from concavehull_nurbs.occ import shapes_of
+    from concavehull_nurbs.kernel.exchange import write_iges, write_step
+    from concavehull_nurbs.kernel.occ import shapes_of
 
     write("garbage.step", "This is not a STEP file.\nJust some text.\n")
     write("garbage.stp", bytes(range(256)) * 8)

@@ -1,0 +1,761 @@
+"""Closed NURBS surfaces: validation, orientation and fast evaluation.
+
+A :class:`ClosedSurface` is one closed surface made of one or more NURBS patches. geomdl's
+``NURBS.Surface`` is the data model (``.nurbs``, ``.patches``); evaluation runs on numpy
+arrays (:mod:`concavehull_nurbs.geometry.bspline`), about two orders of magnitude faster than geomdl.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Iterable, Literal, Sequence
+
+import numpy as np
+from geomdl import BSpline, NURBS
+from numpy.typing import ArrayLike, NDArray
+
+from .bezier import BezierPatch, bezier_decompose
+from .bspline import insert_knot_curve, surface_derivatives
+from ..errors import ConcaveHullError, InvalidInputError
+from ..tolerance import as_tolerance
+from .trim import INSIDE, EdgeCurve, TrimRegion
+from .._typing import FloatArray, TolLike
+
+__all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
+
+BoundaryKind = Literal["seam", "pole", "shared"]
+
+
+@dataclass(frozen=True)
+class PatchData:
+    """Array form of one NURBS patch.
+
+    Attributes
+    ----------
+    ctrlw : (nu, nv, 4) float
+        Homogeneous control points ``(w x, w y, w z, w)``; ``i`` runs along u.
+    knots_u, knots_v : (nu + degree_u + 1,), (nv + degree_v + 1,) float
+        Clamped knot vectors.
+    degree_u, degree_v : int
+    boundaries : dict
+        For each of ``"u0", "u1", "v0", "v1"`` how the boundary closes: ``"seam"`` (it meets the
+        opposite boundary), ``"pole"`` (it collapses to a point) or ``"shared"`` (it meets
+        another patch).
+    cartesian : (nu, nv, 3) float or None
+        Exactly snapped Cartesian control points (seams and poles), when they were snapped.
+    trim : TrimRegion or None
+        For a trimmed face, the part of the parameter rectangle that belongs to the surface.
+    """
+
+    ctrlw: FloatArray
+    knots_u: FloatArray
+    knots_v: FloatArray
+    degree_u: int
+    degree_v: int
+    boundaries: dict[str, BoundaryKind]
+    cartesian: FloatArray | None = None
+    trim: "TrimRegion | None" = None
+
+    @property
+    def points(self) -> FloatArray:
+        """(nu, nv, 3) float: Cartesian control points (exactly snapped at seams and poles)."""
+        if self.cartesian is not None:
+            return self.cartesian
+        return self.ctrlw[..., :3] / self.ctrlw[..., 3:4]
+
+    @property
+    def weights(self) -> FloatArray:
+        """(nu, nv) float."""
+        return self.ctrlw[..., 3]
+
+    @property
+    def domain(self) -> FloatArray:
+        """(2, 2) float: ``[[u_min, u_max], [v_min, v_max]]``."""
+        nu, nv, _ = self.ctrlw.shape
+        return np.array(
+            [[self.knots_u[self.degree_u], self.knots_u[nu]], [self.knots_v[self.degree_v], self.knots_v[nv]]]
+        )
+
+
+def _defect(message: str) -> InvalidInputError:
+    return InvalidInputError(message)
+
+
+def _check_knots(knots: Any, degree: int, n_ctrl: int, direction: str) -> FloatArray:
+    try:
+        kv = np.asarray(knots, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise _defect(f"knots_{direction} must be a list of numbers") from err
+    if kv.ndim != 1:
+        raise _defect(f"knots_{direction} must be a flat list of numbers")
+    if not np.all(np.isfinite(kv)):
+        raise _defect(f"knots_{direction} contain NaN or infinite values")
+    expected = n_ctrl + degree + 1
+    if kv.size != expected:
+        raise _defect(
+            f"knots_{direction} has {kv.size} knots but degree {degree} with {n_ctrl} control points "
+            f"in {direction} needs {expected}"
+        )
+    if np.any(np.diff(kv) < 0):
+        raise _defect(f"knots_{direction} are decreasing somewhere; knots must be non-decreasing")
+    if kv[degree] >= kv[n_ctrl]:
+        raise _defect(f"knots_{direction} span an empty parameter range")
+    values, counts = np.unique(kv, return_counts=True)
+    interior = (values > kv[degree]) & (values < kv[n_ctrl])
+    if np.any(counts[interior] > degree) or np.any(counts > degree + 1):
+        raise _defect(f"knots_{direction} repeat a knot more often than degree {degree} allows")
+    return kv
+
+
+def _clamp_axis(ctrlw: FloatArray, knots: FloatArray, degree: int) -> tuple[FloatArray, FloatArray]:
+    """Clamp an unclamped (e.g. geomdl-periodic) knot vector by knot insertion along axis 0."""
+    p = degree
+    n = ctrlw.shape[0]
+    a, b = float(knots[p]), float(knots[n])
+    if np.all(knots[: p + 1] == a) and np.all(knots[n:] == b):
+        return ctrlw, knots
+
+    def clamp_start(cw: FloatArray, kv: FloatArray) -> tuple[FloatArray, FloatArray]:
+        t = float(kv[p])
+        mult = int(np.count_nonzero(kv == t))
+        if mult < p:
+            cw, kv = insert_knot_curve(cw, kv, p, t, p - mult)
+        first = int(np.searchsorted(kv, t, side="left"))
+        start = max(first - 1, 0)
+        return cw[start:].copy(), np.concatenate([[t], kv[first:]])
+
+    ctrlw, knots = clamp_start(ctrlw, knots)
+    rev, rkv = clamp_start(ctrlw[::-1], -knots[::-1])
+    return np.ascontiguousarray(rev[::-1]), -rkv[::-1]
+
+
+def _patch_from_any(patch: Any) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """Extract (ctrlw, knots_u, knots_v, degree_u, degree_v) from a geomdl surface."""
+    if not isinstance(patch, (NURBS.Surface, BSpline.Surface)):
+        raise _defect(f"expected a geomdl NURBS.Surface, got {type(patch).__name__}")
+    try:
+        pu, pv = int(patch.degree_u), int(patch.degree_v)
+        nu, nv = int(patch.ctrlpts_size_u), int(patch.ctrlpts_size_v)
+        if isinstance(patch, NURBS.Surface):
+            pts = np.asarray(patch.ctrlptsw, dtype=float)
+        else:
+            p3 = np.asarray(patch.ctrlpts, dtype=float)
+            pts = np.concatenate([p3, np.ones((p3.shape[0], 1))], axis=1)
+        ku = np.asarray(patch.knotvector_u, dtype=float)
+        kv = np.asarray(patch.knotvector_v, dtype=float)
+    except Exception as err:  # geomdl raises several kinds on incomplete surfaces
+        raise _defect(f"incomplete geomdl surface ({err})") from err
+    if pts.shape != (nu * nv, 4):
+        raise _defect(f"geomdl surface has {pts.shape[0]} control points, expected {nu} x {nv}")
+    return pts.reshape(nu, nv, 4), ku, kv, pu, pv
+
+
+def validate_patch_arrays(
+    degree_u: Any, degree_v: Any, knots_u: Any, knots_v: Any, control_points: Any, *, homogeneous: bool = False
+) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """Validate the raw description of one NURBS patch.
+
+    Parameters
+    ----------
+    degree_u, degree_v : int
+    knots_u, knots_v : sequence of float
+    control_points : (nu, nv, 4) array_like
+        ``[x, y, z, w]`` with Cartesian x, y, z (``homogeneous=False``, the scene convention) or
+        ``[w x, w y, w z, w]`` (``homogeneous=True``).
+
+    Returns
+    -------
+    ctrlw, knots_u, knots_v, degree_u, degree_v
+        Homogeneous, clamped.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the defect.
+    """
+    degrees = []
+    for name, d in (("degree_u", degree_u), ("degree_v", degree_v)):
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) and not (
+            isinstance(d, float) and d.is_integer()
+        ):
+            raise _defect(f"{name} must be an integer, got {d!r}")
+        d = int(d)
+        if d < 1:
+            raise _defect(f"{name} is {d}; a surface needs degree 1 or more")
+        if d > 30:
+            raise _defect(f"{name} is {d}; degrees above 30 are not supported")
+        degrees.append(d)
+    pu, pv = degrees
+    rows = control_points
+    if not isinstance(rows, (list, tuple, np.ndarray)) or len(rows) == 0:
+        raise _defect("control_points must be a non-empty 2-D grid of [x, y, z, w] points")
+    lengths = set()
+    for i, row in enumerate(rows):
+        if not isinstance(row, (list, tuple, np.ndarray)):
+            raise _defect(f"control_points row {i} is not a list of points")
+        lengths.add(len(row))
+    if len(lengths) != 1:
+        raise _defect(
+            f"control_points is ragged: rows have {sorted(lengths)} points; the control net must be rectangular"
+        )
+    for i, row in enumerate(rows):
+        for j, pt in enumerate(row):
+            if not isinstance(pt, (list, tuple, np.ndarray)) or len(pt) != 4:
+                raise _defect(f"control point [{i}][{j}] must be [x, y, z, w]")
+            for c in pt:
+                if isinstance(c, bool) or not isinstance(c, (int, float, np.floating, np.integer)):
+                    raise _defect(f"control point [{i}][{j}] has a non-numeric coordinate {c!r}")
+    net = np.asarray(rows, dtype=float)
+    nu, nv = net.shape[0], net.shape[1]
+    if not np.all(np.isfinite(net)):
+        i, j = np.argwhere(~np.all(np.isfinite(net), axis=2))[0]
+        raise _defect(f"control point [{i}][{j}] has a NaN or infinite coordinate or weight")
+    if nu < pu + 1:
+        raise _defect(f"{nu} control points in u are too few for degree {pu} (need {pu + 1})")
+    if nv < pv + 1:
+        raise _defect(f"{nv} control points in v are too few for degree {pv} (need {pv + 1})")
+    w = net[..., 3]
+    if np.any(w <= 0):
+        i, j = np.argwhere(w <= 0)[0]
+        raise _defect(f"control point [{i}][{j}] has weight {w[i, j]:g}; weights must be positive")
+    ku = _check_knots(knots_u, pu, nu, "u")
+    kv = _check_knots(knots_v, pv, nv, "v")
+    if homogeneous:
+        ctrlw = net
+    else:
+        ctrlw = np.concatenate([net[..., :3] * w[..., None], w[..., None]], axis=2)
+    ctrlw, ku = _clamp_axis(ctrlw, ku, pu)
+    cw = np.swapaxes(ctrlw, 0, 1)
+    cw, kv = _clamp_axis(cw, kv, pv)
+    ctrlw = np.ascontiguousarray(np.swapaxes(cw, 0, 1))
+    return ctrlw, ku, kv, pu, pv
+
+
+def _to_geomdl(data: PatchData) -> NURBS.Surface:
+    s = NURBS.Surface()
+    s.degree_u = data.degree_u
+    s.degree_v = data.degree_v
+    nu, nv, _ = data.ctrlw.shape
+    s.ctrlpts_size_u = nu
+    s.ctrlpts_size_v = nv
+    s.ctrlptsw = data.ctrlw.reshape(-1, 4).tolist()
+    s.knotvector_u = data.knots_u.tolist()
+    s.knotvector_v = data.knots_v.tolist()
+    return s
+
+
+def _boundary_rows(ctrlw: FloatArray) -> dict[str, FloatArray]:
+    return {"u0": ctrlw[0], "u1": ctrlw[-1], "v0": ctrlw[:, 0], "v1": ctrlw[:, -1]}
+
+
+def _close_single_patch(
+    ctrlw: FloatArray, gap: float
+) -> tuple[FloatArray, FloatArray, dict[str, BoundaryKind]]:
+    """Classify and snap the four boundaries of a single closed patch.
+
+    Returns the snapped homogeneous net, its exact Cartesian points and the boundary kinds;
+    raises when a boundary is open.
+    """
+    weights = ctrlw[..., 3].copy()
+    pts = ctrlw[..., :3] / ctrlw[..., 3:4]
+    snapped = pts.copy()
+    kinds: dict[str, BoundaryKind] = {}
+    worst: dict[str, float] = {}
+
+    def collapsed(row: FloatArray) -> float:
+        return float(np.max(np.linalg.norm(row - row.mean(axis=0), axis=1)))
+
+    for axis, (lo, hi) in enumerate((("u0", "u1"), ("v0", "v1"))):
+        a = pts[0] if axis == 0 else pts[:, 0]
+        b = pts[-1] if axis == 0 else pts[:, -1]
+        wa = ctrlw[0, :, 3] if axis == 0 else ctrlw[:, 0, 3]
+        wb = ctrlw[-1, :, 3] if axis == 0 else ctrlw[:, -1, 3]
+        seam_gap = float(np.max(np.linalg.norm(a - b, axis=1)))
+        ratio = wb / wa
+        weights_match = bool(np.all(np.abs(ratio - ratio[0]) <= 1e-9 * max(1.0, abs(ratio[0]))))
+        ca, cb = collapsed(a), collapsed(b)
+        if seam_gap <= gap and weights_match and not (ca <= gap and cb <= gap and seam_gap > 0):
+            kinds[lo] = kinds[hi] = "seam"
+            mean = 0.5 * (a + b)
+            if axis == 0:
+                snapped[0] = snapped[-1] = mean
+            else:
+                snapped[:, 0] = snapped[:, -1] = mean
+            continue
+        for key, row, cg in ((lo, a, ca), (hi, b, cb)):
+            if cg <= gap:
+                kinds[key] = "pole"
+                # an exact pole stays bit-identical (snapping is idempotent)
+                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
+                idx = 0 if key.endswith("0") else -1
+                if axis == 0:
+                    snapped[idx] = centre
+                else:
+                    snapped[:, idx] = centre
+            else:
+                worst[key] = min(seam_gap, cg)
+    if worst:
+        key = sorted(worst)[0]
+        param = {"u0": "u = start", "u1": "u = end", "v0": "v = start", "v1": "v = end"}[key]
+        raise _defect(
+            f"the surface is open: its boundary at {param} neither meets the opposite boundary nor "
+            f"collapses to a point (gap {worst[key]:.3g}, tolerance {gap:.3g})"
+        )
+    # poles were snapped after seams: re-apply seams so corners agree
+    for axis, kind_key in ((0, "u0"), (1, "v0")):
+        if kinds.get(kind_key) == "seam":
+            if axis == 0:
+                snapped[-1] = snapped[0]
+            else:
+                snapped[:, -1] = snapped[:, 0]
+    ctrlw = np.concatenate([snapped * weights[..., None], weights[..., None]], axis=2)
+    return ctrlw, snapped, kinds
+
+
+class ClosedSurface:
+    """One closed surface made of one or more NURBS patches.
+
+    Validated on construction (degrees, knots, control net, weights, closure), seams and poles
+    snapped exactly, normals oriented outward.
+
+    Parameters
+    ----------
+    patches : geomdl NURBS.Surface or sequence of them
+        The patches; a single closed patch (seams and/or poles) or a watertight set of patches.
+    name : str, optional
+        Label used in messages and reports.
+    tol : float or Tolerance, optional
+        Closure is checked within ``max(tol.linear, tol.closure * size)``.
+    kind : str, optional
+        The primitive this surface was built from (``"sphere"``, ``"nurbs"``, ...).
+    spec : dict, optional
+        The scene entry that reproduces this surface (used by :func:`save_scene`).
+    genus : int, optional
+        Genus of the closed surface (0 unless known otherwise, e.g. 1 for a torus). Computed
+        from the patch layout of a single patch when not given.
+
+    Raises
+    ------
+    InvalidInputError
+        If a patch is malformed or the surface is not closed.
+    """
+
+    def __init__(
+        self,
+        patches: "NURBS.Surface | Sequence[NURBS.Surface]",
+        *,
+        name: str | None = None,
+        tol: TolLike = None,
+        kind: str = "nurbs",
+        spec: dict | None = None,
+        genus: int | None = None,
+    ) -> None:
+        if isinstance(patches, (NURBS.Surface, BSpline.Surface)):
+            patches = [patches]
+        raw = [_patch_from_any(p) for p in patches]
+        if not raw:
+            raise _defect("a closed surface needs at least one patch")
+        datas = []
+        for k, (cw, ku, kv, pu, pv) in enumerate(raw):
+            try:
+                ctrlw, ku, kv, pu, pv = validate_patch_arrays(pu, pv, ku, kv, cw, homogeneous=True)
+            except InvalidInputError as err:
+                if len(raw) > 1:
+                    raise _defect(f"patch {k}: {err.defect}") from err
+                raise
+            datas.append((ctrlw, ku, kv, pu, pv))
+        self._init_from_arrays(datas, name=name, tol=tol, kind=kind, spec=spec, genus=genus)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        patches: Iterable[tuple[ArrayLike, ArrayLike, ArrayLike, int, int]],
+        *,
+        name: str | None = None,
+        tol: TolLike = None,
+        kind: str = "nurbs",
+        spec: dict | None = None,
+        genus: int | None = None,
+        homogeneous: bool = True,
+    ) -> "ClosedSurface":
+        """Build from arrays ``(control_points, knots_u, knots_v, degree_u, degree_v)`` per patch.
+
+        ``control_points`` is ``(nu, nv, 4)``: homogeneous ``(w x, w y, w z, w)`` when
+        ``homogeneous`` else Cartesian ``(x, y, z, w)`` as in scene files.
+
+        A B-rep with trimmed faces is a :class:`~concavehull_nurbs.kernel.brep.BrepSurface`
+        (built by its ``from_faces``).
+        """
+        self = cls.__new__(cls)
+        self._init_from_arrays(cls._validated(patches, homogeneous), name=name, tol=tol, kind=kind, spec=spec, genus=genus)
+        return self
+
+    @staticmethod
+    def _validated(patches: Iterable[tuple[ArrayLike, ArrayLike, ArrayLike, int, int]], homogeneous: bool) -> list:
+        """Validated ``(ctrlw, knots_u, knots_v, degree_u, degree_v)`` per patch."""
+        datas = []
+        plist = list(patches)
+        for k, (cp, ku, kv, pu, pv) in enumerate(plist):
+            try:
+                datas.append(validate_patch_arrays(pu, pv, ku, kv, cp, homogeneous=homogeneous))
+            except InvalidInputError as err:
+                if len(plist) > 1:
+                    raise _defect(f"patch {k}: {err.defect}") from err
+                raise
+        if not datas:
+            raise _defect("a closed surface needs at least one patch")
+        return datas
+
+    def _init_from_arrays(self, datas, *, name, tol, kind, spec, genus) -> None:
+        t = as_tolerance(tol)
+        allpts = np.concatenate([(cw[..., :3] / cw[..., 3:4]).reshape(-1, 3) for cw, *_ in datas])
+        size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
+        if size <= 0:
+            raise _defect("the surface is degenerate: all control points coincide")
+        gap = max(t.linear, t.closure * size)
+        patches: list[PatchData] = []
+        if len(datas) == 1:
+            cw, ku, kv, pu, pv = datas[0]
+            cw, cart, kinds = _close_single_patch(cw, gap)
+            patches.append(PatchData(cw, ku, kv, pu, pv, kinds, cart))
+        else:
+            patches = _close_multi_patch(datas, gap)
+        self.name = name
+        self.kind = kind
+        self.spec = spec
+        self.tolerance = t
+        self._data = patches
+        if genus is None:
+            genus = 1 if len(patches) == 1 and all(k == "seam" for k in patches[0].boundaries.values()) else 0
+        self.genus = int(genus)
+        vol = self._signed_volume()
+        if not np.isfinite(vol) or abs(vol) <= 1e-12 * size**3:
+            raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
+        if vol < 0:
+            self._data = [_reverse_u(p) for p in self._data]
+            vol = -vol
+        self._volume = vol
+        self._patches = tuple(_to_geomdl(p) for p in self._data)
+
+    # ------------------------------------------------------------------ data model
+    @property
+    def patches(self) -> tuple[NURBS.Surface, ...]:
+        """All patches as geomdl ``NURBS.Surface`` objects (outward oriented, snapped)."""
+        return self._patches
+
+    @property
+    def nurbs(self) -> NURBS.Surface:
+        """The geomdl ``NURBS.Surface`` of a single-patch surface."""
+        if len(self._patches) != 1:
+            raise ConcaveHullError(
+                f"{self.label} has {len(self._patches)} patches; use .patches instead of .nurbs"
+            )
+        return self._patches[0]
+
+    @property
+    def data(self) -> tuple[PatchData, ...]:
+        """Array form of the patches (what the solvers use)."""
+        return tuple(self._data)
+
+    @property
+    def trimmed(self) -> bool:
+        """Whether some patch is a trimmed face (a B-rep input from STEP, IGES or cadquery)."""
+        return any(p.trim is not None for p in self._data)
+
+    @property
+    def edges(self) -> tuple[EdgeCurve, ...]:
+        """Boundary edges of the trimmed faces (empty for untrimmed surfaces)."""
+        return ()
+
+    @property
+    def brep(self) -> bytes | None:
+        """The original B-rep solid as OCCT ``BinTools`` bytes (B-rep inputs only, else None)."""
+        return None
+
+    def inside_trim(self, uv: ArrayLike, patch: int) -> NDArray[np.bool_]:
+        """(m,) bool: which parameter points of a patch lie on the surface (inside its trim).
+
+        Points within the trim's resolution of a trimming curve count as outside.
+        """
+        uv = np.atleast_2d(np.asarray(uv, float))
+        trim = self._data[patch].trim
+        if trim is None:
+            return np.ones(uv.shape[0], bool)
+        return trim.classify_points(uv) == INSIDE
+
+    @property
+    def label(self) -> str:
+        """A short description for messages."""
+        return self.name or f"{self.kind} surface"
+
+    def __repr__(self) -> str:
+        shape = ", ".join(f"{p.ctrlw.shape[0]}x{p.ctrlw.shape[1]}" for p in self._data)
+        return f"<ClosedSurface {self.label!r} patches=[{shape}] genus={self.genus}>"
+
+    # ------------------------------------------------------------------ evaluation
+    def derivatives(self, uv: ArrayLike, order: int = 1, patch: int = 0) -> FloatArray:
+        """Point and partial derivatives at parameters.
+
+        Parameters
+        ----------
+        uv : (m, 2) or (2,) float
+        order : int
+            Highest total derivative order.
+        patch : int
+
+        Returns
+        -------
+        skl : (m, order + 1, order + 1, 3) float
+            ``skl[:, k, l]`` = d^(k+l) S / du^k dv^l.
+        """
+        d = self._data[patch]
+        uvs = np.atleast_2d(np.asarray(uv, dtype=float))
+        return surface_derivatives(d.ctrlw, d.knots_u, d.knots_v, d.degree_u, d.degree_v, uvs, order)
+
+    def evaluate(self, uv: ArrayLike, patch: int = 0) -> FloatArray:
+        """Points ``(m, 3)`` at parameters ``uv (m, 2)``."""
+        return self.derivatives(uv, 0, patch)[:, 0, 0]
+
+    def normals(self, uv: ArrayLike, patch: int = 0) -> FloatArray:
+        """Unit outward normals ``(m, 3)`` at ``uv (m, 2)``, poles included."""
+        skl = self.derivatives(uv, 2, patch)
+        return normals_from_derivatives(skl, np.atleast_2d(np.asarray(uv, float)), self._data[patch].domain)
+
+    # ------------------------------------------------------------------ geometry
+    @cached_property
+    def control_points(self) -> FloatArray:
+        """(N, 3) float: every Cartesian control point of every patch."""
+        return np.concatenate([p.points.reshape(-1, 3) for p in self._data])
+
+    @cached_property
+    def bounding_box(self) -> FloatArray:
+        """(2, 3) float: axis-aligned box of the control points (contains the surface)."""
+        pts = self.control_points
+        return np.array([pts.min(axis=0), pts.max(axis=0)])
+
+    @cached_property
+    def bounding_sphere(self) -> tuple[FloatArray, float]:
+        """(centre (3,), radius): a sphere containing the control points (and the surface)."""
+        box = self.bounding_box
+        c = 0.5 * (box[0] + box[1])
+        r = float(np.max(np.linalg.norm(self.control_points - c, axis=1)))
+        return c, r
+
+    @cached_property
+    def bezier_patches(self) -> tuple[BezierPatch, ...]:
+        """Rational Bezier sub-patches of every patch (knot insertion), with exact nets."""
+        out: list[BezierPatch] = []
+        for k, p in enumerate(self._data):
+            out.extend(bezier_decompose(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, patch=k))
+        return tuple(out)
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume (divergence theorem, Gauss quadrature per Bezier span)."""
+        return self._volume
+
+    def _signed_volume(self) -> float:
+        total = 0.0
+        for p in self._data:
+            total += _quadrature(p, lambda skl: np.einsum("mi,mi->m", skl[:, 0, 0], np.cross(skl[:, 1, 0], skl[:, 0, 1])) / 3.0)
+        return float(total)
+
+    @cached_property
+    def area(self) -> float:
+        """Surface area (Gauss quadrature per Bezier span)."""
+        return float(
+            sum(_quadrature(p, lambda skl: np.linalg.norm(np.cross(skl[:, 1, 0], skl[:, 0, 1]), axis=1)) for p in self._data)
+        )
+
+    def sample(self, n: int = 16, *, trimmed: bool = True) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+        """A uniform parameter grid per patch (only the points inside the trims of trimmed faces
+        unless ``trimmed=False``: then ``n * n`` points per patch, row-major).
+
+        Returns
+        -------
+        points : (m, 3) float
+        uv : (m, 2) float
+        patch : (m,) int
+        """
+        pts, uvs, idx = [], [], []
+        for k, p in enumerate(self._data):
+            dom = p.domain
+            u = np.linspace(dom[0, 0], dom[0, 1], n)
+            v = np.linspace(dom[1, 0], dom[1, 1], n)
+            uu, vv = np.meshgrid(u, v, indexing="ij")
+            uv = np.column_stack([uu.ravel(), vv.ravel()])
+            if trimmed and p.trim is not None:
+                uv = uv[self.inside_trim(uv, k)]
+                if uv.shape[0] == 0:
+                    continue
+            pts.append(self.evaluate(uv, k))
+            uvs.append(uv)
+            idx.append(np.full(len(uv), k))
+        return np.concatenate(pts), np.concatenate(uvs), np.concatenate(idx)
+
+    def tessellate(self, n: int = 24) -> tuple[FloatArray, NDArray[np.intp]]:
+        """A triangle mesh of the surface (``n x n`` grid per patch, not welded).
+
+        Returns
+        -------
+        vertices : (m, 3) float
+        faces : (k, 3) int
+        """
+        verts, faces = [], []
+        offset = 0
+        for k, p in enumerate(self._data):
+            dom = p.domain
+            u = np.linspace(dom[0, 0], dom[0, 1], n)
+            v = np.linspace(dom[1, 0], dom[1, 1], n)
+            uu, vv = np.meshgrid(u, v, indexing="ij")
+            pts = self.evaluate(np.column_stack([uu.ravel(), vv.ravel()]), k)
+            ii, jj = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+            a = (ii * n + jj).ravel() + offset
+            b = a + n
+            faces.append(np.column_stack([a, b, b + 1]))
+            faces.append(np.column_stack([a, b + 1, a + 1]))
+            verts.append(pts)
+            offset += n * n
+        return np.concatenate(verts), np.concatenate(faces)
+
+    def transformed(self, matrix: ArrayLike | None = None, translation: ArrayLike | None = None) -> "ClosedSurface":
+        """The image under ``x -> matrix @ x + translation`` (NURBS are affine invariant)."""
+        m, t = affine_map(matrix, translation)
+        datas = []
+        for p in self._data:
+            pts = p.points @ m.T + t
+            w = p.weights
+            cw = np.concatenate([pts * w[..., None], w[..., None]], axis=2)
+            datas.append((cw, p.knots_u.copy(), p.knots_v.copy(), p.degree_u, p.degree_v))
+        out = ClosedSurface.__new__(ClosedSurface)
+        out._init_from_arrays(datas, name=self.name, tol=self.tolerance, kind="nurbs", spec=None, genus=self.genus)
+        return out
+
+
+def affine_map(matrix: ArrayLike | None, translation: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
+    """``(3, 3)`` matrix and ``(3,)`` translation of ``x -> matrix @ x + translation``, checked.
+
+    Raises
+    ------
+    InvalidInputError
+        When the matrix is singular.
+    """
+    m = np.eye(3) if matrix is None else np.asarray(matrix, float).reshape(3, 3)
+    t = np.zeros(3) if translation is None else np.asarray(translation, float).reshape(3)
+    if abs(np.linalg.det(m)) < 1e-300:
+        raise InvalidInputError("the transformation matrix is singular")
+    return m, t
+
+
+def surface_point(s: ClosedSurface) -> FloatArray:
+    """(3,) float: a point on the surface away from poles and seams (inside its trim)."""
+    for k, p in enumerate(s.data):
+        d = p.domain
+        uv = np.array([[d[0, 0] + 0.37 * (d[0, 1] - d[0, 0]), d[1, 0] + 0.41 * (d[1, 1] - d[1, 0])]])
+        if s.inside_trim(uv, k)[0]:
+            return s.evaluate(uv, k)[0]
+    pts, _, _ = s.sample(9)  # every probe fell outside its face's trim: a sample inside one
+    return pts[len(pts) // 2]
+
+
+def normals_from_derivatives(skl: FloatArray, uv: FloatArray, domain: FloatArray) -> FloatArray:
+    """Unit normals ``S_u x S_v`` from derivatives, with the pole limit where one vanishes.
+
+    Parameters
+    ----------
+    skl : (m, >=3, >=3, 3) float
+        Derivatives up to order 2 (``surface_derivatives(..., order=2)``).
+    uv : (m, 2) float
+    domain : (2, 2) float
+
+    Returns
+    -------
+    normals : (m, 3) float
+    """
+    su, sv = skl[:, 1, 0], skl[:, 0, 1]
+    n = np.cross(su, sv)
+    nn = np.linalg.norm(n, axis=1)
+    scale = np.maximum(np.linalg.norm(su, axis=1), np.linalg.norm(sv, axis=1))
+    bad = nn <= 1e-10 * np.maximum(scale, 1e-300) ** 2
+    if np.any(bad):
+        suv = skl[bad, 1, 1]
+        su_b, sv_b = su[bad], sv[bad]
+        small_u = np.linalg.norm(su_b, axis=1) <= np.linalg.norm(sv_b, axis=1)
+        mid_v = 0.5 * (domain[1, 0] + domain[1, 1])
+        mid_u = 0.5 * (domain[0, 0] + domain[0, 1])
+        sign_v = np.where(uv[bad, 1] < mid_v, 1.0, -1.0)
+        sign_u = np.where(uv[bad, 0] < mid_u, 1.0, -1.0)
+        alt = np.where(
+            small_u[:, None],
+            sign_v[:, None] * np.cross(suv, sv_b),
+            sign_u[:, None] * np.cross(su_b, suv),
+        )
+        n[bad] = alt
+        nn = np.linalg.norm(n, axis=1)
+    return n / np.maximum(nn, 1e-300)[:, None]
+
+
+def _quadrature(p: PatchData, integrand) -> float:
+    """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain."""
+    nodes, wts = np.polynomial.legendre.leggauss(max(8, 2 * max(p.degree_u, p.degree_v) + 4))
+    bu = np.unique(p.knots_u[p.degree_u : p.ctrlw.shape[0] + 1])
+    bv = np.unique(p.knots_v[p.degree_v : p.ctrlw.shape[1] + 1])
+    uq = ((bu[:-1, None] + bu[1:, None]) / 2 + (bu[1:, None] - bu[:-1, None]) / 2 * nodes[None, :]).ravel()
+    wu = ((bu[1:, None] - bu[:-1, None]) / 2 * wts[None, :]).ravel()
+    vq = ((bv[:-1, None] + bv[1:, None]) / 2 + (bv[1:, None] - bv[:-1, None]) / 2 * nodes[None, :]).ravel()
+    wv = ((bv[1:, None] - bv[:-1, None]) / 2 * wts[None, :]).ravel()
+    uu, vv = np.meshgrid(uq, vq, indexing="ij")
+    ww = np.outer(wu, wv)
+    skl = surface_derivatives(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, np.column_stack([uu.ravel(), vv.ravel()]), 1)
+    return float(np.sum(integrand(skl) * ww.ravel()))
+
+
+def _reverse_u(p: PatchData) -> PatchData:
+    a, b = p.knots_u[0], p.knots_u[-1]
+    ku = (a + b) - p.knots_u[::-1]
+    swap = {"u0": "u1", "u1": "u0"}
+    kinds = {swap.get(k, k): v for k, v in p.boundaries.items()}
+    cart = None if p.cartesian is None else np.ascontiguousarray(p.cartesian[::-1])
+    return PatchData(np.ascontiguousarray(p.ctrlw[::-1]), ku, p.knots_v.copy(), p.degree_u, p.degree_v, kinds, cart)
+
+
+def _close_multi_patch(datas, gap: float, strict: bool = True) -> list[PatchData]:
+    """Check that a set of patches is watertight: every boundary is a pole or meets another one.
+
+    With ``strict=False`` (trimmed B-rep faces, watertight along their edges) a boundary that
+    meets no other one is labelled ``"shared"`` instead of rejected.
+    """
+    samples = np.linspace(0.0, 1.0, 9)
+    edges = []  # (patch, key, points (9, 3))
+    for k, (cw, ku, kv, pu, pv) in enumerate(datas):
+        dom = np.array([[ku[pu], ku[cw.shape[0]]], [kv[pv], kv[cw.shape[1]]]])
+        for key in ("u0", "u1", "v0", "v1"):
+            t = dom[1, 0] + samples * (dom[1, 1] - dom[1, 0]) if key[0] == "u" else dom[0, 0] + samples * (dom[0, 1] - dom[0, 0])
+            fixed = dom[0, int(key[1])] if key[0] == "u" else dom[1, int(key[1])]
+            uv = np.column_stack([np.full_like(t, fixed), t]) if key[0] == "u" else np.column_stack([t, np.full_like(t, fixed)])
+            pts = surface_derivatives(cw, ku, kv, pu, pv, uv, 0)[:, 0, 0]
+            edges.append((k, key, pts))
+    kinds: list[dict[str, BoundaryKind]] = [dict() for _ in datas]
+    for idx, (k, key, pts) in enumerate(edges):
+        if np.max(np.linalg.norm(pts - pts.mean(axis=0), axis=1)) <= gap:
+            kinds[k][key] = "pole"
+            continue
+        found = None
+        for jdx, (k2, key2, pts2) in enumerate(edges):
+            if jdx == idx:
+                continue
+            # the other edge may cover only part of this one (T-junctions are not supported)
+            d_same = np.max(np.linalg.norm(pts - pts2, axis=1))
+            d_rev = np.max(np.linalg.norm(pts - pts2[::-1], axis=1))
+            if min(d_same, d_rev) <= gap:
+                found = "seam" if k2 == k else "shared"
+                break
+        if found is None and not strict:
+            found = "shared"
+        if found is None:
+            raise _defect(
+                f"the surface is open: boundary {key} of patch {k} meets no other patch boundary "
+                f"within {gap:.3g}"
+            )
+        kinds[k][key] = found  # type: ignore[assignment]
+    return [PatchData(cw, ku, kv, pu, pv, kinds[k]) for k, (cw, ku, kv, pu, pv) in enumerate(datas)]

@@ -1,0 +1,408 @@
+"""STEP and IGES exchange through OCCT.
+
+Reading: every shell of a STEP or IGES file becomes one :class:`ClosedSurface`, its faces
+converted to NURBS (``BRepBuilderAPI_NurbsConvert``) and used as the patches of that surface.
+Faces that are not part of any shell (IGES files written in surface mode) are sewn into shells
+first. An open shell (free edges) and a file OCCT cannot read are rejected with
+:class:`InvalidInputError`.
+
+Trimmed faces
+-------------
+A face that covers the full rectangle of its (converted) B-spline surface in parameter space,
+possibly after cutting the surface down to the face's UV bounds, becomes a plain patch: boxes,
+spheres, tori, surfaces of revolution, untrimmed NURBS. A shell with any other face (a planar
+disc capping a cylinder, a face with a hole, the faces of a filleted part) is read as a
+trimmed B-rep, exactly, nothing approximated: the solid is validated (``ShapeFix_Solid``,
+``BRepCheck_Analyzer``) and converted to NURBS as a whole, so that faces, edges and the edges'
+parameter-space curves all refer to one geometry. Each trimmed face keeps its patch plus a
+:class:`~concavehull_nurbs.geometry.trim.TrimRegion` built from its pcurves; every non-degenerate edge
+becomes an :class:`~concavehull_nurbs.geometry.trim.EdgeCurve` (3D B-spline plus its curves on the
+adjacent faces), which the solvers treat as a boundary of the trimmed faces. Volume and area
+come from OCCT on the original solid (``eps = 1e-12``), the genus from the B-rep's Euler
+characteristic (faces with ``w`` wires count ``2 - w``, degenerate edges count as points), and
+the original solid is kept for the Boolean stage and the exports.
+
+Writing: :func:`write_step` and :func:`write_iges` write any OCCT shape (IGES in B-rep mode,
+``write.iges.brep.mode = 1``), to a temporary file renamed into place, so a failed write
+leaves no partial file.
+
+OCCT's translators print statistics and diagnostics on the process's stdout; reading and
+writing capture them (file descriptors 1 and 2 are redirected for the duration of the call,
+which also hides other threads' output printed meanwhile).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, Iterator
+
+
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
+from OCP.BRepClass3d import BRepClass3d
+from OCP.IFSelect import IFSelect_ReturnStatus
+from OCP.IGESControl import IGESControl_Controller, IGESControl_Reader, IGESControl_Writer
+from OCP.Interface import Interface_Static
+from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+from OCP.Standard import Standard_Failure
+from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
+from OCP.TopoDS import TopoDS_Shape
+
+from .._files import atomic_path
+from ..errors import GeometryKernelError, InvalidInputError
+from ..geometry.surface import ClosedSurface
+from .brep import brep_surface
+from .faces import count, explore, face_bspline, face_to_arrays, oriented_arrays
+from .._typing import TolLike
+
+__all__ = [
+    "read_step",
+    "read_iges",
+    "read_cad_file",
+    "shape_to_surfaces",
+    "face_to_arrays",
+    "write_step",
+    "write_iges",
+]
+
+CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs")
+
+
+@contextlib.contextmanager
+def _quiet_occt() -> Iterator[list[str]]:
+    """Capture what OCCT prints on the process's stdout and stderr (file descriptors 1, 2).
+
+    Yields a list that receives the captured text when the block ends. OCCT's translators print
+    their diagnostics directly; capturing keeps the command line's output clean and lets the
+    parser's message be quoted in the error.
+    """
+    out: list[str] = []
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = []
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no usable descriptors (embedded interpreter): do not capture
+        yield out
+        return
+    with tempfile.TemporaryFile(mode="w+b") as buf:
+        os.dup2(buf.fileno(), 1)
+        os.dup2(buf.fileno(), 2)
+        try:
+            yield out
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            except Exception:  # pragma: no cover
+                pass
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            buf.seek(0)
+            out.append(buf.read(1 << 20).decode("utf-8", "replace"))
+
+
+def _parser_message(captured: list[str]) -> str:
+    """The first syntax diagnostic of OCCT's STEP parser, without its colour codes."""
+    text = re.sub(r"\x1b\[[0-9;]*m", "", "".join(captured))
+    m = re.search(r"(Line \d+:[^*\n]*)", text)
+    return m.group(1).strip().rstrip(".") if m else ""
+
+
+def _check_iges_sections(path: Path) -> None:
+    """IGES is a fixed-format file: 80-column records tagged S, G, D, P, T in column 73."""
+    name = path.name
+    try:
+        with open(path, "rb") as fh:
+            lines = fh.read().decode("latin-1").splitlines()
+    except OSError as err:  # pragma: no cover - read just before
+        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=name) from err
+    lines = [ln for ln in lines if ln.strip()]
+    tags = {ln[72] for ln in lines if len(ln) >= 73}
+    if not {"S", "G", "D"} & tags or (lines and (len(lines[0]) < 73 or lines[0][72] not in "SG")):
+        raise InvalidInputError(
+            "not an IGES file: IGES records are 80 columns with a section letter (S, G, D, P, T) in column 73",
+            source=name,
+        )
+    last = lines[-1] if lines else ""
+    if len(last) < 73 or last[72] != "T" or not {"D", "P"} <= tags:
+        raise InvalidInputError(
+            "the IGES file is truncated: it does not end with a terminate (T) record", source=name
+        )
+
+
+def _read_with(reader: Any, path: Path, label: str) -> TopoDS_Shape:
+    """Run an OCCT reader; raise InvalidInputError when the file cannot be read."""
+    name = path.name
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError as err:
+        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=name) from err
+    if not head.strip():
+        raise InvalidInputError("the file is empty", source=name)
+    if label == "IGES":
+        _check_iges_sections(path)
+    elif not head.lstrip().lstrip(b"\xef\xbb\xbf").lstrip().upper().startswith(b"ISO-10303-21"):
+        raise InvalidInputError("not a STEP file: it does not start with ISO-10303-21", source=name)
+    try:
+        with _quiet_occt() as captured:
+            status = reader.ReadFile(str(path))
+    except Standard_Failure as err:
+        raise InvalidInputError(f"not a readable {label} file ({err})", source=name) from err
+    if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+        detail = _parser_message(captured)
+        if detail:
+            detail = f"syntax error at {detail[0].lower()}{detail[1:]}"
+        else:
+            detail = f"the {label} reader reports {status.name.replace('IFSelect_Ret', '').lower()}"
+        raise InvalidInputError(f"the {label} file is damaged or truncated ({detail})", source=name)
+    try:
+        with _quiet_occt():
+            roots = reader.TransferRoots()
+            shape = reader.OneShape()
+    except Standard_Failure as err:
+        raise InvalidInputError(f"the {label} file is damaged: OCCT could not translate it ({err})", source=name) from err
+    if not roots or shape.IsNull() or count(shape, TopAbs_FACE) == 0:
+        raise InvalidInputError(
+            f"the {label} file contains no surfaces (it is empty, truncated, or holds only curves or points)",
+            source=name,
+        )
+    return shape
+
+
+def read_step(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
+    """Every shell of a STEP file as a :class:`ClosedSurface`.
+
+    Raises
+    ------
+    InvalidInputError
+        For an unreadable, truncated or empty file, an open shell or an unsupported face.
+    """
+    p = Path(path)
+    shape = _read_with(STEPControl_Reader(), p, "STEP")
+    return shape_to_surfaces(shape, source=p.name, tol=tol)
+
+
+def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
+    """Every shell of an IGES file as a :class:`ClosedSurface` (loose faces are sewn first).
+
+    Raises
+    ------
+    InvalidInputError
+        For an unreadable, truncated or empty file, an open shell or an unsupported face.
+    """
+    p = Path(path)
+    IGESControl_Controller.Init_s()
+    shape = _read_with(IGESControl_Reader(), p, "IGES")
+    return shape_to_surfaces(shape, source=p.name, tol=tol)
+
+
+def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
+    """Dispatch on the suffix: ``.step``/``.stp`` or ``.iges``/``.igs``."""
+    suffix = Path(path).suffix.lower()
+    if suffix in (".step", ".stp"):
+        return read_step(path, tol=tol)
+    if suffix in (".iges", ".igs"):
+        return read_iges(path, tol=tol)
+    raise InvalidInputError(f"unsupported CAD file type {suffix!r}", source=Path(path).name)
+
+
+# ---------------------------------------------------------------------------- conversion
+def _free_edge_count(shell: Any, tol: float) -> int:
+    fb = ShapeAnalysis_FreeBounds(shell, tol, False, False)
+    return count(fb.GetClosedWires(), TopAbs_EDGE) + count(fb.GetOpenWires(), TopAbs_EDGE)
+
+
+def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> ClosedSurface:
+    faces = explore(shell, TopAbs_FACE)
+    if not faces:
+        raise InvalidInputError(f"shell {index} has no faces", surface=index, source=source)
+    free = _free_edge_count(shell, 1e-7)
+    if free:
+        raise InvalidInputError(
+            f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
+            "only one face (free edges); a closed shell is needed",
+            surface=index,
+            source=source,
+        )
+    patches = []
+    for k, f in enumerate(faces):
+        try:
+            surf, trimmed = face_bspline(f, f"face {k} of shell {index}")
+        except InvalidInputError as err:
+            raise err.located(surface=index, source=source) from err
+        if trimmed:
+            return brep_surface(shell, index, source, tol)
+        patches.append(oriented_arrays(surf, f.Orientation() == TopAbs_REVERSED))
+    try:
+        return ClosedSurface.from_arrays(patches, homogeneous=True, tol=tol, kind="nurbs", name=None)
+    except InvalidInputError as err:
+        raise InvalidInputError(f"shell {index}: {err.defect}", surface=index, source=source) from err
+
+
+def shape_to_surfaces(
+    shape: TopoDS_Shape,
+    *,
+    source: str | None = None,
+    tol: TolLike = None,
+    outer_only: bool = False,
+) -> list[ClosedSurface]:
+    """The closed shells of an OCCT shape as :class:`ClosedSurface` objects.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+    source : str, optional
+        File name used in error messages.
+    tol : float or Tolerance, optional
+    outer_only : bool
+        Take only the outer shell of each solid (inner void shells dropped), plus shells that
+        belong to no solid.
+
+    Raises
+    ------
+    InvalidInputError
+        When there is no shell, a shell is open, or a face cannot be converted exactly.
+    """
+    if shape is None or shape.IsNull():
+        raise InvalidInputError("the shape is empty", source=source)
+    shells: list = []
+    if outer_only:
+        for solid in explore(shape, TopAbs_SOLID):
+            try:
+                shells.append(BRepClass3d.OuterShell_s(solid))
+            except Standard_Failure:  # pragma: no cover - OCCT fails only on damaged solids
+                shells.extend(explore(solid, TopAbs_SHELL))
+        shells.extend(explore(shape, TopAbs_SHELL, TopAbs_SOLID))
+    else:
+        shells = explore(shape, TopAbs_SHELL)
+    loose = explore(shape, TopAbs_FACE, TopAbs_SHELL)
+    if loose:
+        shells.extend(_sew(loose, source))
+    if not shells:
+        raise InvalidInputError("the file contains no closed shell or solid", source=source)
+    return [_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)]
+
+
+def _sew(faces: list, source: str | None) -> list:
+    """Sew loose faces into shells; faces that stay alone become one-face shells."""
+    try:
+        sewing = BRepBuilderAPI_Sewing(1e-6)
+        for f in faces:
+            sewing.Add(f)
+        sewing.Perform()
+        sewed = sewing.SewedShape()
+    except Standard_Failure as err:
+        raise InvalidInputError(f"OCCT could not sew the loose faces into shells ({err})", source=source) from err
+    shells = explore(sewed, TopAbs_SHELL)
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Shell
+
+    for f in explore(sewed, TopAbs_FACE, TopAbs_SHELL):
+        shell = TopoDS_Shell()
+        builder = BRep_Builder()
+        builder.MakeShell(shell)
+        builder.Add(shell, f)
+        shells.append(shell)
+    return shells
+
+
+# ---------------------------------------------------------------------------- writing
+def write_step(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
+    """Write an OCCT shape to a STEP file (AP214, as is), atomically.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+    path : path-like
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT cannot translate or write the shape.
+    """
+    p = Path(path)
+    try:
+        with atomic_path(p) as tmp, _quiet_occt():
+            writer = STEPControl_Writer()
+            status = writer.Transfer(shape, STEPControl_AsIs)
+            if status != IFSelect_ReturnStatus.IFSelect_RetDone:
+                raise GeometryKernelError(f"OCCT could not translate the shape to STEP ({status.name})")
+            if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
+                raise GeometryKernelError(f"OCCT could not write the STEP file {p}")
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
+    return p
+
+
+def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
+    """Write an OCCT shape to an IGES file in B-rep mode (``write.iges.brep.mode = 1``), atomically.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+    path : path-like
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT cannot translate or write the shape.
+    """
+    p = Path(path)
+    try:
+        IGESControl_Controller.Init_s()
+        Interface_Static.SetIVal_s("write.iges.brep.mode", 1)
+        with atomic_path(p) as tmp, _quiet_occt():
+            writer = IGESControl_Writer("MM", 1)
+            if not writer.AddShape(shape):
+                raise GeometryKernelError("OCCT could not translate the shape to IGES")
+            writer.ComputeModel()
+            if not writer.Write(str(tmp)):
+                raise GeometryKernelError(f"OCCT could not write the IGES file {p}")
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed writing IGES: {err}") from err
+    return p
+
+
+def cadquery_to_surfaces(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface]:
+    """The closed solids of a cadquery object (Workplane, Shape, Assembly or TopoDS_Shape);
+    see :func:`concavehull_nurbs.scene.from_cadquery`."""
+    from .occ import compound
+
+    shapes_: list[Any] = []
+    if isinstance(obj, TopoDS_Shape):
+        shapes_ = [obj]
+    else:
+        import cadquery as cq
+
+        if isinstance(obj, cq.Workplane):
+            shapes_ = [v.wrapped for v in obj.vals() if isinstance(v, cq.Shape)]
+            if not shapes_:
+                raise InvalidInputError("the cadquery workplane holds no solid")
+        elif isinstance(obj, cq.Assembly):
+            shapes_ = [obj.toCompound().wrapped]
+        elif isinstance(obj, cq.Shape):
+            shapes_ = [obj.wrapped]
+        else:
+            raise InvalidInputError(
+                f"from_cadquery expects a cadquery Workplane, Shape or Assembly, got {type(obj).__name__}"
+            )
+    shape = shapes_[0] if len(shapes_) == 1 else compound(shapes_)
+    return shape_to_surfaces(shape, tol=tol, outer_only=True)

@@ -1,0 +1,92 @@
+"""Hull output: the hull as OCCT shapes, STL and a cadquery assembly.
+
+Every file is written through :func:`concavehull_nurbs._files.atomic_path` (a temporary name in
+the target directory, renamed into place), so a failure never leaves a half-written file.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.gp import gp_Pnt
+from OCP.Standard import Standard_Failure
+from OCP.StlAPI import StlAPI_Writer
+
+from .._files import atomic_path
+from ..palette import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR
+from ..errors import GeometryKernelError
+from .occ import compound
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..hull import ConcaveHull
+
+__all__ = [
+    "bridge_edge",
+    "hull_compound",
+    "write_stl",
+    "to_assembly",
+]
+
+
+
+def bridge_edge(start, end):
+    """A straight ``TopoDS_Edge`` from ``start (3,)`` to ``end (3,)``."""
+    a = gp_Pnt(*map(float, start))
+    b = gp_Pnt(*map(float, end))
+    if a.Distance(b) <= 1e-12:
+        raise GeometryKernelError("a bridge of zero length cannot be exported as an edge")
+    maker = BRepBuilderAPI_MakeEdge(a, b)
+    if not maker.IsDone():
+        raise GeometryKernelError("OCCT could not make a bridge edge")
+    return maker.Edge()
+
+
+def hull_compound(hull: "ConcaveHull"):
+    """A compound of the component solids, the bridge edges and the DRSP faces."""
+    shapes = [c.solid for c in hull.components]
+    shapes += [bridge_edge(b.start, b.end) for b in hull.bridges]
+    shapes += [p.to_face() for p in hull.patches]
+    return compound(shapes)
+
+
+def _mesh_tolerance(hull: "ConcaveHull") -> float:
+    boxes = [s.bounding_box for s in hull.inputs]
+    if not boxes:
+        return 1e-3
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
+    return float(np.linalg.norm(hi - lo)) * 1e-3
+
+
+def write_stl(hull: "ConcaveHull", path: Path, *, tolerance: float | None = None) -> None:
+    """Binary STL of the tessellated component solids (and DRSP faces)."""
+    shape = compound([c.solid for c in hull.components] + [p.to_face() for p in hull.patches])
+    tol = tolerance or _mesh_tolerance(hull)
+    try:
+        BRepMesh_IncrementalMesh(shape, tol, False, 0.3, True)
+        with atomic_path(path) as tmp:
+            writer = StlAPI_Writer()
+            writer.ASCIIMode = False
+            if not writer.Write(shape, str(tmp)):
+                raise GeometryKernelError(f"OCCT could not write STL to {path}")
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed writing STL: {err}") from err
+
+
+def to_assembly(hull: "ConcaveHull"):
+    """A ``cadquery.Assembly`` named ``concave_hull`` with one coloured part per element."""
+    import cadquery as cq
+
+    assy = cq.Assembly(name="concave_hull")
+    for k, c in enumerate(hull.components):
+        rgb = COMPONENT_COLOURS[k % len(COMPONENT_COLOURS)]
+        assy.add(cq.Shape.cast(c.solid), name=f"component_{k}", color=cq.Color(*rgb))
+    for k, b in enumerate(hull.bridges):
+        assy.add(cq.Shape.cast(bridge_edge(b.start, b.end)), name=f"bridge_{k}", color=cq.Color(*BRIDGE_COLOUR))
+    for k, p in enumerate(hull.patches):
+        assy.add(cq.Shape.cast(p.to_face()), name=f"drsp_{k}", color=cq.Color(*DRSP_COLOUR))
+    return assy

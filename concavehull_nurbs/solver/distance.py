@@ -1,0 +1,349 @@
+"""The certified minimum distance of two prepared surfaces: a branch and bound over sub-patch
+pairs, in named phases (see :class:`_Search`).
+
+Nothing here is public; :mod:`concavehull_nurbs.solver.antipodal` is the interface and its
+docstring the description of the method.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._typing import FloatArray, IntArray
+from ..geometry.trim import BOUNDARY
+from ..tolerance import Tolerance
+from .bounds import pair_lower_bounds, screen, second_order_lower_bounds, split_by_extent, valid_points
+from .poles import refine_near_poles
+from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
+from .subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish
+
+__all__ = ["min_distance"]
+
+CORNER_PAIRS = 64  # pairs whose corners are tried as upper bounds per iteration
+COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on a curved continuum
+SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
+SEEDS = 2  # lowest-bound pairs whose centres seed the upper bound (with the closest corner pair)
+SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is polished fully
+CROWDED = 256  # surviving pairs above which the lowest-bound pairs are polished every 4th level
+RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction of max_boxes
+STEP_TOL = 1e-10  # polish step tolerance, relative to the size
+SPLIT_SHARE = 0.25  # a side is split when its need of splitting is this share of the larger one
+
+
+def corner_upper_bounds(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> tuple[FloatArray, IntArray]:
+    """Smallest distance between corner points (points on the surfaces) of sub-patch pairs.
+
+    Returns
+    -------
+    ub : (k,) float
+    which : (k,) int
+        ``4 * corner_a + corner_b``.
+    """
+    diff = ta.corners[ia][:, :, None, :] - tb.corners[ib][:, None, :, :]
+    d2 = np.einsum("kijc,kijc->kij", diff, diff)
+    if ta.has_trims or tb.has_trims:  # corners outside a trim are not surface points
+        d2 = np.where(ta.corner_ok[ia][:, :, None] & tb.corner_ok[ib][:, None, :], d2, np.inf)
+    d2 = d2.reshape(len(ia), 16)
+    which = np.argmin(d2, axis=1)
+    return np.sqrt(d2[np.arange(len(ia)), which]), which
+
+
+def corner_uv(tree: NodeTree, nodes: IntArray, corner: IntArray) -> FloatArray:
+    """(k, 2) float: parameters of corner ``corner`` (0-3) of each node's rectangle."""
+    r = tree.rng[nodes]
+    u = np.where(corner % 2 == 1, r[:, 0, 1], r[:, 0, 0])
+    v = np.where(corner >= 2, r[:, 1, 1], r[:, 1, 0])
+    return np.column_stack([u, v])
+
+
+def polish_min(pa: Prepared, pb: Prepared, x0: FloatArray, ka: IntArray, kb: IntArray, t: Tolerance, scale: float,
+               max_iter: int | None = None) -> tuple[FloatArray, FloatArray]:
+    """Bounded polish towards a local minimum of the distance.
+
+    Returns
+    -------
+    x : (k, 4) float
+    d : (k,) float
+        Distances; ``inf`` where a polished point left its trimmed face (it bounds nothing).
+    """
+    it = t.max_newton if max_iter is None else min(max_iter, t.max_newton)
+    x, f, _ = polish(pa, pb, x0, ka, kb, mode="min", max_iter=it, step_tol=STEP_TOL * scale)
+    d = np.sqrt(2.0 * np.maximum(f, 0.0))
+    return x, np.where(valid_points(pa, pb, x, ka, kb), d, np.inf)
+
+
+class _Search:
+    """State of one branch and bound: the surviving sub-patch pairs ``(ia, ib)`` with their
+    lower bounds ``lb``, the incumbent ``best``, and the certificate gap ``slack``.
+
+    :meth:`run` goes through the phases: :meth:`seed` (first pairs and upper bound), then per
+    level :meth:`prune` (drop pairs that cannot beat the incumbent, second-order bounds on a
+    continuum), :meth:`improve` (better upper bounds from corners and polishes) and
+    :meth:`split` (subdivide the survivors), and :meth:`finish` (final polish, poles,
+    continuum and uniqueness).
+    """
+
+    def __init__(self, pa: Prepared, pb: Prepared, t: Tolerance, stop_below: float | None) -> None:
+        self.pa, self.pb, self.t = pa, pb, t
+        self.ta = self.tb = NodeTree(pa, pb)  # one tree for both sides
+        self.clock = Clock(t, "minimum distance solve")
+        self.scale = max(pa.scale, pb.scale)
+        self.tol = t.linear
+        self.stop_below = stop_below
+        self.slack = self.tol  # the certificate: every discarded pair's bound is >= best - slack
+        self.certified = True
+        self.early = False
+        self.ring = False
+        self.polished = True
+        self.level = 0
+        self.ties_a: list[IntArray] = []
+        self.ties_b: list[IntArray] = []
+        self.ties_lb: list[FloatArray] = []
+
+    # ------------------------------------------------------------------ the incumbent
+    def _direction(self) -> FloatArray | None:
+        """Unit direction from the incumbent's point on a to its point on b."""
+        x, ka, kb = self.best.batch()
+        A = self.pa.derivatives(x[:, :2], ka, 1)[0, 0]
+        B = self.pb.derivatives(x[:, 2:], kb, 1)[0, 0]
+        v = B - A
+        n = float(np.linalg.norm(v))
+        return v / n if n > 1e-12 * self.scale else None
+
+    def _take(self, d: float, x: FloatArray, ka: int, kb: int) -> None:
+        """A new incumbent (not yet fully polished)."""
+        self.best = Incumbent(float(d), x, int(ka), int(kb))
+        self.polished = False
+        self.e = self._direction()
+
+    def _keep(self, keep: np.ndarray) -> bool:
+        self.ia, self.ib, self.lb = self.ia[keep], self.ib[keep], self.lb[keep]
+        return bool(self.ia.size)
+
+    # ------------------------------------------------------------------ phases
+    def seed(self) -> None:
+        """All first-level pairs, screened; the incumbent from the closest corner pair and the
+        centres of the lowest-bound pairs, polished."""
+        ta, tb, pa, pb, t = self.ta, self.tb, self.pa, self.pb, self.t
+        ia, ib = np.meshgrid(np.concatenate([ta.roots[0], ta.edge_roots[0]]), np.concatenate([tb.roots[1], tb.edge_roots[1]]), indexing="ij")
+        ia, ib = ia.ravel(), ib.ravel()
+        self.clock.tick(ia.size)
+        keep = screen(ta, tb, ia, ib)
+        ia, ib = ia[keep], ib[keep]
+        lb = pair_lower_bounds(ta, tb, ia, ib, None)
+        cu, which = corner_upper_bounds(ta, tb, ia, ib)
+        seeds_x, seeds_ka, seeds_kb = [], [], []
+        j = int(np.argmin(cu))
+        seeds_x.append(np.concatenate([corner_uv(ta, ia[[j]], which[[j]] // 4)[0], corner_uv(tb, ib[[j]], which[[j]] % 4)[0]]))
+        seeds_ka.append(ta.patch[ia[j]])
+        seeds_kb.append(tb.patch[ib[j]])
+        for j in np.argsort(lb, kind="stable")[:SEEDS]:
+            seeds_x.append(np.concatenate([ta.centre_uv(ia[[j]])[0], tb.centre_uv(ib[[j]])[0]]))
+            seeds_ka.append(ta.patch[ia[j]])
+            seeds_kb.append(tb.patch[ib[j]])
+        sx, ska, skb = np.array(seeds_x), np.array(seeds_ka, np.intp), np.array(seeds_kb, np.intp)
+        x, dist = polish_min(pa, pb, sx, ska, skb, t, self.scale, SEED_ITERATIONS)
+        jb = int(np.argmin(dist))
+        x1, d1 = polish_min(pa, pb, x[jb : jb + 1], ska[jb : jb + 1], skb[jb : jb + 1], t, self.scale)
+        self.best = Incumbent(float(d1[0]), x1[0].copy(), int(ska[jb]), int(skb[jb]))
+        if not np.isfinite(self.best.d):  # trimmed faces: every seed left its face; start from a point of one
+            self.best = _any_surface_pair(ta, tb)
+        self.e = self._direction()
+        self.ia, self.ib = ia, ib
+        self.lb = pair_lower_bounds(ta, tb, ia, ib, self.e)
+
+    def prune(self) -> bool:
+        """Drop the pairs whose bound cannot beat the incumbent by more than the gap; returns
+        whether pairs survive. Pairs dropped within ``tol`` of it are kept as possible ties."""
+        t, ub = self.t, self.best.d
+        if not self.ring and self.clock.boxes > t.max_boxes // RING_SHARE and self._on_continuum():
+            self.ring = True  # a continuum of minima: second-order bounds from now on
+        lb = self.lb
+        if self.ring:
+            low = np.flatnonzero(lb < ub - self.slack)
+            if low.size:
+                lb[low] = np.maximum(lb[low], second_order_lower_bounds(self.pa, self.pb, self.ta, self.tb, self.ia[low], self.ib[low]))
+        prune = lb >= ub - self.slack
+        while self.ring and self.slack < COARSEST * self.scale and self.clock.boxes + 4 * int(np.count_nonzero(~prune)) > t.max_boxes:
+            # a curved continuum of minima (a ring) that even the second-order bounds cannot
+            # resolve to tol within the budget (the next level would exceed it): certify it
+            # to a coarser gap, and say so
+            self.slack = min(self.slack * 10.0, COARSEST * self.scale)
+            self.certified = False
+            prune = lb >= ub - self.slack
+        near = prune & (lb <= ub + self.tol)
+        if np.any(near):
+            self.ties_a.append(self.ia[near])
+            self.ties_b.append(self.ib[near])
+            self.ties_lb.append(lb[near])
+        return self._keep(~prune)
+
+    def improve(self) -> bool:
+        """Better upper bounds: corners of the lowest-bound pairs every other level, polishes
+        from crowded levels' lowest-bound pairs; returns whether pairs survive. The
+        certificate does not depend on this phase, only the speed."""
+        ta, tb, pa, pb, t, ia, ib, lb = self.ta, self.tb, self.pa, self.pb, self.t, self.ia, self.ib, self.lb
+        self.level += 1
+        if self.level % 2:
+            sub = np.argpartition(lb, CORNER_PAIRS)[:CORNER_PAIRS] if ia.size > CORNER_PAIRS else np.arange(ia.size)
+            cu, which = corner_upper_bounds(ta, tb, ia[sub], ib[sub])
+            jj = int(np.argmin(cu))
+            j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
+        else:
+            c_ub = np.inf
+            if self.level % 4 == 0 and ia.size > CROWDED:
+                # many pairs survive: the upper bound may sit at a far local minimum (corners of
+                # long flat sub-patches are far from it); polish from the lowest-bound pairs
+                low = np.argsort(lb, kind="stable")[:SEEDS]
+                sx = np.concatenate([ta.centre_uv(ia[low]), tb.centre_uv(ib[low])], axis=1)
+                x, dist = polish_min(pa, pb, sx, ta.patch[ia[low]], tb.patch[ib[low]], t, self.scale, SEED_ITERATIONS)
+                jb = int(np.argmin(dist))
+                if dist[jb] < self.best.d:
+                    self._take(dist[jb], x[jb].copy(), ta.patch[ia[low[jb]]], tb.patch[ib[low[jb]]])
+        if not c_ub < self.best.d - 0.1 * self.tol:
+            return True
+        k = int(np.argmin(lb))
+        sx = np.array([
+            np.concatenate([corner_uv(ta, ia[[j]], c_which // 4)[0], corner_uv(tb, ib[[j]], c_which % 4)[0]]),
+            np.concatenate([ta.centre_uv(ia[[k]])[0], tb.centre_uv(ib[[k]])[0]]),
+        ])
+        ska = np.array([ta.patch[ia[j]], ta.patch[ia[k]]], np.intp)
+        skb = np.array([tb.patch[ib[j]], tb.patch[ib[k]]], np.intp)
+        x, dist = polish_min(pa, pb, sx, ska, skb, t, self.scale, SEED_ITERATIONS)
+        jb = int(np.argmin(dist))
+        if dist[jb] < self.best.d:
+            self._take(dist[jb], x[jb].copy(), ska[jb], skb[jb])
+        if c_ub < self.best.d:  # the polish did not beat its own seed: keep the corner pair
+            self._take(c_ub, sx[0], ska[0], skb[0])
+        return self._keep(self.lb < self.best.d - self.slack)
+
+    def split(self) -> None:
+        """Subdivide the surviving pairs on the side with the larger need of splitting (both
+        when comparable), then screen and bound the children."""
+        ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
+        # a side's need of splitting: its flatness defect, plus a small share of its size so
+        # that flat sides (planar faces) are split too and corners reach every point
+        ta.details(np.concatenate([ia, ib]))
+        sa = ta.score[ia] + SIZE_SHARE * ta.rad[ia]
+        sb = tb.score[ib] + SIZE_SHARE * tb.rad[ib]
+        if ta.has_trims or tb.has_trims:
+            # a sub-patch straddling its trim boundary is resolved by splitting it (into parts
+            # inside and outside the trim, or small enough for the normal-cone test); the cone
+            # test needs both sides small next to their distance, so both split by size there,
+            # along their longer extent
+            edgy = (ta.state[ia] == BOUNDARY) | ta.crease[ia] | (tb.state[ib] == BOUNDARY) | tb.crease[ib]
+            if np.any(edgy):
+                sa = np.where(edgy, np.maximum(sa, ta.rad[ia]), sa)
+                sb = np.where(edgy, np.maximum(sb, tb.rad[ib]), sb)
+                split_by_extent(ta, np.unique(np.concatenate([ia[edgy], ib[edgy]])))
+        top = np.maximum(sa, sb)
+        ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= SPLIT_SHARE * top, sb >= SPLIT_SHARE * top, self.t.max_depth)
+        if np.any(stuck):
+            # depth budget reached on the chosen sides: the region stays unresolved
+            self.certified = False
+        self.clock.tick(ia.size)
+        if ta.has_trims or tb.has_trims:
+            keep = screen(ta, tb, ia, ib)
+            ia, ib = ia[keep], ib[keep]
+        self.ia, self.ib = ia, ib
+        self.lb = pair_lower_bounds(ta, tb, ia, ib, self.e, refine_below=self.best.d - self.slack if ia.size > CROWDED else None)
+
+    def finish(self) -> MinResult:
+        """Full polish of the incumbent, the finish next to poles, continuum and uniqueness."""
+        pa, pb, t = self.pa, self.pb, self.t
+        if not self.early and not self.polished:
+            # full polish of the best pair (it started as a seed or a corner)
+            x, dist = polish_min(pa, pb, *self.best.batch(), t, self.scale)
+            if dist[0] <= self.best.d:
+                self.best.d, self.best.x = float(dist[0]), x[0]
+        if not self.early:
+            self.best = refine_near_poles(pa, pb, self.best, t, self.scale)
+        best = self.best
+        _, _, H, dsq, _ = pair_derivatives(pa, pb, *best.batch())
+        point_a = pa.derivatives(best.x[None, :2], np.array([best.ka]), 1)[0, 0]
+        point_b = pb.derivatives(best.x[None, 2:], np.array([best.kb]), 1)[0, 0]
+        continuum = (not self.early) and best.d > self.tol and scaled_hessian_rank_deficient(H[0], dsq[0], t.rank)
+        res = MinResult(best.d, best.x, best.ka, best.kb, point_a, point_b, self.certified, continuum, True, self.early, self.clock.boxes)
+        if not self.early and self.ties_a:
+            res.unique = _check_unique(pa, pb, self.ta, self.tb, res, np.concatenate(self.ties_a), np.concatenate(self.ties_b),
+                                       np.concatenate(self.ties_lb), t, self.scale)
+        return res
+
+    def run(self) -> MinResult:
+        self.seed()
+        while self.ia.size:
+            if self.stop_below is not None and self.best.d <= self.stop_below:
+                self.early = True
+                break
+            if not self.prune() or not self.improve():
+                break
+            self.split()
+        return self.finish()
+
+    def _on_continuum(self) -> bool:
+        _, _, H, dsq, _ = pair_derivatives(self.pa, self.pb, *self.best.batch())
+        return scaled_hessian_rank_deficient(H[0], dsq[0], self.t.rank)
+
+
+def min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float | None) -> MinResult:
+    """Certified minimum distance between two surfaces (branch-and-bound over sub-patch pairs).
+
+    Parameters
+    ----------
+    pa, pb : Prepared
+    t : Tolerance
+    stop_below : float or None
+        Stop as soon as a pair of surface points closer than this is found (intersection test).
+
+    Returns
+    -------
+    MinResult
+    """
+    return _Search(pa, pb, t, stop_below).run()
+
+
+def _any_surface_pair(ta: NodeTree, tb: NodeTree) -> Incumbent:
+    """The closest pair of edge-curve end points (always surface points) as a first bound."""
+    best = Incumbent(np.inf, np.zeros(4), 0, 0)
+    ea = np.concatenate([ta.roots[0], ta.edge_roots[0]])
+    eb = np.concatenate([tb.roots[1], tb.edge_roots[1]])
+    ia, ib = np.meshgrid(ea, eb, indexing="ij")
+    ia, ib = ia.ravel(), ib.ravel()
+    cu, which = corner_upper_bounds(ta, tb, ia, ib)
+    j = int(np.argmin(cu))
+    if np.isfinite(cu[j]):
+        x = np.concatenate([corner_uv(ta, ia[[j]], which[[j]] // 4)[0], corner_uv(tb, ib[[j]], which[[j]] % 4)[0]])
+        best = Incumbent(float(cu[j]), x, int(ta.patch[ia[j]]), int(tb.patch[ib[j]]))
+    return best
+
+
+def _check_unique(pa, pb, ta, tb, res: MinResult, ia, ib, lb, t: Tolerance, scale: float) -> bool:
+    """Look for a second minimum within ``tol`` of the best one, away from it."""
+    tol = t.linear
+    sel = lb <= res.distance + tol
+    ia, ib, lb = ia[sel], ib[sel], lb[sel]
+    # minima closer than this count as one: the region where the distance stays within tol of
+    # its minimum reaches about sqrt(tol * size), and coarse pruned boxes reach further
+    sep = max(1e-3 * min(pa.scale, pb.scale), 30.0 * np.sqrt(tol * scale))
+    out_a = np.any((res.point_a < ta.lo[ia] - sep) | (res.point_a > ta.hi[ia] + sep), axis=1)
+    out_b = np.any((res.point_b < tb.lo[ib] - sep) | (res.point_b > tb.hi[ib] + sep), axis=1)
+    far = out_a | out_b
+    if not np.any(far):
+        return True
+    ia, ib, lb = ia[far], ib[far], lb[far]
+    order = np.argsort(lb, kind="stable")[:16]
+    ia, ib = ia[order], ib[order]
+    x0 = np.concatenate([ta.centre_uv(ia), tb.centre_uv(ib)], axis=1)
+    ka, kb = ta.patch[ia], tb.patch[ib]
+    x, dist = polish_min(pa, pb, x0, ka, kb, t, scale)
+    for j in range(len(dist)):
+        if dist[j] > res.distance + tol:
+            continue
+        A = pa.derivatives(x[j : j + 1, :2], ka[j : j + 1], 1)[0, 0]
+        B = pb.derivatives(x[j : j + 1, 2:], kb[j : j + 1], 1)[0, 0]
+        if np.linalg.norm(A - res.point_a) <= sep and np.linalg.norm(B - res.point_b) <= sep:
+            continue
+        _, _, H, dsq, _ = pair_derivatives(pa, pb, x[j : j + 1], ka[j : j + 1], kb[j : j + 1])
+        if res.continuum and scaled_hessian_rank_deficient(H[0], dsq[0], t.rank):
+            continue  # another representative of the same kind of continuum
+        return False
+    return True

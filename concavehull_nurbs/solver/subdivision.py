@@ -1,0 +1,789 @@
+"""Machinery of the antipodal solver: prepared surfaces, Bezier node trees, local polish.
+
+A :class:`Prepared` surface holds the rational Bezier sub-patches of a :class:`ClosedSurface`
+(degree-elevated to one common degree so that every operation runs on one numpy batch) and a
+fast evaluator of points and derivatives up to order 2. A :class:`NodeTree` is the lazily
+refined subdivision hierarchy of those sub-patches used by the branch-and-bound loops: every
+node stores its homogeneous control net, parameter rectangle, control-net bounding volumes and
+split preference; normal cones (Bernstein coefficients of ``S_u x S_v``) are computed on demand.
+
+Nothing here is public; :mod:`concavehull_nurbs.solver.antipodal` is the interface.
+"""
+from __future__ import annotations
+
+from functools import cached_property
+from weakref import WeakKeyDictionary
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry.bernstein import elevate, bezier_evaluate, halve, to_power, cones, normal_coefficients
+from ..geometry.bezier import BezierPatch
+from ..geometry.surface import ClosedSurface
+from ..geometry.trim import BOUNDARY, INSIDE, OUTSIDE
+from .._typing import FloatArray, IntArray
+
+__all__ = ["Prepared", "NodeTree", "pair_children", "prepare", "pair_derivatives", "polish"]
+
+
+_CACHE: "WeakKeyDictionary[ClosedSurface, Prepared]" = WeakKeyDictionary()
+
+
+# --------------------------------------------------------------------------- prepared surface
+class Prepared:
+    """Bezier form of a :class:`ClosedSurface` for the solvers.
+
+    Attributes
+    ----------
+    nets : (n, P + 1, Q + 1, 4) float
+        Homogeneous nets of all rational Bezier sub-patches at one common degree ``(P, Q)``.
+    ranges : (n, 2, 2) float
+        ``[[u0, u1], [v0, v1]]`` of every sub-patch in its patch's parameters.
+    patch : (n,) int
+    rational : bool
+        Whether some weights differ (rational arithmetic needed for normal cones).
+    scale : float
+        Diagonal of the control-point bounding box.
+    """
+
+    def __init__(self, surface: ClosedSurface) -> None:
+        bez = list(surface.bezier_patches)
+        nf = len(surface.data)
+        # boundary edges of trimmed faces join as degenerate patches (constant along v): the
+        # solvers then treat face-face, edge-face and edge-edge pairs alike
+        for e, edge in enumerate(surface.edges):
+            breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
+            for piece, a, b in zip(edge.pieces(), breaks[:-1], breaks[1:]):
+                bez.append(BezierPatch(piece[:, None, :], (float(a), float(b)), (0.0, 1.0), nf + e))
+        P = max(b.ctrlw.shape[0] for b in bez) - 1
+        Q = max(b.ctrlw.shape[1] for b in bez) - 1
+        nets = []
+        for b in bez:
+            if b.ctrlw.shape[0] == P + 1 and b.ctrlw.shape[1] == Q + 1:
+                nets.append(b.ctrlw)
+                continue
+            net = b.ctrlw[None]
+            while net.shape[1] - 1 < P:
+                net = elevate(net, 0)
+            while net.shape[2] - 1 < Q:
+                net = elevate(net, 1)
+            nets.append(net[0])
+        self.surface = surface
+        self.P, self.Q = P, Q
+        self.nets = np.ascontiguousarray(np.stack(nets))
+        self.pow_nets = to_power(self.nets)
+        self.ranges = np.array([[b.u_range, b.v_range] for b in bez], float)
+        self.patch = np.array([b.patch for b in bez], np.intp)
+        w = self.nets[..., 3]
+        self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
+        box = surface.bounding_box
+        self.scale = float(np.linalg.norm(box[1] - box[0]))
+        self.n_faces = nf
+        self.edges = surface.edges
+        self.trims = [d.trim for d in surface.data] + [None] * len(surface.edges)
+        self.has_trims = any(tr is not None for tr in self.trims)
+        self.trimmed_patch = np.array([tr is not None for tr in self.trims], bool)
+        self.domains = []
+        self.periodic = []
+        self.breaks = []
+        self.grids = []
+        for d in surface.data:
+            self.domains.append(d.domain)
+            self.periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
+        for edge in surface.edges:
+            self.domains.append(np.array([edge.domain, (0.0, 1.0)]))
+            self.periodic.append((False, False))
+        for k in range(len(self.domains)):
+            idx = np.flatnonzero(self.patch == k)
+            bu = np.unique(self.ranges[idx, 0].ravel())
+            bv = np.unique(self.ranges[idx, 1].ravel())
+            grid = np.full((len(bu) - 1, len(bv) - 1), -1, np.intp)
+            grid[np.searchsorted(bu, self.ranges[idx, 0, 0]), np.searchsorted(bv, self.ranges[idx, 1, 0])] = idx
+            self.breaks.append((bu, bv))
+            self.grids.append(grid)
+        self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
+        # planar faces (the caps of a cylinder, a box's sides): their normal cone is one exact
+        # direction, S_u x S_v at the centre (zeros when not planar)
+        self.plane_normal = np.zeros((len(self.domains), 3))
+        for k, d in enumerate(surface.data):
+            pts = d.points.reshape(-1, 3)
+            c = pts.mean(axis=0)
+            _, sv, vt = np.linalg.svd(pts - c, full_matrices=False)
+            if sv[-1] <= 1e-13 * max(self.scale, 1e-300):
+                uv = d.domain.mean(axis=1)[None]
+                der = self.derivatives(uv, np.array([k]), 1)[0]
+                n = np.cross(der[1], der[2])
+                if np.linalg.norm(n) > 0:
+                    self.plane_normal[k] = n / np.linalg.norm(n)
+        # sides of a face's rectangle that are edges of the B-rep (solved as edge patches):
+        # (npatch, 2, 2) bool, [direction, low/high]
+        self.crease_sides = np.zeros((len(self.domains), 2, 2), bool)
+        if surface.edges:
+            for k, d in enumerate(surface.data):
+                for ax, name in enumerate("uv"):
+                    for side in (0, 1):
+                        self.crease_sides[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
+        self.periodic_arr = np.array(self.periodic, bool)  # (npatch, 2)
+
+
+    @cached_property
+    def pole_points(self) -> FloatArray:
+        """(m, 3) float: the distinct points of the collapsed edge rows (poles) of the surface."""
+        x = self.nets[..., :3] / self.nets[..., 3:4]
+        rows = [x[:, 0], x[:, -1], x[:, :, 0], x[:, :, -1]]  # (n, m, 3) each
+        found = [r[:, 0][np.ptp(r, axis=1).max(axis=1) <= 1e-12 * self.scale] for r in rows]
+        pts = np.concatenate(found) if found else np.zeros((0, 3))
+        return np.unique(np.round(pts / max(self.scale, 1e-300), 9), axis=0) * self.scale if len(pts) else pts
+    def locate(self, uv: FloatArray, patch: IntArray) -> tuple[IntArray, FloatArray]:
+        """Sub-patch index and local parameters of global parameters.
+
+        Parameters
+        ----------
+        uv : (m, 2) float
+        patch : (m,) int
+
+        Returns
+        -------
+        index : (m,) int
+        local : (m, 2) float
+        """
+        idx = np.empty(uv.shape[0], np.intp)
+        for k in (range(1) if len(self.grids) == 1 else np.unique(patch)):
+            sel = slice(None) if len(self.grids) == 1 else patch == k
+            bu, bv = self.breaks[k]
+            iu = np.minimum(np.maximum(np.searchsorted(bu, uv[sel, 0], side="right") - 1, 0), len(bu) - 2)
+            iv = np.minimum(np.maximum(np.searchsorted(bv, uv[sel, 1], side="right") - 1, 0), len(bv) - 2)
+            idx[sel] = self.grids[k][iu, iv]
+        r = self.ranges[idx]
+        local = (uv - r[:, :, 0]) / (r[:, :, 1] - r[:, :, 0])
+        return idx, local
+
+    def derivatives(self, uv: FloatArray, patch: IntArray, order: int = 2) -> FloatArray:
+        """Points and derivatives in global patch parameters.
+
+        Parameters
+        ----------
+        uv : (m, 2) float
+        patch : (m,) int
+        order : int
+            1 or 2.
+
+        Returns
+        -------
+        d : (m, 6, 3) float
+            ``S, S_u, S_v, S_uu, S_uv, S_vv`` (second derivatives zero when ``order == 1``).
+        """
+        idx, loc = self.locate(uv, patch)
+        return bezier_evaluate(self.pow_nets[idx], self.ranges[idx], loc, self.P, self.Q, order)
+
+    def face_point(self, uv: FloatArray, patch: int) -> tuple[FloatArray, int]:
+        """Parameters and patch of a point on a face: edge points move to the edge's first face."""
+        if patch < self.n_faces:
+            return np.asarray(uv, float), int(patch)
+        face, fuv = self.edges[patch - self.n_faces].face_uv([float(uv[0])])
+        return fuv[0], face
+
+    def valid(self, uv: FloatArray, patch: IntArray) -> NDArray[np.bool_]:
+        """(m,) bool: which parameter points lie on the surface (inside their face's trim)."""
+        uv = np.asarray(uv, float).reshape(-1, 2)
+        ok = np.ones(uv.shape[0], bool)
+        if not self.has_trims:
+            return ok
+        patch = np.asarray(patch, np.intp)
+        for k in np.unique(patch):
+            if self.trims[k] is not None:  # edges (k >= n_faces) carry no trim
+                sel = patch == k
+                ok[sel] = self.surface.inside_trim(uv[sel], int(k))
+        return ok
+
+    def normal(self, uv: FloatArray, patch: int) -> FloatArray:
+        """(3,) float: the unit outward normal at one parameter pair (pole limit included).
+
+        On a boundary edge: the normalised sum of its faces' normals (a direction inside the
+        normal fan of a convex crease).
+        """
+        if patch >= self.n_faces:
+            edge = self.edges[patch - self.n_faces]
+            n = np.zeros(3)
+            for which in range(len(edge.faces)):
+                face, fuv = edge.face_uv([float(uv[0])], which)
+                n += self.normal(fuv[0], face)
+            return n / max(float(np.linalg.norm(n)), 1e-300)
+        d = self.derivatives(np.asarray(uv, float).reshape(1, 2), np.array([patch]), 1)[0]
+        n = np.cross(d[1], d[2])
+        nn = float(np.linalg.norm(n))
+        if nn > 1e-10 * max(float(np.linalg.norm(d[1])), float(np.linalg.norm(d[2]))) ** 2:
+            return n / nn
+        return self.surface.normals(np.asarray(uv, float).reshape(1, 2), patch)[0]
+
+    def project(self, uv: FloatArray, patch: IntArray) -> FloatArray:
+        """Wrap periodic directions and clamp the others into the patch domains."""
+        dom = self.domain_arr[patch]
+        per = self.periodic_arr[patch]
+        lo, hi = dom[:, :, 0], dom[:, :, 1]
+        span = hi - lo
+        wrapped = lo + np.mod(uv - lo, span)
+        return np.where(per, wrapped, np.minimum(np.maximum(uv, lo), hi))
+
+
+def prepare(surface: ClosedSurface) -> Prepared:
+    """The (cached) :class:`Prepared` form of a surface."""
+    try:
+        return _CACHE[surface]
+    except (KeyError, TypeError):
+        pass
+    prep = Prepared(surface)
+    try:
+        _CACHE[surface] = prep
+    except TypeError:  # pragma: no cover - surfaces are weak-referenceable
+        pass
+    return prep
+
+
+# --------------------------------------------------------------------------- node tree
+_IN_PLANE = 1e-3  # weight of in-plane control-net curvature in a node's split preference
+_EXTENT = 1e-4  # weight of a node's extent along a direction in its split preference (long flat sides split too)
+class NodeTree:
+    """Lazily refined subdivision tree over the Bezier sub-patches of one or more surfaces.
+
+    Node arrays grow as nodes are split. A node splits at the middle of the parameter
+    directions whose flatness defect is within a factor 4 of its worst one (2 or 4 children,
+    ``child[i]`` padded with ``-1``); the roots are the sub-patches, ``roots[s]`` those of
+    surface ``s``; ``patch`` indexes the patches of each node's own surface.
+    """
+
+    _FIELDS = ("net", "pts", "lo", "hi", "cen", "rad", "score", "dirs", "rng", "patch", "depth",
+               "child", "nchild", "corners", "cone_axis", "cone_cos", "detail", "owner", "state", "corner_ok", "crease", "enc_lo", "enc_hi", "enc_ok", "enc_done")
+
+    def __init__(self, *preps: Prepared) -> None:
+        # one tree for all sides of a solve: every split and bound then runs as one batch;
+        # the sides' sub-patches are degree-elevated to a common degree (exact)
+        self.P = max(p.P for p in preps)
+        self.Q = max(p.Q for p in preps)
+        self.rational = any(p.rational for p in preps)
+        self.n = 0
+        nets = []
+        for p in preps:
+            net = p.nets
+            while net.shape[1] - 1 < self.P:
+                net = elevate(net, 0)
+            while net.shape[2] - 1 < self.Q:
+                net = elevate(net, 1)
+            nets.append(net)
+        counts = [p.nets.shape[0] for p in preps]
+        starts = np.cumsum([0] + counts[:-1])
+        faces = [int(np.count_nonzero(p.patch < p.n_faces)) for p in preps]
+        self.roots = [np.arange(a, a + f) for a, f in zip(starts, faces)]  # face sub-patches
+        self.edge_roots = [np.arange(a + f, a + c) for a, f, c in zip(starts, faces, counts)]
+        self.trims = [p.trims for p in preps]
+        self.has_creases = any(p.crease_sides.any() for p in preps)
+        self.has_trims = any(p.has_trims for p in preps) or self.has_creases
+        self._crease_sides = [p.crease_sides for p in preps]
+        self._plane_normals = [p.plane_normal for p in preps]
+        self._domains = [p.domain_arr for p in preps]
+        cap = max(64, 4 * sum(counts))
+        P1, Q1 = self.P + 1, self.Q + 1
+        self.net = np.empty((cap, P1, Q1, 4))
+        self.pts = np.empty((cap, 3, P1 * Q1))  # component-first Cartesian control points
+        self.lo = np.empty((cap, 3))
+        self.hi = np.empty((cap, 3))
+        self.cen = np.empty((cap, 3))
+        self.rad = np.empty(cap)
+        self.score = np.empty(cap)
+        self.dirs = np.empty(cap, np.intp)
+        self.rng = np.empty((cap, 2, 2))
+        self.patch = np.empty(cap, np.intp)
+        self.depth = np.empty((cap, 2), np.intp)
+        self.child = np.empty((cap, 4), np.intp)
+        self.nchild = np.empty(cap, np.intp)
+        self.corners = np.empty((cap, 4, 3))
+        self.cone_axis = np.empty((cap, 3))
+        self.cone_cos = np.empty(cap)
+        self.detail = np.empty(cap, bool)
+        self.owner = np.empty(cap, np.intp)
+        self.state = np.empty(cap, np.int8)  # trim state: INSIDE, OUTSIDE, BOUNDARY, -1 unknown
+        self.corner_ok = np.empty((cap, 4), bool)  # corners usable as surface points
+        self.crease = np.empty(cap, bool)  # touches a rectangle side that is a B-rep edge
+        self.enc_lo = np.empty((cap, 6, 3))  # derivative enclosures, computed on demand
+        self.enc_hi = np.empty((cap, 6, 3))
+        self.enc_ok = np.empty(cap, bool)
+        self.enc_done = np.empty(cap, bool)
+        self._proj_dir: FloatArray | None = None
+        self._proj_n = 0
+        self._proj = np.empty((0, 2))
+        owner = np.repeat(np.arange(len(preps)), counts)
+        patch = np.concatenate([p.patch for p in preps])
+        trimmed = np.concatenate([p.trimmed_patch[p.patch] for p in preps])
+        self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
+                     np.zeros((sum(counts), 2), np.intp), owner, np.where(trimmed, -1, INSIDE).astype(np.int8))
+
+    def _grow(self, need: int) -> None:
+        cap = self.net.shape[0]
+        if need <= cap:
+            return
+        new = max(need, 2 * cap)
+        for name in self._FIELDS:
+            old = getattr(self, name)
+            arr = np.empty((new,) + old.shape[1:], old.dtype)
+            arr[: self.n] = old[: self.n]
+            setattr(self, name, arr)
+
+    def _append(self, nets: FloatArray, rng: FloatArray, patch: IntArray, depth: IntArray,
+                owner: IntArray, state: NDArray[np.int8]) -> IntArray:
+        k = nets.shape[0]
+        self._grow(self.n + k)
+        sl = slice(self.n, self.n + k)
+        P1, Q1 = nets.shape[1], nets.shape[2]
+        # Cartesian points component-first, (k, 3, P + 1, Q + 1): reductions run on the last axis
+        pts = np.ascontiguousarray((nets[..., :3] / nets[..., 3:4]).transpose(0, 3, 1, 2))
+        flat = pts.reshape(k, 3, P1 * Q1)
+        lo, hi = flat.min(axis=2), flat.max(axis=2)
+        cen = 0.5 * (lo + hi)
+        self.net[sl] = nets
+        self.pts[sl] = flat
+        self.lo[sl], self.hi[sl], self.cen[sl] = lo, hi, cen
+        self.rad[sl] = 0.5 * np.sqrt(np.einsum("kc,kc->k", hi - lo, hi - lo))  # the box's half-diagonal
+        self.corners[sl] = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
+        self.detail[sl] = False
+        self.rng[sl] = rng
+        self.patch[sl] = patch
+        self.depth[sl] = depth
+        self.child[sl] = -1
+        self.nchild[sl] = 0
+        self.cone_cos[sl] = -2.0  # not computed
+        self.owner[sl] = owner
+        self.state[sl] = state
+        self.enc_done[sl] = False
+        if not self.has_trims:  # nothing trimmed, no B-rep edges: every node is inside
+            self.corner_ok[sl] = True
+            self.crease[sl] = False
+            ids = np.arange(self.n, self.n + k)
+            self.n += k
+            return ids
+        self.corner_ok[sl] = (np.asarray(state) == INSIDE)[:, None]
+        crease = np.zeros(k, bool)
+        for o in (np.unique(owner) if self.has_creases else ()):
+            sides = self._crease_sides[int(o)]
+            if not sides.any():
+                continue
+            sel = np.flatnonzero(owner == o)
+            dom = self._domains[int(o)][patch[sel]]  # (m, 2, 2)
+            span = dom[:, :, 1] - dom[:, :, 0]
+            at = np.abs(rng[sel] - dom) <= 1e-12 * span[:, :, None]  # node side on the patch side
+            crease[sel] = np.any(at & sides[patch[sel]], axis=(1, 2))
+        self.crease[sl] = crease
+        ids = np.arange(self.n, self.n + k)
+        self.n += k
+        return ids
+
+    def extent_along(self, e: FloatArray, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
+        """Smallest and largest projections of nodes' control points on a direction.
+
+        Cached for one direction at a time (the solver's best direction changes rarely);
+        nodes appended since the last call are projected in one batch.
+        """
+        if self._proj_dir is None or not np.array_equal(self._proj_dir, e):
+            self._proj_dir = np.array(e, float)
+            self._proj_n = 0
+            self._proj = np.empty((self.net.shape[0], 2))
+        if self._proj.shape[0] < self.n:
+            grown = np.empty((self.net.shape[0], 2))
+            grown[: self._proj_n] = self._proj[: self._proj_n]
+            self._proj = grown
+        if self._proj_n < self.n:
+            pr = np.einsum("c,kcm->km", self._proj_dir, self.pts[self._proj_n : self.n])
+            self._proj[self._proj_n : self.n, 0] = pr.min(axis=1)
+            self._proj[self._proj_n : self.n, 1] = pr.max(axis=1)
+            self._proj_n = self.n
+        ext = self._proj[nodes]
+        return ext[:, 0], ext[:, 1]
+
+    def details(self, nodes: IntArray) -> None:
+        """Compute the split preferences of nodes (lazily: most children are discarded by
+        their bounds before these are needed)."""
+        todo = np.unique(nodes[~self.detail[nodes]])
+        if todo.size == 0:
+            return
+        k = todo.size
+        P1, Q1 = self.P + 1, self.Q + 1
+        flat = self.pts[todo]
+        pts = flat.reshape(k, 3, P1, Q1)
+        corners = self.corners[todo]
+        # the node's plane: the lower bounds project on (near) normal directions, so what
+        # needs splitting is the net's defect out of its plane (in-plane curvature, e.g. the
+        # rings of a polar wedge, does not weaken them)
+        d1, d2 = corners[:, 3] - corners[:, 0], corners[:, 2] - corners[:, 1]
+        nrm = np.stack([d1[:, 1] * d2[:, 2] - d1[:, 2] * d2[:, 1], d1[:, 2] * d2[:, 0] - d1[:, 0] * d2[:, 2],
+                        d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]], axis=1)
+        nn = np.sqrt(np.einsum("kc,kc->k", nrm, nrm))
+        nrm = nrm / np.maximum(nn, 1e-300)[:, None]
+
+        # flatness: second differences along u and v and the twist of the net, measured out of
+        # the node's plane (plus a small in-plane share); extents as a weak tie-breaker
+        parts = [pts[:, :, 1:, 1:] - pts[:, :, 1:, :-1] - pts[:, :, :-1, 1:] + pts[:, :, :-1, :-1]]
+        if P1 >= 3:
+            parts.append(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
+        if Q1 >= 3:
+            parts.append(pts[:, :, :, 2:] - 2 * pts[:, :, :, 1:-1] + pts[:, :, :, :-2])
+        sizes = [p.shape[2] * p.shape[3] for p in parts]
+        d = np.concatenate([p.reshape(k, 3, -1) for p in parts], axis=2)
+        normal = np.abs(nrm[:, 0, None] * d[:, 0] + nrm[:, 1, None] * d[:, 1] + nrm[:, 2, None] * d[:, 2])
+        full = d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2
+        starts = np.cumsum([0] + sizes[:-1])
+        dfx = np.maximum.reduceat(normal, starts, axis=1) + _IN_PLANE * np.sqrt(np.maximum.reduceat(full, starts, axis=1))
+        tw = dfx[:, 0]
+        du2 = dfx[:, 1] if P1 >= 3 else np.zeros(k)
+        dv2 = dfx[:, -1] if Q1 >= 3 else np.zeros(k)
+        eu = np.linalg.norm(corners[:, 1] - corners[:, 0], axis=1)
+        ev = np.linalg.norm(corners[:, 2] - corners[:, 0], axis=1)
+        su = du2 + 0.5 * tw + _EXTENT * eu
+        sv = dv2 + 0.5 * tw + _EXTENT * ev
+        top = np.maximum(su, sv)
+        self.score[todo] = top
+        self.dirs[todo] = np.where(su >= 0.25 * top, 1, 0) + np.where(sv >= 0.25 * top, 2, 0)
+        self.detail[todo] = True
+
+    def split(self, nodes: IntArray, max_depth: int) -> IntArray:
+        """Children of nodes (created when missing).
+
+        Parameters
+        ----------
+        nodes : (k,) int
+        max_depth : int
+            Splits per parameter direction allowed; a node that cannot split any more has
+            itself as its only child.
+
+        Returns
+        -------
+        children : (k, 4) int
+            Padded with ``-1``.
+        """
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.nchild[nodes] == 0])
+        if todo.size:
+            dirs = self.dirs[todo]  # callers have computed the nodes' details
+            ok_u = self.depth[todo, 0] < max_depth
+            ok_v = self.depth[todo, 1] < max_depth
+            want_u = (dirs & 1).astype(bool) & ok_u
+            want_v = (dirs & 2).astype(bool) & ok_v
+            none = ~want_u & ~want_v
+            want_u |= none & ok_u
+            want_v |= none & ~ok_u & ok_v
+            stuck = ~want_u & ~want_v
+            self.child[todo[stuck], 0] = todo[stuck]
+            self.nchild[todo[stuck]] = -1
+            code = want_u.astype(int) + 2 * want_v.astype(int)
+            nets, rngs, pats, deps, owners, counts, whose, states = [], [], [], [], [], [], [], []
+            for c in (1, 2, 3):
+                sel = todo[code == c]
+                if sel.size == 0:
+                    continue
+                net = self.net[sel][:, None]
+                rr = self.rng[sel][:, None]
+                dd = self.depth[sel][:, None]
+                for ax in (0, 1):
+                    if (c >> ax) & 1:
+                        net, rr, dd = halve(net, rr, dd, ax)
+                cnt = net.shape[1]
+                nets.append(net.reshape((-1,) + net.shape[2:]))
+                rngs.append(rr.reshape(-1, 2, 2))
+                deps.append(dd.reshape(-1, 2))
+                pats.append(np.repeat(self.patch[sel], cnt))
+                whose.append(np.repeat(self.owner[sel], cnt))
+                # children of a node inside its trim are inside; others are classified on demand
+                if self.has_trims:
+                    states.append(np.repeat(np.where(self.state[sel] == INSIDE, INSIDE, -1).astype(np.int8), cnt))
+                owners.append(sel)
+                counts.append(cnt)
+            if nets:
+                ids = self._append(np.concatenate(nets), np.concatenate(rngs), np.concatenate(pats), np.concatenate(deps),
+                                   np.concatenate(whose), np.concatenate(states) if self.has_trims else INSIDE)
+                pos = 0
+                for sel, cnt in zip(owners, counts):
+                    self.child[sel, :cnt] = ids[pos : pos + cnt * sel.size].reshape(sel.size, cnt)
+                    self.nchild[sel] = cnt
+                    pos += cnt * sel.size
+        return self.child[nodes]
+
+    def normal_cones(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
+        """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.cone_cos[nodes] < -1.5])
+        if todo.size:
+            plane = np.stack([self._plane_normals[int(o)][int(k)] for o, k in zip(self.owner[todo], self.patch[todo])])
+            flat = np.any(plane != 0, axis=1)
+            if np.any(flat):
+                self.cone_axis[todo[flat]] = plane[flat]
+                self.cone_cos[todo[flat]] = 1.0
+                todo = todo[~flat]
+        if todo.size:
+            coef = normal_coefficients(self.net[todo], self.rational)
+            ax, cc = cones(coef)
+            self.cone_axis[todo] = ax
+            self.cone_cos[todo] = cc
+        return self.cone_axis[nodes], self.cone_cos[nodes]
+
+    def enclosures(self, nodes: IntArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """Bounds ``(k, 6, 3)`` of ``S`` and its derivatives up to order 2 over nodes (local
+        parameters; :func:`concavehull_nurbs.solver.certify.derivative_enclosures`), computed on
+        demand, and whether each is valid."""
+        from .certify import derivative_enclosures
+
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[~self.enc_done[nodes]])
+        if todo.size:
+            lo, hi, ok = derivative_enclosures(self.net[todo], self.rational)
+            self.enc_lo[todo], self.enc_hi[todo], self.enc_ok[todo] = lo, hi, ok
+            self.enc_done[todo] = True
+        return self.enc_lo[nodes], self.enc_hi[nodes], self.enc_ok[nodes]
+
+    def trim_states(self, nodes: IntArray) -> NDArray[np.int8]:
+        """(k,) int8: where nodes lie relative to their face's trim (classified on demand).
+
+        ``INSIDE`` for every node of an untrimmed patch or an edge; for a ``BOUNDARY`` node
+        the corners inside the trim are recorded in ``corner_ok``.
+        """
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.state[nodes] < 0])
+        if todo.size:
+            keys = self.owner[todo] * (1 << 32) + self.patch[todo]
+            for key in np.unique(keys):
+                sel = todo[keys == key]
+                trim = self.trims[int(self.owner[sel[0]])][int(self.patch[sel[0]])]
+                st = trim.classify_rects(self.rng[sel])
+                self.state[sel] = st
+                bnd = sel[st == BOUNDARY]
+                if bnd.size:
+                    r = self.rng[bnd]
+                    cu = np.stack([r[:, 0, 0], r[:, 0, 1], r[:, 0, 0], r[:, 0, 1]], axis=1)
+                    cv = np.stack([r[:, 1, 0], r[:, 1, 0], r[:, 1, 1], r[:, 1, 1]], axis=1)
+                    cs = trim.classify_points(np.column_stack([cu.ravel(), cv.ravel()]))
+                    self.corner_ok[bnd] = (cs == INSIDE).reshape(-1, 4)
+                self.corner_ok[sel[st == OUTSIDE]] = False
+                self.corner_ok[sel[st == INSIDE]] = True
+        return self.state[nodes]
+
+    def centre_uv(self, nodes: IntArray) -> FloatArray:
+        """(k, 2) float: parameter centres of nodes."""
+        return self.rng[nodes].mean(axis=2)
+
+
+def pair_children(
+    ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, split_a: NDArray[np.bool_], split_b: NDArray[np.bool_], max_depth: int
+) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
+    """Child pairs of sub-patch pairs, splitting the chosen sides.
+
+    Parameters
+    ----------
+    ia, ib : (k,) int
+    split_a, split_b : (k,) bool
+        Which side(s) of each pair to split.
+
+    Returns
+    -------
+    ca, cb : (n,) int
+        The child pairs.
+    stuck : (k,) bool
+        Pairs neither of whose chosen sides could be split (depth budget).
+    """
+    k = ia.size
+    ca = np.full((k, 4), -1, np.intp)
+    cb = np.full((k, 4), -1, np.intp)
+    ca[:, 0] = ia
+    cb[:, 0] = ib
+    grew = np.zeros(k, bool)
+    if ta is tb:  # one tree: one batched split of both sides
+        ra, rb = np.flatnonzero(split_a), np.flatnonzero(split_b)
+        ch = ta.split(np.concatenate([ia[ra], ib[rb]]), max_depth)
+        cha, chb = ch[: ra.size], ch[ra.size :]
+        real = cha[:, 0] != ia[ra]
+        ca[ra[real]] = cha[real]
+        grew[ra[real]] = True
+        real = chb[:, 0] != ib[rb]
+        cb[rb[real]] = chb[real]
+        grew[rb[real]] = True
+    else:
+        for tree, nodes, split, out in ((ta, ia, split_a, ca), (tb, ib, split_b, cb)):
+            if np.any(split):
+                rows = np.flatnonzero(split)
+                ch = tree.split(nodes[rows], max_depth)
+                real = ch[:, 0] != nodes[rows]
+                out[rows[real]] = ch[real]
+                grew[rows[real]] = True
+    stuck = ~grew
+    na = np.broadcast_to(ca[:, :, None], (k, 4, 4))[grew]
+    nb = np.broadcast_to(cb[:, None, :], (k, 4, 4))[grew]
+    valid = (na >= 0) & (nb >= 0)
+    return na[valid], nb[valid], stuck
+
+
+# --------------------------------------------------------------------------- pair evaluation
+def pair_derivatives(
+    pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray, order: int = 2
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Squared distance, gradient and Hessian of ``f = |S_a - S_b|^2 / 2``.
+
+    Parameters
+    ----------
+    x : (m, 4) float
+        ``(u1, v1, u2, v2)``.
+    ka, kb : (m,) int
+        Patch indices.
+
+    Returns
+    -------
+    f : (m,) float
+    g : (m, 4) float
+        The antipodal system ``<d, Sa_u>, <d, Sa_v>, -<d, Sb_u>, -<d, Sb_v>``.
+    H : (m, 4, 4) float
+        Its Jacobian (the Hessian of f).
+    dsq : (m, 4) float
+        Squared tangent lengths (the Gauss-Newton diagonal), for scaling.
+    d : (m, 3) float
+        ``S_a - S_b``.
+    """
+    if pa.P == pb.P and pa.Q == pb.Q:  # one batched evaluation of both sides
+        m = x.shape[0]
+        ia, la = pa.locate(x[:, :2], ka)
+        ib, lb = pb.locate(x[:, 2:], kb)
+        both = bezier_evaluate(
+            np.concatenate([pa.pow_nets[ia], pb.pow_nets[ib]]), np.concatenate([pa.ranges[ia], pb.ranges[ib]]),
+            np.concatenate([la, lb]), pa.P, pa.Q, order,
+        )
+        A, B = both[:m], both[m:]
+    else:
+        A = pa.derivatives(x[:, :2], ka, order)
+        B = pb.derivatives(x[:, 2:], kb, order)
+    d = A[:, 0] - B[:, 0]
+    ta = A[:, 1:3]
+    tb = B[:, 1:3]
+    t = np.concatenate([ta, -tb], axis=1)  # (m, 4, 3): d(d)/dx_i
+    g = np.einsum("mc,mic->mi", d, t)
+    H = np.einsum("mic,mjc->mij", t, t)
+    if order >= 2:
+        H[:, 0, 0] += np.einsum("mc,mc->m", d, A[:, 3])
+        H[:, 0, 1] += np.einsum("mc,mc->m", d, A[:, 4])
+        H[:, 1, 1] += np.einsum("mc,mc->m", d, A[:, 5])
+        H[:, 2, 2] -= np.einsum("mc,mc->m", d, B[:, 3])
+        H[:, 2, 3] -= np.einsum("mc,mc->m", d, B[:, 4])
+        H[:, 3, 3] -= np.einsum("mc,mc->m", d, B[:, 5])
+        H[:, 1, 0] = H[:, 0, 1]
+        H[:, 3, 2] = H[:, 2, 3]
+    dsq = np.einsum("mic,mic->mi", t, t)
+    f = 0.5 * np.einsum("mc,mc->m", d, d)
+    return f, g, H, dsq, d
+
+
+def _project4(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> FloatArray:
+    return np.concatenate([pa.project(x[:, :2], ka), pb.project(x[:, 2:], kb)], axis=1)
+
+
+def _bounds4(pa: Prepared, pb: Prepared, ka: IntArray, kb: IntArray) -> tuple[FloatArray, FloatArray]:
+    """Lower and upper parameter bounds ``(m, 4)``; periodic directions are unbounded."""
+    da, db = pa.domain_arr[ka], pb.domain_arr[kb]
+    lo = np.concatenate([da[:, :, 0], db[:, :, 0]], axis=1)
+    hi = np.concatenate([da[:, :, 1], db[:, :, 1]], axis=1)
+    per = np.concatenate([pa.periodic_arr[ka], pb.periodic_arr[kb]], axis=1)
+    return np.where(per, -np.inf, lo), np.where(per, np.inf, hi)
+
+
+def polish(
+    pa: Prepared,
+    pb: Prepared,
+    x0: FloatArray,
+    ka: IntArray,
+    kb: IntArray,
+    *,
+    mode: str,
+    max_iter: int,
+    step_tol: float,
+) -> tuple[FloatArray, FloatArray, int]:
+    """Vectorised Levenberg-Marquardt polish of many starting points.
+
+    ``mode="min"`` descends ``f = |S_a - S_b|^2 / 2`` inside the patch domains (a bounded local
+    minimiser: a minimum on a patch boundary is found with the boundary variable clamped);
+    ``mode="root"`` drives the antipodal system ``g = 0`` (Newton on the 4 x 4 system, damped).
+    Periodic directions wrap.
+
+    Parameters
+    ----------
+    x0 : (m, 4) float
+    ka, kb : (m,) int
+    mode : {"min", "root"}
+    max_iter : int
+        Newton iteration budget.
+    step_tol : float
+        Model-space step length under which a point has converged.
+
+    Returns
+    -------
+    x : (m, 4) float
+    f : (m,) float
+        ``|S_a - S_b|^2 / 2`` at ``x``.
+    iterations : int
+    """
+    x = _project4(pa, pb, np.asarray(x0, float), ka, kb)
+    f, g, H, dsq, _ = pair_derivatives(pa, pb, x, ka, kb)
+    m = x.shape[0]
+    lam = np.full(m, 1e-6)
+    active = np.ones(m, bool)
+    eye = np.eye(4)
+
+    def merit(ff, gg, dd):
+        if mode == "min":
+            return ff
+        return np.sum(gg**2 / np.maximum(dd, 1e-300), axis=1)
+
+    dfloor = lambda dd: np.maximum(dd, 1e-12 * np.max(dd, axis=1, keepdims=True) + 1e-300)  # noqa: E731
+    cur = merit(f, g, dsq)
+    lo, hi = _bounds4(pa, pb, ka, kb)
+    da, db = pa.domain_arr[ka], pb.domain_arr[kb]
+    plo = np.concatenate([da[:, :, 0], db[:, :, 0]], axis=1)
+    pspan = np.concatenate([da[:, :, 1], db[:, :, 1]], axis=1) - plo
+    periodic = ~np.isfinite(lo)
+    it = 0
+    for it in range(1, max_iter + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        D = dfloor(dsq[idx])
+        Hs = H[idx]
+        if mode == "min":
+            # active set: a variable on its bound whose descent direction points outward is held
+            span = (hi[idx] - lo[idx])
+            eps = 1e-13 * np.where(np.isfinite(span), span, 1.0)
+            held = ((x[idx] <= lo[idx] + eps) & (g[idx] > 0)) | ((x[idx] >= hi[idx] - eps) & (g[idx] < 0))
+            free = ~held
+            Hs = np.where(free[:, :, None] & free[:, None, :], Hs, 0.0) + held[:, :, None] * eye
+            M = Hs + lam[idx, None, None] * D[:, :, None] * eye
+            rhs = -np.where(free, g[idx], 0.0)
+        else:
+            JtJ = np.einsum("mki,mkj->mij", Hs / D[:, :, None] ** 0.5, Hs / D[:, :, None] ** 0.5)
+            M = JtJ + lam[idx, None, None] * np.einsum("mii->mi", JtJ)[:, :, None] * eye + 1e-300 * eye
+            rhs = -np.einsum("mki,mk->mi", Hs / D[:, :, None] ** 0.5, g[idx] / D**0.5)
+        try:
+            step = np.linalg.solve(M, rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            step = np.stack([np.linalg.lstsq(Mi, ri, rcond=None)[0] for Mi, ri in zip(M, rhs)])
+        step = np.where(np.isfinite(step), step, 0.0)
+        xt = x[idx] + step
+        xt = np.where(periodic[idx], plo[idx] + np.mod(xt - plo[idx], pspan[idx]), np.minimum(np.maximum(xt, lo[idx]), hi[idx]))
+        ft, gt, Ht, dt, _ = pair_derivatives(pa, pb, xt, ka[idx], kb[idx])
+        mt = merit(ft, gt, dt)
+        cur_old = cur[idx]
+        ok = mt <= cur_old
+        acc = idx[ok]
+        x[acc], f[acc], g[acc], H[acc], dsq[acc], cur[acc] = xt[ok], ft[ok], gt[ok], Ht[ok], dt[ok], mt[ok]
+        lam[acc] = np.maximum(lam[acc] * 0.2, 1e-12)
+        rej = idx[~ok]
+        lam[rej] = lam[rej] * 10.0
+        moved = np.sqrt(np.sum(step**2 * D, axis=1))
+        if mode == "min":
+            stalled = ok & (cur_old - mt <= 1e-15 * cur_old)
+        else:
+            stalled = ok & (cur_old - mt <= 1e-6 * cur_old) & (moved <= 1e3 * step_tol)
+        done = (ok & (moved <= step_tol)) | stalled | (~ok & (moved <= 1e2 * step_tol)) | (lam[idx] > 1e12)
+        if mode == "root":
+            done |= ok & (mt <= (1e-15 * step_tol) ** 2)
+        active[idx[done]] = False
+    return x, f, it

@@ -1,0 +1,628 @@
+"""Degenerate ruled surface patches (DRSP) spanning the handles of genus > 0 unions.
+
+For a handle whose hole is bounded by intersection loops ``L_0 .. L_{m-1}`` (two loops of the
+same two inputs for the paper's dumbbells, ``m`` loops for a ring of ``m`` inputs) a point
+``P_k`` is chosen on every loop (the closest pair for ``m = 2``; for ``m > 2`` points that
+minimise the length of the chain ``P_0 P_1 .. P_{m-1}``), and a discrete geodesic joins ``P_k``
+to ``P_{k+1}`` on the input carrying both loops, restricted to the part of that input on the
+union's boundary:
+
+* Dijkstra on a 16-neighbour parameter grid of the input (seams and poles welded), nodes inside
+  another member of the component removed;
+* curve shortening: every interior point moves half way to the midpoint of its neighbours and
+  is pulled back onto the exact surface (Newton closest point); points that would enter another
+  member stay where they are.
+
+The closed chain of geodesics is cut at ``P_0`` and ``P_{m//2}`` into two halves ``g_A`` and
+``g_B`` (both from ``P_0``); the DRSP is the ruled NURBS surface
+``R(s, t) = (1 - t) g_A(s) + t g_B(s)`` whose rulings shrink to points at ``s = 0`` and
+``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
+vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
+loop whose centroid lies outside it (the inner equator of a torus).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Sequence
+
+import networkx as nx
+import numpy as np
+from geomdl import NURBS
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from ..diagnostics import HullWarning, WarningKind
+from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
+from .sampling import SurfaceSampler
+from ..geometry.surface import ClosedSurface, PatchData
+from ..tolerance import Tolerance, as_tolerance
+from .._typing import FloatArray, TolLike
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .union import Component, UnionResult
+
+__all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
+
+_OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
+
+
+@dataclass
+class DrspPatch:
+    """One degenerate ruled surface patch.
+
+    Attributes
+    ----------
+    component : int
+        Index of the component whose handle it spans.
+    area : float
+    surface : geomdl NURBS.Surface
+        ``R(s, t)``: u = s (cubic, along the boundary halves), v = t (linear, across).
+    boundary : tuple of (n, 3) float
+        The two boundary halves ``g_A``, ``g_B`` as polylines on the input surfaces, both from
+        ``R(0, .)`` to ``R(1, .)``.
+    kind : str
+        ``"drsp"``.
+    inputs : tuple of int
+        Inputs carrying the boundary, in the order the loop visits them.
+    loop_points : (m, 3) float
+        The points chosen on the bounding intersection loops (or the cut points of an input's
+        own hole loop).
+    fit_error : float
+        Largest distance between the fitted boundary curves and the polylines.
+    ctrlw : (n, 2, 4) float
+        Homogeneous control net (weights 1) of ``surface``.
+    knots_u, knots_v : float arrays
+    """
+
+    component: int
+    area: float
+    surface: NURBS.Surface
+    boundary: tuple[FloatArray, FloatArray]
+    kind: str = "drsp"
+    inputs: tuple[int, ...] = ()
+    loop_points: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    fit_error: float = 0.0
+    ctrlw: FloatArray = field(default_factory=lambda: np.zeros((0, 2, 4)))
+    knots_u: FloatArray = field(default_factory=lambda: np.zeros(0))
+    knots_v: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0, 1.0]))
+
+    @property
+    def patch_data(self) -> PatchData:
+        """The patch as :class:`PatchData` (e.g. for :func:`occ.bspline_surface_face`)."""
+        return PatchData(self.ctrlw, self.knots_u, self.knots_v, 3, 1, {})
+
+    def evaluate(self, st: FloatArray) -> FloatArray:
+        """Points ``(m, 3)`` at parameters ``st (m, 2)`` in ``[0, 1]^2``."""
+        st = np.atleast_2d(np.asarray(st, float))
+        return surface_derivatives(self.ctrlw, self.knots_u, self.knots_v, 3, 1, st, 0)[:, 0, 0]
+
+    def to_face(self, *, tol: float = 1e-7):
+        """The patch as an untrimmed OCCT face."""
+        from ..kernel.occ import bspline_surface_face
+
+        return bspline_surface_face(self.patch_data, tol=tol)
+
+
+# ---------------------------------------------------------------------- polylines and fitting
+def _arclength(points: FloatArray) -> FloatArray:
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    return s / s[-1] if s[-1] > 0 else np.linspace(0, 1, len(points))
+
+
+def _resample(points: FloatArray, n: int) -> FloatArray:
+    s = _arclength(points)
+    t = np.linspace(0, 1, n)
+    return np.column_stack([np.interp(t, s, points[:, k]) for k in range(3)])
+
+
+def _collocation(knots: FloatArray, n_ctrl: int, params: FloatArray, degree: int = 3) -> FloatArray:
+    spans = find_spans(knots, degree, n_ctrl, params)
+    ders = basis_derivatives(knots, degree, spans, params, 0)[:, 0]
+    mat = np.zeros((len(params), n_ctrl))
+    for j in range(degree + 1):
+        mat[np.arange(len(params)), spans - degree + j] = ders[:, j]
+    return mat
+
+
+def _piecewise_params(points: FloatArray, corners: Sequence[int], values: Sequence[float]) -> FloatArray:
+    """Arc-length parameters with the points ``corners`` pinned at the parameters ``values``."""
+    idx = [0, *corners, len(points) - 1]
+    vals = [0.0, *values, 1.0]
+    out = np.zeros(len(points))
+    for (i0, v0), (i1, v1) in zip(zip(idx[:-1], vals[:-1]), zip(idx[1:], vals[1:])):
+        out[i0 : i1 + 1] = v0 + (v1 - v0) * _arclength(points[i0 : i1 + 1])
+    return out
+
+
+def _knots(n_spans: int, breaks: Sequence[float], degree: int = 3) -> FloatArray:
+    """Clamped knots, ``n_spans`` uniform spans overall, ``degree``-fold knots at ``breaks``."""
+    inner = list(np.linspace(0, 1, n_spans + 1)[1:-1])
+    merged = []
+    for b in sorted(breaks):
+        if not merged or b - merged[-1] > 1e-3:
+            merged.append(float(b))
+    inner = [k for k in inner if all(abs(k - b) > 0.5 / n_spans for b in merged)]
+    inner = sorted(inner + [b for b in merged for _ in range(degree)])
+    return np.array([0.0] * (degree + 1) + inner + [1.0] * (degree + 1))
+
+
+def _fit_common(
+    curves: Sequence[FloatArray], params: Sequence[FloatArray], knots: FloatArray, degree: int = 3
+) -> tuple[list[FloatArray], float]:
+    """Least-squares B-spline fits of several polylines with one knot vector, ends interpolated."""
+    n_ctrl = len(knots) - degree - 1
+    ctrls, err = [], 0.0
+    for pts, par in zip(curves, params):
+        a = _collocation(knots, n_ctrl, par, degree)
+        ctrl = np.zeros((n_ctrl, 3))
+        ctrl[0], ctrl[-1] = pts[0], pts[-1]
+        rhs = pts - np.outer(a[:, 0], ctrl[0]) - np.outer(a[:, -1], ctrl[-1])
+        inner, *_ = np.linalg.lstsq(a[:, 1:-1], rhs, rcond=None)
+        ctrl[1:-1] = inner
+        err = max(err, float(np.max(np.linalg.norm(a @ ctrl - pts, axis=1))))
+        ctrls.append(ctrl)
+    return ctrls, err
+
+
+def _geomdl_surface(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> NURBS.Surface:
+    s = NURBS.Surface()
+    s.degree_u, s.degree_v = 3, 1
+    s.ctrlpts_size_u, s.ctrlpts_size_v = ctrlw.shape[0], ctrlw.shape[1]
+    s.ctrlptsw = ctrlw.reshape(-1, 4).tolist()
+    s.knotvector_u = knots_u.tolist()
+    s.knotvector_v = knots_v.tolist()
+    return s
+
+
+def _area(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray) -> float:
+    nodes, wts = np.polynomial.legendre.leggauss(10)
+    spans = np.unique(knots_u)
+    s = ((spans[:-1, None] + spans[1:, None]) / 2 + (spans[1:, None] - spans[:-1, None]) / 2 * nodes).ravel()
+    ws = ((spans[1:, None] - spans[:-1, None]) / 2 * wts).ravel()
+    t = (nodes + 1) / 2
+    wt = wts / 2
+    ss, tt = np.meshgrid(s, t, indexing="ij")
+    skl = surface_derivatives(ctrlw, knots_u, knots_v, 3, 1, np.column_stack([ss.ravel(), tt.ravel()]), 1)
+    jac = np.linalg.norm(np.cross(skl[:, 1, 0], skl[:, 0, 1]), axis=1)
+    return float(np.sum(jac * np.outer(ws, wt).ravel()))
+
+
+def ruled_patch(
+    half_a: FloatArray,
+    half_b: FloatArray,
+    *,
+    component: int = 0,
+    corners_a: Sequence[int] = (),
+    corners_b: Sequence[int] = (),
+    n_spans: int | None = None,
+    **extra,
+) -> DrspPatch:
+    """The DRSP ``(1 - t) g_A(s) + t g_B(s)`` between two polylines with common end points.
+
+    Parameters
+    ----------
+    half_a, half_b : (n, 3), (k, 3) float
+        Both from the same start point to the same end point.
+    component : int
+    corners_a, corners_b : sequence of int
+        Indices of crease points (where the polyline passes from one input to the next); they
+        get parameters ``k / (len + 1)`` and C0 knots, so the fit keeps the corners.
+    n_spans : int, optional
+        Uniform knot spans of the boundary curves (default from the polyline lengths).
+    extra
+        Further :class:`DrspPatch` fields.
+    """
+    half_a, half_b = np.asarray(half_a, float), np.asarray(half_b, float)
+    if n_spans is None:
+        n_spans = int(np.clip(max(len(half_a), len(half_b)) // 4, 6, 40))
+    va = [(k + 1) / (len(corners_a) + 1) for k in range(len(corners_a))]
+    vb = [(k + 1) / (len(corners_b) + 1) for k in range(len(corners_b))]
+    pa = _piecewise_params(half_a, list(corners_a), va)
+    pb = _piecewise_params(half_b, list(corners_b), vb)
+    knots = _knots(n_spans, va + vb)
+    (ca, cb), err = _fit_common([half_a, half_b], [pa, pb], knots)
+    ctrlw = np.ones((len(ca), 2, 4))
+    ctrlw[:, 0, :3] = ca
+    ctrlw[:, 1, :3] = cb
+    kv = np.array([0.0, 0.0, 1.0, 1.0])
+    return DrspPatch(
+        component=component,
+        area=_area(ctrlw, knots, kv),
+        surface=_geomdl_surface(ctrlw, knots, kv),
+        boundary=(half_a, half_b),
+        fit_error=err,
+        ctrlw=ctrlw,
+        knots_u=knots,
+        knots_v=kv,
+        **extra,
+    )
+
+
+# ---------------------------------------------------------------------- discrete geodesics
+class _Grid:
+    """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
+
+    def __init__(self, surface: ClosedSurface, n: int) -> None:
+        pts, uv, patch = surface.sample(n, trimmed=False)
+        self.points = pts
+        # grid nodes outside a trimmed face's trim are no surface points: never on a path
+        self.on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
+        box = surface.bounding_box
+        size = float(np.linalg.norm(box[1] - box[0]))
+        rows, cols = [], []
+        for k in range(len(surface.data)):
+            base = k * n * n
+            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+            for di, dj in _OFFSETS:
+                i2, j2 = ii + di, jj + dj
+                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
+                rows.append(base + (ii * n + jj)[ok])
+                cols.append(base + (i2 * n + j2)[ok])
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        w = np.linalg.norm(pts[r] - pts[c], axis=1)
+        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
+        self.rows = np.concatenate([r, welded[:, 0]])
+        self.cols = np.concatenate([c, welded[:, 1]])
+        self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
+
+    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
+        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
+        allowed = allowed & self.on_surface
+        idx = np.flatnonzero(allowed)
+        if len(idx) < 2:
+            return None
+        tree = cKDTree(self.points[idx])
+        a = int(idx[tree.query(start)[1]])
+        b = int(idx[tree.query(end)[1]])
+        keep = allowed[self.rows] & allowed[self.cols]
+        n = len(self.points)
+        graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
+        if not np.isfinite(dist[b]):
+            return None
+        chain = [b]
+        while chain[-1] != a:
+            chain.append(int(pred[chain[-1]]))
+        return np.vstack([start, self.points[chain[::-1]], end])
+
+
+def geodesic(
+    surface: SurfaceSampler,
+    start: FloatArray,
+    end: FloatArray,
+    *,
+    grid: _Grid,
+    others: Sequence[SurfaceSampler] = (),
+    n_points: int = 64,
+    iterations: int = 80,
+    slack: float = 0.0,
+) -> FloatArray | None:
+    """A discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+
+    Returns
+    -------
+    points : (n_points, 3) float or None
+        On the exact surface (end points as given); None when the allowed region does not
+        connect the two points.
+    """
+    allowed = np.ones(len(grid.points), dtype=bool)
+    for o in others:
+        allowed &= ~o.inside(grid.points, margin=slack)
+    rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
+    if rough is None:
+        return None
+    x = _resample(rough, n_points)
+    x[1:-1] = surface.project(x[1:-1])[2]
+    for it in range(iterations):
+        y = x.copy()
+        y[1:-1] = 0.5 * x[1:-1] + 0.25 * (x[:-2] + x[2:])
+        if it % 10 == 9:
+            y = _resample(y, n_points)
+        y[1:-1] = surface.project(y[1:-1], iterations=6)[2]
+        bad = np.zeros(n_points - 2, dtype=bool)
+        for o in others:
+            bad |= o.inside(y[1:-1], margin=slack)
+        y[1:-1][bad] = x[1:-1][bad]
+        x = y
+    return x
+
+
+# ---------------------------------------------------------------------- handles
+def _fundamental_cycles(members: Sequence[int], pairs: Sequence[tuple[int, int]]) -> list[tuple[list[int], list[int]]]:
+    """Cycle basis of the loop multigraph: for each cycle, (loop indices, surfaces).
+
+    Surface ``k`` of a cycle carries the geodesic from loop ``k`` to loop ``k + 1`` (cyclic).
+    """
+    graph = nx.MultiGraph()
+    graph.add_nodes_from(members)
+    for k, (i, j) in enumerate(pairs):
+        graph.add_edge(i, j, key=k)
+    tree_loops: set[int] = set()
+    parent: dict[int, tuple[int, int] | None] = {}
+    for root in members:
+        if root in parent:
+            continue
+        parent[root] = None
+        queue = [root]
+        while queue:
+            u = queue.pop(0)
+            for _, v, k in graph.edges(u, keys=True):
+                if v not in parent:
+                    parent[v] = (u, k)
+                    tree_loops.add(k)
+                    queue.append(v)
+
+    def to_root(v: int) -> list[tuple[int, int | None]]:
+        out = [(v, None)]
+        while parent[out[-1][0]] is not None:
+            u, k = parent[out[-1][0]]  # type: ignore[misc]
+            out[-1] = (out[-1][0], k)
+            out.append((u, None))
+        return out
+
+    cycles = []
+    for k, (u, v) in enumerate(pairs):
+        if k in tree_loops:
+            continue
+        pu, pv = to_root(u), to_root(v)
+        nodes_u = [a for a, _ in pu]
+        meet = next(a for a, _ in pv if a in nodes_u)
+        path_v = pv[: [a for a, _ in pv].index(meet) + 1]
+        path_u = pu[: nodes_u.index(meet) + 1]
+        # walk: loop k, then from v up to meet, then down to u
+        nodes = [a for a, _ in path_v] + [a for a, _ in path_u[::-1][1:]]
+        loops = [k] + [kk for _, kk in path_v[:-1]] + [kk for _, kk in path_u[:-1]][::-1]
+        cycles.append((loops, nodes))
+    return cycles
+
+
+def _loop_points(polys: Sequence[FloatArray]) -> list[FloatArray]:
+    m = len(polys)
+    if m == 2:
+        tree = cKDTree(polys[1])
+        d, j = tree.query(polys[0])
+        i = int(np.argmin(d))
+        return [polys[0][i], polys[1][int(j[i])]]
+    centre = np.mean([p.mean(axis=0) for p in polys], axis=0)
+    pts = [p[int(np.argmin(np.linalg.norm(p - centre, axis=1)))] for p in polys]
+    for _ in range(6):
+        for k in range(m):
+            cost = np.linalg.norm(polys[k] - pts[k - 1], axis=1) + np.linalg.norm(polys[k] - pts[(k + 1) % m], axis=1)
+            pts[k] = polys[k][int(np.argmin(cost))]
+    return pts
+
+
+def _join(segments: Sequence[FloatArray]) -> FloatArray:
+    out = [segments[0]]
+    for s in segments[1:]:
+        out.append(s[1:])
+    return np.vstack(out)
+
+
+def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> list[FloatArray]:
+    """One closed boundary edge around each hole of a trimmed B-rep (shortest first).
+
+    A closed edge goes around a hole when its centroid lies outside the solid (the rim of a
+    through hole); two rims belong to the same hole when the segment between their centroids
+    stays outside (it runs through the hole).
+    """
+    size = sampler.size
+    candidates = []
+    for edge in surface.edges:
+        t0, t1 = edge.domain
+        pts = edge.evaluate(np.linspace(t0, t1, n))
+        if np.linalg.norm(pts[0] - pts[-1]) > 1e-7 * size:
+            continue
+        centre = pts[:-1].mean(axis=0)
+        if sampler.signed_distance(centre[None])[0] <= 1e-6 * size:
+            continue
+        candidates.append((float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))), pts[:-1], centre))
+    chosen: list[tuple[FloatArray, FloatArray]] = []
+    for _, pts, centre in sorted(candidates, key=lambda c: c[0]):
+        if len(chosen) >= surface.genus:
+            break
+        same = False
+        for _, c2 in chosen:
+            probe = centre[None] + np.linspace(0.0, 1.0, 17)[:, None] * (c2 - centre)[None]
+            if np.all(sampler.signed_distance(probe) > 0):
+                same = True
+                break
+        if not same:
+            chosen.append((pts, centre))
+    return [pts for pts, _ in chosen]
+
+
+def _own_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler) -> list[FloatArray]:
+    """Loops around the holes of a genus > 0 input (a torus, or a B-rep with through holes)."""
+    if surface.edges:
+        return _brep_hole_loops(surface, sampler)
+    loop = _own_hole_loop(surface, sampler)
+    return [] if loop is None else [loop]
+
+
+def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> FloatArray | None:
+    """Shortest iso-parameter loop of a doubly closed patch whose centroid lies outside."""
+    if len(surface.data) != 1 or any(k != "seam" for k in surface.data[0].boundaries.values()):
+        return None
+    dom = surface.data[0].domain
+    best = None
+    for axis in (0, 1):
+        fixed = np.linspace(dom[axis, 0], dom[axis, 1], 65)[:-1]
+        run = np.linspace(dom[1 - axis, 0], dom[1 - axis, 1], n)
+        for value in fixed:
+            uv = np.empty((n, 2))
+            uv[:, axis] = value
+            uv[:, 1 - axis] = run
+            pts = surface.evaluate(uv)
+            length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+            if best is not None and length >= best[0]:
+                continue
+            if sampler.signed_distance(pts.mean(axis=0)[None])[0] > 0:
+                best = (length, pts[:-1])
+    return None if best is None else best[1]
+
+
+def _check_clear(
+    patch: DrspPatch, samplers: dict[int, SurfaceSampler], size: float, t: Tolerance
+) -> list[int]:
+    s = np.linspace(0, 1, 33)[1:-1]
+    tt = np.linspace(0, 1, 17)[1:-1]
+    ss, tg = np.meshgrid(s, tt, indexing="ij")
+    pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    crossed = []
+    for k in sorted(samplers):
+        box = samplers.surface(k).bounding_box
+        if np.any(box[0] > hi) or np.any(box[1] < lo):
+            continue  # the input's control-net box misses the patch: it cannot contain a point of it
+        if np.any(samplers[k].inside(pts, margin=t.drsp_clearance * size)):
+            crossed.append(k)
+    return crossed
+
+
+def span_handles(
+    component: "Component",
+    index: int,
+    surfaces: Sequence[ClosedSurface],
+    kept: Sequence[int],
+    samplers: dict[int, SurfaceSampler],
+    *,
+    tol: TolLike = None,
+) -> tuple[list[DrspPatch], list[str]]:
+    """DRSPs for the handles of one component.
+
+    Parameters
+    ----------
+    component : Component
+    index : int
+        The component's index (for ``DrspPatch.component`` and messages).
+    surfaces : sequence of ClosedSurface
+        All inputs.
+    kept : sequence of int
+        Inputs not removed (a DRSP entering one of them is reported).
+    samplers : dict
+        ``input -> SurfaceSampler`` for every kept input.
+
+    Returns
+    -------
+    patches : list of DrspPatch
+    warnings : list of HullWarning
+        One per handle that could not be spanned, per patch crossing an input, and when the
+        handles found do not account for the genus.
+    """
+    t = as_tolerance(tol)
+    members = list(component.inputs)
+    box = np.array([surfaces[m].bounding_box for m in members])
+    size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
+    slack = 1e-6 * size
+    grids: dict[int, _Grid] = {}
+    patches: list[DrspPatch] = []
+    notes: list[HullWarning] = []
+    loops = [lp for lp in component.loops if lp.outer and lp.closed]
+    if any(not lp.closed for lp in component.loops if lp.outer):
+        notes.append(HullWarning(WarningKind.HANDLE_UNSPANNED, f"component {index}: some intersection curves do not close into loops",
+                                 component=index, inputs=members))
+    cycles = _fundamental_cycles(members, [lp.inputs for lp in loops])
+    handled = 0
+    for loop_ids, nodes in cycles:
+        polys = [loops[k].points for k in loop_ids]
+        pts = _loop_points(polys)
+        m = len(polys)
+        segments = []
+        for k in range(m):
+            on = nodes[k]
+            if on not in grids:
+                grids[on] = _Grid(surfaces[on], t.geodesic_grid)
+            others = [samplers[o] for o in members if o != on]
+            seg = geodesic(
+                samplers[on], pts[k], pts[(k + 1) % m], grid=grids[on], others=others,
+                n_points=t.geodesic_points, slack=slack,
+            )
+            if seg is None:
+                segments = None
+                break
+            segments.append(seg)
+        if segments is None:
+            around = sorted({i for k in loop_ids for i in loops[k].inputs})
+            notes.append(HullWarning(
+                WarningKind.HANDLE_UNSPANNED,
+                f"component {index}: a handle bounded by intersection loops of inputs {around} could not be spanned "
+                "(no geodesic on the union's boundary)", component=index, inputs=around,
+            ))
+            continue
+        h = max(1, m // 2)
+        half_a = _join(segments[:h])
+        half_b = _join(segments[h:])[::-1]
+        step = t.geodesic_points - 1
+        corners_a = [k * step for k in range(1, h)]
+        corners_b = [k * step for k in range(1, m - h)]
+        patch = ruled_patch(
+            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
+            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=tuple(nodes), loop_points=np.array(pts),
+        )
+        patches.append(patch)
+        handled += 1
+    for m_ in members:
+        if surfaces[m_].genus <= 0:
+            continue
+        others = [samplers[o] for o in members if o != m_]
+        loops_m = [lp for lp in _own_hole_loops(surfaces[m_], samplers[m_]) if not any(np.any(o.inside(lp, margin=slack)) for o in others)]
+        if len(loops_m) < surfaces[m_].genus:
+            notes.append(HullWarning(
+                WarningKind.HANDLE_UNSPANNED,
+                f"component {index}: {surfaces[m_].genus - len(loops_m)} hole(s) of genus-{surfaces[m_].genus} "
+                f"input {m_} could not be spanned (no free loop around it)", component=index, inputs=(m_,),
+            ))
+        for loop in loops_m:
+            closed = np.vstack([loop, loop[:1]])
+            cut = len(loop) // 2
+            half_a = closed[: cut + 1]
+            half_b = closed[cut:][::-1]
+            patch = ruled_patch(
+                half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
+            )
+            patches.append(patch)
+            handled += 1
+    for patch in patches:
+        crossed = _check_clear(patch, samplers, size, t)
+        if crossed:
+            notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
+                                     component=index, inputs=crossed))
+    if handled != component.genus:
+        notes.append(HullWarning(
+            WarningKind.HANDLE_UNSPANNED,
+            f"component {index}: genus {component.genus} but {handled} handle(s) spanned"
+            + ("; some handles are not spanned" if handled < component.genus else ""), component=index, inputs=members,
+        ))
+    return patches, notes
+
+
+def span_union(union: "UnionResult", surfaces: Sequence[ClosedSurface], *, tol: TolLike = None) -> tuple[list[DrspPatch], list[HullWarning]]:
+    """The DRSP stage: span the handles of every genus > 0 component of a union.
+
+    Parameters
+    ----------
+    union : UnionResult
+        The union stage's result (its components, kept inputs and samplers).
+    surfaces : sequence of ClosedSurface
+        All inputs, in input order.
+    tol : float or Tolerance, optional
+
+    Returns
+    -------
+    patches : list of DrspPatch
+        In component order.
+    warnings : list of HullWarning
+    """
+    t = as_tolerance(tol)
+    patches: list[DrspPatch] = []
+    notes: list[HullWarning] = []
+    for index, comp in enumerate(union.components):
+        if comp.genus > 0:
+            found, more = span_handles(comp, index, surfaces, union.kept, union.samplers, tol=t)
+            patches.extend(found)
+            notes.extend(more)
+    return patches, notes

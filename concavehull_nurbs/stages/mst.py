@@ -1,0 +1,307 @@
+"""The minimum spanning tree over minimum antipodal lines, without solving all pairs.
+
+Kruskal with lazy keys (see ``docs/algorithm.md``): candidate input pairs sit in a heap keyed
+by a valid lower bound of their distance; a pair is solved exactly only when its bound is the
+smallest key left, and pushed back with its exact length. When an exact key pops it is no
+larger than any other pair's exact distance, so the accepted edges are those of Kruskal on
+exact weights. Candidates are enumerated lazily per input in increasing bounding-sphere
+distance (KD-tree queries with growing k), so scattered inputs cost close to n - 1 solves.
+
+The distance between two components (unions of inputs) is the minimum over their input
+pairs: for solids, dist(union A_i, union B_j) = min_ij dist(A_i, B_j).
+"""
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import networkx as nx
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+from .._typing import FloatArray
+from ..diagnostics import HullWarning, WarningKind
+from ..errors import ConcaveHullError
+
+__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges"]
+
+
+
+@dataclass(frozen=True)
+class Bridge:
+    """One straight MAL segment of the hull.
+
+    Attributes
+    ----------
+    components : (int, int)
+        Component indices, ascending.
+    inputs : (int, int)
+        Input surfaces on which ``start`` and ``end`` lie (start on the first, which belongs
+        to ``components[0]``).
+    start, end : (3,) float
+    length : float
+    line : object
+        The antipodal solver's result for the pair (``AntipodalLine``).
+    """
+
+    components: tuple[int, int]
+    inputs: tuple[int, int]
+    start: FloatArray
+    end: FloatArray
+    length: float
+    line: object = field(repr=False, compare=False, default=None)
+
+
+@dataclass
+class SpanningTree:
+    """Result of :func:`minimum_spanning_bridges`.
+
+    Attributes
+    ----------
+    bridges : list of Bridge
+        In order of acceptance (ascending length, ties by lowest input indices).
+    pair_solves : int
+        Exact antipodal solves performed.
+    warnings : list of HullWarning
+    graph : networkx.Graph
+        The tree over component indices, edge attribute ``length``.
+    """
+
+    bridges: list[Bridge]
+    pair_solves: int
+    warnings: list[HullWarning]
+    graph: nx.Graph
+
+
+# heap entry: (key, exact flag (1 = exact, 0 = bound, so bounds pop first at equal keys),
+#              a, b, kind) with kind "pair" or "token"
+_PAIR, _TOKEN = 0, 1
+
+
+class _Neighbours:
+    """Lazy enumeration of each input's neighbours by increasing centre distance."""
+
+    def __init__(self, centres: FloatArray, radii: FloatArray, active: Sequence[int]):
+        self.active = np.asarray(sorted(active), dtype=int)
+        self.centres = centres[self.active]
+        self.radii = radii
+        self.r_max = float(radii[self.active].max()) if len(self.active) else 0.0
+        self.tree = cKDTree(self.centres) if len(self.active) else None
+        self.k = {int(i): 1 for i in self.active}  # neighbours already handed out (self counts as one)
+        self.cache: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
+
+    def next(self, i: int) -> tuple[float, int] | None:
+        """(centre distance, input) of input i's next neighbour, or None when exhausted."""
+        n = len(self.active)
+        k = self.k[i]
+        if k >= n:
+            return None
+        dist, idx = self.cache.get(i, (np.empty(0), np.empty(0, dtype=np.intp)))
+        if len(dist) <= k:
+            want = min(n, max(2 * len(dist), 8, k + 1))
+            row = int(np.searchsorted(self.active, i))
+            d, j = self.tree.query(self.centres[row], k=want)
+            dist, idx = np.atleast_1d(d), np.atleast_1d(j)
+            # keep i itself first whatever the tie order
+            order = np.lexsort((np.where(self.active[idx] == i, 0, 1), dist))
+            dist, idx = dist[order], idx[order]
+            self.cache[i] = (dist, idx)
+        self.k[i] = k + 1
+        return float(dist[k]), int(self.active[idx[k]])
+
+    def peek_distance(self, i: int) -> float | None:
+        n = len(self.active)
+        if self.k[i] >= n:
+            return None
+        dist, _ = self.cache.get(i, (np.empty(0), None))
+        if len(dist) > self.k[i]:
+            return float(dist[self.k[i]])
+        saved = self.k[i]
+        got = self.next(i)
+        self.k[i] = saved
+        return None if got is None else got[0]
+
+
+def minimum_spanning_bridges(
+    component_of: dict[int, int],
+    n_components: int,
+    *,
+    centres: FloatArray,
+    radii: FloatArray,
+    lower_bound: Callable[[int, int], float],
+    solve: Callable[[list[tuple[int, int]]], list[object]],
+    tol: float,
+    batch: int = 1,
+    progress: Callable[[int], None] | None = None,
+) -> SpanningTree:
+    """Exact minimum spanning tree of the components over MAL lengths, solving few pairs.
+
+    Parameters
+    ----------
+    component_of : dict int -> int
+        Component index of every surviving input.
+    n_components : int
+    centres : (n, 3) float
+        Bounding-sphere centres of all inputs (indexed by input).
+    radii : (n,) float
+        Bounding-sphere radii.
+    lower_bound : callable (a, b) -> float
+        Valid lower bound of the distance between inputs a and b (cheap).
+    solve : callable [(a, b), ...] -> [AntipodalLine, ...]
+        The exact MALs of a batch of input pairs (``distance``, ``point_a``, ``point_b``,
+        ``unique``, ``continuum``); the caller decides where they run.
+    tol : float
+        Lengths within ``tol`` are ties.
+    batch : int
+        Up to this many pending pairs at the top of the heap are solved together (for
+        parallel executors); 1 solves exactly the pairs the tree needs.
+    progress : callable, optional
+        Called with the number of bridges accepted so far.
+
+    Returns
+    -------
+    SpanningTree
+    """
+    active = sorted(component_of)
+    warnings: list[HullWarning] = []
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n_components))
+    if n_components <= 1:
+        return SpanningTree([], 0, warnings, graph)
+    parent = list(range(n_components))
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    nb = _Neighbours(np.asarray(centres, float), np.asarray(radii, float), active)
+    heap: list[tuple] = []
+    seen: set[tuple[int, int]] = set()
+
+    def push_token(i: int) -> None:
+        d = nb.peek_distance(i)
+        if d is not None:
+            # every pair (i, x) not yet pushed has centre distance >= d
+            heapq.heappush(heap, (d - float(radii[i]) - nb.r_max, 0, i, -1, _TOKEN))
+
+    def advance(i: int) -> None:
+        """Push input i's next neighbour pair with its bound, then i's next token."""
+        got = nb.next(i)
+        if got is not None:
+            j = got[1]
+            pair = (min(i, j), max(i, j))
+            if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
+                seen.add(pair)
+                heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
+        push_token(i)
+
+    for i in active:
+        push_token(i)
+    exact: dict[tuple[int, int], object] = {}
+    solves = 0
+    bridges: list[Bridge] = []
+    joined = 0
+
+    def solve_many(pairs: list[tuple[int, int]]) -> None:
+        nonlocal solves
+        for pair, line in zip(pairs, solve(pairs)):
+            solves += 1
+            exact[pair] = line
+            heapq.heappush(heap, (float(line.distance), 1, pair[0], pair[1], _PAIR))
+
+    while heap and joined < n_components - 1:
+        key, is_exact, a, b, kind = heapq.heappop(heap)
+        if kind == _TOKEN:
+            advance(a)
+            continue
+        if find(component_of[a]) == find(component_of[b]):
+            continue
+        if not is_exact:
+            # with parallel workers, solve the next bounded pairs in heap order together; an
+            # extra exact key never changes the tree, only the number of solves
+            todo = [(a, b)]
+            held = []
+            while len(todo) < batch and heap and len(held) < 4 * batch:
+                entry = heapq.heappop(heap)
+                _, ex2, a2, b2, kind2 = entry
+                if kind2 == _TOKEN:
+                    advance(a2)
+                elif ex2:
+                    held.append(entry)
+                elif find(component_of[a2]) != find(component_of[b2]):
+                    todo.append((a2, b2))
+            for entry in held:
+                heapq.heappush(heap, entry)
+            solve_many(todo)
+            continue
+        # an exact key popped: gather every candidate within tol of it, resolving bounds first
+        group = [(key, a, b)]
+        limit = key + tol
+        while heap and heap[0][0] <= limit:
+            k2, ex2, a2, b2, kind2 = heapq.heappop(heap)
+            if kind2 == _TOKEN:
+                advance(a2)
+                continue
+            if find(component_of[a2]) == find(component_of[b2]):
+                continue
+            if not ex2:
+                solve_many([(a2, b2)])
+                continue
+            group.append((k2, a2, b2))
+        # lengths within tol are ties: the lowest input indices go first
+        group.sort(key=lambda t: (t[1], t[2]))
+        start_root = {(x, y): (find(component_of[x]), find(component_of[y])) for _, x, y in group}
+        accepted: list[tuple[int, int]] = []
+        for length, x, y in group:
+            rx, ry = find(component_of[x]), find(component_of[y])
+            if rx == ry:
+                sx, sy = start_root[(x, y)]
+                if sx != sy:
+                    alts = ", ".join(f"inputs {p[0]}-{p[1]}" for p in accepted)
+                    warnings.append(HullWarning(
+                        WarningKind.TIE,
+                        f"the spanning tree is not unique: the MAL between inputs {x}-{y} "
+                        f"(length {length:.9g}) ties within tolerance with {alts}; "
+                        f"kept the lowest input indices", inputs=(x, y),
+                    ))
+                # not used, but keep it for other components later
+                continue
+            parent[rx] = ry
+            joined += 1
+            accepted.append((x, y))
+            line = exact[(x, y)]
+            bridges.append(_bridge(component_of, x, y, line))
+            cx, cy = component_of[x], component_of[y]
+            graph.add_edge(min(cx, cy), max(cx, cy), length=float(line.distance), inputs=(x, y))
+            if not getattr(line, "unique", True):
+                warnings.append(HullWarning(
+                    WarningKind.NOT_UNIQUE,
+                    f"the minimum antipodal points between inputs {x} and {y} are not unique "
+                    f"(several pairs at length {line.distance:.9g}); kept one deterministically", inputs=(x, y),
+                ))
+            if getattr(line, "continuum", False):
+                warnings.append(HullWarning(
+                    WarningKind.CONTINUUM,
+                    f"inputs {x} and {y} have a continuum of minimum antipodal pairs (parallel "
+                    f"or flat portions); the bridge is one representative", inputs=(x, y),
+                ))
+            if progress is not None:
+                progress(joined)
+        # put unused exact candidates of the group back for later components
+        for length, x, y in group:
+            if (x, y) not in accepted and find(component_of[x]) != find(component_of[y]):
+                heapq.heappush(heap, (length, 1, x, y, _PAIR))
+    if joined < n_components - 1:
+        raise ConcaveHullError("spanning tree incomplete: candidate enumeration ran dry")
+    return SpanningTree(bridges, solves, warnings, graph)
+
+
+def _bridge(component_of: dict[int, int], x: int, y: int, line) -> Bridge:
+    cx, cy = component_of[x], component_of[y]
+    pa, pb = np.asarray(line.point_a, float), np.asarray(line.point_b, float)
+    if cx < cy:
+        return Bridge((cx, cy), (x, y), pa, pb, float(line.distance), line)
+    return Bridge((cy, cx), (y, x), pb, pa, float(line.distance), line)

@@ -1,0 +1,162 @@
+"""Closest points, signed distances and inside tests against a closed NURBS surface.
+
+A :class:`SurfaceSampler` keeps a dense parameter grid of a :class:`ClosedSurface` in a KD-tree;
+queries start from the nearest sample and are polished by Gauss-Newton in parameter space, so
+the returned feet lie on the exact surface.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from ..geometry.surface import ClosedSurface
+from .._typing import FloatArray
+
+__all__ = ["SurfaceSampler"]
+
+
+
+class SurfaceSampler:
+    """Point queries against one closed surface.
+
+    Parameters
+    ----------
+    surface : ClosedSurface
+    n : int
+        Samples per parameter direction and patch for the initial guesses.
+    """
+
+    def __init__(self, surface: ClosedSurface, n: int = 96) -> None:
+        self.surface = surface
+        pts, uv, patch = surface.sample(n)
+        self._pts = pts
+        self._uv = uv
+        self._patch = patch
+        self._tree = cKDTree(pts)
+        self._domains = [p.domain for p in surface.data]
+        self._periodic = [
+            (p.boundaries.get("u0") == "seam", p.boundaries.get("v0") == "seam") for p in surface.data
+        ]
+        box = surface.bounding_box
+        self.size = float(np.linalg.norm(box[1] - box[0]))
+        self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
+
+    def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
+        dom = self._domains[k]
+        out = uv.copy()
+        for axis in (0, 1):
+            lo, hi = dom[axis]
+            if self._periodic[k][axis]:
+                out[:, axis] = lo + np.mod(out[:, axis] - lo, hi - lo)
+            else:
+                out[:, axis] = np.clip(out[:, axis], lo, hi)
+        return out
+
+    def project(
+        self, points: ArrayLike, *, iterations: int = 12
+    ) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray]:
+        """Closest points on the surface.
+
+        Parameters
+        ----------
+        points : (m, 3) float
+        iterations : int
+            Gauss-Newton steps after the nearest-sample guess.
+
+        Returns
+        -------
+        patch : (m,) int
+        uv : (m, 2) float
+        foot : (m, 3) float
+            Points on the surface.
+        distance : (m,) float
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        _, idx = self._tree.query(x)
+        patch = self._patch[idx].copy()
+        uv = self._uv[idx].copy()
+        foot = self._pts[idx].copy()
+        for k in np.unique(patch):
+            sel = np.flatnonzero(patch == k)
+            u = uv[sel]
+            xs = x[sel]
+            for _ in range(iterations):
+                skl = self.surface.derivatives(u, 2, int(k))
+                s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
+                r = xs - s
+                a11 = np.einsum("mi,mi->m", su, su)
+                a12 = np.einsum("mi,mi->m", su, sv)
+                a22 = np.einsum("mi,mi->m", sv, sv)
+                # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
+                h11 = a11 - np.einsum("mi,mi->m", r, skl[:, 2, 0])
+                h12 = a12 - np.einsum("mi,mi->m", r, skl[:, 1, 1])
+                h22 = a22 - np.einsum("mi,mi->m", r, skl[:, 0, 2])
+                pd = (h11 > 0) & (h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12))
+                a11, a12, a22 = np.where(pd, h11, a11), np.where(pd, h12, a12), np.where(pd, h22, a22)
+                b1 = np.einsum("mi,mi->m", su, r)
+                b2 = np.einsum("mi,mi->m", sv, r)
+                reg = 1e-12 * (a11 + a22) + 1e-300
+                a11 = a11 + reg
+                a22 = a22 + reg
+                det = a11 * a22 - a12 * a12
+                du = (a22 * b1 - a12 * b2) / det
+                dv = (a11 * b2 - a12 * b1) / det
+                step = np.column_stack([du, dv])
+                # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
+                span = self._domains[k][:, 1] - self._domains[k][:, 0]
+                step = np.clip(step, -0.1 * span, 0.1 * span)
+                d_old = np.linalg.norm(r, axis=1)
+                accepted = np.zeros(len(u), dtype=bool)
+                u_next = u.copy()
+                for _ in range(6):  # backtracking: Gauss-Newton overshoots far from the surface
+                    u_new = self._wrap(u + step, int(k))
+                    s_new = self.surface.evaluate(u_new, int(k))
+                    ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
+                    u_next[ok] = u_new[ok]
+                    accepted |= ok
+                    if accepted.all():
+                        break
+                    step = 0.5 * step
+                moved = np.max(np.abs(u_next - u)) if len(u) else 0.0
+                u = u_next
+                if moved <= 1e-13 * float(np.max(span)):
+                    break
+            on = self.surface.inside_trim(u, int(k))  # a foot that left its trimmed face
+            uv[sel[on]] = u[on]  # falls back to the nearest sample
+            foot[sel[on]] = self.surface.evaluate(u[on], int(k))
+        return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
+
+    def signed_distance(self, points: ArrayLike) -> FloatArray:
+        """Signed distance ``(m,)``: positive outside the closed surface, negative inside.
+
+        For a trimmed B-rep surface the sign comes from OCCT's solid classifier (a foot
+        point's normal is ambiguous next to a crease).
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        patch, uv, foot, dist = self.project(x)
+        if self.surface.brep is not None:
+            from ..kernel import occ
+
+            if self._classifier is None:
+                self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
+            return np.where(self._classifier.inside(x, tol=1e-9 * self.size), -1.0, 1.0) * dist
+        sign = np.ones(len(x))
+        for k in np.unique(patch):
+            sel = np.flatnonzero(patch == k)
+            n = self.surface.normals(uv[sel], int(k))
+            sign[sel] = np.where(np.einsum("mi,mi->m", x[sel] - foot[sel], n) < 0, -1.0, 1.0)
+        return sign * dist
+
+    def inside(self, points: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
+        """True for points deeper than ``margin`` inside the surface.
+
+        Points outside the control-point box are outside without a closest-point query.
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        box = self.surface.bounding_box
+        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
+        out = np.zeros(len(x), dtype=bool)
+        if np.any(near):
+            out[near] = self.signed_distance(x[near]) < -margin
+        return out

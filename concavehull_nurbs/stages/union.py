@@ -1,0 +1,374 @@
+"""Containment removal, Boolean union of intersecting inputs, topology and void filling.
+
+:func:`unite` classifies every pair of inputs (:mod:`concavehull_nurbs.stages.classify`), drops the
+inputs that lie inside another one (and duplicates), groups the rest into components (connected
+components of the intersection graph, touching included), fuses each component with
+``BRepAlgoAPI_Fuse``, counts shells and the genus of the outer shell on a welded triangulation,
+fills inner voids, and spans the handles of genus > 0 components with degenerate ruled surface
+patches (:mod:`concavehull_nurbs.stages.drsp`).
+
+Point contacts: OCCT keeps solids that only touch as separate solids of the fused result. Such a
+component is still one component; its ``solid`` is then a compound of the void-filled solids,
+``shells`` counts the shells of all of them and ``genus`` is the sum of their outer shells'
+genera (the contact points add no handle; a cycle of point contacts is reported as a warning).
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import networkx as nx
+import numpy as np
+
+from ..kernel import occ
+from .classify import INTERSECTING, Classification, classify
+from .components import Component, IntersectionLoop, MeshTopology, mesh_topology
+from ..diagnostics import HullWarning, WarningKind
+from ..errors import GeometryKernelError
+from .sampling import SurfaceSampler
+from ..geometry.surface import ClosedSurface, surface_point
+from ..tolerance import Tolerance, as_tolerance
+from .._typing import FloatArray, TolLike
+
+__all__ = ["IntersectionLoop", "Component", "UnionResult", "MeshTopology", "mesh_topology", "unite"]
+
+
+
+@dataclass
+class UnionResult:
+    """Output of :func:`unite`.
+
+    Attributes
+    ----------
+    components : list of Component
+        Ordered by smallest input index.
+    removed : list of int
+        Inputs inside another input (chains too) and higher-index copies of identical inputs.
+    warnings : list of HullWarning
+    classification : Classification
+        Pair relations and test counts.
+    kept : list of int
+        Inputs that survive (not removed).
+    samplers : Mapping
+        ``input -> SurfaceSampler`` for the kept inputs, built on first use (the DRSP stage
+        reuses them).
+    """
+
+    components: list[Component]
+    removed: list[int]
+    warnings: list[HullWarning]
+    classification: Classification
+    kept: list[int] = field(default_factory=list)
+    samplers: Mapping = field(default_factory=dict, repr=False)
+
+
+class _OnDemand(Mapping):
+    """Per-input objects built on first use (most singletons never need a sampler or solid).
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    kept : sequence of int
+        The keys: indices of the inputs that survive containment removal.
+    factory : callable ClosedSurface -> object
+    """
+
+    def __init__(self, surfaces: Sequence[ClosedSurface], kept: Sequence[int], factory):
+        self._surfaces = surfaces
+        self._kept = list(kept)
+        self._keys = set(self._kept)
+        self._factory = factory
+        self._built: dict[int, object] = {}
+
+    def surface(self, k: int) -> ClosedSurface:
+        return self._surfaces[k]
+
+    def __getitem__(self, k: int):
+        if k not in self._built:
+            if k not in self._keys:
+                raise KeyError(k)
+            self._built[k] = self._factory(self._surfaces[k])
+        return self._built[k]
+
+    def __iter__(self):
+        return iter(self._kept)
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+
+def _single_component(k: int, surface: ClosedSurface, solids: _OnDemand) -> Component:
+    """A component of one single-patch input: its topology is known from the patch layout.
+
+    Its OCCT solid is built when first asked for (exports), not during the hull computation.
+    """
+    return Component(
+        inputs=(k,), solid=lambda: solids[k], fused=lambda: solids[k], genus=surface.genus, shells=1,
+        volume=surface.volume, surfaces=(surface,),
+    )
+
+
+def _size(surfaces: Sequence[ClosedSurface]) -> float:
+    box = np.array([s.bounding_box for s in surfaces])
+    return float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
+
+
+def _shape_keys(shape, kind) -> dict[int, list]:
+    out: dict[int, list] = {}
+    for s in occ.shapes_of(shape, kind):
+        out.setdefault(hash(s), []).append(s)
+    return out
+
+
+def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bool]]:
+    """Chain polylines end to end into loops (reversing where needed)."""
+    left = [np.asarray(p) for p in polylines]
+    out = []
+    while left:
+        cur = left.pop(0)
+        grown = True
+        while grown and left:
+            grown = False
+            for k, p in enumerate(left):
+                if np.linalg.norm(cur[-1] - p[0]) <= gap:
+                    cur = np.vstack([cur, p[1:]])
+                elif np.linalg.norm(cur[-1] - p[-1]) <= gap:
+                    cur = np.vstack([cur, p[::-1][1:]])
+                elif np.linalg.norm(cur[0] - p[-1]) <= gap:
+                    cur = np.vstack([p, cur[1:]])
+                elif np.linalg.norm(cur[0] - p[0]) <= gap:
+                    cur = np.vstack([p[::-1], cur[1:]])
+                else:
+                    continue
+                left.pop(k)
+                grown = True
+                break
+        closed = len(cur) > 2 and np.linalg.norm(cur[0] - cur[-1]) <= gap
+        out.append((cur[:-1] if closed else cur, bool(closed)))
+    return out
+
+
+def _loops(
+    members: Sequence[int],
+    samplers: dict[int, SurfaceSampler],
+    polylines: list[FloatArray],
+    outer_flags: list[bool],
+    size: float,
+) -> list[IntersectionLoop]:
+    """Group section polylines by the pair of inputs they lie on, then chain them."""
+    groups: dict[tuple[int, int, bool], list[FloatArray]] = {}
+    for poly, outer in zip(polylines, outer_flags):
+        probe = poly[[len(poly) // 3, len(poly) // 2, (2 * len(poly)) // 3]]
+        dist = np.array([samplers[m].project(probe)[3].max() for m in members])
+        order = np.argsort(dist)
+        pair = tuple(sorted((int(members[order[0]]), int(members[order[1]]))))
+        groups.setdefault((pair[0], pair[1], outer), []).append(poly)
+    loops = []
+    for (i, j, outer), polys in sorted(groups.items()):
+        for pts, closed in _chain(polys, 1e-6 * size):
+            loops.append(IntersectionLoop((i, j), pts, closed, outer))
+    return loops
+
+
+def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
+    """(genus of the outer shell, number of shells, manifold) of one solid."""
+    shells = occ.shells_of(solid)
+    outer = occ.outer_shell(solid) if len(shells) > 1 else shells[0]
+    verts, tris, _ = occ.triangulate(outer, deflection=t.mesh_deflection * size, angle=0.5)
+    topo = mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+    return topo.genus, len(shells), topo.manifold and topo.components == 1
+
+
+def _fuse_component(
+    members: Sequence[int],
+    surfaces: Sequence[ClosedSurface],
+    solids: dict[int, object],
+    samplers: dict[int, SurfaceSampler],
+    t: Tolerance,
+    index: int,
+    warnings: list[HullWarning],
+) -> Component:
+    member_surfs = [surfaces[m] for m in members]
+    size = _size(member_surfs)
+    outcome = occ.fuse([solids[m] for m in members])
+    fused = outcome.shape
+    if not occ.is_valid(fused):
+        raise GeometryKernelError(f"OCCT reports the union of inputs {list(members)} as invalid")
+    pieces = occ.shapes_of(fused, occ.TopAbs_SOLID)
+    if not pieces:
+        raise GeometryKernelError(f"the union of inputs {list(members)} has no solid")
+    genus = shells = 0
+    manifold = True
+    filled = []
+    outer_edges: dict[int, list] = {}
+    for piece in pieces:
+        g, n_shells, ok = _piece_topology(piece, size, t)
+        genus += g
+        shells += n_shells
+        manifold &= ok
+        full = occ.fill_voids(piece)
+        if occ.solid_volume(full) <= 0 or not occ.is_valid(full):
+            raise GeometryKernelError(f"the void-filled union of inputs {list(members)} is invalid")
+        filled.append(full)
+        for key, edges in _shape_keys(occ.shells_of(full)[0], occ.TopAbs_EDGE).items():
+            outer_edges.setdefault(key, []).extend(edges)
+    if not manifold:
+        warnings.append(HullWarning(
+            WarningKind.NON_MANIFOLD,
+            f"component {index}: the triangulated union of inputs {list(members)} is not a closed "
+            "2-manifold; its genus may be wrong", component=index, inputs=members,
+        ))
+    solid = filled[0] if len(filled) == 1 else occ.compound(filled)
+    volume = float(sum(occ.solid_volume(f) for f in filled))
+    polylines = [occ.edge_polyline(e, n=t.curve_samples) for e in outcome.section_edges]
+    outer_flags = [any(e.IsSame(o) for o in outer_edges.get(hash(e), [])) for e in outcome.section_edges]
+    loops = _loops(members, samplers, polylines, outer_flags, size) if polylines else []
+    if len(pieces) > 1:
+        graph = nx.Graph()
+        graph.add_nodes_from(members)
+        for loop in loops:
+            graph.add_edge(*loop.inputs)
+        contacts = len(members) - nx.number_connected_components(graph)
+        if contacts >= len(pieces):
+            warnings.append(HullWarning(
+                WarningKind.CONTACT_CYCLE,
+                f"component {index}: inputs {list(members)} touching at points close a cycle; "
+                "the hole they enclose is not spanned", component=index, inputs=members,
+            ))
+    return Component(
+        inputs=tuple(members),
+        solid=solid,
+        fused=fused,
+        genus=genus,
+        shells=shells,
+        volume=volume,
+        section_edges=list(outcome.section_edges),
+        section_polylines=polylines,
+        loops=loops,
+        surfaces=tuple(member_surfs),
+        manifold=manifold,
+    )
+
+
+def unite(
+    surfaces: Sequence[ClosedSurface],
+    *,
+    tol: TolLike = None,
+    executor: Executor | None = None,
+) -> UnionResult:
+    """Remove contained inputs, fuse intersecting ones and fill voids.
+
+    The handles of genus > 0 components are spanned by the next stage,
+    :func:`concavehull_nurbs.stages.drsp.span_union`.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    tol : float or Tolerance, optional
+    executor : concurrent.futures.Executor, optional
+        Runs the exact pair tests of the classification and the Boolean union of each
+        multi-input component as independent tasks (``None``: in this process).
+
+    Returns
+    -------
+    UnionResult
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT fails or a union does not validate.
+    """
+    t = as_tolerance(tol)
+    surfaces = list(surfaces)
+    warnings: list[HullWarning] = []
+    cls = classify(surfaces, tol=t, executor=executor)
+    removed = cls.removed
+    kept = [k for k in range(len(surfaces)) if k not in set(removed)]
+    graph = nx.Graph()
+    graph.add_nodes_from(kept)
+    graph.add_edges_from(p for p in cls.pairs(INTERSECTING) if p[0] in graph and p[1] in graph)
+    groups = sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: c[0])
+    solids = _OnDemand(surfaces, kept, lambda s: occ.solid(s, tol=t.linear))
+    samplers = _OnDemand(surfaces, kept, SurfaceSampler)
+    components: list[Component | None] = [None] * len(groups)
+    remote = []
+    for index, members in enumerate(groups):
+        if len(members) == 1 and len(surfaces[members[0]].data) == 1:
+            components[index] = _single_component(members[0], surfaces[members[0]], solids)
+        elif executor is None:
+            components[index] = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
+        else:
+            remote.append(index)
+    if remote:  # each union is an independent task; its shapes travel in binary form
+        tasks = [(groups[i], {m: surfaces[m] for m in groups[i]}, t, i) for i in remote]
+        for index, (packed, notes) in zip(remote, executor.map(_fuse_task, tasks)):
+            components[index] = _unpack(packed)
+            warnings.extend(notes)
+    components, in_voids = _drop_components_in_voids(components, surfaces, t)
+    removed = sorted(set(removed) | set(in_voids))
+    kept = [k for k in kept if k not in set(in_voids)]
+    warnings = cls.warnings + warnings
+    return UnionResult(components, removed, warnings, cls, kept, samplers)
+
+
+def _fuse_task(task: tuple) -> tuple[dict, list[HullWarning]]:
+    """Executor task: fuse one component from its member surfaces (runs in a worker)."""
+    members, member_surfaces, t, index = task
+    warnings: list[HullWarning] = []
+    solids = _OnDemand(member_surfaces, members, lambda s: occ.solid(s, tol=t.linear))
+    samplers = _OnDemand(member_surfaces, members, SurfaceSampler)
+    comp = _fuse_component(members, member_surfaces, solids, samplers, t, index, warnings)
+    return _pack(comp), warnings
+
+
+def _pack(comp: Component) -> dict:
+    """A picklable form of a component: its OCCT shapes as bytes."""
+    out = {name: getattr(comp, name) for name in Component.FIELDS}
+    out["solid"] = occ.shape_to_bytes(comp.solid)
+    out["fused"] = occ.shape_to_bytes(comp.fused)
+    out["section_edges"] = [occ.shape_to_bytes(e) for e in comp.section_edges]
+    return out
+
+
+def _unpack(packed: dict) -> Component:
+    values = dict(packed)
+    values["solid"] = occ.shape_from_bytes(values["solid"])
+    values["fused"] = occ.shape_from_bytes(values["fused"])
+    values["section_edges"] = [occ.shape_from_bytes(e) for e in values["section_edges"]]
+    return Component(**values)
+
+
+def _drop_components_in_voids(
+    components: list[Component], surfaces: Sequence[ClosedSurface], t: Tolerance
+) -> tuple[list[Component], list[int]]:
+    """Remove components lying in the filled void of a multiply connected union.
+
+    Such a component is inside no single input (so classification keeps it) but inside the
+    hull once the void is filled. Returns the remaining components and the removed inputs.
+    """
+    hosts = [c for c in components if c.shells > 1]
+    if not hosts:
+        return components, []
+    dropped: list[int] = []
+    keep: list[Component] = []
+    for comp in components:
+        box = np.array([surfaces[i].bounding_box for i in comp.inputs])
+        lo, hi = box[:, 0].min(axis=0), box[:, 1].max(axis=0)
+        inside = False
+        for host in hosts:
+            if host is comp:
+                continue
+            hbox = np.array([surfaces[i].bounding_box for i in host.inputs])
+            if np.any(lo < hbox[:, 0].min(axis=0)) or np.any(hi > hbox[:, 1].max(axis=0)):
+                continue  # not within the host's box: cannot be inside it
+            probe = surface_point(surfaces[comp.inputs[0]])
+            if occ.classify_point(host.solid, probe, tol=t.linear) == "in":
+                inside = True
+                break
+        if inside:
+            dropped.extend(comp.inputs)
+        else:
+            keep.append(comp)
+    return keep, sorted(dropped)

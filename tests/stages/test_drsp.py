@@ -1,0 +1,134 @@
+"""Degenerate ruled surface patches spanning the handles of genus > 0 unions."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from concavehull_nurbs import shapes
+from concavehull_nurbs.kernel import occ
+from concavehull_nurbs.stages.drsp import ruled_patch
+from concavehull_nurbs.stages.sampling import SurfaceSampler
+from concavehull_nurbs.stages.drsp import span_union
+from concavehull_nurbs.stages.union import unite
+
+def _unite(surfaces):
+    """The union stage followed by the DRSP stage, as the hull runs them."""
+    res = unite(surfaces)
+    patches, notes = span_union(res, surfaces)
+    return res, patches, res.warnings + notes
+
+
+DUMBBELLS = {
+    "symmetric": [shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4), shapes.dumbbell((0, 2.2, 0), (6, 2.2, 0), 1.0, 0.4)],
+    "asymmetric": [
+        shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4),
+        shapes.dumbbell((0.3, 2.3, 0.2), (6.1, 2.1, -0.1), 1.0, 0.45),
+    ],
+}
+RINGS = {
+    "symmetric": [shapes.sphere((1.5 * np.cos(k * np.pi / 2), 1.5 * np.sin(k * np.pi / 2), 0), 1.2) for k in range(4)],
+    "asymmetric": [
+        shapes.sphere((1.5 * np.cos(k * np.pi / 2 + 0.1 * k), 1.5 * np.sin(k * np.pi / 2 + 0.1 * k), 0.05 * k), 1.2 + 0.03 * k)
+        for k in range(4)
+    ],
+}
+
+
+def _interior(patch, n_s=25, n_t=11):
+    s = np.linspace(0, 1, n_s)[1:-1]
+    t = np.linspace(0, 1, n_t)[1:-1]
+    ss, tt = np.meshgrid(s, t, indexing="ij")
+    return patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
+
+
+def _check_patch(patch, surfaces, size):
+    # the boundary polylines lie on the inputs listed, and so do the fitted edges t = 0, 1
+    samplers = {k: SurfaceSampler(surfaces[k]) for k in set(patch.inputs)}
+    for poly in patch.boundary:
+        d = np.min([samplers[k].project(poly)[3] for k in samplers], axis=0)
+        assert d.max() <= 1e-9 * size
+    s = np.linspace(0, 1, 101)
+    for t in (0.0, 1.0):
+        edge = patch.evaluate(np.column_stack([s, np.full_like(s, t)]))
+        d = np.min([samplers[k].project(edge)[3] for k in samplers], axis=0)
+        assert d.max() <= 5e-3 * size
+    assert patch.fit_error <= 5e-3 * size
+    # degenerate ends: rulings shrink to points
+    for s0 in (0.0, 1.0):
+        ends = patch.evaluate([[s0, 0.0], [s0, 1.0]])
+        assert np.linalg.norm(ends[0] - ends[1]) <= 1e-9 * size
+    # the interior meets no input: OCCT's classifier on every input's solid
+    pts = _interior(patch)
+    for surf in surfaces:
+        solid = occ.surface_to_solid(surf, tol=1e-7)
+        states = [occ.classify_point(solid, p) for p in pts[::3]]
+        assert states.count("in") == 0, states.count("in")
+    # the patch exports as a valid OCCT face of the same area
+    face = patch.to_face()
+    assert occ.is_valid(face)
+
+
+@pytest.mark.parametrize("case", sorted(DUMBBELLS))
+def test_dumbbells_meeting_at_both_bulbs(case):
+    surfaces = DUMBBELLS[case]
+    res, patches, warnings = _unite(surfaces)
+    assert len(res.components) == 1
+    comp = res.components[0]
+    assert comp.inputs == (0, 1) and comp.genus == 1 and comp.shells == 1 and comp.manifold
+    assert len([lp for lp in comp.loops if lp.closed]) == 2
+    assert len(patches) == 1 and warnings == []
+    patch = patches[0]
+    assert patch.component == 0 and patch.kind == "drsp" and set(patch.inputs) == {0, 1}
+    # the hole between the necks: the patch spans it (roughly the neck length times the gap)
+    assert 1.0 < patch.area < 6.0 * 2.3
+    _check_patch(patch, surfaces, 8.0)
+    # the loop points are the closest pair of the two intersection loops
+    p, q = patch.loop_points
+    assert 1.0 < np.linalg.norm(p - q) < 6.0
+
+
+@pytest.mark.parametrize("case", sorted(RINGS))
+def test_ring_of_four_spheres_spanned(case):
+    surfaces = RINGS[case]
+    res, patches, warnings = _unite(surfaces)
+    assert len(res.components) == 1
+    comp = res.components[0]
+    assert comp.inputs == (0, 1, 2, 3) and comp.genus == 1 and comp.manifold
+    assert len(comp.loops) == 4
+    assert len(patches) == 1 and warnings == []
+    patch = patches[0]
+    assert sorted(patch.inputs) == [0, 1, 2, 3] and len(patch.loop_points) == 4
+    _check_patch(patch, surfaces, 5.4)
+    # the patch closes the hole around the ring's axis: the axis crosses it
+    centre = np.mean([s.bounding_sphere[0] for s in surfaces], axis=0)
+    pts = _interior(patch, 49, 49)
+    assert np.min(np.linalg.norm(pts[:, :2] - centre[:2], axis=1)) < 0.1
+    assert 0.05 < patch.area < np.pi * 0.6**2
+
+
+def test_torus_hole_spanned_by_a_disc():
+    tor = shapes.torus((0.2, -0.1, 0.3), (0.0, 0.6, 0.8), 1.0, 0.25)
+    res, patches, warnings = _unite([tor])
+    assert res.components[0].genus == 1
+    assert len(patches) == 1 and warnings == []
+    patch = patches[0]
+    assert patch.inputs == (0,)
+    assert abs(patch.area - np.pi * 0.75**2) <= 1e-3 * np.pi * 0.75**2
+    _check_patch(patch, [tor], 2.5)
+
+
+def test_drsp_crossing_another_input_is_reported():
+    surfaces = DUMBBELLS["symmetric"] + [shapes.sphere((3.0, 1.1, 0.0), 0.3)]  # sits in the hole
+    res, patches, warnings = _unite(surfaces)
+    assert [c.inputs for c in res.components] == [(0, 1), (2,)]
+    assert len(patches) == 1
+    assert any("crosses input(s) [2]" in w and "component 0" in w for w in map(str, warnings))
+
+
+def test_ruled_patch_of_two_half_circles_is_a_disc():
+    a = np.linspace(0, np.pi, 65)
+    half_a = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+    half_b = np.column_stack([np.cos(a), -np.sin(a), np.zeros_like(a)])
+    patch = ruled_patch(half_a, half_b)
+    assert abs(patch.area - np.pi) <= 1e-4
+    assert patch.fit_error <= 1e-5

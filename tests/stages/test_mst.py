@@ -1,0 +1,125 @@
+"""The lazy Kruskal spanning tree equals the all-pairs MST, with few exact solves."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from concavehull_nurbs.stages.mst import minimum_spanning_bridges
+
+
+@dataclass
+class _Line:
+    distance: float
+    point_a: np.ndarray
+    point_b: np.ndarray
+    unique: bool = True
+    continuum: bool = False
+
+
+def _sphere_problem(centres, radii):
+    """Analytic sphere-sphere MALs and a weaker valid lower bound (bounding spheres inflated)."""
+    calls = []
+
+    def solve_one(a, b):
+        calls.append((a, b))
+        d = centres[b] - centres[a]
+        n = np.linalg.norm(d)
+        u = d / n
+        return _Line(n - radii[a] - radii[b], centres[a] + radii[a] * u, centres[b] - radii[b] * u)
+
+    def solve(pairs):
+        return [solve_one(a, b) for a, b in pairs]
+
+    def lower_bound(a, b):
+        return np.linalg.norm(centres[b] - centres[a]) - 1.1 * (radii[a] + radii[b])
+
+    return solve, lower_bound, calls
+
+
+def _scattered(n, seed):
+    rng = np.random.default_rng(seed)
+    side = n ** (1 / 3) * 4.0
+    centres, radii = [], []
+    while len(centres) < n:
+        c = rng.uniform(0, side, 3)
+        r = rng.uniform(0.3, 1.0)
+        if all(np.linalg.norm(c - c2) > r + r2 + 0.05 for c2, r2 in zip(centres, radii)):
+            centres.append(c)
+            radii.append(r)
+    return np.array(centres), np.array(radii)
+
+
+def _all_pairs_mst(centres, radii):
+    g = nx.Graph()
+    n = len(radii)
+    for i in range(n):
+        for j in range(i + 1, n):
+            g.add_edge(i, j, weight=np.linalg.norm(centres[i] - centres[j]) - radii[i] - radii[j])
+    return nx.minimum_spanning_tree(g)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_equals_all_pairs_mst_with_few_solves(seed):
+    centres, radii = _scattered(60, seed)
+    solve, lb, calls = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(len(radii))}
+    tree = minimum_spanning_bridges(comp, len(radii), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-9)
+    ref = _all_pairs_mst(centres, radii)
+    got = {tuple(sorted(b.inputs)) for b in tree.bridges}
+    want = {tuple(sorted(e)) for e in ref.edges}
+    assert got == want
+    assert len(tree.bridges) == len(radii) - 1
+    assert tree.pair_solves == len(calls) <= 3 * len(radii)
+    total = sum(b.length for b in tree.bridges)
+    assert total == pytest.approx(ref.size(weight="weight"), rel=1e-12)
+    for b in tree.bridges:  # end points on the centre lines
+        a, c = b.inputs
+        u = (centres[c] - centres[a]) / np.linalg.norm(centres[c] - centres[a])
+        assert np.allclose(b.start, centres[a] + radii[a] * u) and np.allclose(b.end, centres[c] - radii[c] * u)
+
+
+@given(st.integers(min_value=0, max_value=10_000), st.integers(min_value=2, max_value=25))
+def test_random_scenes_match_networkx(seed, n):
+    centres, radii = _scattered(n, seed)
+    solve, lb, _ = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(n)}
+    tree = minimum_spanning_bridges(comp, n, centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-12)
+    ref = _all_pairs_mst(centres, radii)
+    assert sum(b.length for b in tree.bridges) == pytest.approx(ref.size(weight="weight"), rel=1e-12)
+
+
+def test_components_of_several_inputs_are_joined_once():
+    # inputs 0,1 form component 0; 2 is component 1; 3,4 are component 2
+    centres = np.array([[0, 0, 0], [1.5, 0, 0], [5, 0, 0], [0, 6, 0], [1.5, 6, 0]], float)
+    radii = np.ones(5)
+    solve, lb, _ = _sphere_problem(centres, radii)
+    comp = {0: 0, 1: 0, 2: 1, 3: 2, 4: 2}
+    tree = minimum_spanning_bridges(comp, 3, centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-9)
+    assert [b.components for b in tree.bridges] == [(0, 1), (0, 2)]
+    assert tree.bridges[0].inputs == (1, 2) and tree.bridges[0].length == pytest.approx(1.5)
+    assert tree.bridges[1].length == pytest.approx(4.0)
+
+
+def test_equilateral_triangle_tie_is_warned_and_deterministic():
+    h = np.sqrt(3) / 2 * 4
+    centres = np.array([[0, 0, 0], [4, 0, 0], [2, h, 0]], float)
+    radii = np.ones(3)
+    solve, lb, _ = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(3)}
+    trees = [
+        minimum_spanning_bridges(comp, 3, centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-7)
+        for _ in range(2)
+    ]
+    assert [b.inputs for b in trees[0].bridges] == [(0, 1), (0, 2)]
+    assert [b.inputs for b in trees[1].bridges] == [(0, 1), (0, 2)]
+    assert any("not unique" in w and "1-2" in w for w in map(str, trees[0].warnings))
+
+
+def test_single_component_has_no_bridges():
+    centres = np.zeros((1, 3))
+    tree = minimum_spanning_bridges({0: 0}, 1, centres=centres, radii=np.ones(1), lower_bound=None, solve=None, tol=1e-9)
+    assert tree.bridges == [] and tree.pair_solves == 0
