@@ -402,36 +402,35 @@ def _join(segments: Sequence[FloatArray]) -> FloatArray:
 
 
 def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> list[FloatArray]:
-    """One closed boundary edge around each hole of a trimmed B-rep (shortest first).
+    """One rim around each handle of a B-rep input, from the B-rep's topology.
 
-    A closed edge goes around a hole when its centroid lies outside the solid (the rim of a
-    through hole); two rims belong to the same hole when the segment between their centroids
-    stays outside (it runs through the hole).
+    See :mod:`concavehull_nurbs.brep_holes`: closed chains of edges (any number of them),
+    told apart by their homology classes on the surface, kept when they bound outside.
     """
-    size = sampler.size
-    candidates = []
-    for edge in surface.edges:
-        t0, t1 = edge.domain
-        pts = edge.evaluate(np.linspace(t0, t1, n))
-        if np.linalg.norm(pts[0] - pts[-1]) > 1e-7 * size:
-            continue
-        centre = pts[:-1].mean(axis=0)
-        if sampler.signed_distance(centre[None])[0] <= 1e-6 * size:
-            continue
-        candidates.append((float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))), pts[:-1], centre))
-    chosen: list[tuple[FloatArray, FloatArray]] = []
-    for _, pts, centre in sorted(candidates, key=lambda c: c[0]):
-        if len(chosen) >= surface.genus:
-            break
-        same = False
-        for _, c2 in chosen:
-            probe = centre[None] + np.linspace(0.0, 1.0, 17)[:, None] * (c2 - centre)[None]
-            if np.all(sampler.signed_distance(probe) > 0):
-                same = True
-                break
-        if not same:
-            chosen.append((pts, centre))
-    return [pts for pts, _ in chosen]
+    if surface.brep is None:
+        return []
+    from .brep_holes import rim_points
+    from .occ import shape_from_bytes
+
+    return rim_points(shape_from_bytes(surface.brep), surface.genus)
+
+
+def _rim_halves(loop: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A closed rim cut into two halves at its two farthest apart points.
+
+    The cut points depend only on the rim's point set (not on where the polyline starts or
+    which way it runs); ties are broken by the smallest coordinates. Returns ``(half_a,
+    half_b, cut points (2, 3))``, both halves from the first cut point to the second.
+    """
+    d = np.linalg.norm(loop[:, None] - loop[None], axis=2)
+    far = d.max()
+    ii, jj = np.nonzero(d >= far * (1 - 1e-9))
+    pairs = sorted(((ii[k], jj[k]) for k in range(len(ii)) if ii[k] != jj[k]), key=lambda p: (*np.round(loop[p[0]], 12), *np.round(loop[p[1]], 12)))
+    i, j = (int(v) for v in pairs[0])
+    rolled = np.roll(loop, -i, axis=0)
+    j = (j - i) % len(loop)
+    closed = np.vstack([rolled, rolled[:1]])
+    return closed[: j + 1], closed[j:][::-1], np.array([rolled[0], rolled[j]])
 
 
 def _own_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler) -> list[FloatArray]:
@@ -462,6 +461,13 @@ def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129
             if sampler.signed_distance(pts.mean(axis=0)[None])[0] > 0:
                 best = (length, pts[:-1])
     return None if best is None else best[1]
+
+
+def _union_rims(component: "Component") -> list[FloatArray]:
+    """Rims of the handles of a component's void-filled union, from its B-rep topology."""
+    from .brep_holes import rim_points
+
+    return rim_points(component.solid, component.genus)
 
 
 def _check_clear(
@@ -573,15 +579,20 @@ def span_handles(
                 f"input {m_} could not be spanned (no free loop around it)"
             )
         for loop in loops_m:
-            closed = np.vstack([loop, loop[:1]])
-            cut = len(loop) // 2
-            half_a = closed[: cut + 1]
-            half_b = closed[cut:][::-1]
-            patch = ruled_patch(
-                half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
-            )
-            patches.append(patch)
+            half_a, half_b, cuts = _rim_halves(loop)
+            patches.append(ruled_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
             handled += 1
+    if handled != component.genus and len(members) > 1:
+        # the intersection loops do not account for the handles (coplanar or glued faces give
+        # open or no intersection curves): rims of the union's own B-rep instead
+        rims = _union_rims(component)
+        if len(rims) == component.genus:
+            patches = [
+                ruled_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
+                for loop in rims
+            ]
+            handled = len(patches)
+            notes = [n for n in notes if "intersection" not in n]
     for patch in patches:
         crossed = _check_clear(patch, samplers, size, t)
         if crossed:

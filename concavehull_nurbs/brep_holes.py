@@ -1,0 +1,474 @@
+"""Hole rims of a B-rep solid, found from its own topology (OCCT side).
+
+A handle of a solid is spanned across a *rim*: a closed chain of the solid's edges that goes
+once around the hole. Rims are found and told apart by the topology of the B-rep, with no
+probe of the solid near the hole:
+
+1. **Chain space.** Every non-degenerate edge is one coordinate of a vector space over GF(2)
+   (edge sets, XOR as sum). The boundary of a face is the set of its edges counted mod 2, so a
+   seam edge (used twice by its face) drops out.
+2. **Candidates.** Closed edge chains of the boundary of single faces and of *smooth regions*
+   (faces joined across edges where their normals agree, e.g. the quarters of a plane or of a
+   cylinder split by a CAD writer): each connected component of such a boundary is one
+   candidate, whatever the number of edges (split circles, seams, rims of several arcs);
+   closed seam edges are candidates as well. The solid is first merged with
+   ``ShapeUpgrade_UnifySameDomain`` (faces of one surface split by the writer become one).
+3. **Homology.** A candidate in the span of the face boundaries bounds a piece of the surface
+   (an outer outline, a blind hole's rim): it goes around no handle. Two candidates go around
+   the same hole when their sum is in that span (the top and bottom rims of a through hole
+   cobound the hole's wall). Exact, by Gaussian elimination over GF(2).
+4. **Outside.** A loop on the surface bounds a disc outside the solid (a rim) or inside it (a
+   cross-section of a ring). The rims are the loops whose linking number with every candidate
+   pushed slightly into the solid is 0; a cross-section links the rims pushed in once. The
+   linking number is an integer computed exactly for polygons (Gauss integral as a sum of
+   solid angles) and rounded.
+5. **Selection.** Candidates passing 4 are taken shortest first (ties by their centroid)
+   while independent of the face boundaries and of the rims already taken, until there are
+   ``genus`` of them: one rim per handle.
+
+The loops returned are polylines ordered along the chain (an Euler circuit of its edges).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepGProp import BRepGProp_Face
+from OCP.GCPnts import GCPnts_QuasiUniformDeflection
+from OCP.gp import gp_Pnt, gp_Vec
+from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+from OCP.Standard import Standard_Failure
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_VERTEX
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+
+from .errors import GeometryKernelError
+
+__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number"]
+
+FloatArray = NDArray[np.float64]
+
+#: Angle (radians) under which two faces meeting along an edge belong to one smooth region.
+SMOOTH_ANGLE = 1e-3
+#: Depth, relative to the solid's size, of the inward copies used for linking numbers.
+PUSH_DEPTH = 1e-3
+
+
+class BrepLoop:
+    """A closed chain of B-rep edges.
+
+    Attributes
+    ----------
+    edges : frozenset of int
+        Indices of its edges (in the order of :func:`hole_rims`' edge map).
+    points : (n, 3) float
+        The loop as a polyline along the chain (first point not repeated).
+    length : float
+    """
+
+    def __init__(self, edges: frozenset[int], points: FloatArray) -> None:
+        self.edges = edges
+        self.points = points
+        closed = np.vstack([points, points[:1]])
+        self.length = float(np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)))
+
+    @property
+    def mask(self) -> int:
+        """The loop as a GF(2) vector (bit ``k`` set for edge ``k``)."""
+        out = 0
+        for e in self.edges:
+            out |= 1 << e
+        return out
+
+
+def linking_number(a: FloatArray, b: FloatArray) -> float:
+    """Gauss linking number of two disjoint closed polygons (exact up to rounding).
+
+    Parameters
+    ----------
+    a : (n, 3) float
+    b : (m, 3) float
+        Closed polygons, first vertex not repeated.
+
+    Returns
+    -------
+    float
+        Close to an integer when the polygons are disjoint.
+    """
+    p0, p1 = a, np.roll(a, -1, axis=0)
+    out = 0.0
+    for lo in range(0, len(b), 256):  # bounded memory: (n, 256) segment pairs at a time
+        q0 = b[lo : lo + 256]
+        q1 = np.roll(b, -1, axis=0)[lo : lo + 256]
+        r13 = q0[None] - p0[:, None]
+        r14 = q1[None] - p0[:, None]
+        r23 = q0[None] - p1[:, None]
+        r24 = q1[None] - p1[:, None]
+
+        def unit(v):
+            n = np.linalg.norm(v, axis=-1, keepdims=True)
+            return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+        n1 = unit(np.cross(r13, r14))
+        n2 = unit(np.cross(r14, r24))
+        n3 = unit(np.cross(r24, r23))
+        n4 = unit(np.cross(r23, r13))
+        dot = lambda u, v: np.clip(np.sum(u * v, axis=-1), -1.0, 1.0)  # noqa: E731
+        omega = np.arcsin(dot(n1, n2)) + np.arcsin(dot(n2, n3)) + np.arcsin(dot(n3, n4)) + np.arcsin(dot(n4, n1))
+        r12 = (p1 - p0)[:, None]
+        r34 = (q1 - q0)[None]
+        sign = np.sign(np.sum(np.cross(r34, r12) * r13, axis=-1))
+        out += float(np.sum(omega * sign))
+    return out / (4 * np.pi)
+
+
+def _unify(shape: TopoDS_Shape) -> TopoDS_Shape:
+    try:
+        op = ShapeUpgrade_UnifySameDomain(shape, True, True, False)
+        op.Build()
+        out = op.Shape()
+        return shape if out.IsNull() else out
+    except Standard_Failure:  # pragma: no cover - the original topology is as good a start
+        return shape
+
+
+def _reduce(vec: int, basis: dict[int, int]) -> int:
+    """``vec`` reduced against a GF(2) echelon basis ``{leading bit: vector}``."""
+    while vec:
+        top = vec.bit_length() - 1
+        row = basis.get(top)
+        if row is None:
+            return vec
+        vec ^= row
+    return 0
+
+
+def _insert(vec: int, basis: dict[int, int]) -> bool:
+    vec = _reduce(vec, basis)
+    if vec:
+        basis[vec.bit_length() - 1] = vec
+    return bool(vec)
+
+
+class _Brep:
+    """Edges, vertices, faces and their incidences of one shape, with sampled edges."""
+
+    def __init__(self, shape: TopoDS_Shape) -> None:
+        from OCP.Bnd import Bnd_Box
+        from OCP.BRepBndLib import BRepBndLib
+
+        box = Bnd_Box()
+        BRepBndLib.Add_s(shape, box)
+        x0, y0, z0, x1, y1, z1 = box.Get()
+        self.size = float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0]))
+        fmap, emap, vmap = TopTools_IndexedMapOfShape(), TopTools_IndexedMapOfShape(), TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_FACE, fmap)
+        TopExp.MapShapes_s(shape, TopAbs_EDGE, emap)
+        TopExp.MapShapes_s(shape, TopAbs_VERTEX, vmap)
+        self.faces = [TopoDS.Face_s(fmap.FindKey(i)) for i in range(1, fmap.Extent() + 1)]
+        self.edges, self.ends, self.params, self.points = [], [], [], []
+        index: dict[int, int] = {}
+        deflection = PUSH_DEPTH * self.size / 20
+        for i in range(1, emap.Extent() + 1):
+            edge = TopoDS.Edge_s(emap.FindKey(i).Oriented(TopAbs_FORWARD))
+            if BRep_Tool.Degenerated_s(edge):
+                continue
+            index[i] = len(self.edges)
+            self.edges.append(edge)
+            v0 = vmap.FindIndex(TopExp.FirstVertex_s(edge)) - 1
+            v1 = vmap.FindIndex(TopExp.LastVertex_s(edge)) - 1
+            self.ends.append((v0, v1))
+            curve = BRepAdaptor_Curve(edge)
+            a, b = curve.FirstParameter(), curve.LastParameter()
+            sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
+            if sampler.IsDone() and sampler.NbPoints() >= 2:
+                t = np.array([sampler.Parameter(k + 1) for k in range(sampler.NbPoints())])
+            else:  # pragma: no cover - OCCT samples every curve it can evaluate
+                t = np.linspace(a, b, 33)
+            t = np.unique(np.concatenate([[a], t, [b]]))
+            if len(t) < 9:
+                t = np.linspace(a, b, 9)
+            self.params.append(t)
+            self.points.append(np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)]))
+        # face boundaries mod 2 (seams cancel) and the faces of each edge
+        self.boundary: list[int] = []
+        self.edge_faces: list[list[int]] = [[] for _ in self.edges]
+        self.seam = [False] * len(self.edges)
+        for fi, face in enumerate(self.faces):
+            vec = 0
+            seen: dict[int, int] = {}
+            exp = TopExp_Explorer(face, TopAbs_EDGE)
+            while exp.More():
+                k = index.get(emap.FindIndex(exp.Current()))
+                if k is not None:
+                    vec ^= 1 << k
+                    seen[k] = seen.get(k, 0) + 1
+                exp.Next()
+            for k, count in seen.items():
+                self.edge_faces[k].append(fi)
+                if count > 1:
+                    self.seam[k] = True
+            self.boundary.append(vec)
+
+    def normals(self, k: int, face: int, t: FloatArray) -> FloatArray:
+        """(len(t), 3) unit outward normals of ``face`` at parameters ``t`` of edge ``k``."""
+        edge, f = self.edges[k], self.faces[face]
+        c2d, _, _ = BRep_Tool.CurveOnSurface_s(edge, f, 0.0, 0.0), *BRep_Tool.Range_s(edge, f)
+        prop = BRepGProp_Face(f)
+        out = np.zeros((len(t), 3))
+        for i, s in enumerate(t):
+            uv = c2d.Value(float(s))
+            p, v = gp_Pnt(), gp_Vec()
+            prop.Normal(uv.X(), uv.Y(), p, v)
+            out[i] = (v.X(), v.Y(), v.Z())
+        n = np.linalg.norm(out, axis=1, keepdims=True)
+        return np.divide(out, n, out=np.zeros_like(out), where=n > 0)
+
+
+def _smooth_regions(brep: _Brep) -> list[list[int]]:
+    """Faces joined across edges where the two faces' normals agree (regions of > 1 face)."""
+    parent = list(range(len(brep.faces)))
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for k, faces in enumerate(brep.edge_faces):
+        if len(faces) != 2 or brep.seam[k]:
+            continue
+        t = brep.params[k]
+        probe = np.quantile(t, [0.2, 0.5, 0.8])
+        try:
+            n0, n1 = brep.normals(k, faces[0], probe), brep.normals(k, faces[1], probe)
+        except Standard_Failure:  # pragma: no cover - an edge without its curve on a face
+            continue
+        if np.all(np.sum(n0 * n1, axis=1) >= np.cos(SMOOTH_ANGLE)):
+            parent[find(faces[0])] = find(faces[1])
+    groups: dict[int, list[int]] = {}
+    for f in range(len(brep.faces)):
+        groups.setdefault(find(f), []).append(f)
+    return [g for g in groups.values() if len(g) > 1]
+
+
+def _components(brep: _Brep, vec: int) -> list[frozenset[int]]:
+    """Connected components (through shared vertices) of the edge set ``vec``."""
+    edges = [k for k in range(vec.bit_length()) if vec >> k & 1]
+    parent: dict[int, int] = {}
+
+    def find(x: int) -> int:
+        parent.setdefault(x, x)
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for k in edges:
+        a, b = brep.ends[k]
+        parent[find(a)] = find(b)
+    out: dict[int, set[int]] = {}
+    for k in edges:
+        out.setdefault(find(brep.ends[k][0]), set()).add(k)
+    return [frozenset(s) for s in out.values()]
+
+
+def _ordered(brep: _Brep, edges: frozenset[int]) -> FloatArray:
+    """The polyline of a closed chain, edges in circuit order (Euler circuit)."""
+    import networkx as nx
+
+    graph = nx.MultiGraph()
+    for k in sorted(edges):
+        graph.add_edge(*brep.ends[k], key=k)
+    start = brep.ends[min(edges)][0]
+    pieces = []
+    for u, v, k in nx.eulerian_circuit(graph, source=start, keys=True):
+        pts = brep.points[k]
+        a, b = brep.ends[k]
+        pieces.append(pts if (a, b) == (u, v) else pts[::-1])
+    out = [pieces[0]] + [p[1:] for p in pieces[1:]]
+    poly = np.vstack(out)
+    return poly[:-1]
+
+
+def _pushed_in(brep: _Brep, edges: frozenset[int], depth: float) -> FloatArray:
+    """The loop of ``edges`` moved ``depth`` into the solid (against the faces' mean normal)."""
+    import networkx as nx
+
+    graph = nx.MultiGraph()
+    for k in sorted(edges):
+        graph.add_edge(*brep.ends[k], key=k)
+    pieces = []
+    for u, v, k in nx.eulerian_circuit(graph, source=brep.ends[min(edges)][0], keys=True):
+        t = brep.params[k]
+        normal = sum(brep.normals(k, f, t) for f in brep.edge_faces[k])
+        n = np.linalg.norm(normal, axis=1, keepdims=True)
+        normal = np.divide(normal, n, out=np.zeros_like(normal), where=n > 0)
+        pts = brep.points[k] - depth * normal
+        a, b = brep.ends[k]
+        pieces.append(pts if (a, b) == (u, v) else pts[::-1])
+    return np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])[:-1]
+
+
+def _candidates(brep: _Brep) -> list[frozenset[int]]:
+    sets: set[frozenset[int]] = set()
+    regions = [[f] for f in range(len(brep.faces))] + _smooth_regions(brep)
+    for region in regions:
+        vec = 0
+        for f in region:
+            vec ^= brep.boundary[f]
+        sets.update(_components(brep, vec))
+    for k, (a, b) in enumerate(brep.ends):
+        if brep.seam[k] and a == b:
+            sets.add(frozenset([k]))
+    return sorted(sets, key=lambda s: sorted(s))
+
+
+def _tree_cycles(brep: _Brep, max_roots: int = 200) -> list[frozenset[int]]:
+    """Fundamental cycles of shortest-path trees of the edge graph (Erickson-Whittlesey).
+
+    For each root vertex (all of them, or ``max_roots`` spread over the vertex list), every
+    edge outside the tree closes one cycle: tree path, edge, tree path back (edge sets XORed).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = 1 + max(max(e) for e in brep.ends)
+    lengths = [float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) for p in brep.points]
+    best: dict[tuple[int, int], int] = {}
+    for k, (a, b) in enumerate(brep.ends):
+        if a == b:
+            continue
+        key = (min(a, b), max(a, b))
+        if key not in best or lengths[k] < lengths[best[key]]:
+            best[key] = k
+    if not best:
+        return []
+    rows = [a for a, _ in best] + [b for _, b in best]
+    cols = [b for _, b in best] + [a for a, _ in best]
+    vals = [max(lengths[k], 1e-300) for k in best.values()] * 2
+    graph = coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    used = sorted({v for e in brep.ends for v in e})
+    roots = used if len(used) <= max_roots else [used[i] for i in np.linspace(0, len(used) - 1, max_roots).astype(int)]
+    _, pred = dijkstra(graph, directed=False, indices=roots, return_predecessors=True)
+    out: set[frozenset[int]] = set()
+    for r in range(len(roots)):
+
+        def path(v: int) -> int:
+            vec = 0
+            while pred[r, v] >= 0:
+                u = int(pred[r, v])
+                vec ^= 1 << best[(min(u, v), max(u, v))]
+                v = u
+            return vec
+
+        tree = {best[(min(int(pred[r, v]), v), max(int(pred[r, v]), v))] for v in range(n) if pred[r, v] >= 0}
+        for k, (a, b) in enumerate(brep.ends):
+            if k in tree:
+                continue
+            if pred[r, a] < 0 and a != roots[r]:
+                continue  # another connected piece
+            vec = path(a) ^ path(b) ^ (1 << k)
+            if vec:
+                out.add(frozenset(i for i in range(vec.bit_length()) if vec >> i & 1))
+    return sorted(out, key=lambda s: sorted(s))
+
+
+def hole_rims(shape: TopoDS_Shape, genus: int | None = None, *, unify: bool = True) -> list[BrepLoop]:
+    """One rim per handle of a B-rep solid (see the module description).
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+        A solid (or a compound of solids).
+    genus : int, optional
+        Stop after this many rims (default: every independent rim found).
+    unify : bool
+        Merge faces of one underlying surface first (``ShapeUpgrade_UnifySameDomain``).
+
+    Returns
+    -------
+    list of BrepLoop
+        Shortest first; their polylines lie on the solid's edges.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT fails on the shape.
+    """
+    if unify:
+        merged = _rims(_unify(shape), genus)
+        if genus is not None and len(merged) >= genus:
+            return merged
+        plain = _rims(shape, genus)  # merging can also lose edges (a split torus loses all)
+        return merged if len(merged) >= len(plain) else plain
+    return _rims(shape, genus)
+
+
+def _rims(shape: TopoDS_Shape, genus: int | None) -> list[BrepLoop]:
+    try:
+        brep = _Brep(shape)
+        if not brep.edges:
+            return []
+        faces: dict[int, int] = {}
+        for vec in brep.boundary:
+            _insert(vec, faces)
+        chosen = _select(brep, faces, _candidates(brep), genus)
+        if genus is None or len(chosen) < genus:
+            # rims that are no face's boundary (a torus split into quarters): cycles of the
+            # edge graph, the rims found so far kept
+            chosen = _select(brep, faces, _candidates(brep) + _tree_cycles(brep), genus)
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed while reading the edges of a solid: {err}") from err
+    return chosen
+
+
+def _select(brep: _Brep, faces: dict[int, int], candidates: list[frozenset[int]], genus: int | None) -> list[BrepLoop]:
+    """Steps 3 to 5 of the module description on a list of candidate edge sets."""
+    loops = []
+    for edges in dict.fromkeys(candidates):
+        mask = 0
+        for e in edges:
+            mask |= 1 << e
+        if _reduce(mask, faces):
+            loops.append(BrepLoop(edges, _ordered(brep, edges)))
+    if not loops:
+        return []
+    depth = PUSH_DEPTH * brep.size
+    inward: dict[int, FloatArray] = {}
+    boxes = [(lp.points.min(axis=0), lp.points.max(axis=0)) for lp in loops]
+    grow = 2 * depth
+
+    def outside(i: int) -> bool:
+        lo, hi = boxes[i]
+        for j, (lo2, hi2) in enumerate(boxes):
+            if np.any(lo2 - grow > hi) or np.any(hi2 + grow < lo):
+                continue  # disjoint boxes: not linked
+            if j not in inward:
+                inward[j] = _pushed_in(brep, loops[j].edges, depth)
+            if abs(linking_number(loops[i].points, inward[j])) >= 0.5:
+                return False
+        return True
+
+    order = sorted(range(len(loops)), key=lambda i: (round(loops[i].length / brep.size, 9), *np.round(loops[i].points.mean(axis=0) / brep.size, 9)))
+    chosen: list[BrepLoop] = []
+    span = dict(faces)
+    for i in order:
+        if genus is not None and len(chosen) >= genus:
+            break
+        if not _reduce(loops[i].mask, span):
+            continue  # around a hole already taken
+        if not outside(i):
+            continue
+        _insert(loops[i].mask, span)
+        chosen.append(loops[i])
+    return chosen
+
+
+def rim_points(shape: TopoDS_Shape, genus: int | None = None) -> list[FloatArray]:
+    """The polylines of :func:`hole_rims` (``(n, 3)`` each)."""
+    return [lp.points for lp in hole_rims(shape, genus)]
+
