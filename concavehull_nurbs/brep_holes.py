@@ -169,7 +169,7 @@ class _Brep:
         TopExp.MapShapes_s(shape, TopAbs_EDGE, emap)
         TopExp.MapShapes_s(shape, TopAbs_VERTEX, vmap)
         self.faces = [TopoDS.Face_s(fmap.FindKey(i)) for i in range(1, fmap.Extent() + 1)]
-        self.edges, self.ends, self.params, self.points = [], [], [], []
+        self.edges, self.ends, self.params, self.points, self.lengths = [], [], [], [], []
         index: dict[int, int] = {}
         deflection = PUSH_DEPTH * self.size / 20
         for i in range(1, emap.Extent() + 1):
@@ -193,6 +193,7 @@ class _Brep:
                 t = np.linspace(a, b, 9)
             self.params.append(t)
             self.points.append(np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)]))
+            self.lengths.append(float(np.sum(np.linalg.norm(np.diff(self.points[-1], axis=0), axis=1))))
         # face boundaries mod 2 (seams cancel) and the faces of each edge
         self.boundary: list[int] = []
         self.edge_faces: list[list[int]] = [[] for _ in self.edges]
@@ -337,7 +338,7 @@ def _tree_cycles(brep: _Brep, max_roots: int = 200) -> list[frozenset[int]]:
     from scipy.sparse.csgraph import dijkstra
 
     n = 1 + max(max(e) for e in brep.ends)
-    lengths = [float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) for p in brep.points]
+    lengths = brep.lengths
     best: dict[tuple[int, int], int] = {}
     for k, (a, b) in enumerate(brep.ends):
         if a == b:
@@ -416,55 +417,70 @@ def _rims(shape: TopoDS_Shape, genus: int | None) -> list[BrepLoop]:
         faces: dict[int, int] = {}
         for vec in brep.boundary:
             _insert(vec, faces)
-        chosen = _select(brep, faces, _candidates(brep), genus)
+        faced = _candidates(brep)
+        witnesses = _witnesses(brep, faces, faced + _tree_cycles(brep, max_roots=4))
+        chosen = _select(brep, faces, faced, witnesses, genus)
         if genus is None or len(chosen) < genus:
             # rims that are no face's boundary (a torus split into quarters): cycles of the
-            # edge graph, the rims found so far kept
-            chosen = _select(brep, faces, _candidates(brep) + _tree_cycles(brep), genus)
+            # edge graph
+            chosen = _select(brep, faces, faced + _tree_cycles(brep), witnesses, genus)
     except Standard_Failure as err:
         raise GeometryKernelError(f"OCCT failed while reading the edges of a solid: {err}") from err
     return chosen
 
 
-def _select(brep: _Brep, faces: dict[int, int], candidates: list[frozenset[int]], genus: int | None) -> list[BrepLoop]:
+def _mask(edges: frozenset[int]) -> int:
+    out = 0
+    for e in edges:
+        out |= 1 << e
+    return out
+
+
+def _witnesses(brep: _Brep, faces: dict[int, int], pool: list[frozenset[int]]) -> list[FloatArray]:
+    """Loops pushed into the solid, one per class of a GF(2) basis of the edge cycles' classes.
+
+    A rim links none of them; a loop bounding inside the solid links the pushed-in rim of its
+    handle. Shortest first, so the witnesses stay local.
+    """
+    span = dict(faces)
+    out = []
+    for edges in sorted(dict.fromkeys(pool), key=lambda e: (sum(brep.lengths[k] for k in e), sorted(e))):
+        if _insert(_mask(edges), span):
+            out.append(_pushed_in(brep, edges, PUSH_DEPTH * brep.size))
+    return out
+
+
+def _select(
+    brep: _Brep, faces: dict[int, int], candidates: list[frozenset[int]], witnesses: list[FloatArray], genus: int | None
+) -> list[BrepLoop]:
     """Steps 3 to 5 of the module description on a list of candidate edge sets."""
-    loops = []
-    for edges in dict.fromkeys(candidates):
-        mask = 0
-        for e in edges:
-            mask |= 1 << e
-        if _reduce(mask, faces):
-            loops.append(BrepLoop(edges, _ordered(brep, edges)))
+    loops = [BrepLoop(e, _ordered(brep, e)) for e in dict.fromkeys(candidates) if _reduce(_mask(e), faces)]
     if not loops:
         return []
-    depth = PUSH_DEPTH * brep.size
-    inward: dict[int, FloatArray] = {}
-    boxes = [(lp.points.min(axis=0), lp.points.max(axis=0)) for lp in loops]
-    grow = 2 * depth
+    grow = 2 * PUSH_DEPTH * brep.size
+    wboxes = [(w.min(axis=0) - grow, w.max(axis=0) + grow) for w in witnesses]
 
-    def outside(i: int) -> bool:
-        lo, hi = boxes[i]
-        for j, (lo2, hi2) in enumerate(boxes):
-            if np.any(lo2 - grow > hi) or np.any(hi2 + grow < lo):
+    def outside(lp: BrepLoop) -> bool:
+        lo, hi = lp.points.min(axis=0), lp.points.max(axis=0)
+        for w, (lo2, hi2) in zip(witnesses, wboxes):
+            if np.any(lo2 > hi) or np.any(hi2 < lo):
                 continue  # disjoint boxes: not linked
-            if j not in inward:
-                inward[j] = _pushed_in(brep, loops[j].edges, depth)
-            if abs(linking_number(loops[i].points, inward[j])) >= 0.5:
+            if abs(linking_number(lp.points, w)) >= 0.5:
                 return False
         return True
 
-    order = sorted(range(len(loops)), key=lambda i: (round(loops[i].length / brep.size, 9), *np.round(loops[i].points.mean(axis=0) / brep.size, 9)))
+    order = sorted(loops, key=lambda lp: (round(lp.length / brep.size, 9), *np.round(lp.points.mean(axis=0) / brep.size, 9)))
     chosen: list[BrepLoop] = []
     span = dict(faces)
-    for i in order:
+    for lp in order:
         if genus is not None and len(chosen) >= genus:
             break
-        if not _reduce(loops[i].mask, span):
+        if not _reduce(lp.mask, span):
             continue  # around a hole already taken
-        if not outside(i):
+        if not outside(lp):
             continue
-        _insert(loops[i].mask, span)
-        chosen.append(loops[i])
+        _insert(lp.mask, span)
+        chosen.append(lp)
     return chosen
 
 

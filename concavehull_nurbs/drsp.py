@@ -483,9 +483,22 @@ def _check_clear(
         box = samplers.surface(k).bounding_box
         if np.any(box[0] > hi) or np.any(box[1] < lo):
             continue  # the input's control-net box misses the patch: it cannot contain a point of it
-        if np.any(samplers[k].inside(pts, margin=t.drsp_clearance * size)):
+        deep = samplers[k].inside(pts, margin=t.drsp_clearance * size)
+        if np.any(deep) and _confirmed_inside(samplers.surface(k), pts[deep], t):
             crossed.append(k)
     return crossed
+
+
+def _confirmed_inside(surface: ClosedSurface, points: FloatArray, t: Tolerance) -> bool:
+    """Whether OCCT's classifier also puts one of the points inside the input's solid.
+
+    The closest-point sign is unreliable for points in the plane of a face and beside its
+    edge (a DRSP in the plane of a ring's end faces); a crossing counts when both agree.
+    """
+    from . import occ
+
+    solid = occ.surface_to_solid(surface, tol=t.linear)
+    return bool(np.any(occ.PointClassifier(solid).inside(points, tol=t.linear)))
 
 
 def span_handles(

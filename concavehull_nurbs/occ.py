@@ -250,7 +250,7 @@ class FuseOutcome:
     face_origin: list[int]
 
 
-def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None) -> FuseOutcome:
+def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None, glue: bool = False) -> FuseOutcome:
     """Boolean union of several solids in one ``BRepAlgoAPI_Fuse`` (arguments vs tools).
 
     Parameters
@@ -259,6 +259,9 @@ def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None) -> FuseO
         At least one. A single solid is returned unchanged.
     fuzzy : float, optional
         Fuzzy value of the Boolean (None: exact).
+    glue : bool
+        Arguments touching along faces (coinciding faces, no overlap of volumes): OCCT's glue
+        option ``BOPAlgo_GlueShift`` shares the coinciding faces, so the solids fuse into one.
 
     Raises
     ------
@@ -282,6 +285,10 @@ def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None) -> FuseO
         op.SetRunParallel(False)
         if fuzzy:
             op.SetFuzzyValue(float(fuzzy))
+        if glue:
+            from OCP.BOPAlgo import BOPAlgo_GlueEnum
+
+            op.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
         op.Build()
         if not op.IsDone():
             raise GeometryKernelError(f"OCCT could not fuse {len(solids)} solids")

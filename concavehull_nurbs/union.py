@@ -344,6 +344,8 @@ def _fuse_component(
     pieces = occ.shapes_of(fused, occ.TopAbs_SOLID)
     if not pieces:
         raise GeometryKernelError(f"the union of inputs {list(members)} has no solid")
+    if len(pieces) > 1:
+        pieces, fused, outcome = _glued(members, solids, pieces, fused, outcome)
     genus = shells = 0
     manifold = True
     filled = []
@@ -380,6 +382,11 @@ def _fuse_component(
                 f"component {index}: inputs {list(members)} touching at points close a cycle; "
                 "the hole they enclose is not spanned"
             )
+        else:
+            warnings.append(
+                f"component {index}: inputs {list(members)} only touch (at points or along curves): "
+                f"{len(pieces)} solids in contact, each with its own shell (no void between them)"
+            )
     return Component(
         inputs=tuple(members),
         solid=solid,
@@ -393,6 +400,19 @@ def _fuse_component(
         surfaces=tuple(member_surfs),
         manifold=manifold,
     )
+
+
+def _glued(members, solids, pieces, fused, outcome):
+    """Retry a fuse that left several solids with OCCT's glue option (solids touching along
+    faces share them and fuse into one); the plain result is kept when gluing does not merge."""
+    try:
+        glued = occ.fuse([solids[m] for m in members], glue=True)
+    except GeometryKernelError:
+        return pieces, fused, outcome
+    glued_pieces = occ.shapes_of(glued.shape, occ.TopAbs_SOLID)
+    if 0 < len(glued_pieces) < len(pieces) and occ.is_valid(glued.shape):
+        return glued_pieces, glued.shape, glued
+    return pieces, fused, outcome
 
 
 def unite(
