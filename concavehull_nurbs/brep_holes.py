@@ -172,9 +172,15 @@ class _Brep:
         self.edges, self.ends, self.params, self.points, self.lengths = [], [], [], [], []
         index: dict[int, int] = {}
         deflection = PUSH_DEPTH * self.size / 20
+        on_faces = set()  # edges of faces (a compound may also hold loose edges and wires)
+        for face in self.faces:
+            exp = TopExp_Explorer(face, TopAbs_EDGE)
+            while exp.More():
+                on_faces.add(emap.FindIndex(exp.Current()))
+                exp.Next()
         for i in range(1, emap.Extent() + 1):
             edge = TopoDS.Edge_s(emap.FindKey(i).Oriented(TopAbs_FORWARD))
-            if BRep_Tool.Degenerated_s(edge):
+            if BRep_Tool.Degenerated_s(edge) or i not in on_faces:
                 continue
             index[i] = len(self.edges)
             self.edges.append(edge)
@@ -305,7 +311,9 @@ def _pushed_in(brep: _Brep, edges: frozenset[int], depth: float) -> FloatArray:
     pieces = []
     for u, v, k in nx.eulerian_circuit(graph, source=brep.ends[min(edges)][0], keys=True):
         t = brep.params[k]
-        normal = sum(brep.normals(k, f, t) for f in brep.edge_faces[k])
+        normal = np.zeros((len(t), 3))
+        for f in brep.edge_faces[k]:
+            normal += brep.normals(k, f, t)
         n = np.linalg.norm(normal, axis=1, keepdims=True)
         normal = np.divide(normal, n, out=np.zeros_like(normal), where=n > 0)
         pts = brep.points[k] - depth * normal

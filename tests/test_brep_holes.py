@@ -1,0 +1,225 @@
+"""Handles of B-rep inputs: hole rims from the B-rep's topology, glued and coplanar unions."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+cq = pytest.importorskip("cadquery")
+
+import concavehull_nurbs as chn  # noqa: E402
+from concavehull_nurbs import occ  # noqa: E402
+from concavehull_nurbs.brep_holes import hole_rims, linking_number  # noqa: E402
+from concavehull_nurbs.exchange import _euler_genus  # noqa: E402
+from concavehull_nurbs.surface import ClosedSurface  # noqa: E402
+from concavehull_nurbs.union import unite  # noqa: E402
+
+DATA = Path(__file__).resolve().parent / "data" / "cad"
+
+
+def _divide(wp):
+    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
+
+    op = ShapeUpgrade_ShapeDivideClosed(wp.val().wrapped)
+    op.SetNbSplitPoints(1)
+    op.Perform()
+    return cq.Workplane().add(cq.Shape.cast(op.Result()))
+
+
+def _washer():
+    return cq.Workplane().circle(2.0).circle(1.0).extrude(0.5)
+
+
+def _plate(n):
+    pts = [(-(n - 1) + 2.0 * k, 0) for k in range(n)]
+    return cq.Workplane().box(2.0 * n + 1, 3, 0.5).faces(">Z").workplane().pushPoints(pts).hole(0.8)
+
+
+def _bracket():
+    wp = cq.Workplane().box(6, 3, 0.5).faces(">Z").workplane().pushPoints([(-2, 0), (2, 0)]).hole(0.6)
+    return wp.edges("|Z").fillet(0.3)
+
+
+def _cone_ring():  # conical outside and hole, a torus fillet on the top edges
+    outer = cq.Workplane().add(cq.Solid.makeCone(2.0, 1.5, 1.0))
+    return outer.cut(cq.Workplane().add(cq.Solid.makeCone(0.8, 0.5, 1.0))).edges(">Z").fillet(0.1)
+
+
+def _spline_ring():  # a B-spline outside wall
+    pts = [(2.0, 0), (0.0, 2.3), (-2.1, 0.1), (0.2, -1.9)]
+    return cq.Workplane().spline(pts, periodic=True).close().extrude(0.6).faces(">Z").workplane().hole(1.0)
+
+
+PARTS = {
+    "washer": (_washer, 1),
+    "washer-divided": (lambda: _divide(_washer()), 1),
+    "plate-2": (lambda: _plate(2), 2),
+    "plate-3": (lambda: _plate(3), 3),
+    "plate-4": (lambda: _plate(4), 4),
+    "plate-4-divided": (lambda: _divide(_plate(4)), 4),
+    "bracket-filleted": (_bracket, 2),
+    "cone-ring-filleted": (_cone_ring, 1),
+    "spline-ring": (_spline_ring, 1),
+    "spline-ring-divided": (lambda: _divide(_spline_ring()), 1),
+}
+
+
+def _on_surfaces(points, surfaces, size):
+    """Every point within 1e-7 of the size of some input's boundary (OCCT's distance)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.gp import gp_Pnt
+
+    shells = [occ.shells_of(occ.surface_to_solid(s))[0] for s in surfaces]
+    for p in points[::3]:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, p))).Vertex()
+        if min(occ.shape_distance(vertex, sh) for sh in shells) > 1e-7 * size:
+            return False
+    return True
+
+
+def _interior(patch, n_s=25, n_t=11):
+    s = np.linspace(0, 1, n_s)[1:-1]
+    t = np.linspace(0, 1, n_t)[1:-1]
+    ss, tt = np.meshgrid(s, t, indexing="ij")
+    return patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
+
+
+def _check_patches(res, surfaces):
+    box = np.array([s.bounding_box for s in surfaces])
+    size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
+    for patch in res.patches:
+        for half in patch.boundary:  # the rim halves lie on the input surfaces
+            assert _on_surfaces(half, surfaces, size)
+        pts = _interior(patch)
+        for s in surfaces:  # the interior is outside every input: OCCT's classifier
+            clf = occ.PointClassifier(occ.surface_to_solid(s))
+            assert not np.any(clf.inside(pts, tol=1e-3 * size))
+
+
+@pytest.mark.parametrize("name", list(PARTS))
+def test_every_handle_of_a_part_is_spanned(name):
+    make, genus = PARTS[name]
+    surfaces = chn.from_cadquery(make())
+    assert [s.genus for s in surfaces] == [genus]
+    res = unite(surfaces)
+    assert res.components[0].genus == genus
+    assert len(res.patches) == genus
+    assert not res.warnings
+    _check_patches(res, surfaces)
+
+
+def test_plate_holes_are_spanned_by_their_discs():
+    res = unite(chn.from_cadquery(_divide(_plate(3))))
+    assert [p.area for p in res.patches] == pytest.approx([np.pi * 0.4**2] * 3, rel=1e-4)
+    centres = sorted(float(np.mean(p.boundary[0][:, 0])) for p in res.patches)
+    assert centres == pytest.approx([-2.0, 0.0, 2.0], abs=0.05)  # one patch per hole
+
+
+def test_rims_are_homology_classes_not_probes():
+    # the four rims of a washer (top / bottom, each split in two) are one class: one rim
+    shape = _divide(_washer()).val().wrapped
+    rims = hole_rims(shape, unify=False)
+    assert len(rims) == 1
+    assert len(rims[0].edges) == 2  # a circle split into two edges
+    assert rims[0].length == pytest.approx(2 * np.pi * 1.0, rel=1e-3)
+    # a torus split into quarters: its rims are no face's boundary; the cross-section (a
+    # shorter loop, bounding inside) is rejected by its linking number, the inner equator kept
+    torus = _divide(cq.Workplane().add(cq.Solid.makeTorus(2.0, 0.5))).val().wrapped
+    assert _euler_genus(torus) == 1
+    (rim,) = hole_rims(torus)
+    assert rim.length == pytest.approx(2 * np.pi * 1.5, rel=1e-3)
+    assert np.allclose(rim.points[:, 2], 0.0, atol=1e-9)
+
+
+def test_linking_numbers_of_polygons():
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    a = np.column_stack([np.cos(t), np.sin(t), 0 * t])
+    b = np.column_stack([1 + np.cos(t), 0 * t, np.sin(t)])  # Hopf link
+    c = np.column_stack([3 + np.cos(t), 0 * t, np.sin(t)])  # apart
+    assert abs(linking_number(a, b)) == pytest.approx(1.0, abs=1e-9)
+    assert linking_number(a, c) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_real_part_without_handles_gets_no_rim():
+    shape = cq.importers.importStep(str(DATA / "face_recognition_sample_part.stp")).val().wrapped
+    assert _euler_genus(shape) == 0
+    assert hole_rims(shape) == []
+
+
+def _nurbs_quarter_ring(k, r0=1.0, r1=2.0, h=0.5):
+    """Untrimmed six-patch NURBS quarter of a rectangular-section ring."""
+    a0 = k * np.pi / 2
+    c, s = np.cos(a0), np.sin(a0)
+    arc = [((c, s), 1.0), ((c - s, s + c), np.sqrt(0.5)), ((-s, c), 1.0)]
+    lin = [0, 0, 1, 1]
+
+    def sweep(p, q):
+        cp = np.zeros((3, 2, 4))
+        for i, ((x, y), w) in enumerate(arc):
+            for j, (r, z) in enumerate((p, q)):
+                cp[i, j] = (r * x * w, r * y * w, z * w, w)
+        return cp, [0, 0, 0, 1, 1, 1], lin, 2, 1
+
+    def end(angle, flip):
+        cp = np.zeros((2, 2, 4))
+        for i, r in enumerate((r0, r1)):
+            for j, z in enumerate((0.0, h)):
+                cp[i, j] = (r * np.cos(angle), r * np.sin(angle), z, 1.0)
+        return (cp[::-1] if flip else cp), lin, lin, 1, 1
+
+    patches = [sweep((r1, 0), (r1, h)), sweep((r0, h), (r0, 0)), sweep((r1, h), (r0, h)), sweep((r0, 0), (r1, 0)),
+               end(a0, False), end(a0 + np.pi / 2, True)]
+    return ClosedSurface.from_arrays(patches, homogeneous=True)
+
+
+def _cq_quarter_rings():
+    out = []
+    for sx, sy in [(1, 1), (-1, 1), (-1, -1), (1, -1)]:
+        out += chn.from_cadquery(_washer().intersect(cq.Workplane().box(3, 3, 2).translate((1.5 * sx, 1.5 * sy, 0))))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["nurbs", "cadquery"])
+def test_quarter_rings_touching_face_to_face_form_one_handle(kind):
+    surfaces = [_nurbs_quarter_ring(k) for k in range(4)] if kind == "nurbs" else _cq_quarter_rings()
+    assert all(s.genus == 0 for s in surfaces)
+    res = unite(surfaces)
+    (comp,) = res.components
+    assert comp.inputs == (0, 1, 2, 3) and comp.genus == 1 and comp.shells == 1
+    assert len(occ.shapes_of(comp.solid, occ.TopAbs_SOLID)) == 1
+    assert not res.warnings
+    (patch,) = res.patches
+    assert patch.area == pytest.approx(np.pi, rel=1e-4)  # the disc of the inner rim, r = 1
+    _check_patches(res, surfaces)
+
+
+def test_frame_of_boxes_with_coplanar_faces_gets_its_hole_spanned():
+    L, w, h = 4.0, 0.6, 0.5
+    bars = [cq.Workplane().box(L, w, h).translate((0, (L - w) / 2, 0)), cq.Workplane().box(L, w, h).translate((0, -(L - w) / 2, 0)),
+            cq.Workplane().box(w, L, h).translate(((L - w) / 2, 0, 0)), cq.Workplane().box(w, L, h).translate((-(L - w) / 2, 0, 0))]
+    surfaces = [s for b in bars for s in chn.from_cadquery(b)]
+    res = unite(surfaces)
+    (comp,) = res.components
+    assert comp.genus == 1
+    assert not res.warnings
+    (patch,) = res.patches
+    assert patch.area == pytest.approx((L - 2 * w) ** 2, rel=5e-3)  # the square hole
+    _check_patches(res, surfaces)
+    # the patch meets no box: its face and every box have no section curve
+    face = patch.to_face()
+    for s in surfaces:
+        sec = occ.shape_distance(face, occ.surface_to_solid(s))
+        assert sec <= 1e-6  # it touches the frame along its rim ...
+    pts = _interior(patch, 11, 5)
+    for s in surfaces:  # ... and its interior keeps off every bar
+        clf = occ.PointClassifier(occ.surface_to_solid(s))
+        assert not np.any(clf.inside(pts, tol=1e-9))
+
+
+def test_touching_spheres_are_reported_as_contact():
+    a, b = chn.shapes.sphere((0, 0, 0), 1.0), chn.shapes.sphere((2.0, 0, 0), 1.0)
+    res = unite([a, b])
+    (comp,) = res.components
+    assert comp.shells == 2 and comp.genus == 0
+    assert any("only touch" in w for w in res.warnings)
