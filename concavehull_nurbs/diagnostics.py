@@ -23,6 +23,7 @@ class WarningKind(str, Enum):
     """What a :class:`HullWarning` is about."""
 
     NON_MANIFOLD = "non_manifold"  # a union's triangulation is not a closed 2-manifold
+    CONTACT = "contact"  # inputs of a component only touch (separate solids in contact)
     CONTACT_CYCLE = "contact_cycle"  # inputs touching at points close a cycle
     HANDLE_UNSPANNED = "handle_unspanned"  # a handle of a genus > 0 component got no DRSP
     DRSP_CROSSES = "drsp_crosses"  # a DRSP passes through an input

@@ -403,36 +403,35 @@ def _join(segments: Sequence[FloatArray]) -> FloatArray:
 
 
 def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> list[FloatArray]:
-    """One closed boundary edge around each hole of a trimmed B-rep (shortest first).
+    """One rim around each handle of a B-rep input, from the B-rep's topology.
 
-    A closed edge goes around a hole when its centroid lies outside the solid (the rim of a
-    through hole); two rims belong to the same hole when the segment between their centroids
-    stays outside (it runs through the hole).
+    See :mod:`concavehull_nurbs.kernel.holes`: closed chains of edges (any number of them),
+    told apart by their homology classes on the surface, kept when they bound outside.
     """
-    size = sampler.size
-    candidates = []
-    for edge in surface.edges:
-        t0, t1 = edge.domain
-        pts = edge.evaluate(np.linspace(t0, t1, n))
-        if np.linalg.norm(pts[0] - pts[-1]) > 1e-7 * size:
-            continue
-        centre = pts[:-1].mean(axis=0)
-        if sampler.signed_distance(centre[None])[0] <= 1e-6 * size:
-            continue
-        candidates.append((float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))), pts[:-1], centre))
-    chosen: list[tuple[FloatArray, FloatArray]] = []
-    for _, pts, centre in sorted(candidates, key=lambda c: c[0]):
-        if len(chosen) >= surface.genus:
-            break
-        same = False
-        for _, c2 in chosen:
-            probe = centre[None] + np.linspace(0.0, 1.0, 17)[:, None] * (c2 - centre)[None]
-            if np.all(sampler.signed_distance(probe) > 0):
-                same = True
-                break
-        if not same:
-            chosen.append((pts, centre))
-    return [pts for pts, _ in chosen]
+    if surface.brep is None:
+        return []
+    from ..kernel.holes import rim_points
+    from ..kernel.occ import shape_from_bytes
+
+    return rim_points(shape_from_bytes(surface.brep), surface.genus)
+
+
+def _rim_halves(loop: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A closed rim cut into two halves at its two farthest apart points.
+
+    The cut points depend only on the rim's point set (not on where the polyline starts or
+    which way it runs); ties are broken by the smallest coordinates. Returns ``(half_a,
+    half_b, cut points (2, 3))``, both halves from the first cut point to the second.
+    """
+    d = np.linalg.norm(loop[:, None] - loop[None], axis=2)
+    far = d.max()
+    ii, jj = np.nonzero(d >= far * (1 - 1e-9))
+    pairs = sorted(((ii[k], jj[k]) for k in range(len(ii)) if ii[k] != jj[k]), key=lambda p: (*np.round(loop[p[0]], 12), *np.round(loop[p[1]], 12)))
+    i, j = (int(v) for v in pairs[0])
+    rolled = np.roll(loop, -i, axis=0)
+    j = (j - i) % len(loop)
+    closed = np.vstack([rolled, rolled[:1]])
+    return closed[: j + 1], closed[j:][::-1], np.array([rolled[0], rolled[j]])
 
 
 def _own_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler) -> list[FloatArray]:
@@ -465,6 +464,13 @@ def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129
     return None if best is None else best[1]
 
 
+def _union_rims(component: "Component") -> list[FloatArray]:
+    """Rims of the handles of a component's void-filled union, from its B-rep topology."""
+    from ..kernel.holes import rim_points
+
+    return rim_points(component.solid, component.genus)
+
+
 def _check_clear(
     patch: DrspPatch, samplers: dict[int, SurfaceSampler], size: float, t: Tolerance
 ) -> list[int]:
@@ -478,9 +484,22 @@ def _check_clear(
         box = samplers.surface(k).bounding_box
         if np.any(box[0] > hi) or np.any(box[1] < lo):
             continue  # the input's control-net box misses the patch: it cannot contain a point of it
-        if np.any(samplers[k].inside(pts, margin=t.drsp_clearance * size)):
+        deep = samplers[k].inside(pts, margin=t.drsp_clearance * size)
+        if np.any(deep) and _confirmed_inside(samplers.surface(k), pts[deep], t):
             crossed.append(k)
     return crossed
+
+
+def _confirmed_inside(surface: ClosedSurface, points: FloatArray, t: Tolerance) -> bool:
+    """Whether OCCT's classifier also puts one of the points inside the input's solid.
+
+    The closest-point sign is unreliable for points in the plane of a face and beside its
+    edge (a DRSP in the plane of a ring's end faces); a crossing counts when both agree.
+    """
+    from ..kernel import occ
+
+    solid = occ.surface_to_solid(surface, tol=t.linear)
+    return bool(np.any(occ.PointClassifier(solid).inside(points, tol=t.linear)))
 
 
 def span_handles(
@@ -577,15 +596,20 @@ def span_handles(
                 f"input {m_} could not be spanned (no free loop around it)", component=index, inputs=(m_,),
             ))
         for loop in loops_m:
-            closed = np.vstack([loop, loop[:1]])
-            cut = len(loop) // 2
-            half_a = closed[: cut + 1]
-            half_b = closed[cut:][::-1]
-            patch = ruled_patch(
-                half_a, half_b, component=index, inputs=(m_,), loop_points=np.array([loop[0], loop[cut]])
-            )
-            patches.append(patch)
+            half_a, half_b, cuts = _rim_halves(loop)
+            patches.append(ruled_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
             handled += 1
+    if handled != component.genus and len(members) > 1:
+        # the intersection loops do not account for the handles (coplanar or glued faces give
+        # open or no intersection curves): rims of the union's own B-rep instead
+        rims = _union_rims(component)
+        if len(rims) == component.genus:
+            patches = [
+                ruled_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
+                for loop in rims
+            ]
+            handled = len(patches)
+            notes = [n for n in notes if "intersection" not in n.message]
     for patch in patches:
         crossed = _check_clear(patch, samplers, size, t)
         if crossed:
