@@ -6,7 +6,7 @@ NURBS blobs and ``BRepExtrema_DistShapeShape`` on their validated OCCT solids
 of process CPU time (both solvers are single-threaded; CPU time is robust to other load);
 each run of ours starts from freshly constructed surfaces. Two timings of ours are printed:
 "cold" includes the Bezier decomposition of both surfaces, "prepared" starts from surfaces
-whose Bezier decomposition (``_subdivision.prepare``, done once per input by the hull) is
+whose Bezier decomposition (``solver.subdivision.prepare``, done once per input by the hull) is
 built, like OCCT's solids; no subdivision tree or result is cached in either. Prints one row
 per pair and the median time ratios ours / OCCT.
 
