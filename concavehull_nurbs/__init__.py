@@ -1,7 +1,7 @@
 """concavehull_nurbs: the concave hull of a set of closed freeform NURBS surfaces."""
 from __future__ import annotations
 
-from . import shapes, testing
+from . import curves, shapes, testing
 from .antipodal import (
     AntipodalLine,
     NestedSurfacesError,
@@ -11,6 +11,8 @@ from .antipodal import (
     surfaces_intersect,
 )
 from .hull import ConcaveHull, concave_hull
+from .planar.curve import ClosedCurve
+from .planar.hull import ConcaveHull2D, concave_hull_2d
 from .mst import Bridge
 from .errors import (
     BudgetExceededError,
@@ -58,6 +60,10 @@ __all__ = [
     "ClosedSurface",
     "Tolerance",
     "shapes",
+    "curves",
+    "ClosedCurve",
+    "concave_hull_2d",
+    "ConcaveHull2D",
     "testing",
     "Classification",
     "unite",

@@ -609,7 +609,17 @@ def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: "float | 
     >>> mal = minimum_antipodal_line(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 0.5))
     >>> round(mal.distance, 12)
     1.5
+
+    Two closed planar curves (:mod:`concavehull_nurbs.curves`) get their MAL in the plane, a
+    :class:`~concavehull_nurbs.planar.antipodal.CurveLine` with (2,) points and parameters
+    ``t_a``, ``t_b``.
     """
+    from .planar.curve import ClosedCurve
+
+    if isinstance(a, ClosedCurve) and isinstance(b, ClosedCurve):
+        from .planar.antipodal import curve_mal
+
+        return curve_mal(a, b, tol=tol)  # type: ignore[return-value]
     t = as_tolerance(tol)
     res, swapped = _solve(a, b, t, stop_below=t.linear)
     if res.distance <= t.linear:

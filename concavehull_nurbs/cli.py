@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--iges", action="store_true", help="write the hull as IGES")
     hull.add_argument("--stl", action="store_true", help="write the hull as STL")
     hull.add_argument("--png", action="store_true", help="render the hull to PNG")
+    hull.add_argument("--svg", action="store_true", help="write a planar hull as SVG (curve scenes)")
+    hull.add_argument("--dxf", action="store_true", help="write a planar hull as DXF (curve scenes)")
     hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
     hull.add_argument("--quiet", action="store_true", help="no progress output")
     hull.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
@@ -153,6 +155,13 @@ def describe_surface(index: int, surface: ClosedSurface) -> str:
 def _cmd_info(args: argparse.Namespace) -> int:
     for path, surfaces in load_inputs(args.inputs, args.tol):
         n = len(surfaces)
+        if surfaces and not isinstance(surfaces[0], ClosedSurface):  # a planar scene
+            from .planar.cli import describe_curve
+
+            print(f"{path}: {n} curve{'s' if n != 1 else ''}, all valid (closed, counter-clockwise)")
+            for i, c in enumerate(surfaces):
+                print(describe_curve(i, c))
+            continue
         print(f"{path}: {n} surface{'s' if n != 1 else ''}, all valid (closed, outward oriented)")
         for i, s in enumerate(surfaces):
             print(describe_surface(i, s))
@@ -242,10 +251,17 @@ def _cmd_hull(args: argparse.Namespace) -> int:
         loaded = [(path, load(path, tol=getattr(args, "tol", None))) for path in args.inputs]
     surfaces = [s for _, group in loaded for s in group]
     kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    planar = [k for k in ("svg", "dxf") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
-    if report is None and not kinds:
+    if report is None and not kinds and not planar:
         report = Path(getattr(args, "outdir", "out")) / "report.json"
     source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
+    if any(not isinstance(s, ClosedSurface) for s in surfaces):  # closed planar curves
+        from .planar.cli import run_planar
+
+        return run_planar(surfaces, args, source, kinds + planar, report)
+    if planar:
+        raise InvalidInputError("--svg and --dxf are for planar hulls (curve scenes and DXF inputs)")
     return _cli_run(surfaces, args, source, kinds, report)
 
 

@@ -447,6 +447,10 @@ def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurfac
             f'a scene must be a JSON object {{"surfaces": [...]}}, got {type(doc).__name__ if not isinstance(doc, list) else "a list"}',
             source=source,
         )
+    if "curves" in doc and "surfaces" not in doc:  # a planar scene: closed curves
+        from .planar.scene import load_curve_scene
+
+        return load_curve_scene(doc, p, source)  # type: ignore[return-value]
     found = _find_defect({k: v for k, v in doc.items() if k != "surfaces"}, "")
     if isinstance(doc, _DupDict):
         found = ("", f"field {doc.duplicate!r} is given twice at the top level")
@@ -500,6 +504,11 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
     suffix = p.suffix.lower()
     if suffix == ".json":
         return load_scene(p, tol=tol)
+    if suffix == ".dxf":  # planar closed curves
+        from .planar.scene import read_dxf
+
+        _read_bytes(p, source)[:0]
+        return read_dxf(p)  # type: ignore[return-value]
     from .exchange import CAD_SUFFIXES, read_cad_file
 
     if suffix in CAD_SUFFIXES:
@@ -511,7 +520,7 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
     if not p.exists():
         raise InvalidInputError("file not found", source=source)
     raise InvalidInputError(
-        f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges or .igs",
+        f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges, .igs or .dxf",
         source=source,
     )
 
@@ -524,7 +533,10 @@ def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
     ----------
     obj : cadquery.Workplane, cadquery.Shape, cadquery.Assembly or OCP TopoDS_Shape
         Each solid contributes its outer shell (voids are irrelevant to a hull); closed shells
-        outside solids are taken as well.
+        outside solids are taken as well. A ``cadquery.Sketch``, a planar ``Wire`` or
+        ``Face`` (or a workplane holding only those) gives closed planar curves instead
+        (:class:`~concavehull_nurbs.planar.curve.ClosedCurve`, see
+        :func:`concavehull_nurbs.planar.occt.curves_from_cadquery`).
 
     Raises
     ------
@@ -537,6 +549,10 @@ def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
     from .exchange import shape_to_surfaces
     from .occ import compound
 
+    if _is_planar_cadquery(obj):
+        from .planar.occt import curves_from_cadquery
+
+        return curves_from_cadquery(obj)  # type: ignore[return-value]
     shapes_: list[Any] = []
     if isinstance(obj, TopoDS_Shape):
         shapes_ = [obj]
@@ -557,6 +573,16 @@ def from_cadquery(obj: Any, *, tol: Tol = None) -> list[ClosedSurface]:
             )
     shape = shapes_[0] if len(shapes_) == 1 else compound(shapes_)
     return shape_to_surfaces(shape, tol=tol, outer_only=True)
+
+
+def _is_planar_cadquery(obj: Any) -> bool:
+    """A cadquery Sketch, Wire or Face (or a workplane holding only those): planar input."""
+    import cadquery as cq
+
+    if isinstance(obj, cq.Workplane):
+        vals = obj.vals()
+        return bool(vals) and all(isinstance(v, (cq.Wire, cq.Face)) for v in vals)
+    return isinstance(obj, (cq.Sketch, cq.Wire, cq.Face))
 
 
 # ---------------------------------------------------------------------------- save

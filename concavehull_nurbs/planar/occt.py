@@ -77,12 +77,14 @@ def _faces(shape: TopoDS_Shape) -> list:
     return out
 
 
-def loop_segments(wire: Any, face: Any | None = None) -> list[Segment]:
+def loop_segments(wire: Any, face: Any | None = None, *, where: str | None = None) -> list[Segment]:
     """The edges of a wire in order, as NURBS segments ``(ctrlw (n, 3), knots, degree)``.
 
-    Reversed edges are reversed, so consecutive segments chain end to start.
+    Reversed edges are reversed, so consecutive segments chain end to start. With ``where``,
+    a wire off the plane z = 0 is an input error naming it.
     """
     segs: list[Segment] = []
+    zs: list[FloatArray] = []
     ex = BRepTools_WireExplorer(wire, face) if face is not None else BRepTools_WireExplorer(wire)
     while ex.More():
         edge = ex.Current()
@@ -92,12 +94,22 @@ def loop_segments(wire: Any, face: Any | None = None) -> list[Segment]:
             if c3d is None:
                 raise GeometryKernelError("a boundary edge of the union has no 3D curve")
             cw, kv, p = _curve_arrays(c3d, first, last, 3)
+            zs.append(cw[:, 2] / cw[:, 3])
             cw = cw[:, [0, 1, 3]]
             if edge.Orientation() == TopAbs_REVERSED:
                 cw = cw[::-1].copy()
                 kv = (kv[0] + kv[-1]) - kv[::-1]
             segs.append((cw, kv, p))
         ex.Next()
+    if where is not None and segs:
+        xy = np.concatenate([c[:, :2] / c[:, 2:3] for c, _, _ in segs])
+        z = np.concatenate(zs)
+        size = float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0)))
+        if np.abs(z).max() > 1e-9 * max(size, 1e-300):
+            raise InvalidInputError(
+                f"{where}: not in the plane z = 0 (z from {z.min():.6g} to {z.max():.6g}); "
+                f"planar curves are read in the XY plane"
+            )
     return segs
 
 
@@ -168,7 +180,7 @@ def hull_compound_2d(faces: Sequence[Any], segments: Sequence[tuple[FloatArray, 
 
 # ---------------------------------------------------------------------- cadquery input
 def _wire_curve(wire: Any, face: Any | None, where: str) -> ClosedCurve:
-    segs = loop_segments(wire, face)
+    segs = loop_segments(wire, face, where=where)
     if not segs:
         raise InvalidInputError(f"{where}: the wire has no edges")
     try:
@@ -176,20 +188,6 @@ def _wire_curve(wire: Any, face: Any | None, where: str) -> ClosedCurve:
         return make_curve(ctrlw, knots, degree, kind="nurbs_curve")
     except InvalidInputError as err:
         raise InvalidInputError(f"{where}: {err.defect}") from err
-
-
-def _planar_check(shape: TopoDS_Shape, where: str) -> None:
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    box = Bnd_Box()
-    BRepBndLib.Add_s(shape, box)
-    xmin, ymin, zmin, xmax, ymax, zmax = box.Get()
-    size = max(xmax - xmin, ymax - ymin, 1e-300)
-    if zmax - zmin > 1e-9 * size + 1e-12:
-        raise InvalidInputError(
-            f"{where}: not in the plane z = 0 (z from {zmin:.6g} to {zmax:.6g}); planar curves are read in the XY plane"
-        )
 
 
 def curves_from_cadquery(obj: Any) -> list[ClosedCurve]:
@@ -211,6 +209,8 @@ def curves_from_cadquery(obj: Any) -> list[ClosedCurve]:
         items = list(faces.Faces()) if faces is not None else []
         if not items:
             raise InvalidInputError("the cadquery sketch holds no face")
+    elif isinstance(obj, cq.Workplane):
+        items = list(obj.vals())
     elif isinstance(obj, (list, tuple)):
         items = list(obj)
     else:
@@ -219,14 +219,12 @@ def curves_from_cadquery(obj: Any) -> list[ClosedCurve]:
     for k, item in enumerate(items):
         where = f"curve {k}"
         if isinstance(item, cq.Face):
-            _planar_check(item.wrapped, where)
             face = item.wrapped
             wire = BRepTools.OuterWire_s(face)
             if face.Orientation() == TopAbs_REVERSED:
                 face = TopoDS.Face_s(face.Reversed())
             curve = _wire_curve(wire, face, where)
         elif isinstance(item, cq.Wire):
-            _planar_check(item.wrapped, where)
             if not item.IsClosed():
                 raise InvalidInputError(f"{where}: the wire is open; a planar input must be a closed wire")
             curve = _wire_curve(item.wrapped, None, where)
