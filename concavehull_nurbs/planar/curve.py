@@ -450,6 +450,9 @@ def make_curve(
     ctrlw[-1, :2] = xy[0] * ctrlw[-1, 2]
     curve = ClosedCurve(ctrlw, np.asarray(knots, float), int(degree), name, kind, dict(spec or {}))
     poly = curve.sample(_CHECK_SAMPLES)
+    sv = np.linalg.svd(poly - poly.mean(axis=0), compute_uv=False)
+    if sv[1] <= 1e-12 * sv[0]:
+        raise _defect("the curve encloses no area (all its points lie on one line)")
     hit = _self_intersection(poly, size)
     if hit is not None:
         raise _defect(f"the curve intersects itself near ({hit[0]:.6g}, {hit[1]:.6g})")
