@@ -52,12 +52,28 @@ def _bspline(ctrlw: FloatArray, knots: FloatArray, degree: int) -> Geom_BSplineC
 
 
 def curve_wire(ctrlw: FloatArray, knots: FloatArray, degree: int) -> Any:
-    """A closed ``TopoDS_Wire`` of one exact B-spline edge in z = 0."""
+    """A closed ``TopoDS_Wire`` in z = 0: one exact Bezier edge per piece of the curve.
+
+    One edge per piece keeps every edge smooth (OCCT's face properties integrate a C0 edge
+    poorly) and turns corners into vertices.
+    """
+    from ..bezier import _extraction
+
+    C, kv = _extraction(np.asarray(knots, float), int(degree), len(ctrlw))
+    cw = C @ np.asarray(ctrlw, float)
+    breaks = np.unique(kv)
+    p = int(degree)
     try:
-        edge = BRepBuilderAPI_MakeEdge(_bspline(ctrlw, knots, degree)).Edge()
-        return BRepBuilderAPI_MakeWire(edge).Wire()
+        maker = BRepBuilderAPI_MakeWire()
+        for i in range(len(breaks) - 1):
+            net = cw[i * p : i * p + p + 1]
+            bez_knots = np.concatenate([np.full(p + 1, breaks[i]), np.full(p + 1, breaks[i + 1])])
+            maker.Add(BRepBuilderAPI_MakeEdge(_bspline(net, bez_knots, p)).Edge())
+        if not maker.IsDone():
+            raise GeometryKernelError("OCCT could not chain the edges of a curve into a wire")
+        return maker.Wire()
     except Standard_Failure as err:
-        raise GeometryKernelError(f"OCCT could not build an edge from a curve: {err}") from err
+        raise GeometryKernelError(f"OCCT could not build edges from a curve: {err}") from err
 
 
 def curve_face(curve: ClosedCurve) -> Any:
