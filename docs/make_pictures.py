@@ -15,7 +15,13 @@ def main() -> None:
     out = ROOT / "docs" / "images"
     out.mkdir(parents=True, exist_ok=True)
     for model in sorted([*(ROOT / "models").glob("*.json"), *(ROOT / "models").glob("*.step")]):
-        hull = chn.concave_hull(chn.load(model))
+        inputs = chn.load(model)
+        if inputs and isinstance(inputs[0], chn.ClosedCurve):  # a planar profile scene
+            hull2 = chn.concave_hull_2d(inputs)
+            hull2.to_png(out / f"{model.stem}.png", size=(1200, 900))
+            print(f"{model.stem}: {hull2!r}, removed {hull2.removed}")
+            continue
+        hull = chn.concave_hull(inputs)
         hull.to_png(out / f"{model.stem}.png", size=(900, 650))
         rep = hull.report()
         print(

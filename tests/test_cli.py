@@ -14,7 +14,7 @@ from concavehull_nurbs.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS_DIR = ROOT / "models"
-MODELS = sorted(MODELS_DIR.glob("*.json"))
+MODELS = sorted(p for p in MODELS_DIR.glob("*.json") if '"curves":' not in p.read_text())  # surface scenes
 
 
 def run(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:

@@ -15,7 +15,7 @@ from concavehull_nurbs.errors import InvalidInputError
 from concavehull_nurbs.scene import save_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-MODELS = sorted((ROOT / "models").glob("*.json"))
+MODELS = sorted(p for p in (ROOT / "models").glob("*.json") if '"curves":' not in p.read_text())  # surface scenes
 ROT = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 
 
