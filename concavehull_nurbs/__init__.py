@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys as _sys
 
-from . import testing
+from . import curves, testing
 from .diagnostics import HullWarning
 from .errors import (
     BudgetExceededError,
@@ -14,8 +14,10 @@ from .errors import (
     SurfacesIntersectError,
 )
 from .geometry import shapes
+from .geometry.curve import ClosedCurve
 from .geometry.surface import ClosedSurface
 from .hull import ConcaveHull, concave_hull
+from .planar.hull import ConcaveHull2D, concave_hull_2d
 from .scene import from_cadquery, load, save_scene
 from .solver.antipodal import AntipodalLine, antipodal_points, distance_lower_bound, minimum_antipodal_line, surfaces_intersect
 from .stages.mst import Bridge
@@ -64,6 +66,10 @@ __all__ = [
     "ClosedSurface",
     "Tolerance",
     "shapes",
+    "curves",
+    "ClosedCurve",
+    "concave_hull_2d",
+    "ConcaveHull2D",
     "testing",
     "Classification",
     "Relation",

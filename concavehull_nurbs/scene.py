@@ -447,6 +447,10 @@ def load_scene(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSu
             f'a scene must be a JSON object {{"surfaces": [...]}}, got {type(doc).__name__ if not isinstance(doc, list) else "a list"}',
             source=source,
         )
+    if "curves" in doc and "surfaces" not in doc:  # a planar scene: closed curves
+        from .planar.scene import load_curve_scene
+
+        return load_curve_scene(doc, p, source)  # type: ignore[return-value]
     found = _find_defect({k: v for k, v in doc.items() if k != "surfaces"}, "")
     if isinstance(doc, _DupDict):
         found = ("", f"field {doc.duplicate!r} is given twice at the top level")
@@ -500,6 +504,11 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
     suffix = p.suffix.lower()
     if suffix == ".json":
         return load_scene(p, tol=tol)
+    if suffix == ".dxf":  # planar closed curves
+        from .planar.scene import read_dxf
+
+        _read_bytes(p, source)[:0]
+        return read_dxf(p)  # type: ignore[return-value]
     from .kernel.exchange import CAD_SUFFIXES, read_cad_file
 
     if suffix in CAD_SUFFIXES:
@@ -511,7 +520,7 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
     if not p.exists():
         raise InvalidInputError("file not found", source=source)
     raise InvalidInputError(
-        f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges or .igs",
+        f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges, .igs or .dxf",
         source=source,
     )
 
@@ -524,7 +533,10 @@ def from_cadquery(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface]:
     ----------
     obj : cadquery.Workplane, cadquery.Shape, cadquery.Assembly or OCP TopoDS_Shape
         Each solid contributes its outer shell (voids are irrelevant to a hull); closed shells
-        outside solids are taken as well.
+        outside solids are taken as well. A ``cadquery.Sketch``, a planar ``Wire`` or
+        ``Face`` (or a workplane holding only those) gives closed planar curves instead
+        (:class:`~concavehull_nurbs.geometry.curve.ClosedCurve`, see
+        :func:`concavehull_nurbs.kernel.planar.curves_from_cadquery`).
 
     Raises
     ------
@@ -532,6 +544,10 @@ def from_cadquery(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface]:
         When the object holds no closed solid, or a face is trimmed (see
         :mod:`concavehull_nurbs.kernel.exchange`).
     """
+    from .kernel.planar import curves_from_cadquery, is_planar_cadquery
+
+    if is_planar_cadquery(obj):
+        return curves_from_cadquery(obj)  # type: ignore[return-value]
     from .kernel.exchange import cadquery_to_surfaces
 
     return cadquery_to_surfaces(obj, tol=tol)

@@ -69,9 +69,11 @@ import numpy as np
 
 from .._typing import TolLike
 from ..errors import SurfacesIntersectError
+from ..geometry.curve import ClosedCurve
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .distance import min_distance
+from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
 from .subdivision import NodeTree, Prepared, prepare
@@ -206,7 +208,7 @@ def surfaces_intersect(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = Non
     return bool(res.distance <= t.linear)
 
 
-def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = None) -> AntipodalLine:
+def minimum_antipodal_line(a: "ClosedSurface | ClosedCurve", b: "ClosedSurface | ClosedCurve", *, tol: TolLike = None) -> AntipodalLine:
     """The minimum antipodal line of two disjoint, non-nested closed surfaces.
 
     The shortest segment between the surfaces; its outward normals point at each other. The
@@ -238,7 +240,13 @@ def minimum_antipodal_line(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike =
     >>> mal = minimum_antipodal_line(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 0.5))
     >>> round(mal.distance, 12)
     1.5
+
+    Two closed planar curves (:mod:`concavehull_nurbs.curves`) get their MAL in the plane, a
+    :class:`~concavehull_nurbs.solver.planar.CurveLine` with (2,) points and parameters
+    ``t_a``, ``t_b``.
     """
+    if isinstance(a, ClosedCurve) and isinstance(b, ClosedCurve):
+        return curve_mal(a, b, tol=tol)  # type: ignore[return-value]
     t = as_tolerance(tol)
     res, swapped = _solve(a, b, t, stop_below=t.linear)
     if res.distance <= t.linear:
