@@ -6,7 +6,10 @@ index and the defect.
 """
 from __future__ import annotations
 
+import unicodedata
+
 __all__ = [
+    "printable",
     "ConcaveHullError",
     "InvalidInputError",
     "SurfacesIntersectError",
@@ -15,8 +18,37 @@ __all__ = [
 ]
 
 
+def printable(text: object) -> str:
+    """``text`` with every control and format character escaped (``\\x1b``, ``\\u202e``, ...).
+
+    Names and other text taken from an input file go through this before they reach a message,
+    so a scene cannot send terminal escape sequences or bidirectional overrides to the screen.
+    Newlines and tabs are escaped too: a message stays on one line.
+
+    Examples
+    --------
+    >>> print(printable("ball\\x1b[31m"))
+    ball\\x1b[31m
+    """
+    out = []
+    for ch in str(text):
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            code = ord(ch)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
 class ConcaveHullError(Exception):
-    """Root of every error raised by concavehull_nurbs."""
+    """Root of every error raised by concavehull_nurbs.
+
+    Its text is always :func:`printable`: control characters of names taken from input files
+    are escaped.
+    """
+
+    def __str__(self) -> str:
+        return printable(super().__str__())
 
 
 class InvalidInputError(ConcaveHullError, ValueError):

@@ -15,6 +15,16 @@ Unknown fields are rejected, not ignored: a misspelt optional field (``"rotaton"
 otherwise silently change the geometry. Every entry may carry ``name`` and ``description``;
 the top level may carry ``version`` (1), ``name``, ``description`` and ``units``.
 
+Confinement and bounded reads
+-----------------------------
+A scene's ``file`` references must resolve (symlinks included) inside the folder of the scene
+that names them; absolute paths, ``../`` chains and symlinks leading out are refused with a
+message that says nothing of the target (not even whether it exists). ``allow_outside=True``
+lifts this for trusted scenes. Only regular files are read (a FIFO, a device or a directory is
+refused without blocking), at most :data:`MAX_FILE_BYTES`, counted while reading. Control nets
+and knot vectors are checked against :data:`~concavehull_nurbs.surface.MAX_CONTROL_POINTS` and
+:data:`~concavehull_nurbs.surface.MAX_KNOTS` before any array is allocated.
+
 Every rejection raises :class:`InvalidInputError` whose message names the file, the surface
 index and the defect, e.g. ``scene.json: surface 3: radius must be positive, got -1``.
 """
@@ -22,6 +32,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -30,7 +41,7 @@ import numpy as np
 from . import shapes
 from ._files import atomic_write_text
 from .errors import InvalidInputError
-from .surface import ClosedSurface
+from .surface import MAX_CONTROL_POINTS, MAX_KNOTS, ClosedSurface
 from .tolerance import Tolerance
 
 __all__ = [
@@ -62,8 +73,9 @@ Tol = "float | Tolerance | None"
 class _NonFinite:
     """Placeholder the parser puts where a NaN or infinite number was written."""
 
-    def __init__(self, token: str) -> None:
+    def __init__(self, token: str, overflow: bool = False) -> None:
         self.token = token
+        self.overflow = overflow
 
 
 class _DupDict(dict):
@@ -74,7 +86,22 @@ class _DupDict(dict):
 
 def _parse_float(text: str) -> Any:
     value = float(text)
-    return value if np.isfinite(value) else _NonFinite(text)
+    if np.isfinite(value):
+        return value
+    overflow = text.strip("+-").lower() not in ("inf", "infinity", "nan")
+    return _NonFinite(text if len(text) <= 24 else text[:12] + "...", overflow)
+
+
+def _parse_int(text: str) -> Any:
+    """An integer that fits a float (every coordinate becomes one), else a placeholder."""
+    if len(text) > 320:  # beyond 1.8e308 whatever the digits; never convert a huge string
+        return _NonFinite(text[:12] + "...", True)
+    value = int(text)
+    try:
+        float(value)
+    except OverflowError:
+        return _NonFinite(text[:12] + "...", True)
+    return value
 
 
 def _pairs(pairs: list[tuple[str, Any]]) -> dict:
@@ -91,6 +118,11 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict:
 def _find_defect(value: Any, where: str) -> tuple[str, str] | None:
     """Locate the first non-finite number or duplicate key: ``(where, message)``."""
     if isinstance(value, _NonFinite):
+        if value.overflow:
+            return where, (
+                f"{where or 'a value'} is {value.token}, too large for a floating-point number "
+                "(above 1.8e308); every number must be finite"
+            )
         return where, f"{where or 'a value'} is {value.token}; every number must be finite"
     if isinstance(value, dict):
         if isinstance(value, _DupDict):
@@ -121,7 +153,7 @@ def _read_json(path: Path, source: str) -> Any:
             text,
             parse_constant=lambda tok: _NonFinite(tok),
             parse_float=_parse_float,
-            parse_int=lambda s: int(s) if len(s) < 400 else _NonFinite(s[:12] + "..."),
+            parse_int=_parse_int,
             object_pairs_hook=_pairs,
         )
     except json.JSONDecodeError as err:
@@ -132,18 +164,92 @@ def _read_json(path: Path, source: str) -> Any:
         raise InvalidInputError("not usable JSON: the document is nested too deeply", source=source) from err
 
 
-def _read_bytes(path: Path, source: str) -> bytes:
-    if not path.exists():
-        raise InvalidInputError("file not found", source=source)
-    if path.is_dir():
-        raise InvalidInputError("is a directory, not a file", source=source)
+def _open_regular(path: Path, source: str) -> int:
+    """Open ``path`` for reading if it is a regular file: a file descriptor (the caller closes it).
+
+    The file is opened non-blocking and checked with ``fstat`` on the open descriptor, so a FIFO
+    never blocks and the check is about the very file that would be read.
+    """
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise InvalidInputError(f"the file is too large ({size} bytes; the limit is {MAX_FILE_BYTES})", source=source)
-        return path.read_bytes()
+        fd = os.open(path, flags)
+    except FileNotFoundError:
+        raise InvalidInputError("file not found", source=source) from None
+    except IsADirectoryError:
+        raise InvalidInputError("is a directory, not a file", source=source) from None
     except OSError as err:
-        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=source) from err
+        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=source) from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise InvalidInputError("is a directory, not a file", source=source)
+        if not stat.S_ISREG(mode):
+            kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else (
+                "a socket" if stat.S_ISSOCK(mode) else "a special file")
+            raise InvalidInputError(f"is {kind}, not a regular file; only regular files are read", source=source)
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _too_large(source: str) -> InvalidInputError:
+    return InvalidInputError(f"the file is too large (the limit is {MAX_FILE_BYTES} bytes)", source=source)
+
+
+def _check_readable(path: Path, source: str) -> None:
+    """Raise unless ``path`` is a readable regular file within the size limit (reads nothing)."""
+    fd = _open_regular(path, source)
+    try:
+        if os.fstat(fd).st_size > MAX_FILE_BYTES:
+            raise _too_large(source)
+    finally:
+        os.close(fd)
+
+
+def _read_bytes(path: Path, source: str) -> bytes:
+    """The bytes of a regular file, at most :data:`MAX_FILE_BYTES` (counted while reading)."""
+    fd = _open_regular(path, source)
+    try:
+        if os.fstat(fd).st_size > MAX_FILE_BYTES:
+            raise _too_large(source)
+        chunks: list[bytes] = []
+        total = 0
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > MAX_FILE_BYTES:
+                raise _too_large(source)
+            chunks.append(chunk)
+        return b"".join(chunks)
+    except OSError as err:
+        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=source) from None
+    finally:
+        os.close(fd)
+
+
+def _reference(ref: str, base: Path, allow_outside: bool) -> Path:
+    """The path a scene's ``file`` field names, confined to the scene's folder ``base``.
+
+    A refusal says nothing of the target (not its content, not whether it exists).
+    """
+    target = Path(ref) if os.path.isabs(ref) else base / ref
+    if allow_outside:
+        return target
+    hint = "; a trusted scene may be loaded with --allow-outside-references (allow_outside=True)"
+    if os.path.isabs(ref):
+        raise InvalidInputError("the referenced file is an absolute path; references must stay inside the scene's folder" + hint)
+    try:
+        inside = target.resolve().is_relative_to(base.resolve())
+    except (OSError, RuntimeError, ValueError):  # a symlink loop or an unusable name
+        inside = False
+    if not inside:
+        raise InvalidInputError("the referenced file lies outside the scene's folder; references must stay inside it" + hint)
+    return target
 
 
 # ---------------------------------------------------------------------------- field checks
@@ -271,7 +377,7 @@ def _patch_spec(cp: Any, ku: Any, kv: Any, pu: Any, pv: Any) -> dict:
     return {"degree_u": pu, "degree_v": pv, "knots_u": ku, "knots_v": kv, "control_points": cp}
 
 
-def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
+def _build_nurbs(e: dict, base: Path, tol: Tol, allow_outside: bool = False) -> ClosedSurface:
     name = e.get("name")
     given = [k for k in ("file", "patches") if k in e]
     inline = [k for k in _INLINE if k in e]
@@ -281,8 +387,8 @@ def _build_nurbs(e: dict, base: Path, tol: Tol) -> ClosedSurface:
         ref = e["file"]
         if not isinstance(ref, str) or not ref.strip():
             raise InvalidInputError(f"file must be a path string, got {_show(ref)}")
-        target = Path(ref) if os.path.isabs(ref) else base / ref
-        if not target.is_file():
+        target = _reference(ref, base, allow_outside)
+        if not os.path.lexists(target):
             raise InvalidInputError(f"the referenced file {ref!r} was not found (looked for {target})")
         try:
             patches = _geomdl_patches(_read_json(target, ref), ref)
@@ -359,6 +465,13 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
         if missing:
             raise InvalidInputError(f"{tag}the geomdl surface lacks {', '.join(missing)}")
         nu, nv = _integer(d["size_u"], "size_u"), _integer(d["size_v"], "size_v")
+        if nu * nv > MAX_CONTROL_POINTS:
+            raise InvalidInputError(
+                f"{tag}a {nu} x {nv} control net exceeds the limit of {MAX_CONTROL_POINTS} control points per patch"
+            )
+        for key in ("knotvector_u", "knotvector_v"):
+            if isinstance(d[key], list) and len(d[key]) > MAX_KNOTS:
+                raise InvalidInputError(f"{tag}{key} has {len(d[key])} knots; the limit is {MAX_KNOTS}")
         cp = d["control_points"]
         pts = cp.get("points") if isinstance(cp, dict) else None
         if not isinstance(pts, list) or not all(isinstance(p, list) and len(p) == 3 for p in pts):
@@ -373,7 +486,9 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
     return out
 
 
-def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = None) -> ClosedSurface:
+def scene_entry(
+    entry: Any, index: int, *, base: Path, source: str, tol: Tol = None, allow_outside: bool = False
+) -> ClosedSurface:
     """Build one surface from a scene entry.
 
     Parameters
@@ -386,6 +501,8 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = N
         Directory that referenced files are relative to.
     source : str
         The scene file named in errors.
+    allow_outside : bool
+        Follow ``file`` references that leave ``base`` (trusted scenes only).
 
     Raises
     ------
@@ -417,7 +534,7 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = N
             if key in entry and not isinstance(entry[key], str):
                 raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
         if kind == "nurbs":
-            return _build_nurbs(entry, base, tol)
+            return _build_nurbs(entry, base, tol, allow_outside)
         try:
             return _build_primitive(kind, entry)
         except InvalidInputError:
@@ -429,8 +546,11 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: Tol = N
 
 
 # ---------------------------------------------------------------------------- load
-def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
-    """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches)."""
+def load_scene(path: str | os.PathLike, *, tol: Tol = None, allow_outside: bool = False) -> list[ClosedSurface]:
+    """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches).
+
+    ``allow_outside`` lets ``file`` references leave the scene's folder (trusted scenes only).
+    """
     p = Path(path)
     source = str(path)
     doc = _read_json(p, source)
@@ -467,10 +587,12 @@ def load_scene(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurfac
     if not entries:
         raise InvalidInputError('the scene has no surfaces ("surfaces" is empty)', source=source)
     base = p.resolve().parent
-    return [scene_entry(e, i, base=base, source=source, tol=tol) for i, e in enumerate(entries)]
+    return [
+        scene_entry(e, i, base=base, source=source, tol=tol, allow_outside=allow_outside) for i, e in enumerate(entries)
+    ]
 
 
-def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
+def load(path: str | os.PathLike, *, tol: Tol = None, allow_outside: bool = False) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
     Parameters
@@ -479,6 +601,9 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
         ``.json`` (scene or geomdl export), ``.step``/``.stp`` or ``.iges``/``.igs``.
     tol : float or Tolerance, optional
         Closure tolerance of NURBS surfaces.
+    allow_outside : bool
+        Let a scene's ``file`` references resolve outside the scene's folder (default: refused,
+        see the module notes). Only for scenes you trust.
 
     Returns
     -------
@@ -499,11 +624,11 @@ def load(path: str | os.PathLike, *, tol: Tol = None) -> list[ClosedSurface]:
     source = str(path)
     suffix = p.suffix.lower()
     if suffix == ".json":
-        return load_scene(p, tol=tol)
+        return load_scene(p, tol=tol, allow_outside=allow_outside)
     from .exchange import CAD_SUFFIXES, read_cad_file
 
     if suffix in CAD_SUFFIXES:
-        _read_bytes(p, source)[:0]  # existence and readability, with the scene's messages
+        _check_readable(p, source)  # a regular, readable file within the size limit
         try:
             return read_cad_file(p, tol=tol)
         except InvalidInputError as err:

@@ -20,9 +20,26 @@ from .errors import ConcaveHullError, InvalidInputError
 from .tolerance import Tolerance, as_tolerance
 from .trim import INSIDE, EdgeCurve, TrimRegion
 
-__all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
+__all__ = [
+    "ClosedSurface", "PatchData", "BoundaryKind", "MAX_CONTROL_POINTS", "MAX_KNOTS", "MAX_COORDINATE", "MIN_SIZE",
+    "MAX_TOL_FRACTION",
+]
 
 FloatArray = NDArray[np.float64]
+
+#: control points of one patch beyond which it is refused before any array is built
+MAX_CONTROL_POINTS = 250_000
+#: knots of one knot vector beyond which it is refused
+MAX_KNOTS = 10_000
+#: largest Cartesian coordinate magnitude: cubes stay finite, and OCCT takes 2e100 as infinite
+MAX_COORDINATE = 1e100
+#: smallest surface size (control-net box diagonal): 100 times OCCT's confusion distance 1e-7,
+#: under which the geometry kernel merges points and cannot build the solid
+MIN_SIZE = 1e-5
+#: the linear tolerance must stay below this fraction of every surface's size
+MAX_TOL_FRACTION = 1e-2
+#: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
+_QUADRATURE_BLOCK = 1 << 16
 BoundaryKind = Literal["seam", "pole", "shared"]
 
 
@@ -88,6 +105,8 @@ def _check_knots(knots: Any, degree: int, n_ctrl: int, direction: str) -> FloatA
         raise _defect(f"knots_{direction} must be a list of numbers") from err
     if kv.ndim != 1:
         raise _defect(f"knots_{direction} must be a flat list of numbers")
+    if kv.size > MAX_KNOTS:
+        raise _defect(f"knots_{direction} has {kv.size} knots; the limit is {MAX_KNOTS}")
     if not np.all(np.isfinite(kv)):
         raise _defect(f"knots_{direction} contain NaN or infinite values")
     expected = n_ctrl + degree + 1
@@ -198,6 +217,11 @@ def validate_patch_arrays(
         raise _defect(
             f"control_points is ragged: rows have {sorted(lengths)} points; the control net must be rectangular"
         )
+    if len(rows) * next(iter(lengths)) > MAX_CONTROL_POINTS:
+        raise _defect(
+            f"a {len(rows)} x {next(iter(lengths))} control net exceeds the limit of {MAX_CONTROL_POINTS} "
+            "control points per patch"
+        )
     for i, row in enumerate(rows):
         for j, pt in enumerate(row):
             if not isinstance(pt, (list, tuple, np.ndarray)) or len(pt) != 4:
@@ -218,6 +242,14 @@ def validate_patch_arrays(
     if np.any(w <= 0):
         i, j = np.argwhere(w <= 0)[0]
         raise _defect(f"control point [{i}][{j}] has weight {w[i, j]:g}; weights must be positive")
+    with np.errstate(all="ignore"):
+        cart = np.abs(net[..., :3] / w[..., None] if homogeneous else net[..., :3]).max(axis=2)
+    if not np.all(cart <= MAX_COORDINATE):
+        i, j = np.argwhere(~(cart <= MAX_COORDINATE))[0]
+        raise _defect(
+            f"control point [{i}][{j}] has a coordinate of magnitude {cart[i, j]:.3g}; coordinates must stay "
+            f"below {MAX_COORDINATE:g} (beyond, products overflow and the geometry kernel takes them as infinite)"
+        )
     ku = _check_knots(knots_u, pu, nu, "u")
     kv = _check_knots(knots_v, pv, nv, "v")
     if homogeneous:
@@ -420,6 +452,7 @@ class ClosedSurface:
         size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
         if size <= 0:
             raise _defect("the surface is degenerate: all control points coincide")
+        _check_size(size, t)
         if not (np.isfinite(volume) and volume > 1e-12 * size**3):
             raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
         patches = _close_multi_patch(datas, max(t.linear, t.closure * size), strict=False)
@@ -444,6 +477,7 @@ class ClosedSurface:
         size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
         if size <= 0:
             raise _defect("the surface is degenerate: all control points coincide")
+        _check_size(size, t)
         gap = max(t.linear, t.closure * size)
         patches: list[PatchData] = []
         if len(datas) == 1:
@@ -719,8 +753,25 @@ def normals_from_derivatives(skl: FloatArray, uv: FloatArray, domain: FloatArray
     return n / np.maximum(nn, 1e-300)[:, None]
 
 
+def _check_size(size: float, t: Tolerance) -> None:
+    """Refuse a surface too small for the geometry kernel, or too small for the tolerance."""
+    if size < MIN_SIZE:
+        raise _defect(
+            f"the surface is too small to build: its size is {size:.3g}, below {MIN_SIZE:g} (100 times the "
+            "geometry kernel's confusion distance 1e-7, under which OCCT merges points); scale the model up"
+        )
+    if t.linear > MAX_TOL_FRACTION * size:
+        raise _defect(
+            f"the tolerance {t.linear:g} is too large for this surface of size {size:.6g}: it must stay "
+            f"below {MAX_TOL_FRACTION:g} of the size"
+        )
+
+
 def _quadrature(p: PatchData, integrand) -> float:
-    """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain."""
+    """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain.
+
+    The points are evaluated in blocks of rows, so memory stays in proportion to the net.
+    """
     nodes, wts = np.polynomial.legendre.leggauss(max(8, 2 * max(p.degree_u, p.degree_v) + 4))
     bu = np.unique(p.knots_u[p.degree_u : p.ctrlw.shape[0] + 1])
     bv = np.unique(p.knots_v[p.degree_v : p.ctrlw.shape[1] + 1])
@@ -728,10 +779,15 @@ def _quadrature(p: PatchData, integrand) -> float:
     wu = ((bu[1:, None] - bu[:-1, None]) / 2 * wts[None, :]).ravel()
     vq = ((bv[:-1, None] + bv[1:, None]) / 2 + (bv[1:, None] - bv[:-1, None]) / 2 * nodes[None, :]).ravel()
     wv = ((bv[1:, None] - bv[:-1, None]) / 2 * wts[None, :]).ravel()
-    uu, vv = np.meshgrid(uq, vq, indexing="ij")
-    ww = np.outer(wu, wv)
-    skl = surface_derivatives(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, np.column_stack([uu.ravel(), vv.ravel()]), 1)
-    return float(np.sum(integrand(skl) * ww.ravel()))
+    rows = max(1, _QUADRATURE_BLOCK // vq.size)
+    total = 0.0
+    for i in range(0, uq.size, rows):
+        uu, vv = np.meshgrid(uq[i : i + rows], vq, indexing="ij")
+        ww = np.outer(wu[i : i + rows], wv)
+        uv = np.column_stack([uu.ravel(), vv.ravel()])
+        skl = surface_derivatives(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, uv, 1)
+        total += float(np.sum(integrand(skl) * ww.ravel()))
+    return total
 
 
 def _reverse_u(p: PatchData) -> PatchData:

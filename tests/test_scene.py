@@ -152,14 +152,18 @@ def test_geomdl_file_in_scene_and_direct(tmp_path: Path) -> None:
     (sub := tmp_path / "scenes").mkdir()
     scene = sub / "scene.json"
     scene.write_text(json.dumps({"surfaces": [{"type": "nurbs", "file": "../part.json", "name": "part"}]}))
-    (via_scene,) = chn.load(scene)
+    with pytest.raises(InvalidInputError, match="outside the scene's folder"):
+        chn.load(scene)  # references are confined to the scene's folder unless allowed
+    (via_scene,) = chn.load(scene, allow_outside=True)
     (direct,) = chn.load(tmp_path / "part.json")
     for s in (via_scene, direct):
         same(s, blob, exact=False)
         assert s.volume == pytest.approx(blob.volume, rel=1e-12)
     assert via_scene.name == "part"
     absolute = write_scene(tmp_path, {"type": "nurbs", "file": str(tmp_path / "part.json")}, name="abs.json")
-    assert chn.load(absolute)[0].volume == pytest.approx(blob.volume, rel=1e-12)
+    with pytest.raises(InvalidInputError, match="absolute path"):
+        chn.load(absolute)
+    assert chn.load(absolute, allow_outside=True)[0].volume == pytest.approx(blob.volume, rel=1e-12)
 
 
 def test_save_scene_round_trip_is_exact(tmp_path: Path) -> None:
