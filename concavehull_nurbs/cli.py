@@ -3,32 +3,45 @@
 ::
 
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
-                     [--tol T] [--quiet] [--workers N] [--dask ADDRESS]
+                     [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--workers N]
+                     [--dask ADDRESS] [--allow-outside-references]
     concavehull demo [-o OUTDIR]
-    concavehull info INPUT...
+    concavehull info INPUT... [--allow-outside-references]
+    concavehull --version
 
-``hull`` loads and validates every input first (``args.loaded``: ``[(path, surfaces), ...]``),
-so a rejected input writes nothing; then it computes the hull and writes the requested outputs
-(each to a temporary name, renamed into place). ``demo`` does the same for the bundled default
-model with every output. Exceptions are mapped to exit codes here.
+``hull`` first checks the output paths (``-o`` must be a writable folder or creatable, no output
+may overwrite an input), then loads and validates every input (``args.loaded``:
+``[(path, surfaces), ...]``), so a rejected input or output writes nothing; then it computes the
+hull and writes the requested outputs all-or-nothing: each to a temporary name, all renamed into
+place only when every one succeeded. Temporary files left in the output folders by a killed run
+are removed. ``demo`` does the same for the bundled default model with every output.
+Exceptions and signals are mapped to exit codes here.
 
 Exit status: 0 success; 2 bad input (one line on stderr naming the file, the surface index and
-the defect; usage errors also exit 2); 1 an internal failure (one line on stderr; set
-``CONCAVEHULL_DEBUG=1`` for the traceback).
+the defect; usage errors and unusable output paths also exit 2); 1 a failure while computing or
+writing (a budget ran out, a write failed, an internal error: one line on stderr; set
+``CONCAVEHULL_DEBUG=1`` for the traceback); 130 interrupted (SIGINT, Ctrl-C); 143 terminated
+(SIGTERM). Every text taken from an input is printed with its control characters escaped.
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import os
+import signal
 import sys
+import tempfile
 import traceback
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .errors import InvalidInputError
+from . import __version__
+from ._files import output_batch, remove_stale_temporaries, remove_temporaries
+from .errors import BudgetExceededError, ConcaveHullError, InvalidInputError, printable
 from .surface import ClosedSurface
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -39,7 +52,13 @@ __all__ = ["main", "build_parser", "load_inputs", "describe_surface", "EXIT_OK",
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 PROG = "concavehull"
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C, so every temporary file is removed on the way."""
 
 
 def _positive_float(text: str) -> float:
@@ -72,6 +91,8 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``concavehull``."""
     parser = _Parser(prog=PROG, description="Concave hull of a set of closed NURBS surfaces.")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    outside_help = "follow scene file references outside the scene's folder (trusted scenes only)"
     sub = parser.add_subparsers(dest="command", metavar="{hull,demo,info}", parser_class=_Parser)
     hull = sub.add_parser("hull", help="compute the concave hull of the input surfaces")
     hull.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
@@ -82,6 +103,15 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--stl", action="store_true", help="write the hull as STL")
     hull.add_argument("--png", action="store_true", help="render the hull to PNG")
     hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
+    hull.add_argument(
+        "--time-budget", type=_positive_float, default=None, metavar="SECONDS",
+        help="wall-clock budget of the hull computation (Tolerance.time_budget; default none)",
+    )
+    hull.add_argument(
+        "--max-boxes", type=_positive_int, default=None, metavar="N",
+        help="sub-patch pairs one antipodal solve may examine (Tolerance.max_boxes; default 400000)",
+    )
+    hull.add_argument("--allow-outside-references", action="store_true", help=outside_help)
     hull.add_argument("--quiet", action="store_true", help="no progress output")
     hull.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
     hull.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
@@ -93,10 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="what the inputs contain and whether they are valid")
     info.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
     info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
+    info.add_argument("--allow-outside-references", action="store_true", help=outside_help)
     return parser
 
 
-def load_inputs(paths: Sequence[str], tol: float | None = None) -> list[tuple[str, list[ClosedSurface]]]:
+def load_inputs(
+    paths: Sequence[str], tol: float | None = None, *, allow_outside: bool = False
+) -> list[tuple[str, list[ClosedSurface]]]:
     """Load every input file: ``[(path, surfaces), ...]``.
 
     Raises
@@ -106,7 +139,7 @@ def load_inputs(paths: Sequence[str], tol: float | None = None) -> list[tuple[st
     """
     from .scene import load
 
-    return [(p, load(p, tol=tol)) for p in paths]
+    return [(p, load(p, tol=tol, allow_outside=allow_outside)) for p in paths]
 
 
 def _fmt(x: float) -> str:
@@ -150,12 +183,17 @@ def describe_surface(index: int, surface: ClosedSurface) -> str:
     )
 
 
+def _say(line: str) -> None:
+    print(printable(line))
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
-    for path, surfaces in load_inputs(args.inputs, args.tol):
+    allow = bool(getattr(args, "allow_outside_references", False))
+    for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow):
         n = len(surfaces)
-        print(f"{path}: {n} surface{'s' if n != 1 else ''}, all valid (closed, outward oriented)")
+        _say(f"{path}: {n} surface{'s' if n != 1 else ''}, all valid (closed, outward oriented)")
         for i, s in enumerate(surfaces):
-            print(describe_surface(i, s))
+            _say(describe_surface(i, s))
     return EXIT_OK
 
 
@@ -181,19 +219,112 @@ def _summary(hull: "ConcaveHull", source: str) -> list[str]:
     return lines
 
 
+def _targets(outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Path]:
+    """Every file one run writes: the report first, then the hull files in ``kinds`` order."""
+    return ([report] if report is not None else []) + [outdir / OUTPUT_NAMES[k] for k in kinds]
+
+
 def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Path]:
-    written: list[Path] = []
+    """Write every output all-or-nothing: temporaries first, renamed together at the end."""
     outdir.mkdir(parents=True, exist_ok=True)
     if report is not None:
         report.parent.mkdir(parents=True, exist_ok=True)
-        hull.write_report(report)
-        written.append(report)
     writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}
-    for kind in kinds:
-        target = outdir / OUTPUT_NAMES[kind]
-        writers[kind](target)
-        written.append(target)
+    with output_batch() as written:
+        if report is not None:
+            hull.write_report(report)
+        for kind in kinds:
+            writers[kind](outdir / OUTPUT_NAMES[kind])
     return written
+
+
+def _writable_folder(folder: Path, what: str) -> None:
+    """Raise unless ``folder`` is (or can be created as) a folder this process can write in."""
+    probe = folder
+    while not probe.exists():
+        if probe.is_symlink():  # a dangling symlink
+            raise InvalidInputError(f"{what} {folder} cannot be created (a broken symbolic link is in the way)")
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        where = "" if probe == folder else f" ({probe} is a file)"
+        raise InvalidInputError(f"{what} {folder} is not a folder{where}")
+    try:
+        fd, name = tempfile.mkstemp(prefix=".concavehull-probe.", dir=probe)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as err:
+        raise InvalidInputError(f"{what} {folder} is not writable ({err.strerror or err})") from None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        if a.resolve() == b.resolve():
+            return True
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_outputs(inputs: Sequence[str], outdir: Path, kinds: Sequence[str], report: Path | None) -> None:
+    """Check the output paths before any work (exit 2 on a problem).
+
+    ``-o`` must be a folder (existing or creatable) this process can write in, the report's
+    folder too; no output may be a folder or overwrite an input file.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the path and what is wrong with it.
+    """
+    _writable_folder(outdir, "the output folder (-o)")
+    if report is not None:
+        if report.is_dir():
+            raise InvalidInputError(f"the report {report} is a folder, not a file")
+        _writable_folder(report.parent, "the report's folder")
+    for target in _targets(outdir, kinds, report):
+        if target.is_dir():
+            raise InvalidInputError(f"the output {target} is a folder, not a file")
+        for source in inputs:
+            if _same_file(target, Path(source)):
+                raise InvalidInputError(f"the output {target} would overwrite the input {source}")
+
+
+def _cap_workers(args: argparse.Namespace, quiet: bool) -> None:
+    """At most one worker process per core (more only compete for the same cores)."""
+    from ._workers import cpu_count
+
+    workers = getattr(args, "workers", None)
+    cores = cpu_count()
+    if workers is not None and workers > cores:
+        if not quiet:
+            print(f"{PROG}: note: --workers {workers} capped at {cores}, the number of CPU cores", file=sys.stderr)
+        args.workers = cores
+
+
+def _check_dask(args: argparse.Namespace) -> None:
+    if not getattr(args, "dask", None):
+        return
+    try:
+        import distributed  # noqa: F401 - only whether it imports
+    except ImportError:
+        raise InvalidInputError(
+            "--dask needs the Dask distributed package, which is not installed: pip install distributed"
+        ) from None
+
+
+@contextlib.contextmanager
+def _pool_guard(pool):
+    """Shut a process pool down normally, or at once (workers ended) when the run fails or stops."""
+    from ._workers import stop_pool
+
+    try:
+        yield pool
+    except BaseException:
+        stop_pool(pool)
+        raise
+    pool.shutdown()
 
 
 def _cli_executor(args: argparse.Namespace):
@@ -201,6 +332,7 @@ def _cli_executor(args: argparse.Namespace):
     workers = getattr(args, "workers", None)
     address = getattr(args, "dask", None)
     if address:
+        _check_dask(args)
         from distributed import Client
 
         try:
@@ -209,27 +341,45 @@ def _cli_executor(args: argparse.Namespace):
             raise InvalidInputError(f"cannot reach the Dask scheduler at {address}: {err}") from err
         return contextlib.closing(client), client.get_executor()
     if workers and workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
+        from ._workers import process_pool
 
-        pool = ProcessPoolExecutor(workers)
-        return pool, pool
+        pool = process_pool(workers)
+        return _pool_guard(pool), pool
     return contextlib.nullcontext(), None
+
+
+def _tolerance(args: argparse.Namespace):
+    """The Tolerance of ``--tol``, ``--time-budget`` and ``--max-boxes`` (validated by the parser)."""
+    from .tolerance import DEFAULT
+
+    changes = {}
+    if getattr(args, "tol", None) is not None:
+        changes["linear"] = float(args.tol)
+    if getattr(args, "time_budget", None) is not None:
+        changes["time_budget"] = float(args.time_budget)
+    if getattr(args, "max_boxes", None) is not None:
+        changes["max_boxes"] = int(args.max_boxes)
+    return dataclasses.replace(DEFAULT, **changes)
 
 
 def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[str], report: Path | None) -> int:
     from .hull import concave_hull
 
-    tol = getattr(args, "tol", None) or 1e-7
+    tol = _tolerance(args)
     quiet = bool(getattr(args, "quiet", False))
     show = (not quiet) and sys.stderr.isatty()
+    outdir = Path(getattr(args, "outdir", "out"))
+    _cap_workers(args, quiet)
     guard, executor = _cli_executor(args)
     with guard:
         hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show, workers=getattr(args, "workers", None))
-    written = _write_outputs(hull, Path(getattr(args, "outdir", "out")), kinds, report)
+    for folder in {outdir, *([report.parent] if report is not None else [])}:
+        remove_stale_temporaries(folder, [t.name for t in _targets(outdir, kinds, report)])
+    written = _write_outputs(hull, outdir, kinds, report)
     for line in _summary(hull, source):
-        print(line)
+        _say(line)
     for p in written:
-        print(f"  wrote {p}")
+        _say(f"  wrote {p}")
     return 0
 
 
@@ -237,14 +387,18 @@ def _cmd_hull(args: argparse.Namespace) -> int:
     """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
     from .scene import load
 
-    loaded = getattr(args, "loaded", None)
-    if loaded is None:  # called directly rather than through the command line's loader
-        loaded = [(path, load(path, tol=getattr(args, "tol", None))) for path in args.inputs]
-    surfaces = [s for _, group in loaded for s in group]
     kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
+    outdir = Path(getattr(args, "outdir", "out"))
     if report is None and not kinds:
-        report = Path(getattr(args, "outdir", "out")) / "report.json"
+        report = outdir / "report.json"
+    loaded = getattr(args, "loaded", None)
+    if loaded is None:  # called directly rather than through the command line's loader
+        check_outputs(args.inputs, outdir, kinds, report)
+        _check_dask(args)
+        allow = bool(getattr(args, "allow_outside_references", False))
+        loaded = [(path, load(path, tol=getattr(args, "tol", None), allow_outside=allow)) for path in args.inputs]
+    surfaces = [s for _, group in loaded for s in group]
     source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
     return _cli_run(surfaces, args, source, kinds, report)
 
@@ -254,14 +408,31 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from .scene import default_model_path, load
 
     path = default_model_path()
-    surfaces = load(path)
     outdir = Path(getattr(args, "outdir", "out"))
-    return _cli_run(surfaces, args, "demo (paper_fig9.json)", ["step", "iges", "stl", "png"], outdir / "report.json")
+    kinds = ["step", "iges", "stl", "png"]
+    check_outputs([str(path)], outdir, kinds, outdir / "report.json")
+    _check_dask(args)
+    surfaces = load(path)
+    return _cli_run(surfaces, args, "demo (paper_fig9.json)", kinds, outdir / "report.json")
 
 
 def _one_line(err: BaseException) -> str:
-    text = " ".join(str(err).split())
+    text = printable(" ".join(str(err).split()))
     return text or type(err).__name__
+
+
+def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler signature
+    raise Terminated()
+
+
+def _hull_args_checked(args: argparse.Namespace) -> None:
+    """``hull``: output paths and options checked, then every input loaded (before any work)."""
+    kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    outdir = Path(args.outdir)
+    report = Path(args.report) if args.report else (None if kinds else outdir / "report.json")
+    check_outputs(args.inputs, outdir, kinds, report)
+    _check_dask(args)
+    args.loaded = load_inputs(args.inputs, args.tol, allow_outside=bool(args.allow_outside_references))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -286,29 +457,65 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_usage(sys.stderr)
         return EXIT_BAD_INPUT
+    previous = None
+    if _is_main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        if args.command == "info":
-            return _cmd_info(args)
-        if args.command == "hull":
-            # every input is validated before any work starts or any output is written
-            args.loaded = load_inputs(args.inputs, args.tol)
-            return _cmd_hull(args)
-        return _cmd_demo(args)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # floating-point noise never reaches stderr
+            if args.command == "info":
+                return _cmd_info(args)
+            if args.command == "hull":
+                # output paths and every input are checked before any work starts
+                _hull_args_checked(args)
+                return _cmd_hull(args)
+            return _cmd_demo(args)
     except InvalidInputError as err:
         if debug:
             traceback.print_exc()
         print(f"{PROG}: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        remove_temporaries()
         print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except Terminated:
+        remove_temporaries()
+        print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
     except BrokenPipeError:
         return EXIT_OK
+    except BudgetExceededError as err:
+        if debug:
+            traceback.print_exc()
+        print(f"{PROG}: error: budget exceeded: {_one_line(err)}", file=sys.stderr)
+        return EXIT_INTERNAL
+    except OSError as err:
+        if debug:
+            traceback.print_exc()
+        name = f" {printable(err.filename)}" if getattr(err, "filename", None) else ""
+        print(f"{PROG}: error: cannot write the outputs{name} ({_one_line(err)}); no output was changed", file=sys.stderr)
+        return EXIT_INTERNAL
+    except ConcaveHullError as err:
+        if debug:
+            traceback.print_exc()
+        print(f"{PROG}: error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
+        return EXIT_INTERNAL
     except Exception as err:  # every other failure is internal
         if debug:
             traceback.print_exc()
         print(f"{PROG}: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return EXIT_INTERNAL
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _is_main_thread() -> bool:
+    """Signal handlers can only be installed from the main thread."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":  # pragma: no cover

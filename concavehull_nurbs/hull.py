@@ -114,8 +114,14 @@ class ConcaveHull:
         atomic_write_text(Path(path), json.dumps(self.report(), indent=2) + "\n")
 
     # ------------------------------------------------------------------ exports
+    def _check_writable(self, what: str) -> None:
+        """Every writer refuses an empty hull the same way (there is no solid to write)."""
+        if not self.components:
+            raise InvalidInputError(f"the hull is empty (it has no input surfaces), so there is no {what} to write")
+
     def to_step(self, path: str | os.PathLike) -> None:
         """Write the hull to STEP: component solids, bridges as line edges, DRSPs as faces."""
+        self._check_writable("STEP")
         from .export import hull_compound
         from .exchange import write_step
 
@@ -123,6 +129,7 @@ class ConcaveHull:
 
     def to_iges(self, path: str | os.PathLike) -> None:
         """Write the hull to IGES (B-rep mode, so solids stay solids)."""
+        self._check_writable("IGES")
         from .export import hull_compound
         from .exchange import write_iges
 
@@ -130,6 +137,7 @@ class ConcaveHull:
 
     def to_stl(self, path: str | os.PathLike, *, tolerance: float | None = None) -> None:
         """Write the tessellated component solids to binary STL."""
+        self._check_writable("STL")
         from .export import write_stl
 
         write_stl(self, Path(path), tolerance=tolerance)
@@ -142,6 +150,7 @@ class ConcaveHull:
 
     def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900)) -> None:
         """Render the hull headless to a PNG picture."""
+        self._check_writable("picture")
         from .render import render_hull
 
         render_hull(self, Path(path), size=size)
@@ -192,11 +201,38 @@ def concave_hull(
     0.0
     """
     t0 = time.perf_counter()
-    t = as_tolerance(tol)
+    try:
+        t = as_tolerance(tol)
+    except InvalidInputError:
+        raise
+    except ValueError as err:
+        raise InvalidInputError(str(err)) from err
     surfaces = list(surfaces)
     for k, s in enumerate(surfaces):
         if not isinstance(s, ClosedSurface):
             raise InvalidInputError(f"expected a ClosedSurface, got {type(s).__name__}", surface=k)
+    _check_tolerance(surfaces, t)
+    with np.errstate(all="ignore"):  # overflow and 0/0 are handled where they matter, never printed
+        return _concave_hull(surfaces, t, t0, executor, progress, workers)
+
+
+def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
+    """Refuse a linear tolerance that is not small against the smallest input."""
+    from .surface import MAX_TOL_FRACTION
+
+    if not surfaces:
+        return
+    sizes = [float(np.linalg.norm(s.bounding_box[1] - s.bounding_box[0])) for s in surfaces]
+    k = int(np.argmin(sizes))
+    if t.linear > MAX_TOL_FRACTION * sizes[k]:
+        raise InvalidInputError(
+            f"the tolerance {t.linear:g} is too large for the smallest input, {surfaces[k].label} of size "
+            f"{sizes[k]:.6g}: it must stay below {MAX_TOL_FRACTION:g} of the size",
+            surface=k,
+        )
+
+
+def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers) -> ConcaveHull:
     deadline = None if t.time_budget is None else t0 + t.time_budget
     report_progress = _progress_callback(progress)
 
@@ -221,11 +257,18 @@ def concave_hull(
     if executor is None and len(components) >= PARALLEL_FROM:
         n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
         if n_workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
+            from ._workers import process_pool
 
-            own_pool = executor = ProcessPoolExecutor(n_workers)
+            own_pool = executor = process_pool(n_workers)
     try:
         tree = _spanning_tree(surfaces, components, component_of, t, executor, deadline, report_progress)
+    except BaseException:
+        if own_pool is not None:
+            from ._workers import stop_pool
+
+            stop_pool(own_pool)
+            own_pool = None
+        raise
     finally:
         if own_pool is not None:
             own_pool.shutdown()
@@ -257,10 +300,12 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     def solve(pairs: list[tuple[int, int]]) -> list:
         _check_deadline(deadline, "the spanning tree stage")
         if executor is None or len(pairs) == 1:
-            return [minimum_antipodal_line(surfaces[a], surfaces[b], tol=t) for a, b in pairs]
+            return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) for a, b in pairs]
         # only the two surfaces of a pair travel to the worker
         return list(
-            executor.map(_solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs))
+            executor.map(
+                _solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs), pairs
+            )
         )
 
     return minimum_spanning_bridges(
@@ -276,11 +321,18 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     )
 
 
-def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance):
-    """One exact MAL solve, as an executor task (module level, so it pickles)."""
+def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, indices: tuple[int, int] | None = None):
+    """One exact MAL solve, as an executor task (module level, so it pickles).
+
+    A budget error names both inputs (their indices and names).
+    """
     from .antipodal import minimum_antipodal_line
 
-    return minimum_antipodal_line(a, b, tol=tol)
+    try:
+        return minimum_antipodal_line(a, b, tol=tol)
+    except BudgetExceededError as err:
+        ia, ib = indices if indices is not None else ("?", "?")
+        raise BudgetExceededError(f"inputs {ia} ({a.label}) and {ib} ({b.label}): {err}") from err
 
 
 def _workers(executor: Executor | None) -> int:

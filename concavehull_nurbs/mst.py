@@ -163,6 +163,7 @@ def minimum_spanning_bridges(
     """
     active = sorted(component_of)
     warnings: list[str] = []
+    ties: list[tuple[int, int, float, tuple[int, int]]] = []
     graph = nx.Graph()
     graph.add_nodes_from(range(n_components))
     if n_components <= 1:
@@ -258,12 +259,7 @@ def minimum_spanning_bridges(
             if rx == ry:
                 sx, sy = start_root[(x, y)]
                 if sx != sy:
-                    alts = ", ".join(f"inputs {p[0]}-{p[1]}" for p in accepted)
-                    warnings.append(
-                        f"the spanning tree is not unique: the MAL between inputs {x}-{y} "
-                        f"(length {length:.9g}) ties within tolerance with {alts}; "
-                        f"kept the lowest input indices"
-                    )
+                    ties.append((x, y, length, accepted[-1] if accepted else (x, y)))
                 # not used, but keep it for other components later
                 continue
             parent[rx] = ry
@@ -278,6 +274,12 @@ def minimum_spanning_bridges(
                     f"the minimum antipodal points between inputs {x} and {y} are not unique "
                     f"(several pairs at length {line.distance:.9g}); kept one deterministically"
                 )
+            if not getattr(line, "certified", True):
+                warnings.append(
+                    f"the MAL between inputs {x} and {y} (length {line.distance:.9g}) is not certified: "
+                    f"the solver's subdivision budget (Tolerance.max_depth, max_boxes) ran out before every "
+                    f"shorter candidate was excluded"
+                )
             if getattr(line, "continuum", False):
                 warnings.append(
                     f"inputs {x} and {y} have a continuum of minimum antipodal pairs (parallel "
@@ -291,7 +293,25 @@ def minimum_spanning_bridges(
                 heapq.heappush(heap, (length, 1, x, y, _PAIR))
     if joined < n_components - 1:
         raise RuntimeError("spanning tree incomplete: candidate enumeration ran dry")
+    if ties:
+        warnings.append(_tie_summary(ties))
     return SpanningTree(bridges, solves, warnings, graph)
+
+
+TIES_SHOWN = 3  # tied pairs named in the summary warning (the report stays linear in size)
+
+
+def _tie_summary(ties: list[tuple[int, int, float, tuple[int, int]]]) -> str:
+    """One warning for every tie: their count and the first few pairs."""
+    shown = "; ".join(
+        f"inputs {x}-{y} (length {length:.9g}) with inputs {a}-{b}" for x, y, length, (a, b) in ties[:TIES_SHOWN]
+    )
+    more = f"; and {len(ties) - TIES_SHOWN} more" if len(ties) > TIES_SHOWN else ""
+    n = len(ties)
+    return (
+        f"the spanning tree is not unique: {n} MAL{'s' if n != 1 else ''} tie within tolerance with a "
+        f"bridge already kept ({shown}{more}); kept the lowest input indices"
+    )
 
 
 def _bridge(component_of: dict[int, int], x: int, y: int, line) -> Bridge:

@@ -90,6 +90,8 @@ def _bounds(meshes: list[Mesh], lines, patches: list[Mesh]) -> tuple[np.ndarray,
 def _render(meshes, lines, patches, path: Path, size) -> None:
     try:
         _render_vtk(meshes, lines, patches, path, size)
+    except OSError:  # the picture was rendered but could not be written: no second try
+        raise
     except Exception:  # no usable OpenGL context: fall back to matplotlib
         _render_matplotlib(meshes, lines, patches, path, size)
 
@@ -126,6 +128,8 @@ def _up_for(view: np.ndarray) -> np.ndarray:
 def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+
+    from .exchange import _quiet_occt
 
     vtk.vtkObject.GlobalWarningDisplayOff()
     if hasattr(vtk, "vtkLogger"):
@@ -209,12 +213,31 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     grab.SetInput(window)
     grab.ReadFrontBufferOff()
     grab.Update()
-    with atomic_path(path) as tmp:
-        writer = vtk.vtkPNGWriter()
-        writer.SetFileName(str(tmp))
-        writer.SetInputConnection(grab.GetOutputPort())
-        writer.Write()
-    window.Finalize()
+    try:
+        with atomic_path(path) as tmp:
+            writer = vtk.vtkPNGWriter()
+            writer.SetFileName(str(tmp))
+            writer.SetInputConnection(grab.GetOutputPort())
+            with _quiet_occt():  # libpng prints its write errors on stderr; the error code tells them
+                writer.Write()
+            _check_png(tmp, writer.GetErrorCode())
+    finally:
+        window.Finalize()
+
+
+def _check_png(tmp: Path, error_code: int) -> None:
+    """Raise unless VTK wrote a whole PNG (it reports write errors only through its error code)."""
+    ok = error_code == 0
+    try:
+        with open(tmp, "rb") as fh:
+            head = fh.read(8)
+            fh.seek(-12, 2)
+            tail = fh.read(12)
+        ok = ok and head == b"\x89PNG\r\n\x1a\n" and tail[4:8] == b"IEND"
+    except OSError:
+        ok = False
+    if not ok:
+        raise OSError(f"could not write the picture (VTK error code {error_code}: the disk may be full or a file-size limit reached)")
 
 
 def _render_matplotlib(meshes, lines, patches, path: Path, size) -> None:

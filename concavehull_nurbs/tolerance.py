@@ -87,8 +87,19 @@ class Tolerance:
     def __post_init__(self) -> None:
         for name in ("linear", "parametric", "angular", "relative", "closure", "rank", "cone_leaf"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
                 raise ValueError(f"tolerance {name} must be a positive finite number, got {value!r}")
+        for name in ("mesh_deflection", "weld", "drsp_clearance"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 < value < float("inf")):
+                raise ValueError(f"tolerance {name} must be a positive finite number, got {value!r}")
+        for name in ("max_newton", "max_boxes", "max_depth", "cert_depth", "curve_samples", "geodesic_grid", "geodesic_points"):
+            value, least = getattr(self, name), 0 if name.endswith("depth") else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"tolerance {name} must be a whole number of at least {least}, got {value!r}")
+        b = self.time_budget
+        if b is not None and (isinstance(b, bool) or not (isinstance(b, (int, float)) and 0 < b < float("inf"))):
+            raise ValueError(f"tolerance time_budget must be None or a positive finite number of seconds, got {b!r}")
 
     def with_linear(self, linear: float) -> "Tolerance":
         """Return a copy with another linear tolerance."""
@@ -104,6 +115,8 @@ def as_tolerance(tol: "float | Tolerance | None") -> Tolerance:
         return DEFAULT
     if isinstance(tol, Tolerance):
         return tol
+    if isinstance(tol, bool):
+        raise ValueError(f"tol must be a positive number or a Tolerance, got {tol!r}")
     try:
         value = float(tol)
     except (TypeError, ValueError) as err:
