@@ -289,7 +289,7 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
 
 def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, deadline, report_progress):
     """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run."""
-    from .antipodal import distance_lower_bound, minimum_antipodal_line
+    from .antipodal import distance_lower_bound
 
     centres = np.zeros((len(surfaces), 3))
     radii = np.zeros(len(surfaces))

@@ -202,7 +202,8 @@ def test_sigint_with_a_worker_pool_prints_one_line(tmp_path: Path) -> None:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.splitlines() == ["concavehull: interrupted"]
-    no_temporaries(tmp_path / "out") if (tmp_path / "out").exists() else None
+    if (tmp_path / "out").exists():
+        no_temporaries(tmp_path / "out")
 
 
 @pytest.mark.parametrize("limit", [2_000, 30_000])
