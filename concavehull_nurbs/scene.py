@@ -15,6 +15,16 @@ Unknown fields are rejected, not ignored: a misspelt optional field (``"rotaton"
 otherwise silently change the geometry. Every entry may carry ``name`` and ``description``;
 the top level may carry ``version`` (1), ``name``, ``description`` and ``units``.
 
+Confinement and bounded reads
+-----------------------------
+A scene's ``file`` references must resolve (symlinks included) inside the folder of the scene
+that names them; absolute paths, ``../`` chains and symlinks leading out are refused with a
+message that says nothing of the target (not even whether it exists). ``allow_outside=True``
+lifts this for trusted scenes. Only regular files are read (a FIFO, a device or a directory is
+refused without blocking), at most :data:`MAX_FILE_BYTES`, counted while reading. Control nets
+and knot vectors are checked against :data:`~concavehull_nurbs.surface.MAX_CONTROL_POINTS` and
+:data:`~concavehull_nurbs.surface.MAX_KNOTS` before any array is allocated.
+
 Every rejection raises :class:`InvalidInputError` whose message names the file, the surface
 index and the defect, e.g. ``scene.json: surface 3: radius must be positive, got -1``.
 """
@@ -30,15 +40,30 @@ import numpy as np
 from .geometry import shapes
 from ._files import atomic_write_text
 from .errors import InvalidInputError
-from .geometry.surface import ClosedSurface
+from ._reading import (
+    MAX_FILE_BYTES,
+    SCENE_VERSION,
+    _DupDict,
+    _find_defect,
+    _read_json,
+    _check_readable,
+    _read_bytes,
+    _reference,
+    _show,
+    _number,
+    _integer,
+    _numbers,
+    _vec3,
+    _matrix3,
+    _points2,
+)
 from ._typing import TolLike
+from .geometry.surface import MAX_CONTROL_POINTS, MAX_KNOTS, ClosedSurface
 
 __all__ = [
     "load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
 ]
 
-MAX_FILE_BYTES = 256 * 1024 * 1024
-SCENE_VERSION = 1
 _COMMON = ("type", "name", "description")
 _TOP_LEVEL = ("surfaces", "version", "name", "description", "units")
 _INLINE = ("degree_u", "degree_v", "knots_u", "knots_v", "control_points")
@@ -56,148 +81,6 @@ SCENE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "revolution": (("profile", "knots", "degree"), ("weights", "center", "axis")),
 }
 
-
-
-# ---------------------------------------------------------------------------- strict JSON
-class _NonFinite:
-    """Placeholder the parser puts where a NaN or infinite number was written."""
-
-    def __init__(self, token: str) -> None:
-        self.token = token
-
-
-class _DupDict(dict):
-    """A JSON object in which a key was repeated."""
-
-    duplicate: str = ""
-
-
-def _parse_float(text: str) -> Any:
-    value = float(text)
-    return value if np.isfinite(value) else _NonFinite(text)
-
-
-def _pairs(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict = {}
-    for key, value in pairs:
-        if key in out:
-            dup = _DupDict(out)
-            dup.duplicate = key
-            out = dup
-        out[key] = value
-    return out
-
-
-def _find_defect(value: Any, where: str) -> tuple[str, str] | None:
-    """Locate the first non-finite number or duplicate key: ``(where, message)``."""
-    if isinstance(value, _NonFinite):
-        return where, f"{where or 'a value'} is {value.token}; every number must be finite"
-    if isinstance(value, dict):
-        if isinstance(value, _DupDict):
-            return where, f"field {value.duplicate!r} is given twice{' in ' + where if where else ''}"
-        for k, v in value.items():
-            found = _find_defect(v, f"{where}.{k}" if where else str(k))
-            if found:
-                return found
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            found = _find_defect(v, f"{where}[{i}]")
-            if found:
-                return found
-    return None
-
-
-def _read_json(path: Path, source: str) -> Any:
-    """Read a JSON document strictly; raise InvalidInputError on any defect."""
-    data = _read_bytes(path, source)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise InvalidInputError(f"not a UTF-8 text file (bad byte at offset {err.start})", source=source) from err
-    if not text.strip():
-        raise InvalidInputError("the file is empty", source=source)
-    try:
-        return json.loads(
-            text,
-            parse_constant=lambda tok: _NonFinite(tok),
-            parse_float=_parse_float,
-            parse_int=lambda s: int(s) if len(s) < 400 else _NonFinite(s[:12] + "..."),
-            object_pairs_hook=_pairs,
-        )
-    except json.JSONDecodeError as err:
-        raise InvalidInputError(
-            f"not valid JSON: {err.msg} at line {err.lineno}, column {err.colno}", source=source
-        ) from err
-    except RecursionError as err:
-        raise InvalidInputError("not usable JSON: the document is nested too deeply", source=source) from err
-
-
-def _read_bytes(path: Path, source: str) -> bytes:
-    if not path.exists():
-        raise InvalidInputError("file not found", source=source)
-    if path.is_dir():
-        raise InvalidInputError("is a directory, not a file", source=source)
-    try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise InvalidInputError(f"the file is too large ({size} bytes; the limit is {MAX_FILE_BYTES})", source=source)
-        return path.read_bytes()
-    except OSError as err:
-        raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=source) from err
-
-
-# ---------------------------------------------------------------------------- field checks
-def _show(value: Any) -> str:
-    try:
-        text = json.dumps(value)
-    except (TypeError, ValueError):
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _number(v: Any, key: str) -> float:
-    if not _is_number(v):
-        raise InvalidInputError(f"{key} must be a number, got {_show(v)}")
-    return float(v)
-
-
-def _integer(v: Any, key: str) -> int:
-    if isinstance(v, float) and v.is_integer():
-        return int(v)
-    if not isinstance(v, int) or isinstance(v, bool):
-        raise InvalidInputError(f"{key} must be a whole number, got {_show(v)}")
-    return v
-
-
-def _numbers(v: Any, key: str, length: int | None = None, what: str = "numbers") -> list[float]:
-    if not isinstance(v, list) or not all(_is_number(x) for x in v):
-        n = f"{length} " if length else ""
-        raise InvalidInputError(f"{key} must be a list of {n}{what}, got {_show(v)}")
-    if length is not None and len(v) != length:
-        raise InvalidInputError(f"{key} must be a list of {length} {what}, got {len(v)} values: {_show(v)}")
-    return [float(x) for x in v]
-
-
-def _vec3(v: Any, key: str) -> list[float]:
-    return _numbers(v, key, 3, "numbers [x, y, z]")
-
-
-def _matrix3(v: Any, key: str) -> list[list[float]]:
-    if isinstance(v, list) and len(v) == 9 and all(_is_number(x) for x in v):
-        return [[float(x) for x in v[3 * i : 3 * i + 3]] for i in range(3)]
-    if not isinstance(v, list) or len(v) != 3:
-        raise InvalidInputError(f"{key} must be a 3x3 matrix (three rows of three numbers), got {_show(v)}")
-    return [_numbers(row, f"{key} row {i}", 3) for i, row in enumerate(v)]
-
-
-def _points2(v: Any, key: str) -> list[list[float]]:
-    if not isinstance(v, list) or not v:
-        raise InvalidInputError(f"{key} must be a non-empty list of [r, z] points, got {_show(v)}")
-    return [_numbers(p, f"{key}[{i}]", 2, "numbers [r, z]") for i, p in enumerate(v)]
 
 
 # ---------------------------------------------------------------------------- entries
@@ -271,7 +154,7 @@ def _patch_spec(cp: Any, ku: Any, kv: Any, pu: Any, pv: Any) -> dict:
     return {"degree_u": pu, "degree_v": pv, "knots_u": ku, "knots_v": kv, "control_points": cp}
 
 
-def _build_nurbs(e: dict, base: Path, tol: TolLike) -> ClosedSurface:
+def _build_nurbs(e: dict, base: Path, tol: TolLike, allow_outside: bool = False) -> ClosedSurface:
     name = e.get("name")
     given = [k for k in ("file", "patches") if k in e]
     inline = [k for k in _INLINE if k in e]
@@ -281,8 +164,8 @@ def _build_nurbs(e: dict, base: Path, tol: TolLike) -> ClosedSurface:
         ref = e["file"]
         if not isinstance(ref, str) or not ref.strip():
             raise InvalidInputError(f"file must be a path string, got {_show(ref)}")
-        target = Path(ref) if os.path.isabs(ref) else base / ref
-        if not target.is_file():
+        target = _reference(ref, base, allow_outside)
+        if not os.path.lexists(target):
             raise InvalidInputError(f"the referenced file {ref!r} was not found (looked for {target})")
         try:
             patches = _geomdl_patches(_read_json(target, ref), ref)
@@ -359,6 +242,13 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
         if missing:
             raise InvalidInputError(f"{tag}the geomdl surface lacks {', '.join(missing)}")
         nu, nv = _integer(d["size_u"], "size_u"), _integer(d["size_v"], "size_v")
+        if nu * nv > MAX_CONTROL_POINTS:
+            raise InvalidInputError(
+                f"{tag}a {nu} x {nv} control net exceeds the limit of {MAX_CONTROL_POINTS} control points per patch"
+            )
+        for key in ("knotvector_u", "knotvector_v"):
+            if isinstance(d[key], list) and len(d[key]) > MAX_KNOTS:
+                raise InvalidInputError(f"{tag}{key} has {len(d[key])} knots; the limit is {MAX_KNOTS}")
         cp = d["control_points"]
         pts = cp.get("points") if isinstance(cp, dict) else None
         if not isinstance(pts, list) or not all(isinstance(p, list) and len(p) == 3 for p in pts):
@@ -373,7 +263,9 @@ def _geomdl_patches(doc: Any, source: str) -> list[tuple[Any, Any, Any, Any, Any
     return out
 
 
-def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: TolLike = None) -> ClosedSurface:
+def scene_entry(
+    entry: Any, index: int, *, base: Path, source: str, tol: TolLike = None, allow_outside: bool = False
+) -> ClosedSurface:
     """Build one surface from a scene entry.
 
     Parameters
@@ -386,6 +278,8 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: TolLike
         Directory that referenced files are relative to.
     source : str
         The scene file named in errors.
+    allow_outside : bool
+        Follow ``file`` references that leave ``base`` (trusted scenes only).
 
     Raises
     ------
@@ -417,7 +311,7 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: TolLike
             if key in entry and not isinstance(entry[key], str):
                 raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
         if kind == "nurbs":
-            return _build_nurbs(entry, base, tol)
+            return _build_nurbs(entry, base, tol, allow_outside)
         try:
             return _build_primitive(kind, entry)
         except InvalidInputError:
@@ -429,8 +323,11 @@ def scene_entry(entry: Any, index: int, *, base: Path, source: str, tol: TolLike
 
 
 # ---------------------------------------------------------------------------- load
-def load_scene(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
-    """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches)."""
+def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False) -> list[ClosedSurface]:
+    """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches).
+
+    ``allow_outside`` lets ``file`` references leave the scene's folder (trusted scenes only).
+    """
     p = Path(path)
     source = str(path)
     doc = _read_json(p, source)
@@ -471,10 +368,12 @@ def load_scene(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSu
     if not entries:
         raise InvalidInputError('the scene has no surfaces ("surfaces" is empty)', source=source)
     base = p.resolve().parent
-    return [scene_entry(e, i, base=base, source=source, tol=tol) for i, e in enumerate(entries)]
+    return [
+        scene_entry(e, i, base=base, source=source, tol=tol, allow_outside=allow_outside) for i, e in enumerate(entries)
+    ]
 
 
-def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
+def load(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
     Parameters
@@ -483,6 +382,9 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
         ``.json`` (scene or geomdl export), ``.step``/``.stp`` or ``.iges``/``.igs``.
     tol : float or Tolerance, optional
         Closure tolerance of NURBS surfaces.
+    allow_outside : bool
+        Let a scene's ``file`` references resolve outside the scene's folder (default: refused,
+        see the module notes). Only for scenes you trust.
 
     Returns
     -------
@@ -503,7 +405,7 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
     source = str(path)
     suffix = p.suffix.lower()
     if suffix == ".json":
-        return load_scene(p, tol=tol)
+        return load_scene(p, tol=tol, allow_outside=allow_outside)
     if suffix == ".dxf":  # planar closed curves
         from .planar.scene import read_dxf
 
@@ -512,7 +414,7 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
     from .kernel.exchange import CAD_SUFFIXES, read_cad_file
 
     if suffix in CAD_SUFFIXES:
-        _read_bytes(p, source)[:0]  # existence and readability, with the scene's messages
+        _check_readable(p, source)  # a regular, readable file within the size limit
         try:
             return read_cad_file(p, tol=tol)
         except InvalidInputError as err:

@@ -24,7 +24,7 @@ from OCP.TopoDS import TopoDS
 
 from .._typing import ArrayLike, FloatArray, IntArray, TolLike
 from ..errors import GeometryKernelError, InvalidInputError
-from ..geometry.surface import ClosedSurface, _close_multi_patch, _defect, _to_geomdl, affine_map
+from ..geometry.surface import ClosedSurface, _check_size, _close_multi_patch, _defect, _to_geomdl, affine_map
 from ..geometry.trim import EdgeCurve, TrimRegion
 from ..tolerance import as_tolerance
 from . import occ
@@ -92,6 +92,7 @@ class BrepSurface(ClosedSurface):
         size = float(np.linalg.norm(allpts.max(axis=0) - allpts.min(axis=0)))
         if size <= 0:
             raise _defect("the surface is degenerate: all control points coincide")
+        _check_size(size, t)
         if not (np.isfinite(volume) and volume > FLAT_VOLUME * size**3):
             raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
         patches_ = _close_multi_patch(datas, max(t.linear, t.closure * size), strict=False)

@@ -32,13 +32,10 @@ which also hides other threads' output printed meanwhile).
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-import sys
-import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
@@ -52,6 +49,7 @@ from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Wr
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
 from OCP.TopoDS import TopoDS_Shape
 
+from .._console import captured_output as _quiet_occt
 from .._files import atomic_path
 from ..errors import GeometryKernelError, InvalidInputError
 from ..geometry.surface import ClosedSurface
@@ -70,42 +68,6 @@ __all__ = [
 ]
 
 CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs")
-
-
-@contextlib.contextmanager
-def _quiet_occt() -> Iterator[list[str]]:
-    """Capture what OCCT prints on the process's stdout and stderr (file descriptors 1, 2).
-
-    Yields a list that receives the captured text when the block ends. OCCT's translators print
-    their diagnostics directly; capturing keeps the command line's output clean and lets the
-    parser's message be quoted in the error.
-    """
-    out: list[str] = []
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = []
-    try:
-        saved = [os.dup(1), os.dup(2)]
-    except OSError:  # no usable descriptors (embedded interpreter): do not capture
-        yield out
-        return
-    with tempfile.TemporaryFile(mode="w+b") as buf:
-        os.dup2(buf.fileno(), 1)
-        os.dup2(buf.fileno(), 2)
-        try:
-            yield out
-        finally:
-            try:
-                sys.stdout.flush()
-                sys.stderr.flush()
-            except Exception:  # pragma: no cover
-                pass
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
-            buf.seek(0)
-            out.append(buf.read(1 << 20).decode("utf-8", "replace"))
 
 
 def _parser_message(captured: list[str]) -> str:

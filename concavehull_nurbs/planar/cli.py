@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..errors import InvalidInputError
 from ..geometry.curve import ClosedCurve
@@ -25,14 +25,16 @@ def describe_curve(index: int, curve: ClosedCurve) -> str:
     )
 
 
-def run_planar(curves: Sequence[Any], args: Any, source: str, kinds: Sequence[str], report: Path | None) -> int:
-    """Compute the 2D hull of loaded curves and write the requested outputs.
+def run_planar(curves: Sequence[Any], args: Any, source: str, kinds: Sequence[str], report: Path | None, *,
+               tol: Any = None, say: Callable[[str], None] = print) -> int:
+    """Compute the 2D hull of loaded curves and write the requested outputs (all or nothing).
 
     Raises
     ------
     InvalidInputError
         When surfaces and curves are mixed, or an output kind has no planar writer.
     """
+    from .._files import output_batch
     from .hull import concave_hull_2d
 
     if not all(isinstance(c, ClosedCurve) for c in curves):
@@ -40,30 +42,28 @@ def run_planar(curves: Sequence[Any], args: Any, source: str, kinds: Sequence[st
     unsupported = [k for k in kinds if k not in PLANAR_OUTPUTS]
     if unsupported:
         raise InvalidInputError(f"--{unsupported[0]} is for surfaces; planar hulls write --step, --png, --svg, --dxf")
-    hull = concave_hull_2d(list(curves), tol=getattr(args, "tol", None) or 1e-7)
+    hull = concave_hull_2d(list(curves), tol=tol if tol is not None else 1e-7)
     outdir = Path(getattr(args, "outdir", "out"))
     outdir.mkdir(parents=True, exist_ok=True)
-    written = []
     if report is not None:
         report.parent.mkdir(parents=True, exist_ok=True)
-        hull.write_report(report)
-        written.append(report)
     writers = {"step": hull.to_step, "png": hull.to_png, "svg": hull.to_svg, "dxf": hull.to_dxf}
-    for kind in kinds:
-        target = outdir / PLANAR_OUTPUTS[kind]
-        writers[kind](target)
-        written.append(target)
+    with output_batch() as written:
+        if report is not None:
+            hull.write_report(report)
+        for kind in kinds:
+            writers[kind](outdir / PLANAR_OUTPUTS[kind])
     rep = hull.report()
-    print(f"{source}: {rep['inputs']} curves -> {len(rep['components'])} components, "
-          f"{len(rep['bridges'])} bridges, area {rep['area']:.9g}")
+    say(f"{source}: {rep['inputs']} curves -> {len(rep['components'])} components, "
+        f"{len(rep['bridges'])} bridges, area {rep['area']:.9g}")
     if rep["removed"]:
-        print(f"  removed (inside another input): {rep['removed']}")
+        say(f"  removed (inside another input): {rep['removed']}")
     for k, c in enumerate(rep["components"]):
-        print(f"  component {k}: inputs {c['inputs']}, area {c['area']:.9g}")
+        say(f"  component {k}: inputs {c['inputs']}, area {c['area']:.9g}")
     for b in rep["bridges"]:
-        print(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
+        say(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
     for w in rep["warnings"]:
-        print(f"  warning: {w}")
+        say(f"  warning: {w}")
     for p in written:
-        print(f"  wrote {p}")
+        say(f"  wrote {p}")
     return 0

@@ -52,7 +52,7 @@ def is_curve_scene(doc: Any) -> bool:
 
 def _build(kind: str, e: dict) -> ClosedCurve:
     from .. import curves
-    from ..scene import _integer, _number, _numbers
+    from .._reading import _integer, _number, _numbers
 
     name = e.get("name")
     if kind == "circle":
@@ -74,7 +74,7 @@ def _build(kind: str, e: dict) -> ClosedCurve:
 
 
 def _entry(entry: Any, index: int, source: str) -> ClosedCurve:
-    from ..scene import _find_defect, _show
+    from .._reading import _find_defect, _show
 
     try:
         if not isinstance(entry, dict):
@@ -113,7 +113,7 @@ def load_curve_scene(doc: dict, path: Path, source: str) -> list[ClosedCurve]:
     InvalidInputError
         Naming ``source``, the curve index and the defect.
     """
-    from ..scene import SCENE_VERSION, _DupDict, _find_defect, _show
+    from .._reading import SCENE_VERSION, _DupDict, _find_defect, _show
 
     found = _find_defect({k: v for k, v in doc.items() if k != "curves"}, "")
     if isinstance(doc, _DupDict):
