@@ -133,7 +133,8 @@ def split_by_extent(tree: NodeTree, nodes: IntArray) -> None:
     tree.dirs[nodes] = np.where(eu >= 0.5 * top, 1, 0) + np.where(ev >= 0.5 * top, 2, 0)
 
 
-def second_order_lower_bounds(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
+def second_order_lower_bounds(pa: Prepared, pb: Prepared, ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray,
+                              *, spread: bool = False) -> FloatArray | tuple[FloatArray, FloatArray]:
     """Lower bounds of the distance over sub-patch pairs from a second-order Taylor form.
 
     With ``f = |S_a - S_b|^2 / 2`` in the pair's local parameters ``y in [0, 1]^4``, centre
@@ -150,6 +151,9 @@ def second_order_lower_bounds(pa: Prepared, pb: Prepared, ta: NodeTree, tb: Node
     -------
     lb : (k,) float
         ``0`` where an enclosure is not available.
+    spread : (k, 4) float
+        With ``spread=True``: each local parameter's share ``sum_j R_ij`` of the bound's
+        Hessian term (which parameter directions to split to tighten the bound).
     """
     from .certify import interval_jacobian
 
@@ -176,7 +180,11 @@ def second_order_lower_bounds(pa: Prepared, pb: Prepared, ta: NodeTree, tb: Node
     lbf = f + m.sum(axis=1) - R.sum(axis=(1, 2)) / 8.0
     lbf -= 1e-12 * (f + np.abs(m).sum(axis=1))  # rounding of the point evaluations
     out = np.sqrt(2.0 * np.maximum(lbf, 0.0))
-    return np.where(aok & bok & np.all(np.isfinite(Jlo), axis=(1, 2)) & np.all(np.isfinite(Jhi), axis=(1, 2)), out, 0.0)
+    ok = aok & bok & np.all(np.isfinite(Jlo), axis=(1, 2)) & np.all(np.isfinite(Jhi), axis=(1, 2))
+    out = np.where(ok, out, 0.0)
+    if spread:
+        return out, np.where(ok[:, None], np.abs(R).sum(axis=2), np.inf)
+    return out
 
 
 def valid_points(pa: Prepared, pb: Prepared, x: FloatArray, ka: IntArray, kb: IntArray) -> NDArray[np.bool_]:

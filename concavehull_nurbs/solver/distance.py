@@ -13,6 +13,7 @@ from ..geometry.trim import BOUNDARY
 from ..tolerance import Tolerance
 from .bounds import pair_lower_bounds, screen, second_order_lower_bounds, split_by_extent, valid_points
 from .poles import refine_near_poles
+from .revolution import RevolutionNodes, find_axis
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
 from .subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish
 
@@ -26,6 +27,7 @@ SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is 
 CROWDED = 256  # surviving pairs above which the lowest-bound pairs are polished every 4th level
 RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction of max_boxes
 STEP_TOL = 1e-10  # polish step tolerance, relative to the size
+AXIS_PAIRS = 8  # lowest-bound pairs whose nodes are tried for the axis of a ring of minima
 SPLIT_SHARE = 0.25  # a side is split when its need of splitting is this share of the larger one
 
 
@@ -98,6 +100,9 @@ class _Search:
         self.ties_a: list[IntArray] = []
         self.ties_b: list[IntArray] = []
         self.ties_lb: list[FloatArray] = []
+        self.rev: RevolutionNodes | None = None  # nodes turning about the continuum's axis
+        self.axis_tried = False
+        self.spread: FloatArray | None = None  # (k, 4): the second-order bounds' error shares, on a continuum
 
     # ------------------------------------------------------------------ the incumbent
     def _direction(self) -> FloatArray | None:
@@ -117,6 +122,8 @@ class _Search:
 
     def _keep(self, keep: np.ndarray) -> bool:
         self.ia, self.ib, self.lb = self.ia[keep], self.ib[keep], self.lb[keep]
+        if self.spread is not None:
+            self.spread = self.spread[keep]
         return bool(self.ia.size)
 
     # ------------------------------------------------------------------ phases
@@ -158,10 +165,18 @@ class _Search:
         if not self.ring and self.clock.boxes > t.max_boxes // RING_SHARE and self._on_continuum():
             self.ring = True  # a continuum of minima: second-order bounds from now on
         lb = self.lb
-        if self.ring:
+        if not self.axis_tried and (self.ring or self.clock.boxes > t.max_boxes // RING_SHARE):
+            self._find_axis()  # a continuum about an axis (also on trim boundaries, where the rank test is blind)
+        if self.rev is not None:
             low = np.flatnonzero(lb < ub - self.slack)
             if low.size:
-                lb[low] = np.maximum(lb[low], second_order_lower_bounds(self.pa, self.pb, self.ta, self.tb, self.ia[low], self.ib[low]))
+                lb[low] = np.maximum(lb[low], self.rev.lower_bounds(self.ia[low], self.ib[low], self._meridian_direction()))
+        if self.ring:
+            low = np.flatnonzero(lb < ub - self.slack)
+            self.spread = np.full((lb.size, 4), np.inf)
+            if low.size:
+                lb2, self.spread[low] = second_order_lower_bounds(self.pa, self.pb, self.ta, self.tb, self.ia[low], self.ib[low], spread=True)
+                lb[low] = np.maximum(lb[low], lb2)
         prune = lb >= ub - self.slack
         while self.ring and self.slack < COARSEST * self.scale and self.clock.boxes + 4 * int(np.count_nonzero(~prune)) > t.max_boxes:
             # a curved continuum of minima (a ring) that even the second-order bounds cannot
@@ -236,7 +251,11 @@ class _Search:
                 sb = np.where(edgy, np.maximum(sb, tb.rad[ib]), sb)
                 split_by_extent(ta, np.unique(np.concatenate([ia[edgy], ib[edgy]])))
         top = np.maximum(sa, sb)
-        ia, ib, stuck = pair_children(ta, tb, ia, ib, sa >= SPLIT_SHARE * top, sb >= SPLIT_SHARE * top, self.t.max_depth)
+        split_a, split_b = sa >= SPLIT_SHARE * top, sb >= SPLIT_SHARE * top
+        if (self.ring and self.spread is not None) or self.rev is not None:
+            self._split_along_continuum(split_a, split_b)
+        self.spread = None
+        ia, ib, stuck = pair_children(ta, tb, ia, ib, split_a, split_b, self.t.max_depth)
         if np.any(stuck):
             # depth budget reached on the chosen sides: the region stays unresolved
             self.certified = False
@@ -246,6 +265,59 @@ class _Search:
             ia, ib = ia[keep], ib[keep]
         self.ia, self.ib = ia, ib
         self.lb = pair_lower_bounds(ta, tb, ia, ib, self.e, refine_below=self.best.d - self.slack if ia.size > CROWDED else None)
+
+    def _meridian_direction(self) -> FloatArray | None:
+        """Unit ``(r, h)`` direction of the incumbent in the meridian half-plane of the axis."""
+        x, ka, kb = self.best.batch()
+        A = self.pa.derivatives(x[:, :2], ka, 1)[0, 0]
+        B = self.pb.derivatives(x[:, 2:], kb, 1)[0, 0]
+        m = self.rev.meridian(np.stack([A, B]))
+        v = m[1] - m[0]
+        n = float(np.linalg.norm(v))
+        return v / n if n > 1e-12 * self.scale else None
+
+    def _find_axis(self) -> None:
+        """The axis of a ring of minima, from the arc rows of the lowest-bound pairs' nodes;
+        kept when both sides of one of them turn about it (then the meridian bounds apply)."""
+        self.axis_tried = True
+        order = np.argsort(self.lb, kind="stable")[:AXIS_PAIRS]
+        nodes = np.unique(np.concatenate([self.ia[order], self.ib[order]]))
+        axis = find_axis(self.ta, nodes, self.scale)
+        if axis is None:
+            return
+        rev = RevolutionNodes(self.ta, axis[0], axis[1], self.scale)
+        if np.any((rev.classify(self.ia[order]) > 0) & (rev.classify(self.ib[order]) > 0)):
+            self.rev = rev
+
+    def _split_along_continuum(self, split_a: np.ndarray, split_b: np.ndarray) -> None:
+        """On a continuum of minima, split where the second-order bounds lose most: the sides
+        and parameter directions with the largest share of the bounds' Hessian term (along the
+        continuum; the directions across it are resolved by the bounds' curvature). Updates
+        ``split_a`` and ``split_b`` in place and sets the split directions of unsplit nodes."""
+        ta, ia, ib, sp = self.ta, self.ia, self.ib, self.spread
+        dirs = np.zeros(ta.n, np.intp)
+        rows = np.flatnonzero(np.all(np.isfinite(sp), axis=1)) if self.ring and sp is not None else np.zeros(0, np.intp)
+        if rows.size:
+            ca, cb = sp[rows, :2], sp[rows, 2:]
+            ma, mb = ca.max(axis=1), cb.max(axis=1)
+            top = np.maximum(np.maximum(ma, mb), 1e-300)
+            split_a[rows] = ma >= SPLIT_SHARE * top
+            split_b[rows] = mb >= SPLIT_SHARE * top
+            for nodes, c, m, on in ((ia[rows], ca, ma, split_a[rows]), (ib[rows], cb, mb, split_b[rows])):
+                code = np.where(c[:, 0] >= SPLIT_SHARE * m, 1, 0) + np.where(c[:, 1] >= SPLIT_SHARE * m, 2, 0)
+                np.bitwise_or.at(dirs, nodes[on], code[on])
+        if self.rev is not None:
+            # pairs turning about the axis: their meridian bound only needs the profiles split
+            pa_, pb_ = self.rev.profile_dirs(ia), self.rev.profile_dirs(ib)
+            both = np.flatnonzero((pa_ > 0) & (pb_ > 0))
+            split_a[both] = True
+            split_b[both] = True
+            dirs[ia[both]] = 0
+            dirs[ib[both]] = 0
+            np.bitwise_or.at(dirs, ia[both], pa_[both])
+            np.bitwise_or.at(dirs, ib[both], pb_[both])
+        fresh = np.flatnonzero((dirs > 0) & (ta.nchild[: ta.n] == 0))
+        ta.dirs[fresh] = dirs[fresh]
 
     def finish(self) -> MinResult:
         """Full polish of the incumbent, the finish next to poles, continuum and uniqueness."""
@@ -280,8 +352,20 @@ class _Search:
         return self.finish()
 
     def _on_continuum(self) -> bool:
-        _, _, H, dsq, _ = pair_derivatives(self.pa, self.pb, *self.best.batch())
-        return scaled_hessian_rank_deficient(H[0], dsq[0], self.t.rank)
+        """Whether the incumbent lies on a continuum of minima: the Hessian in the variables
+        not held at a bound of their patch domain (an incumbent on a trimmed face's boundary
+        sits on a domain side) is rank deficient."""
+        x, ka, kb = self.best.batch()
+        _, _, H, dsq, _ = pair_derivatives(self.pa, self.pb, x, ka, kb)
+        da, db = self.pa.domain_arr[ka[0]], self.pb.domain_arr[kb[0]]
+        lo = np.concatenate([da[:, 0], db[:, 0]])
+        hi = np.concatenate([da[:, 1], db[:, 1]])
+        per = np.concatenate([self.pa.periodic_arr[ka[0]], self.pb.periodic_arr[kb[0]]])
+        eps = 1e-12 * (hi - lo)
+        held = ~per & ((x[0] <= lo + eps) | (x[0] >= hi - eps))
+        if scaled_hessian_rank_deficient(H[0], dsq[0], self.t.rank):
+            return True
+        return bool(np.any(held) and not np.all(held) and scaled_hessian_rank_deficient(H[0], np.where(held, 0.0, dsq[0]), self.t.rank))
 
 
 def min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float | None) -> MinResult:

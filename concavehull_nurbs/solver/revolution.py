@@ -1,0 +1,206 @@
+"""Continua of minima about an axis of revolution: the meridian lower bound.
+
+For any axis ``L`` (point ``o``, unit direction ``a``) and points ``p, q`` with heights
+``h = (x - o) . a`` and radii ``r = |x - o - h a|``,
+
+    |p - q|^2 = (r_p - r_q)^2 + (h_p - h_q)^2 + 2 r_p r_q (1 - cos(phi_p - phi_q))
+             >= (r_p - r_q)^2 + (h_p - h_q)^2,
+
+so the distance of two point sets is at least the distance of their images in the meridian
+half-plane ``(r, h)``. When both surfaces turn about ``L`` the bound is exact, and a ring of
+minima (a sphere on a torus's axis, a ball over a round hole) becomes one isolated minimum of
+the meridian profiles: the certificate no longer needs to subdivide along the ring.
+
+A sub-patch is a *revolution node* about ``L`` when its rows in one parameter direction are
+rational quadratic circular arcs about ``L`` with common end angles and common weight ratios
+(the homogeneous net of a surface of revolution, for example the 9-point circle of
+:mod:`concavehull_nurbs.geometry.shapes` and OCCT's conversion of cylinders, cones, spheres and
+tori). Its points are then ``Rot_L(phi(u)) (R(v), H(v))`` with the profile ``(R, H)`` a rational
+Bezier curve whose control points are the first row's ``(r_j, h_j)``: their box encloses the
+node's meridian image. The check is made on the control net: the largest deviation of a
+control point from the exact arc structure (rounding) is kept as the node's margin and
+subtracted from the bound (points of a rational patch are convex combinations of the control
+points, so they deviate from the exact surface by at most that much).
+
+The axis comes from the data: the rows of the incumbent's sub-patches, each arc giving its
+centre and plane exactly (the middle control point is where the end tangents meet).
+
+Nothing here is public.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._typing import FloatArray, IntArray
+from .subdivision import NodeTree
+
+__all__ = ["RevolutionNodes", "arc_axis"]
+
+ARC_RESIDUAL = 1e-11  # largest accepted deviation from the exact arc structure, relative to the size
+WEIGHT_RESIDUAL = 1e-11  # relative deviation of the weight ratios accepted as rounding
+MAX_ARC = 0.75 * np.pi  # rows turning further than this are not accepted (the middle point runs off)
+
+
+def arc_axis(rows: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+    """Axis of the circle of a rational quadratic arc row ``(3, 4)`` (homogeneous).
+
+    Returns
+    -------
+    (o, a) : ((3,) float, (3,) float) or None
+        The arc's centre and unit plane normal; None when the row is not a proper arc.
+    """
+    x = rows[:, :3] / rows[:, 3:4]
+    x0, x1, x2 = x
+    m = 0.5 * (x0 + x2)
+    n = np.cross(x0 - x1, x2 - x1)
+    nn = float(np.linalg.norm(n))
+    d1 = float(np.dot(x1 - m, x1 - m))
+    if nn <= 1e-12 * max(float(np.dot(x0 - x1, x0 - x1)), 1e-300) or d1 <= 0:
+        return None
+    centre = x1 + (m - x1) * float(np.dot(x1 - x0, x1 - x0)) / d1
+    return centre, n / nn
+
+
+class RevolutionNodes:
+    """Which nodes of a tree turn about one axis, and their meridian profile boxes (lazily).
+
+    Parameters
+    ----------
+    tree : NodeTree
+    o, a : (3,) float
+        The axis (``a`` a unit vector).
+    scale : float
+        Model size (for the residual thresholds).
+    """
+
+    def __init__(self, tree: NodeTree, o: FloatArray, a: FloatArray, scale: float) -> None:
+        self.tree, self.o, self.a, self.scale = tree, np.asarray(o, float), np.asarray(a, float), float(scale)
+        self.kind = np.full(0, -1, np.int8)  # -1 unknown, 0 not a revolution node, 1 rows along u, 2 along v
+        self.box = np.zeros((0, 4))  # r_lo, r_hi, h_lo, h_hi of the meridian profile
+        self.width = max(tree.net.shape[1], tree.net.shape[2])
+        self.prof = np.zeros((0, 2, self.width))  # (r, h) of the profile's control points
+        self.margin = np.zeros(0)
+
+    def _grow(self) -> None:
+        n = self.tree.n
+        if self.kind.size < n:
+            k = n - self.kind.size
+            self.kind = np.concatenate([self.kind, np.full(k, -1, np.int8)])
+            self.box = np.concatenate([self.box, np.zeros((k, 4))])
+            self.prof = np.concatenate([self.prof, np.zeros((k, 2, self.width))])
+            self.margin = np.concatenate([self.margin, np.zeros(k)])
+
+    def classify(self, nodes: IntArray) -> NDArray[np.int8]:
+        """(k,) int8: 0, 1 (rows along u turn about the axis) or 2 (rows along v)."""
+        self._grow()
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[self.kind[nodes] < 0])
+        if todo.size:
+            self.kind[todo] = 0
+            for code, ax in ((1, 0), (2, 1)):
+                rest = todo[self.kind[todo] == 0]
+                if rest.size == 0 or self.tree.net.shape[1 + ax] != 3:
+                    continue
+                net = self.tree.net[rest]
+                if ax == 1:
+                    net = net.transpose(0, 2, 1, 3)
+                ok, box, margin, prof = self._check(net)
+                sel = rest[ok]
+                self.kind[sel] = code
+                self.box[sel] = box[ok]
+                pad = np.concatenate([prof, np.repeat(prof[:, :, -1:], self.width - prof.shape[2], axis=2)], axis=2)
+                self.prof[sel] = pad[ok]
+                self.margin[sel] = margin[ok]
+        return self.kind[nodes]
+
+    def _check(self, net: FloatArray) -> tuple[NDArray[np.bool_], FloatArray, FloatArray, FloatArray]:
+        """Arc structure of the rows ``net[:, 0:3, j]`` of nets ``(k, 3, m, 4)``."""
+        w = net[..., 3]  # (k, 3, m)
+        x = net[..., :3] / w[..., None]
+        d = x - self.o
+        h = d @ self.a  # (k, 3, m)
+        rho = d - h[..., None] * self.a
+        r = np.linalg.norm(rho, axis=-1)  # (k, 3, m)
+        eps = ARC_RESIDUAL * self.scale
+        # common end directions (poles, r = 0, have none)
+        j = np.argmax(r[:, 0], axis=1)
+        kk = np.arange(net.shape[0])
+        rmax = r[kk, 0, j]
+        e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
+        e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
+        cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
+        res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
+        res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
+        res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
+        res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
+        mid = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]  # the middle control point of a unit arc
+        res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * mid[:, None], axis=-1).max(axis=1))
+        # weights: w1^2 / (w0 w2) = cos^2(theta / 2) and common ratios along the rows
+        q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
+        half = 0.5 * (1.0 + cos)
+        wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
+        wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+        ok = (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps) & np.all(w > 0, axis=(1, 2))
+        ok &= np.all(np.isfinite(x), axis=(1, 2, 3))
+        box = np.stack([r[:, 0].min(axis=1), r[:, 0].max(axis=1), h[:, 0].min(axis=1), h[:, 0].max(axis=1)], axis=1)
+        # a weight off by a relative delta moves the arc's points by about delta * r
+        margin = 2.0 * res + 4.0 * wres * rmax + 1e-14 * self.scale
+        return ok, box, margin, np.stack([r[:, 0], h[:, 0]], axis=1)
+
+    def meridian(self, x: FloatArray) -> FloatArray:
+        """(k, 2) float: ``(r, h)`` of points ``(k, 3)``."""
+        d = np.asarray(x, float) - self.o
+        h = d @ self.a
+        return np.column_stack([np.linalg.norm(d - h[:, None] * self.a, axis=1), h])
+
+    def lower_bounds(self, ia: IntArray, ib: IntArray, e: FloatArray | None = None) -> FloatArray:
+        """(k,) float: meridian lower bounds of node pairs (0 where a side does not turn).
+
+        The larger of the gap of the profiles' boxes and the separations of their control
+        points along the line between the boxes' centres and along ``e`` (a unit ``(r, h)``
+        direction, the incumbent's), each profile lying in the hull of its control points.
+        """
+        ka, kb = self.classify(ia), self.classify(ib)
+        ba, bb = self.box[ia], self.box[ib]
+        gr = np.maximum(0.0, np.maximum(bb[:, 0] - ba[:, 1], ba[:, 0] - bb[:, 1]))
+        gh = np.maximum(0.0, np.maximum(bb[:, 2] - ba[:, 3], ba[:, 2] - bb[:, 3]))
+        lb = np.sqrt(gr * gr + gh * gh)
+        pa, pb = self.prof[ia], self.prof[ib]  # (k, 2, m)
+        c = np.stack([bb[:, 0] + bb[:, 1] - ba[:, 0] - ba[:, 1], bb[:, 2] + bb[:, 3] - ba[:, 2] - ba[:, 3]], axis=1)
+        dirs = [c / np.maximum(np.linalg.norm(c, axis=1), 1e-300)[:, None]]
+        if e is not None:
+            dirs.append(np.broadcast_to(np.asarray(e, float), c.shape))
+        for u in dirs:
+            qa = np.einsum("kc,kcm->km", u, pa)
+            qb = np.einsum("kc,kcm->km", u, pb)
+            lb = np.maximum(lb, np.maximum(qb.min(axis=1) - qa.max(axis=1), qa.min(axis=1) - qb.max(axis=1)))
+        lb = lb - self.margin[ia] - self.margin[ib]
+        return np.where((ka > 0) & (kb > 0), np.maximum(lb, 0.0), 0.0)
+
+    def profile_dirs(self, nodes: IntArray) -> IntArray:
+        """(k,) int: split code of the profile direction (2 for rows along u, 1 for v; 0 if none)."""
+        kind = self.classify(nodes)
+        return np.where(kind == 1, 2, np.where(kind == 2, 1, 0))
+
+
+def find_axis(tree: NodeTree, nodes: IntArray, scale: float) -> tuple[FloatArray, FloatArray] | None:
+    """An axis about which some of ``nodes`` turn exactly (from their own arc rows).
+
+    Tries the rows (along u, then v) with the largest radius of each node in turn and returns
+    the first axis about which that node passes the arc check.
+    """
+    for node in nodes:
+        for ax in (0, 1):
+            if tree.net.shape[1 + ax] != 3:
+                continue
+            net = tree.net[node] if ax == 0 else tree.net[node].transpose(1, 0, 2)
+            x = net[..., :3] / net[..., 3:4]
+            j = int(np.argmax(np.linalg.norm(x[0] - x[1], axis=1)))
+            axis = arc_axis(net[:, j])
+            if axis is None:
+                continue
+            rev = RevolutionNodes(tree, axis[0], axis[1], scale)
+            if rev.classify(np.array([node]))[0] == ax + 1:
+                return axis
+    return None
