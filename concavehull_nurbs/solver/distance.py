@@ -12,6 +12,7 @@ from .._typing import FloatArray, IntArray
 from ..geometry.trim import BOUNDARY
 from ..tolerance import Tolerance
 from .bounds import pair_lower_bounds, screen, second_order_lower_bounds, split_by_extent, valid_points
+from .hierarchy import dual_tree_pairs
 from .poles import refine_near_poles
 from .revolution import RevolutionNodes, find_axis
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
@@ -27,6 +28,8 @@ SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is 
 CROWDED = 256  # surviving pairs above which the lowest-bound pairs are polished every 4th level
 RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction of max_boxes
 STEP_TOL = 1e-10  # polish step tolerance, relative to the size
+BUDGET_PIECES = 256  # sub-patches (both sides) per unit of max_boxes: larger inputs get a larger box budget
+DUAL_TREE_PAIRS = 16384  # first-level pairs above which they come from the box trees, not all pairs
 AXIS_PAIRS = 8  # lowest-bound pairs whose nodes are tried for the axis of a ring of minima
 SPLIT_SHARE = 0.25  # a side is split when its need of splitting is this share of the larger one
 
@@ -87,7 +90,8 @@ class _Search:
     def __init__(self, pa: Prepared, pb: Prepared, t: Tolerance, stop_below: float | None) -> None:
         self.pa, self.pb, self.t = pa, pb, t
         self.ta = self.tb = NodeTree(pa, pb)  # one tree for both sides
-        self.clock = Clock(t, "minimum distance solve")
+        pieces = pa.nets.shape[0] + pb.nets.shape[0]
+        self.clock = Clock(t, f"minimum distance of {pa.surface.label} and {pb.surface.label}", pieces / BUDGET_PIECES)
         self.scale = max(pa.scale, pb.scale)
         self.tol = t.linear
         self.stop_below = stop_below
@@ -102,6 +106,7 @@ class _Search:
         self.ties_lb: list[FloatArray] = []
         self.rev: RevolutionNodes | None = None  # nodes turning about the continuum's axis
         self.axis_tried = False
+        self.dual = False  # first-level pairs from the box trees (many sub-patches)
         self.spread: FloatArray | None = None  # (k, 4): the second-order bounds' error shares, on a continuum
 
     # ------------------------------------------------------------------ the incumbent
@@ -131,9 +136,17 @@ class _Search:
         """All first-level pairs, screened; the incumbent from the closest corner pair and the
         centres of the lowest-bound pairs, polished."""
         ta, tb, pa, pb, t = self.ta, self.tb, self.pa, self.pb, self.t
-        ia, ib = np.meshgrid(np.concatenate([ta.roots[0], ta.edge_roots[0]]), np.concatenate([tb.roots[1], tb.edge_roots[1]]), indexing="ij")
-        ia, ib = ia.ravel(), ib.ravel()
-        self.clock.tick(ia.size)
+        ra, rb = np.concatenate([ta.roots[0], ta.edge_roots[0]]), np.concatenate([tb.roots[1], tb.edge_roots[1]])
+        if ra.size * rb.size > DUAL_TREE_PAIRS:
+            # many sub-patches: pairs from the two box trees, only where they can beat the best
+            ia, ib, visited, _ = dual_tree_pairs(pa, pb, self.tol)
+            ib = ib + pa.nets.shape[0]  # the second surface's nodes follow the first's
+            self.dual = True
+            self.clock.tick(visited + ia.size)
+        else:
+            ia, ib = np.meshgrid(ra, rb, indexing="ij")
+            ia, ib = ia.ravel(), ib.ravel()
+            self.clock.tick(ia.size)
         keep = screen(ta, tb, ia, ib)
         ia, ib = ia[keep], ib[keep]
         lb = pair_lower_bounds(ta, tb, ia, ib, None)
@@ -153,7 +166,7 @@ class _Search:
         x1, d1 = polish_min(pa, pb, x[jb : jb + 1], ska[jb : jb + 1], skb[jb : jb + 1], t, self.scale)
         self.best = Incumbent(float(d1[0]), x1[0].copy(), int(ska[jb]), int(skb[jb]))
         if not np.isfinite(self.best.d):  # trimmed faces: every seed left its face; start from a point of one
-            self.best = _any_surface_pair(ta, tb)
+            self.best = _any_surface_pair(ta, tb, (ia, ib) if self.dual else None)
         self.e = self._direction()
         self.ia, self.ib = ia, ib
         self.lb = pair_lower_bounds(ta, tb, ia, ib, self.e)
@@ -385,13 +398,17 @@ def min_distance(pa: Prepared, pb: Prepared, t: Tolerance, *, stop_below: float 
     return _Search(pa, pb, t, stop_below).run()
 
 
-def _any_surface_pair(ta: NodeTree, tb: NodeTree) -> Incumbent:
-    """The closest pair of edge-curve end points (always surface points) as a first bound."""
+def _any_surface_pair(ta: NodeTree, tb: NodeTree, pairs: tuple[IntArray, IntArray] | None = None) -> Incumbent:
+    """The closest pair of edge-curve end points (always surface points) as a first bound,
+    over all first-level pairs or over ``pairs``."""
     best = Incumbent(np.inf, np.zeros(4), 0, 0)
-    ea = np.concatenate([ta.roots[0], ta.edge_roots[0]])
-    eb = np.concatenate([tb.roots[1], tb.edge_roots[1]])
-    ia, ib = np.meshgrid(ea, eb, indexing="ij")
-    ia, ib = ia.ravel(), ib.ravel()
+    if pairs is None:
+        ea = np.concatenate([ta.roots[0], ta.edge_roots[0]])
+        eb = np.concatenate([tb.roots[1], tb.edge_roots[1]])
+        ia, ib = np.meshgrid(ea, eb, indexing="ij")
+        ia, ib = ia.ravel(), ib.ravel()
+    else:
+        ia, ib = pairs
     cu, which = corner_upper_bounds(ta, tb, ia, ib)
     j = int(np.argmin(cu))
     if np.isfinite(cu[j]):

@@ -115,20 +115,25 @@ class Clock:
         Its ``max_boxes`` and ``time_budget`` are enforced by :meth:`tick`.
     what : str
         What is being solved, for the budget error's message (names both inputs).
+    share : float
+        The box budget in units of ``max_boxes`` (>= 1: budgets grow with the inputs' pieces).
     """
 
-    def __init__(self, t: Tolerance, what: str) -> None:
+    def __init__(self, t: Tolerance, what: str, share: float = 1.0) -> None:
         self.start = time.perf_counter()
         self.t = t
         self.what = what
         self.boxes = 0
+        self.limit = int(t.max_boxes * max(1.0, float(share)))
 
     def tick(self, boxes: int) -> None:
         """Count ``boxes`` more pairs; raise :class:`BudgetExceededError` past a budget."""
         self.boxes += boxes
-        if self.boxes > self.t.max_boxes:
+        if self.boxes > self.limit:
+            scaled = "" if self.limit == self.t.max_boxes else f", scaled to {self.limit} for the inputs' sub-patches"
             raise BudgetExceededError(
-                f"{self.what}: more than {self.t.max_boxes} sub-patch pairs examined (Tolerance.max_boxes)"
+                f"{self.what}: more than {self.limit} sub-patch pairs examined (budget Tolerance.max_boxes = "
+                f"{self.t.max_boxes}{scaled})"
             )
         if self.t.time_budget is not None and time.perf_counter() - self.start > self.t.time_budget:
             raise BudgetExceededError(f"{self.what}: time budget of {self.t.time_budget:g} s exceeded")
