@@ -62,6 +62,7 @@ that could be the minimum.
 from __future__ import annotations
 
 import hashlib
+import logging
 from dataclasses import replace
 from weakref import WeakKeyDictionary, ref
 
@@ -75,6 +76,9 @@ from .distance import min_distance
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
 from .subdivision import NodeTree, Prepared, prepare
+from .winding import winding_number
+
+_LOG = logging.getLogger("concavehull_nurbs")
 
 __all__ = [
     "AntipodalLine",
@@ -265,15 +269,29 @@ def _nested(a: ClosedSurface, b: ClosedSurface, line: AntipodalLine, t: Toleranc
     """Whether the closest segment runs inside one of the solids (then they are nested).
 
     Asked only when the normals at the segment's ends do not point at each other, which on a
-    crease (a point on the edge between two faces) happens without nesting: the segment's
-    midpoint is classified by OCCT against both (cached) solids. Only this rare case loads
-    the kernel; the solver itself is numpy.
+    crease (a point on the edge between two faces) happens without nesting. The segment's
+    midpoint, at least half the distance from both surfaces, is classified by its certified
+    winding number about each surface (:func:`~concavehull_nurbs.solver.winding.winding_number`);
+    OCCT's classifier of the (cached) solid decides only where the winding number is not
+    available (trimmed B-rep faces) and cross-checks it otherwise, a disagreement being
+    logged. Only this rare case loads the kernel; the solver itself is numpy.
     """
     from ..kernel import occ
 
     mid = 0.5 * (line.point_a + line.point_b)
     tol = 1e-3 * line.distance
-    return any(occ.classify_point(occ.solid(s, tol=t.linear), mid, tol=tol) == "in" for s in (a, b))
+    nested = False
+    for s in (a, b):
+        w = winding_number(prepare(s), mid)
+        occt = occ.classify_point(occ.solid(s, tol=t.linear), mid, tol=tol) == "in"
+        if w is None:
+            nested |= occt
+            continue
+        if (w != 0) != occt:
+            _LOG.warning("%s: OCCT classifies the point %s as %s, its winding number is %d (the winding number decides)",
+                         s.label, np.array2string(mid, precision=6), "in" if occt else "out", w)
+        nested |= w != 0
+    return nested
 
 
 def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = None) -> list[AntipodalLine]:
