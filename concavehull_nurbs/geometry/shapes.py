@@ -316,6 +316,10 @@ def torus(
     return _build(net, _CIRCLE_KNOTS, _CIRCLE_KNOTS, 2, 2, frame, c, kind="torus", spec=spec, genus=1, name=name)
 
 
+_POLE_RING = 0.8  # largest ratio of a blob's pole-adjacent ring to the next ring
+_POLE_HEIGHT = 0.9  # largest height of the rows after them, relative to the pole's
+
+
 def blob(
     center: ArrayLike = (0.0, 0.0, 0.0),
     radius: float = 1.0,
@@ -357,6 +361,12 @@ def blob(
     rho[:, -1] = rho[0, -1]
     theta = 2 * np.pi * np.arange(n_u) / n_u
     phi = np.linspace(0.0, np.pi, n_v - 2)  # rows 1 .. n_v - 2 sit on these polar angles
+    if n_v > 5:
+        # the rows after the pole-adjacent ones stay below the poles' tangent planes (a row
+        # reaching past a pole's plane folds the surface there)
+        for j, pole in ((2, 0), (n_v - 3, -1)):
+            cap = _POLE_HEIGHT * rho[0, pole] / abs(np.cos(phi[j - 1]))
+            rho[:, j] = np.minimum(rho[:, j], cap)
     net = np.zeros((n_u, n_v, 3))
     z_south = -r * rho[0, 0]
     z_north = r * rho[0, -1]
@@ -370,6 +380,11 @@ def blob(
                 ph = phi[j - 1]
                 ring = r * rho[i, j] * (0.55 if j in (1, n_v - 2) else np.sin(ph))
                 z = z_south if j == 1 else z_north if j == n_v - 2 else -r * rho[i, j] * np.cos(ph)
+                if j in (1, n_v - 2):
+                    # the row beside a pole must stay inside the next row's ring (or the net
+                    # folds there and the normals turn inward): at most POLE_RING of it
+                    nxt = 2 if j == 1 else n_v - 3
+                    ring = min(ring, _POLE_RING * r * rho[i, nxt] * np.sin(phi[nxt - 1]))
                 net[i, j] = (ring * np.cos(theta[i]), ring * np.sin(theta[i]), z)
     wrapped = np.concatenate([net, net[:p]], axis=0)  # periodic in u
     nu = wrapped.shape[0]
