@@ -1,0 +1,161 @@
+"""Rings of minima, large multi-face parts, budget errors and certified nesting."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from concavehull_nurbs import shapes
+from concavehull_nurbs.errors import BudgetExceededError, NestedSurfacesError
+from concavehull_nurbs.solver.antipodal import minimum_antipodal_line
+from concavehull_nurbs.solver.subdivision import prepare
+from concavehull_nurbs.solver.winding import winding_number
+from concavehull_nurbs.tolerance import Tolerance
+
+
+@pytest.mark.parametrize("h", [0.0, 1.5, 3.0, -4.0])
+@pytest.mark.parametrize("rs", [2.0, 5.0])
+def test_sphere_on_the_axis_of_a_large_torus(h, rs):
+    torus = shapes.torus((0, 0, 0), (0, 0, 1), 10.0, 1.0)
+    ball = shapes.sphere((0, 0, h), rs)
+    mal = minimum_antipodal_line(torus, ball)
+    assert mal.distance == pytest.approx(np.sqrt(100.0 + h * h) - 1.0 - rs, abs=1e-7)
+    assert mal.certified and mal.continuum
+
+
+def test_ring_on_a_tilted_axis():
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    torus = shapes.torus((1, -2, 0.5), axis, 10.0, 1.0)
+    # the ball's own net turns about the same axis (a ball whose net turns about another axis
+    # through its centre is not recognised as turning about this one)
+    frame = shapes.frame_from_axis(axis)
+    ball = shapes.sphere((0, 0, 0), 3.0).transformed(matrix=frame, translation=np.array([1, -2, 0.5]) + 2.0 * axis)
+    mal = minimum_antipodal_line(torus, ball)
+    assert mal.distance == pytest.approx(np.sqrt(104.0) - 4.0, abs=1e-7)
+    assert mal.certified
+
+
+cq = pytest.importorskip("cadquery")
+
+
+def _divide(shape):
+    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
+
+    op = ShapeUpgrade_ShapeDivideClosed(shape.val().wrapped)
+    op.SetNbSplitPoints(1)
+    op.Perform()
+    return cq.Workplane().add(cq.Shape.cast(op.Result()))
+
+
+def _nurbs(shape):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+
+    conv = BRepBuilderAPI_NurbsConvert(shape.val().wrapped, True)
+    return cq.Workplane().add(cq.Shape.cast(conv.Shape()))
+
+
+def _occt_distance(a, b):
+    from concavehull_nurbs.kernel import occ
+
+    return occ.shape_distance(occ.shells_of(occ.solid(a, tol=1e-7))[0], occ.shells_of(occ.solid(b, tol=1e-7))[0])
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("convert", ["divided", "nurbs"])
+def test_sphere_over_a_split_rim(convert):
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    washer = _divide(cq.Workplane().circle(4.0).circle(2.0).extrude(1.0))
+    if convert == "nurbs":
+        washer = _nurbs(washer)
+    part = cadquery_to_surfaces(washer)[0]
+    ball = shapes.sphere((0, 0, 3.0), 1.0)
+    mal = minimum_antipodal_line(part, ball)
+    exact = np.sqrt(8.0) - 1.0  # the rim circle (radius 2 at z = 1) to the ball
+    assert mal.distance == pytest.approx(exact, abs=1e-7)
+    assert mal.distance <= _occt_distance(part, ball) + 1e-9  # never longer than OCCT
+    assert mal.certified
+
+
+def _plate(n, at=(0.0, 0.0, 0.0)):
+    pts = [(-(n - 1) + 2.0 * i, -(n - 1) + 2.0 * j) for i in range(n) for j in range(n)]
+    wp = cq.Workplane().box(2.0 * n + 1, 2.0 * n + 1, 1.0).faces(">Z").workplane().pushPoints(pts).hole(0.8)
+    return wp.edges("|Z").fillet(0.2).translate(at)
+
+
+@pytest.mark.occt
+def test_large_parts_far_apart_within_default_budgets():
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    a = cadquery_to_surfaces(_plate(8))[0]
+    b = cadquery_to_surfaces(_plate(8, (3.0, 1.0, 40.0)))[0]
+    assert prepare(a).nets.shape[0] * prepare(b).nets.shape[0] > Tolerance().max_boxes  # all pairs would not fit
+    mal = minimum_antipodal_line(a, b)
+    assert mal.distance == pytest.approx(39.0, abs=1e-7)
+    assert mal.distance <= _occt_distance(a, b) + 1e-9
+    assert mal.certified
+
+
+@pytest.mark.occt
+def test_real_part_against_a_screw_far_apart():
+    from pathlib import Path
+
+    from concavehull_nurbs.kernel.exchange import read_cad_file
+
+    data = Path(__file__).resolve().parents[1] / "data" / "cad"
+    part = read_cad_file(data / "face_recognition_sample_part.stp")[0]
+    screw = read_cad_file(data / "screw.step")[0]
+    lo, hi = part.bounding_box
+    slo, shi = screw.bounding_box
+    screw = screw.transformed(translation=(0.0, 0.0, float(hi[2] - slo[2]) + 50.0))
+    mal = minimum_antipodal_line(part, screw)
+    assert mal.distance <= _occt_distance(part, screw) + 1e-9
+    assert mal.certified
+
+
+def test_budget_error_names_both_inputs_and_the_budget():
+    a = shapes.blob((0, 0, 0), 1.0, seed=1, name="left blob")
+    b = shapes.blob((3, 0, 0), 1.0, seed=2, name="right blob")
+    with pytest.raises(BudgetExceededError) as err:
+        minimum_antipodal_line(a, b, tol=Tolerance(max_boxes=50))
+    msg = str(err.value)
+    assert "left blob" in msg and "right blob" in msg and "max_boxes" in msg and "50" in msg
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_blobs_with_12x12_nets_are_not_nested(seed):
+    a = shapes.blob((0, 0, 0), 1.0, n_u=12, n_v=12, seed=seed)
+    for off in [(0, 0, 2.6), (1.8, 0, 1.8), (2.6, 0, 0)]:
+        b = shapes.blob(off, 1.0, n_u=12, n_v=12, seed=seed + 10)
+        mal = minimum_antipodal_line(a, b)
+        assert mal.distance > 0
+        mid = 0.5 * (mal.point_a + mal.point_b)
+        assert winding_number(prepare(a), mid) == 0 and winding_number(prepare(b), mid) == 0
+
+
+def test_truly_nested_pair_still_raises():
+    outer = shapes.sphere((0, 0, 0), 3.0)
+    inner = shapes.blob((0.2, 0, 0), 1.0, n_u=12, n_v=12, seed=4)
+    with pytest.raises(NestedSurfacesError):
+        minimum_antipodal_line(inner, outer)
+
+
+@pytest.mark.parametrize("surface,inside,outside", [
+    (lambda: shapes.sphere((0, 0, 0), 1.0), [(0, 0, 0), (0, 0, 0.999), (0.7, 0.7, 0)], [(0, 0, 1.001), (2, 0, 0)]),
+    (lambda: shapes.torus((0, 0, 0), (0, 0, 1), 3.0, 1.0), [(3, 0, 0), (0, -3.9, 0)], [(0, 0, 0), (3, 0, 1.01)]),
+    (lambda: shapes.blob((0, 0, 0), 1.0, n_u=12, n_v=12, seed=3), [(0, 0, 0), (0.2, 0.1, -0.3)], [(3, 0, 0), (0, 0, -2)]),
+])
+def test_winding_numbers(surface, inside, outside):
+    p = prepare(surface())
+    assert [winding_number(p, np.array(q, float)) for q in inside] == [1] * len(inside)
+    assert [winding_number(p, np.array(q, float)) for q in outside] == [0] * len(outside)
+
+
+@pytest.mark.parametrize("n_v", range(8, 25))
+@pytest.mark.parametrize("amplitude", [0.0, 0.25, 0.6])
+def test_blob_unfolded(n_v, amplitude):
+    g = np.linspace(0.0, 1.0, 41)
+    uv = np.array([(u, v) for u in g for v in g])
+    for seed in range(3):
+        s = shapes.blob((0, 0, 0), 1.0, amplitude=amplitude, seed=seed, n_u=max(4, n_v), n_v=n_v)
+        radial = np.einsum("kc,kc->k", s.evaluate(uv), s.normals(uv))
+        assert radial.min() > 0  # star-shaped about its centre, normals outward
