@@ -8,8 +8,9 @@ The pipeline per pair, cheapest first:
    found by a linear program (a NURBS patch lies in the hull of its control points);
 3. identity: equal boxes and volumes, then every sample of one surface on the other;
 4. the exact intersection test (touching counts as intersecting);
-5. containment when they do not intersect: ``BRepClass3d_SolidClassifier`` on a point of one
-   surface against the solid of the other.
+5. containment when they do not intersect: the certified winding number of one surface about
+   a point of the other (OCCT's ``BRepClass3d_SolidClassifier`` for trimmed B-rep faces, and
+   as a cross-check that warns on disagreement).
 """
 from __future__ import annotations
 
@@ -27,6 +28,8 @@ from ..diagnostics import HullWarning, WarningKind
 from ..errors import BudgetExceededError
 from ..kernel import occ
 from ..solver.antipodal import surfaces_intersect
+from ..solver.subdivision import prepare
+from ..solver.winding import winding_number
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, surface_point
 from ..tolerance import Tolerance, as_tolerance
@@ -228,8 +231,23 @@ def _exact_task(args: tuple[ClosedSurface, ClosedSurface, Tolerance, Intersectio
     return _surfaces_intersect(*args)
 
 
-def _contains_point(solid_of, k: int, point: np.ndarray, tol: Tolerance) -> str:
-    return occ.classify_point(solid_of(k), point, tol=tol.linear)
+def _contains_point(solid_of, k: int, point: np.ndarray, tol: Tolerance, surface: ClosedSurface | None = None,
+                    notes: list[HullWarning] | None = None) -> str:
+    """``"in"`` or not: the certified winding number of ``surface`` (input k) about the point
+    decides; OCCT's classifier of its solid where that is not available (trimmed B-rep faces,
+    a point too close for the quadrature) and as a cross-check that warns on disagreement."""
+    occt = occ.classify_point(solid_of(k), point, tol=tol.linear)
+    w = winding_number(prepare(surface), point) if surface is not None else None
+    if w is None:
+        return occt
+    verdict = "in" if w != 0 else "out"
+    if notes is not None and (occt == "in") != (verdict == "in"):
+        notes.append(HullWarning(
+            WarningKind.UNCERTIFIED,
+            f"input {k}: OCCT classifies a point as {occt}, its winding number is {w} (the winding number decides)",
+            inputs=(k,),
+        ))
+    return verdict
 
 
 def classify_pair(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = None,
@@ -309,11 +327,11 @@ def classify(
         # a inside b needs vol(a) < vol(b): one point classification decides
         if a.volume <= b.volume:
             result.containment_tests += 1
-            if _contains_point(solid_of, j, surface_point(a), t) == "in":
+            if _contains_point(solid_of, j, surface_point(a), t, b, result.warnings) == "in":
                 rel = A_INSIDE_B
         if rel == DISJOINT and b.volume <= a.volume:
             result.containment_tests += 1
-            if _contains_point(solid_of, i, surface_point(b), t) == "in":
+            if _contains_point(solid_of, i, surface_point(b), t, a, result.warnings) == "in":
                 rel = B_INSIDE_A
         if rel != DISJOINT:
             result.relations[(i, j)] = rel
