@@ -35,6 +35,12 @@ along the ring; once the best pair is on a continuum, the surviving pairs also g
 second-order Taylor bounds from interval Hessians (:func:`second_order_lower_bounds`), whose error is
 cubic, and the ring is certified at ``tol.linear``. Only when even that would exceed the box
 budget is the certificate gap widened (up to 1e-3 of the size), with ``certified=False``.
+A ring about an axis of revolution shared by both surfaces' nets
+(:mod:`concavehull_nurbs.solver.revolution`: the axis from the arc rows of the incumbent's
+sub-patches) is certified by meridian bounds instead, which need only the profiles
+subdivided, not the ring. Surfaces with many sub-patches start from the pairs that a dual
+traversal of their box trees (:mod:`concavehull_nurbs.solver.hierarchy`) cannot discard,
+not from all pairs; the box budget grows with the inputs' sub-patch count.
 Minima at or next to a pole are finished by :func:`refine_near_poles`. Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`
 (``max_boxes``, ``max_depth``, ``max_newton``, ``time_budget``); exceeding the box or time
 budget raises :class:`~concavehull_nurbs.errors.BudgetExceededError`, reaching the depth budget
