@@ -35,6 +35,12 @@ along the ring; once the best pair is on a continuum, the surviving pairs also g
 second-order Taylor bounds from interval Hessians (:func:`second_order_lower_bounds`), whose error is
 cubic, and the ring is certified at ``tol.linear``. Only when even that would exceed the box
 budget is the certificate gap widened (up to 1e-3 of the size), with ``certified=False``.
+A ring about an axis of revolution shared by both surfaces' nets
+(:mod:`concavehull_nurbs.solver.revolution`: the axis from the arc rows of the incumbent's
+sub-patches) is certified by meridian bounds instead, which need only the profiles
+subdivided, not the ring. Surfaces with many sub-patches start from the pairs that a dual
+traversal of their box trees (:mod:`concavehull_nurbs.solver.hierarchy`) cannot discard,
+not from all pairs; the box budget grows with the inputs' sub-patch count.
 Minima at or next to a pole are finished by :func:`refine_near_poles`. Every loop has a budget from :class:`~concavehull_nurbs.tolerance.Tolerance`
 (``max_boxes``, ``max_depth``, ``max_newton``, ``time_budget``); exceeding the box or time
 budget raises :class:`~concavehull_nurbs.errors.BudgetExceededError`, reaching the depth budget
@@ -62,6 +68,7 @@ that could be the minimum.
 from __future__ import annotations
 
 import hashlib
+import logging
 from dataclasses import replace
 from weakref import WeakKeyDictionary, ref
 
@@ -77,6 +84,9 @@ from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
 from .subdivision import NodeTree, Prepared, prepare
+from .winding import winding_number
+
+_LOG = logging.getLogger("concavehull_nurbs")
 
 __all__ = [
     "AntipodalLine",
@@ -273,15 +283,29 @@ def _nested(a: ClosedSurface, b: ClosedSurface, line: AntipodalLine, t: Toleranc
     """Whether the closest segment runs inside one of the solids (then they are nested).
 
     Asked only when the normals at the segment's ends do not point at each other, which on a
-    crease (a point on the edge between two faces) happens without nesting: the segment's
-    midpoint is classified by OCCT against both (cached) solids. Only this rare case loads
-    the kernel; the solver itself is numpy.
+    crease (a point on the edge between two faces) happens without nesting. The segment's
+    midpoint, at least half the distance from both surfaces, is classified by its certified
+    winding number about each surface (:func:`~concavehull_nurbs.solver.winding.winding_number`);
+    OCCT's classifier of the (cached) solid decides only where the winding number is not
+    available (trimmed B-rep faces) and cross-checks it otherwise, a disagreement being
+    logged. Only this rare case loads the kernel; the solver itself is numpy.
     """
     from ..kernel import occ
 
     mid = 0.5 * (line.point_a + line.point_b)
     tol = 1e-3 * line.distance
-    return any(occ.classify_point(occ.solid(s, tol=t.linear), mid, tol=tol) == "in" for s in (a, b))
+    nested = False
+    for s in (a, b):
+        w = winding_number(prepare(s), mid)
+        occt = occ.classify_point(occ.solid(s, tol=t.linear), mid, tol=tol) == "in"
+        if w is None:
+            nested |= occt
+            continue
+        if (w != 0) != occt:
+            _LOG.warning("%s: OCCT classifies the point %s as %s, its winding number is %d (the winding number decides)",
+                         s.label, np.array2string(mid, precision=6), "in" if occt else "out", w)
+        nested |= w != 0
+    return nested
 
 
 def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = None) -> list[AntipodalLine]:
