@@ -26,6 +26,12 @@ PACKAGE = "concavehull_nurbs"
 OCCT = ("OCP", "cadquery", "OCC")
 LAYERS = ["base", "geometry", "kernel", "solver", "stages", "top"]
 BASE = {"errors", "tolerance", "diagnostics", "palette", "_typing", "_files"}
+#: the documented exceptions: (importing module, imported module) pairs allowed to climb the
+#: layers, each a lazy import inside one function. They are left out of the cycle check too
+#: (a function-level import runs after both modules are initialised).
+#: - ``ClosedSurface.shape`` hands a surface to cadquery; a surface of the geometry core cannot
+#:   build its OCCT solid itself, so the property imports the kernel's converter when called.
+ALLOWED = {("geometry.surface", "kernel.native")}
 
 
 def layer_of(module: str) -> str:
@@ -105,6 +111,8 @@ def check(root: Path = ROOT) -> list[str]:
             inner = target[len(PACKAGE) + 1 :] if target != PACKAGE else ""
             if inner not in modules:
                 continue  # a name imported from a module, not a submodule
+            if (name, inner) in ALLOWED:
+                continue
             graph.add_edge(name, inner, where=where)
             if name and inner and LAYERS.index(layer_of(inner)) > LAYERS.index(layer_of(name)):
                 problems.append(f"{where}: {layer_of(name)} module {name} imports {layer_of(inner)} module {inner}")

@@ -15,6 +15,7 @@ from geomdl import BSpline, NURBS
 from numpy.typing import ArrayLike, NDArray
 
 from .bezier import BezierPatch, bezier_decompose
+from .extent import tight_box
 from .bspline import insert_knot_curve, surface_derivatives
 from ..errors import ConcaveHullError, InvalidInputError
 from ..tolerance import as_tolerance
@@ -469,8 +470,21 @@ class ClosedSurface:
 
     @property
     def brep(self) -> bytes | None:
-        """The original B-rep solid as OCCT ``BinTools`` bytes (B-rep inputs only, else None)."""
+        """The original B-rep solid serialised as OCCT ``BinTools`` bytes (B-rep inputs only,
+        else None); :attr:`shape` is the same solid as a cadquery object."""
         return None
+
+    @property
+    def shape(self) -> Any:
+        """The solid bounded by the surface, as a ``cadquery.Shape`` (a ``cadquery.Solid``).
+
+        B-rep inputs give their original solid; NURBS surfaces the OCCT solid the hull builds
+        from their patches (built once and cached). Needs OCCT: the one place where the
+        geometry core reaches the kernel (lazily, at call time).
+        """
+        from ..kernel.native import surface_shape  # layer exception, see tools/check_layers.py
+
+        return surface_shape(self)
 
     def inside_trim(self, uv: ArrayLike, patch: int) -> NDArray[np.bool_]:
         """(m,) bool: which parameter points of a patch lie on the surface (inside its trim).
@@ -489,8 +503,10 @@ class ClosedSurface:
         return self.name or f"{self.kind} surface"
 
     def __repr__(self) -> str:
-        shape = ", ".join(f"{p.ctrlw.shape[0]}x{p.ctrlw.shape[1]}" for p in self._data)
-        return f"<ClosedSurface {self.label!r} patches=[{shape}] genus={self.genus}>"
+        n = len(self._data)
+        name = f" {self.name!r}" if self.name else ""
+        return (f"<{type(self).__name__}{name} {self.kind}, {n} patch{'es' if n != 1 else ''}, genus {self.genus}, "
+                f"volume {self._volume:.6g}>")
 
     # ------------------------------------------------------------------ evaluation
     def derivatives(self, uv: ArrayLike, order: int = 1, patch: int = 0) -> FloatArray:
@@ -528,15 +544,28 @@ class ClosedSurface:
         return np.concatenate([p.points.reshape(-1, 3) for p in self._data])
 
     @cached_property
-    def bounding_box(self) -> FloatArray:
-        """(2, 3) float: axis-aligned box of the control points (contains the surface)."""
+    def control_box(self) -> FloatArray:
+        """(2, 3) float: axis-aligned box of the control points (contains the surface; cheap,
+        and what the solver and the stages use for broad phases and scales)."""
         pts = self.control_points
         return np.array([pts.min(axis=0), pts.max(axis=0)])
 
     @cached_property
+    def bounding_box(self) -> FloatArray:
+        """(2, 3) float: ``[lo, hi]``, the axis-aligned box tight to the surface.
+
+        Certified from the rational Bezier pieces (:func:`~concavehull_nurbs.geometry.extent.tight_box`):
+        it contains the surface and exceeds it by at most ``BOX_PRECISION`` (1e-12) of the
+        size per side. For trimmed faces it is the box of the untrimmed pieces (B-rep inputs
+        override it with OCCT's box of the trimmed solid). :attr:`control_box` is the looser
+        box of the control net.
+        """
+        return tight_box([b.ctrlw for b in self.bezier_patches])
+
+    @cached_property
     def bounding_sphere(self) -> tuple[FloatArray, float]:
         """(centre (3,), radius): a sphere containing the control points (and the surface)."""
-        box = self.bounding_box
+        box = self.control_box
         c = 0.5 * (box[0] + box[1])
         r = float(np.max(np.linalg.norm(self.control_points - c, axis=1)))
         return c, r

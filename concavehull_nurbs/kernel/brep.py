@@ -10,6 +10,7 @@ classifier and the exports, and it is what meshing and rigid motions act on.
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cached_property
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -119,6 +120,19 @@ class BrepSurface(ClosedSurface):
         """The original solid as OCCT ``BinTools`` bytes."""
         return self._brep
 
+    @cached_property
+    def bounding_box(self) -> FloatArray:
+        """(2, 3) float: ``[lo, hi]``, OCCT's optimal box of the trimmed solid, grown by its
+        edge and face tolerances (so it contains the solid)."""
+        return occ.tight_bounding_box(occ.shape_from_bytes(self.brep))
+
+    @property
+    def shape(self):
+        """The original solid as a ``cadquery.Solid`` (its exact faces, as read)."""
+        from .native import as_cadquery
+
+        return as_cadquery(occ.shape_from_bytes(self.brep))
+
     def tessellate(self, n: int = 24) -> tuple[FloatArray, IntArray]:
         """An OCCT mesh of the solid, of about the density of an ``n x n`` grid per face.
 
@@ -127,7 +141,7 @@ class BrepSurface(ClosedSurface):
         vertices : (m, 3) float
         faces : (k, 3) int
         """
-        box = self.bounding_box
+        box = self.control_box
         shape = occ.shape_from_bytes(self.brep)
         v, f, _ = occ.triangulate(shape, deflection=float(np.linalg.norm(box[1] - box[0])) / (4.0 * n), angle=0.3)
         return v, f

@@ -54,7 +54,7 @@ def hull_compound(hull: "ConcaveHull"):
 
 
 def _mesh_tolerance(hull: "ConcaveHull") -> float:
-    boxes = [s.bounding_box for s in hull.inputs]
+    boxes = [s.control_box for s in hull.inputs]
     if not boxes:
         return 1e-3
     lo = np.min([b[0] for b in boxes], axis=0)

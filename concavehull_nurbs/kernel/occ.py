@@ -204,6 +204,21 @@ def surface_to_solid(surface: ClosedSurface, *, tol: float) -> TopoDS_Solid:
     return solid_from_shell(shell, label=surface.label)
 
 
+def tight_bounding_box(shape: TopoDS_Shape) -> FloatArray:
+    """(2, 3) float: OCCT's optimal axis-aligned box of a shape (exact geometry, not its
+    triangulation), grown by the shape's tolerances so that it contains the shape."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    try:
+        BRepBndLib.AddOptimal_s(shape, box, False, True)
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT could not bound the shape: {err}") from err
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return np.array([[x0, y0, z0], [x1, y1, z1]])
+
+
 def transform_shape(shape: TopoDS_Shape, matrix: FloatArray, translation: FloatArray) -> TopoDS_Shape:
     """The image of a shape under ``x -> matrix @ x + translation``.
 
@@ -242,7 +257,7 @@ def compound(shapes: Iterable[TopoDS_Shape]) -> TopoDS_Compound:
 
 
 def _size(surface: ClosedSurface) -> float:
-    box = surface.bounding_box
+    box = surface.control_box
     return float(np.linalg.norm(box[1] - box[0]))
 
 

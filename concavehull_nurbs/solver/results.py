@@ -56,6 +56,11 @@ class AntipodalLine:
     certified: bool = True
     unique: bool = True
 
+    def __repr__(self) -> str:
+        flags = "".join(f", {n}" for n, on in (("continuum", self.continuum), ("uncertified", not self.certified),
+                                                ("not unique", not self.unique)) if on)
+        return f"<AntipodalLine distance {self.distance:.9g}{flags}>"
+
     def swapped(self) -> "AntipodalLine":
         """The same pair seen from the other surface."""
         return AntipodalLine(

@@ -130,7 +130,7 @@ class Classification:
 
 
 def _boxes(surfaces: Sequence[ClosedSurface], margin: float) -> np.ndarray:
-    return np.array([[s.bounding_box[0] - margin, s.bounding_box[1] + margin] for s in surfaces])
+    return np.array([[s.control_box[0] - margin, s.control_box[1] + margin] for s in surfaces])
 
 
 def broad_phase(surfaces: Sequence[ClosedSurface], *, margin: float = 0.0) -> list[tuple[int, int]]:
@@ -184,7 +184,7 @@ def hulls_separated(a: ClosedSurface, b: ClosedSurface, *, gap: float = 0.0) -> 
 
 
 def _size(*surfaces: ClosedSurface) -> float:
-    box = np.array([s.bounding_box for s in surfaces])
+    box = np.array([s.control_box for s in surfaces])
     return float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
 
 
@@ -279,7 +279,7 @@ def classify(
         if hulls_separated(a, b, gap=t.linear):
             result.hull_rejects += 1
             continue
-        box_a, box_b = a.bounding_box, b.bounding_box
+        box_a, box_b = a.control_box, b.control_box
         eps = max(t.linear, t.closure * _size(a, b))
         if np.max(np.abs(box_a - box_b)) <= 1e-3 * _size(a, b) + eps and _identical(a, b, t):
             result.relations[(i, j)] = IDENTICAL

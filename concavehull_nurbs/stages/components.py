@@ -161,6 +161,14 @@ class Component:
         self._solid = value
 
     @property
+    def shape(self):
+        """The void-filled solid as a ``cadquery.Solid`` (a ``cadquery.Compound`` of solids
+        when the inputs only touch: see the hull's ``contact`` warnings)."""
+        from ..kernel.native import component_shape
+
+        return component_shape(self)
+
+    @property
     def fused(self) -> object:
         """The OCCT union before void removal (built on first use)."""
         if callable(self._fused):
@@ -172,4 +180,4 @@ class Component:
         self._fused = value
 
     def __repr__(self) -> str:
-        return f"<Component inputs={list(self.inputs)} genus={self.genus} shells={self.shells} volume={self.volume:.6g}>"
+        return f"<Component inputs {list(self.inputs)}, genus {self.genus}, shells {self.shells}, volume {self.volume:.6g}>"

@@ -104,6 +104,16 @@ class DrspPatch:
 
         return bspline_surface_face(self.patch_data, tol=tol)
 
+    @property
+    def face(self):
+        """The patch as an untrimmed ``cadquery.Face``."""
+        from ..kernel.native import patch_shape
+
+        return patch_shape(self)
+
+    def __repr__(self) -> str:
+        return f"<DrspPatch component {self.component}, inputs {list(self.inputs)}, area {self.area:.6g}>"
+
 
 # ---------------------------------------------------------------------- polylines and fitting
 def _arclength(points: FloatArray) -> FloatArray:

@@ -52,6 +52,17 @@ class Bridge:
     length: float
     line: object = field(repr=False, compare=False, default=None)
 
+    @property
+    def edge(self):
+        """The bridge as a straight ``cadquery.Edge`` from ``start`` to ``end``."""
+        from ..kernel.native import bridge_shape
+
+        return bridge_shape(self.start, self.end)
+
+    def __repr__(self) -> str:
+        a, b = self.components
+        return f"<Bridge components {a}-{b}, inputs {self.inputs[0]}-{self.inputs[1]}, length {self.length:.6g}>"
+
 
 @dataclass
 class SpanningTree:

@@ -38,7 +38,7 @@ class SurfaceSampler:
         self._periodic = [
             (p.boundaries.get("u0") == "seam", p.boundaries.get("v0") == "seam") for p in surface.data
         ]
-        box = surface.bounding_box
+        box = surface.control_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
 
@@ -154,7 +154,7 @@ class SurfaceSampler:
         Points outside the control-point box are outside without a closest-point query.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        box = self.surface.bounding_box
+        box = self.surface.control_box
         near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
         out = np.zeros(len(x), dtype=bool)
         if np.any(near):

@@ -111,7 +111,7 @@ def _single_component(k: int, surface: ClosedSurface, solids: _OnDemand) -> Comp
 
 
 def _size(surfaces: Sequence[ClosedSurface]) -> float:
-    box = np.array([s.bounding_box for s in surfaces])
+    box = np.array([s.control_box for s in surfaces])
     return float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
 
 
@@ -376,13 +376,13 @@ def _drop_components_in_voids(
     dropped: list[int] = []
     keep: list[Component] = []
     for comp in components:
-        box = np.array([surfaces[i].bounding_box for i in comp.inputs])
+        box = np.array([surfaces[i].control_box for i in comp.inputs])
         lo, hi = box[:, 0].min(axis=0), box[:, 1].max(axis=0)
         inside = False
         for host in hosts:
             if host is comp:
                 continue
-            hbox = np.array([surfaces[i].bounding_box for i in host.inputs])
+            hbox = np.array([surfaces[i].control_box for i in host.inputs])
             if np.any(lo < hbox[:, 0].min(axis=0)) or np.any(hi > hbox[:, 1].max(axis=0)):
                 continue  # not within the host's box: cannot be inside it
             probe = surface_point(surfaces[comp.inputs[0]])
