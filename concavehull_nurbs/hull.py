@@ -79,12 +79,35 @@ class ConcaveHull:
     stats: dict[str, Any] = field(default_factory=dict)
     hull_warnings: list[HullWarning] = field(default_factory=list, repr=False)
 
+    def __repr__(self) -> str:
+        def count(n: int, word: str, plural: str | None = None) -> str:
+            return f"{n} {word if n == 1 else (plural or word + 's')}"
+
+        return (f"<ConcaveHull {count(len(self.components), 'component')}, {count(len(self.bridges), 'bridge')}, "
+                f"{count(len(self.patches), 'DRSP')}, volume {self.volume:.4g}"
+                + (f", {count(len(self.warnings), 'warning')}" if self.warnings else "") + ">")
+
+    def contacts(self, k: int) -> list[int]:
+        """Inputs of component ``k`` that only touch (separate solids in contact, reported by a
+        ``contact`` warning); empty when its inputs were fused into one solid."""
+        found: set[int] = set()
+        for w in self.hull_warnings:
+            if w.component == k and w.kind in (WarningKind.CONTACT, WarningKind.CONTACT_CYCLE):
+                found.update(int(i) for i in w.inputs)
+        return sorted(found)
+
     # ------------------------------------------------------------------ report
     def report(self) -> dict[str, Any]:
-        """The report dictionary of the contract (deterministic apart from ``stats``)."""
+        """The report dictionary of the contract (deterministic apart from ``stats``).
+
+        Besides the contract's keys (version 1) it holds ``input_names`` (each input's
+        ``name`` or None, in input order) and, per component, ``contacts`` (its inputs that only
+        touch, see :meth:`contacts`).
+        """
         return {
             "version": REPORT_VERSION,
             "inputs": len(self.inputs),
+            "input_names": [None if s.name is None else str(s.name) for s in self.inputs],
             "removed": [int(i) for i in self.removed],
             "components": [
                 {
@@ -92,8 +115,9 @@ class ConcaveHull:
                     "genus": int(c.genus),
                     "shells": int(c.shells),
                     "volume": _round(c.volume),
+                    "contacts": self.contacts(k),
                 }
-                for c in self.components
+                for k, c in enumerate(self.components)
             ],
             "bridges": [
                 {
@@ -121,11 +145,16 @@ class ConcaveHull:
 
     # ------------------------------------------------------------------ exports
     def to_step(self, path: str | os.PathLike) -> None:
-        """Write the hull to STEP: component solids, bridges as line edges, DRSPs as faces."""
-        from .kernel.export import hull_compound
-        from .kernel.exchange import write_step
+        """Write the hull to STEP: component solids, bridges as line edges, DRSPs as faces.
 
-        write_step(hull_compound(self), Path(path))
+        Each part is a named, coloured product: a component is named after its inputs
+        (their names joined with ``+``; ``component_k`` when they have none), the bridges
+        ``bridge_k`` and the DRSPs ``drsp_k``. ``load(path, solids_only=True)`` reads the
+        component solids back.
+        """
+        from .kernel.export import write_hull_step
+
+        write_hull_step(self, Path(path))
 
     def to_iges(self, path: str | os.PathLike) -> None:
         """Write the hull to IGES (B-rep mode, so solids stay solids)."""
@@ -134,17 +163,36 @@ class ConcaveHull:
 
         write_iges(hull_compound(self), Path(path))
 
-    def to_stl(self, path: str | os.PathLike, *, tolerance: float | None = None) -> None:
-        """Write the tessellated component solids to binary STL."""
+    def to_stl(self, path: str | os.PathLike, *, tolerance: float | None = None, all: bool = False) -> None:
+        """Write the hull as a binary STL mesh.
+
+        Parameters
+        ----------
+        path : path-like
+        tolerance : float, optional
+            Linear deflection of the mesh in model units (default: 1e-3 of the scene's size).
+        all : bool
+            False (default): the component solids only (a closed mesh per component; STL
+            cannot hold lines or open faces). True: also the bridges, as thin closed tubes
+            (radius 1e-3 of the scene's size), and the DRSPs, as two-sided faces.
+        """
         from .kernel.export import write_stl
 
-        write_stl(self, Path(path), tolerance=tolerance)
+        write_stl(self, Path(path), tolerance=tolerance, all=all)
 
-    def to_cadquery(self):
-        """A ``cadquery.Assembly`` with named, coloured parts (components, bridges, DRSPs)."""
+    def to_cadquery(self) -> "cadquery.Assembly":  # noqa: F821
+        """A ``cadquery.Assembly`` named ``concave_hull`` with one coloured part per element
+        (``component_k``, ``bridge_k``, ``drsp_k``)."""
         from .kernel.export import to_assembly
 
         return to_assembly(self)
+
+    def to_compound(self) -> "cadquery.Compound":  # noqa: F821
+        """The hull as one ``cadquery.Compound``: the component solids, the bridges as straight
+        edges and the DRSPs as faces (the same shapes as :meth:`to_step` writes)."""
+        from .kernel.native import compound_shape
+
+        return compound_shape(self)
 
     def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900)) -> None:
         """Render the hull headless to a PNG picture."""

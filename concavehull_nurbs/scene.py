@@ -470,7 +470,7 @@ def load_scene(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSu
     return [scene_entry(e, i, base=base, source=source, tol=tol) for i, e in enumerate(entries)]
 
 
-def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
+def load(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool = False) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
     Parameters
@@ -479,11 +479,16 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
         ``.json`` (scene or geomdl export), ``.step``/``.stp`` or ``.iges``/``.igs``.
     tol : float or Tolerance, optional
         Closure tolerance of NURBS surfaces.
+    solids_only : bool
+        STEP files: read only the solids' outer shells, skipping open faces and loose edges
+        with a :class:`UserWarning` (this reads a hull's own STEP output back: its component
+        solids, without the DRSP faces and bridge edges).
 
     Returns
     -------
     list of ClosedSurface
-        In file order; every closed shell of a STEP/IGES file is one surface.
+        In file order; every closed shell of a STEP/IGES file is one surface, named after its
+        STEP product when the file names it; scene entries keep their ``name``.
 
     Raises
     ------
@@ -505,7 +510,7 @@ def load(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]
     if suffix in CAD_SUFFIXES:
         _read_bytes(p, source)[:0]  # existence and readability, with the scene's messages
         try:
-            return read_cad_file(p, tol=tol)
+            return read_cad_file(p, tol=tol, solids_only=solids_only)
         except InvalidInputError as err:
             raise err.located(source=source) from err
     if not p.exists():

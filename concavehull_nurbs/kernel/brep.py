@@ -129,9 +129,9 @@ class BrepSurface(ClosedSurface):
     @property
     def shape(self):
         """The original solid as a ``cadquery.Solid`` (its exact faces, as read)."""
-        from .native import as_cadquery
+        import cadquery as cq
 
-        return as_cadquery(occ.shape_from_bytes(self.brep))
+        return cq.Shape.cast(occ.shape_from_bytes(self.brep))
 
     def tessellate(self, n: int = 24) -> tuple[FloatArray, IntArray]:
         """An OCCT mesh of the solid, of about the density of an ``n x n`` grid per face.

@@ -38,7 +38,7 @@ import re
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
@@ -67,6 +67,7 @@ __all__ = [
     "face_to_arrays",
     "write_step",
     "write_iges",
+    "write_named_step",
 ]
 
 CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs")
@@ -177,8 +178,12 @@ def _read_with(reader: Any, path: Path, label: str) -> TopoDS_Shape:
     return shape
 
 
-def read_step(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
-    """Every shell of a STEP file as a :class:`ClosedSurface`.
+def read_step(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool = False) -> list[ClosedSurface]:
+    """Every shell of a STEP file as a :class:`ClosedSurface`, named after its STEP product.
+
+    With ``solids_only`` only the outer shells of the file's solids are read; open faces and
+    loose edges (a hull's DRSPs and bridges) are skipped with a :class:`UserWarning` saying
+    how many.
 
     Raises
     ------
@@ -187,7 +192,9 @@ def read_step(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSur
     """
     p = Path(path)
     shape = _read_with(STEPControl_Reader(), p, "STEP")
-    return shape_to_surfaces(shape, source=p.name, tol=tol)
+    from .names import step_part_names
+
+    return shape_to_surfaces(shape, source=p.name, tol=tol, names=step_part_names(p), solids_only=solids_only)
 
 
 def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
@@ -204,11 +211,11 @@ def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSur
     return shape_to_surfaces(shape, source=p.name, tol=tol)
 
 
-def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
-    """Dispatch on the suffix: ``.step``/``.stp`` or ``.iges``/``.igs``."""
+def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool = False) -> list[ClosedSurface]:
+    """Dispatch on the suffix: ``.step``/``.stp`` or ``.iges``/``.igs`` (``solids_only``: STEP only)."""
     suffix = Path(path).suffix.lower()
     if suffix in (".step", ".stp"):
-        return read_step(path, tol=tol)
+        return read_step(path, tol=tol, solids_only=solids_only)
     if suffix in (".iges", ".igs"):
         return read_iges(path, tol=tol)
     raise InvalidInputError(f"unsupported CAD file type {suffix!r}", source=Path(path).name)
@@ -253,6 +260,8 @@ def shape_to_surfaces(
     source: str | None = None,
     tol: TolLike = None,
     outer_only: bool = False,
+    names: Sequence[tuple[TopoDS_Shape, str]] = (),
+    solids_only: bool = False,
 ) -> list[ClosedSurface]:
     """The closed shells of an OCCT shape as :class:`ClosedSurface` objects.
 
@@ -265,6 +274,11 @@ def shape_to_surfaces(
     outer_only : bool
         Take only the outer shell of each solid (inner void shells dropped), plus shells that
         belong to no solid.
+    names : sequence of (TopoDS_Shape, str)
+        Named parts (STEP products, assembly parts): a shell of a part's shape gets its name.
+    solids_only : bool
+        Only the outer shells of solids; loose shells, faces and edges are skipped (with a
+        :class:`UserWarning` counting them).
 
     Raises
     ------
@@ -274,6 +288,19 @@ def shape_to_surfaces(
     if shape is None or shape.IsNull():
         raise InvalidInputError("the shape is empty", source=source)
     shells: list = []
+    if solids_only:
+        shells = [_outer(solid) for solid in explore(shape, TopAbs_SOLID)]
+        skipped = [f"{n} {what}" for n, what in (
+            (len(explore(shape, TopAbs_FACE, TopAbs_SOLID)), "open faces"),
+            (_count_outside(shape, TopAbs_EDGE, TopAbs_FACE), "loose edges")) if n]
+        if skipped:
+            import warnings
+
+            warnings.warn(f"{source or 'the shape'}: skipped {' and '.join(skipped)} (solids only)", UserWarning,
+                          stacklevel=4)
+        if not shells:
+            raise InvalidInputError("the file contains no solid", source=source)
+        return _named([_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)], shells, names)
     if outer_only:
         for solid in explore(shape, TopAbs_SOLID):
             try:
@@ -288,7 +315,35 @@ def shape_to_surfaces(
         shells.extend(_sew(loose, source))
     if not shells:
         raise InvalidInputError("the file contains no closed shell or solid", source=source)
-    return [_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)]
+    return _named([_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)], shells, names)
+
+
+def _count_outside(shape: Any, kind: Any, avoid: Any) -> int:
+    from OCP.TopExp import TopExp_Explorer
+
+    exp, n = TopExp_Explorer(shape, kind, avoid), 0
+    while exp.More():
+        n += 1
+        exp.Next()
+    return n
+
+
+def _outer(solid: Any) -> Any:
+    try:
+        return BRepClass3d.OuterShell_s(solid)
+    except Standard_Failure:  # pragma: no cover - OCCT fails only on damaged solids
+        return explore(solid, TopAbs_SHELL)[0]
+
+
+def _named(surfaces: list[ClosedSurface], shells: list, names: Sequence[tuple[TopoDS_Shape, str]]) -> list[ClosedSurface]:
+    """Give each surface the name of the part its shell belongs to (unnamed ones stay None)."""
+    if names:
+        from .names import name_shells
+
+        for s, name in zip(surfaces, name_shells(shells, names)):
+            if name is not None and s.name is None:
+                s.name = name
+    return surfaces
 
 
 def _sew(faces: list, source: str | None) -> list:
@@ -381,12 +436,60 @@ def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
     return p
 
 
+def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float, float] | None]],
+                     path: str | os.PathLike) -> Path:
+    """Write shapes to STEP (AP214) as top-level products named ``name``, coloured ``rgb``.
+
+    Parameters
+    ----------
+    parts : sequence of (TopoDS_Shape, str, (r, g, b) or None)
+        Names need not be unique. Colours are RGB in [0, 1].
+    path : path-like
+        Written atomically (temporary name in the same folder, then renamed).
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT cannot translate or write the document.
+    """
+    from OCP.Quantity import Quantity_Color, Quantity_TOC_RGB
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.XCAFDoc import XCAFDoc_ColorType, XCAFDoc_DocumentTool
+
+    from .names import new_document
+
+    p = Path(path)
+    doc = new_document()
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    colours = XCAFDoc_DocumentTool.ColorTool_s(doc.Main())
+    try:
+        for shape, name, rgb in parts:
+            label = tool.AddShape(shape, False)
+            TDataStd_Name.Set_s(label, TCollection_ExtendedString(str(name)))
+            if rgb is not None:
+                colours.SetColor(label, Quantity_Color(*map(float, rgb), Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorGen)
+        with atomic_path(p) as tmp, _quiet_occt():
+            writer = STEPCAFControl_Writer()
+            writer.SetNameMode(True)
+            writer.SetColorMode(True)
+            if not writer.Transfer(doc, STEPControl_AsIs):
+                raise GeometryKernelError("OCCT could not translate the hull to STEP")
+            if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
+                raise GeometryKernelError(f"OCCT could not write the STEP file {p}")
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
+    return p
+
+
 def cadquery_to_surfaces(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface]:
     """The closed solids of a cadquery object (Workplane, Shape, Assembly or TopoDS_Shape);
     see :func:`concavehull_nurbs.scene.from_cadquery`."""
     from .occ import compound
 
     shapes_: list[Any] = []
+    named: list[tuple[TopoDS_Shape, str]] = []
     if isinstance(obj, TopoDS_Shape):
         shapes_ = [obj]
     else:
@@ -397,7 +500,10 @@ def cadquery_to_surfaces(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface
             if not shapes_:
                 raise InvalidInputError("the cadquery workplane holds no solid")
         elif isinstance(obj, cq.Assembly):
+            from .names import assembly_part_names
+
             shapes_ = [obj.toCompound().wrapped]
+            named = assembly_part_names(obj)
         elif isinstance(obj, cq.Shape):
             shapes_ = [obj.wrapped]
         else:
@@ -405,4 +511,4 @@ def cadquery_to_surfaces(obj: Any, *, tol: TolLike = None) -> list[ClosedSurface
                 f"from_cadquery expects a cadquery Workplane, Shape or Assembly, got {type(obj).__name__}"
             )
     shape = shapes_[0] if len(shapes_) == 1 else compound(shapes_)
-    return shape_to_surfaces(shape, tol=tol, outer_only=True)
+    return shape_to_surfaces(shape, tol=tol, outer_only=True, names=named)
