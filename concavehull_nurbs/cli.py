@@ -4,8 +4,10 @@
 
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
                      [--tol T] [--quiet] [--workers N] [--dask ADDRESS]
+                     [--stl-all] [--verbose]
     concavehull demo [-o OUTDIR]
     concavehull info INPUT...
+    concavehull antipodal A B [--png FILE.png] [--tol T]     (A, B: FILE or FILE:INDEX)
 
 ``hull`` loads and validates every input first (``args.loaded``: ``[(path, surfaces), ...]``),
 so a rejected input writes nothing; then it computes the hull and writes the requested outputs
@@ -34,12 +36,14 @@ from .geometry.surface import ClosedSurface
 if TYPE_CHECKING:  # pragma: no cover
     from .hull import ConcaveHull
 
-__all__ = ["main", "build_parser", "load_inputs", "describe_surface", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
+__all__ = ["main", "build_parser", "load_inputs", "describe_surface", "summary_lines", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 PROG = "concavehull"
+TOL_HELP = ("linear tolerance in model units (the units of the input coordinates): points closer than T "
+            "are the same point; default 1e-7")
 
 
 def _positive_float(text: str) -> float:
@@ -72,7 +76,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``concavehull``."""
     parser = _Parser(prog=PROG, description="Concave hull of a set of closed NURBS surfaces.")
-    sub = parser.add_subparsers(dest="command", metavar="{hull,demo,info}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{hull,demo,info,antipodal}", parser_class=_Parser)
     hull = sub.add_parser("hull", help="compute the concave hull of the input surfaces")
     hull.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
     hull.add_argument("-o", "--outdir", default="out", metavar="OUTDIR", help="output directory (default: out)")
@@ -81,8 +85,13 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--iges", action="store_true", help="write the hull as IGES")
     hull.add_argument("--stl", action="store_true", help="write the hull as STL")
     hull.add_argument("--png", action="store_true", help="render the hull to PNG")
-    hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
-    hull.add_argument("--quiet", action="store_true", help="no progress output")
+    hull.add_argument("--stl-all", action="store_true",
+                      help="write an STL of every part: component solids, bridges as thin tubes, DRSPs as two-sided "
+                           "faces (plain --stl holds the component solids only)")
+    hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
+    hull.add_argument("--quiet", action="store_true", help="no progress bars (for scripts); the summary is still printed")
+    hull.add_argument("-v", "--verbose", action="store_true",
+                      help="list every component, bridge and warning (default: a summary)")
     hull.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
     hull.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     demo = sub.add_parser("demo", help="the hull of the bundled default model, all outputs")
@@ -92,21 +101,42 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     info = sub.add_parser("info", help="what the inputs contain and whether they are valid")
     info.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
-    info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
+    info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
+    anti = sub.add_parser("antipodal", help="every antipodal line of two surfaces, optionally drawn (PNG)")
+    anti.add_argument("first", metavar="A", help="FILE or FILE:INDEX (the surface at INDEX of a scene or CAD file)")
+    anti.add_argument("second", metavar="B", help="FILE or FILE:INDEX")
+    anti.add_argument("--png", metavar="FILE.png", default=None, help="draw both surfaces and all antipodal lines")
+    anti.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     return parser
 
 
-def load_inputs(paths: Sequence[str], tol: float | None = None) -> list[tuple[str, list[ClosedSurface]]]:
-    """Load every input file: ``[(path, surfaces), ...]``.
+def load_inputs(paths: Sequence[str], tol: float | None = None, *,
+                progress: bool = False) -> list[tuple[str, list[ClosedSurface]]]:
+    """Load every input file: ``[(path, surfaces), ...]`` (``progress``: a "loading" bar on
+    stderr, one step per file, shown from the start).
 
     Raises
     ------
     InvalidInputError
         At the first bad input, naming its file, surface index and defect.
     """
-    from .scene import load
+    if not progress:
+        from .scene import load
 
-    return [(p, load(p, tol=tol)) for p in paths]
+        return [(p, load(p, tol=tol)) for p in paths]
+    from tqdm import tqdm
+
+    from .hull import BAR_FORMAT
+
+    with tqdm(total=len(paths), desc="loading", unit="file", leave=False, bar_format=BAR_FORMAT) as bar:
+        bar.refresh()  # before the first (slow) import
+        from .scene import load
+
+        out = []
+        for p in paths:
+            out.append((p, load(p, tol=tol)))
+            bar.update(1)
+    return out
 
 
 def _fmt(x: float) -> str:
@@ -159,10 +189,13 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-OUTPUT_NAMES = {"step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png"}
+OUTPUT_NAMES = {"step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png", "stl_all": "hull_all.stl"}
 
 
-def _summary(hull: "ConcaveHull", source: str) -> list[str]:
+def summary_lines(hull: "ConcaveHull", source: str, *, verbose: bool = False,
+                  written: Sequence[Path] = ()) -> list[str]:
+    """What ``concavehull hull`` prints: counts, volume, the number of warnings and the files
+    written; ``verbose`` adds one line per component, bridge and warning."""
     rep = hull.report()
     lines = [
         f"{source}: {rep['inputs']} inputs -> {len(rep['components'])} components, "
@@ -170,6 +203,11 @@ def _summary(hull: "ConcaveHull", source: str) -> list[str]:
     ]
     if rep["removed"]:
         lines.append(f"  removed (inside another input): {rep['removed']}")
+    n = len(rep["warnings"])
+    if not verbose:
+        lines.append(f"  {n} warning{'s' if n != 1 else ''}" + (" (--verbose lists them)" if n else ""))
+        lines.extend(f"  wrote {p}" for p in written)
+        return lines
     for k, c in enumerate(rep["components"]):
         lines.append(
             f"  component {k}: inputs {c['inputs']}, genus {c['genus']}, shells {c['shells']}, volume {c['volume']:.9g}"
@@ -178,6 +216,8 @@ def _summary(hull: "ConcaveHull", source: str) -> list[str]:
         lines.append(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
     for w in rep["warnings"]:
         lines.append(f"  warning: {w}")
+    lines.append(f"  {n} warning{'s' if n != 1 else ''}")
+    lines.extend(f"  wrote {p}" for p in written)
     return lines
 
 
@@ -188,7 +228,8 @@ def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], repo
         report.parent.mkdir(parents=True, exist_ok=True)
         hull.write_report(report)
         written.append(report)
-    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}
+    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png,
+               "stl_all": lambda target: hull.to_stl(target, all=True)}
     for kind in kinds:
         target = outdir / OUTPUT_NAMES[kind]
         writers[kind](target)
@@ -223,13 +264,17 @@ def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[s
     quiet = bool(getattr(args, "quiet", False))
     show = (not quiet) and sys.stderr.isatty()
     guard, executor = _cli_executor(args)
-    with guard:
+    import warnings
+
+    with guard, warnings.catch_warnings():
+        # the summary counts the hull's warnings (and --verbose lists them): not twice on stderr
+        from .diagnostics import HullWarning
+
+        warnings.simplefilter("ignore", HullWarning)
         hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show, workers=getattr(args, "workers", None))
     written = _write_outputs(hull, Path(getattr(args, "outdir", "out")), kinds, report)
-    for line in _summary(hull, source):
+    for line in summary_lines(hull, source, verbose=bool(getattr(args, "verbose", False)), written=written):
         print(line)
-    for p in written:
-        print(f"  wrote {p}")
     return 0
 
 
@@ -241,7 +286,7 @@ def _cmd_hull(args: argparse.Namespace) -> int:
     if loaded is None:  # called directly rather than through the command line's loader
         loaded = [(path, load(path, tol=getattr(args, "tol", None))) for path in args.inputs]
     surfaces = [s for _, group in loaded for s in group]
-    kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
     if report is None and not kinds:
         report = Path(getattr(args, "outdir", "out")) / "report.json"
@@ -257,6 +302,44 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     surfaces = load(path)
     outdir = Path(getattr(args, "outdir", "out"))
     return _cli_run(surfaces, args, "demo (paper_fig9.json)", ["step", "iges", "stl", "png"], outdir / "report.json")
+
+
+def _surface_arg(text: str, tol: float | None) -> ClosedSurface:
+    """``FILE`` (its only surface, or its first) or ``FILE:INDEX``."""
+    from .scene import load
+
+    path, index = text, None
+    head, sep, tail = text.rpartition(":")
+    if sep and tail.isdigit() and head:
+        path, index = head, int(tail)
+    surfaces = load(path, tol=tol)
+    k = 0 if index is None else index
+    if not 0 <= k < len(surfaces):
+        raise InvalidInputError(f"{path} has {len(surfaces)} surfaces; index {k} is out of range", source=path)
+    return surfaces[k]
+
+
+def _cmd_antipodal(args: argparse.Namespace) -> int:
+    """``concavehull antipodal A B``: every antipodal line of two surfaces (and a picture)."""
+    from .errors import SurfacesIntersectError
+    from .solver.antipodal import antipodal_points
+
+    a, b = _surface_arg(args.first, args.tol), _surface_arg(args.second, args.tol)
+    try:
+        lines = antipodal_points(a, b, tol=args.tol or 1e-7)
+    except SurfacesIntersectError as err:
+        raise InvalidInputError(f"{args.first} and {args.second}: {err}") from err
+    print(f"{a.label} - {b.label}: {len(lines)} antipodal line{'s' if len(lines) != 1 else ''}")
+    for k, line in enumerate(lines):
+        pa = ", ".join(map(_fmt, line.point_a))
+        pb = ", ".join(map(_fmt, line.point_b))
+        print(f"  {k}: length {line.distance:.12g}  [{pa}] -> [{pb}]")
+    if args.png:
+        from .render import render_antipodal
+
+        render_antipodal(a, b, lines, Path(args.png))
+        print(f"  wrote {args.png}")
+    return EXIT_OK
 
 
 def _one_line(err: BaseException) -> str:
@@ -289,9 +372,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "info":
             return _cmd_info(args)
+        if args.command == "antipodal":
+            return _cmd_antipodal(args)
         if args.command == "hull":
             # every input is validated before any work starts or any output is written
-            args.loaded = load_inputs(args.inputs, args.tol)
+            args.loaded = load_inputs(args.inputs, args.tol, progress=not args.quiet and sys.stderr.isatty())
             return _cmd_hull(args)
         return _cmd_demo(args)
     except InvalidInputError as err:

@@ -27,6 +27,8 @@ __all__ = ["ConcaveHull", "concave_hull"]
 
 REPORT_VERSION = 1
 PARALLEL_FROM = 256  # components from which the embedded default uses a process pool
+#: progress bars: stage, share, steps done and elapsed time (rates of unequal steps mislead)
+BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 
 
 def _round(x: float, digits: int = 12) -> float:
@@ -382,7 +384,7 @@ def _progress_callback(progress) -> Callable[[str, int, int], None]:
     def update(stage: str, done: int, total: int) -> None:
         bar = bars.get(stage)
         if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False)
+            bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False, bar_format=BAR_FORMAT)
         bar.n = done
         bar.refresh()
         if done >= total:

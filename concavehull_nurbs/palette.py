@@ -14,4 +14,5 @@ COMPONENT_COLOURS = [
     (0.55, 0.55, 0.55),
 ]
 BRIDGE_COLOUR = (0.10, 0.10, 0.10)
-DRSP_COLOUR = (0.95, 0.80, 0.10)
+#: magenta: at least 0.6 (RGB distance) from every component colour, the bridges and white
+DRSP_COLOUR = (1.0, 0.0, 1.0)

@@ -1,8 +1,9 @@
 """Headless pictures of hulls and scenes.
 
 VTK renders offscreen (EGL/OSMesa, no display, no GPU needed); matplotlib is the fallback.
-Inputs are shaded in their component's colour, bridges drawn as thick tubes and DRSPs in
-their own colour.
+Inputs are shaded in their component's colour, DRSPs in their own colour (magenta, distinct
+from every component colour) and bridges as thick tubes drawn over everything (a second
+layer, so no surface hides them); a legend names the colours.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from .geometry.surface import ClosedSurface
 if TYPE_CHECKING:  # pragma: no cover
     from .hull import ConcaveHull
 
-__all__ = ["render_hull", "render_surfaces"]
+__all__ = ["render_hull", "render_surfaces", "render_antipodal", "legend_of"]
 
 Mesh = tuple[NDArray[np.float64], NDArray[np.intp], tuple[float, float, float]]
 
@@ -67,7 +68,46 @@ def render_hull(hull: "ConcaveHull", path: Path, *, size: tuple[int, int] = (120
         Width and height in pixels.
     """
     meshes, lines, patches = _scene(hull)
-    _render(meshes, lines, patches, Path(path), size)
+    _render(meshes, lines, patches, Path(path), size, legend=legend_of(hull))
+
+
+Legend = list[tuple[str, tuple[float, float, float]]]
+
+
+def legend_of(hull: "ConcaveHull", *, most: int = 8) -> Legend:
+    """``(label, colour)`` entries of a hull picture: components (named after their inputs'
+    names when they have some), then bridges and DRSPs when there are any."""
+    out: Legend = []
+    for k, comp in enumerate(hull.components[:most]):
+        names = [hull.inputs[i].name for i in comp.inputs if hull.inputs[i].name]
+        label = f"component {k}" + (f": {' + '.join(map(str, names))}" if names else f" (inputs {list(comp.inputs)})")
+        out.append((label[:60], COMPONENT_COLOURS[k % len(COMPONENT_COLOURS)]))
+    if len(hull.components) > most:
+        out.append((f"... {len(hull.components) - most} more components", COMPONENT_COLOURS[most % len(COMPONENT_COLOURS)]))
+    if hull.bridges:
+        out.append((f"bridges ({len(hull.bridges)})", BRIDGE_COLOUR))
+    if hull.patches:
+        out.append((f"DRSPs ({len(hull.patches)})", DRSP_COLOUR))
+    return out
+
+
+def render_antipodal(a: ClosedSurface, b: ClosedSurface, lines: Sequence, path: Path, *,
+                     size: tuple[int, int] = (1200, 900)) -> None:
+    """Render two surfaces and antipodal lines between them to PNG (the paper's Fig. 4(b)).
+
+    Parameters
+    ----------
+    a, b : ClosedSurface
+    lines : sequence of AntipodalLine
+        Drawn from ``point_a`` to ``point_b``, over the surfaces.
+    path : Path
+    size : (int, int)
+    """
+    meshes = [(*a.tessellate(40), COMPONENT_COLOURS[0]), (*b.tessellate(40), COMPONENT_COLOURS[1])]
+    segs = [(np.asarray(l.point_a, float), np.asarray(l.point_b, float)) for l in lines]
+    legend = [(a.label, COMPONENT_COLOURS[0]), (b.label, COMPONENT_COLOURS[1]),
+              (f"antipodal lines ({len(segs)})", BRIDGE_COLOUR)]
+    _render(meshes, segs, [], Path(path), size, legend=legend, thin=True)
 
 
 def render_surfaces(
@@ -87,11 +127,11 @@ def _bounds(meshes: list[Mesh], lines, patches: list[Mesh]) -> tuple[np.ndarray,
     return allp.min(axis=0), allp.max(axis=0)
 
 
-def _render(meshes, lines, patches, path: Path, size) -> None:
+def _render(meshes, lines, patches, path: Path, size, *, legend: Legend = (), thin: bool = False) -> None:
     try:
-        _render_vtk(meshes, lines, patches, path, size)
+        _render_vtk(meshes, lines, patches, path, size, legend=legend, thin=thin)
     except Exception:  # no usable OpenGL context: fall back to matplotlib
-        _render_matplotlib(meshes, lines, patches, path, size)
+        _render_matplotlib(meshes, lines, patches, path, size, legend=legend)
 
 
 DEFAULT_VIEW = np.array([1.0, -1.4, 0.9]) / np.linalg.norm([1.0, -1.4, 0.9])
@@ -123,7 +163,7 @@ def _up_for(view: np.ndarray) -> np.ndarray:
     return np.array([0.0, 1.0, 0.0]) if abs(view[2]) > 0.95 else np.array([0.0, 0.0, 1.0])
 
 
-def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
+def _render_vtk(meshes, lines, patches, path: Path, size, *, legend: Legend = (), thin: bool = False) -> None:
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
 
@@ -176,13 +216,16 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
         actor.GetProperty().SetOpacity(0.85)
         actor.GetProperty().BackfaceCullingOff()
         renderer.AddActor(actor)
+    overlay = vtk.vtkRenderer()  # bridges: a second layer, drawn over every surface
+    overlay.SetLayer(1)
+    overlay.InteractiveOff()
     for a, b in lines:
         src = vtk.vtkLineSource()
         src.SetPoint1(*map(float, a))
         src.SetPoint2(*map(float, b))
         tube = vtk.vtkTubeFilter()
         tube.SetInputConnection(src.GetOutputPort())
-        tube.SetRadius(diag * 0.004)
+        tube.SetRadius(diag * (0.0015 if thin else 0.004))
         tube.SetNumberOfSides(16)
         tube.CappingOn()
         mapper = vtk.vtkPolyDataMapper()
@@ -190,7 +233,16 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
         actor = vtk.vtkActor()
         actor.SetMapper(mapper)
         actor.GetProperty().SetColor(*BRIDGE_COLOUR)
-        renderer.AddActor(actor)
+        overlay.AddActor(actor)
+    for row, (label, colour) in enumerate(legend):
+        text = vtk.vtkTextActor()
+        text.SetInput(f"## {label}")
+        prop = text.GetTextProperty()
+        prop.SetFontSize(max(12, int(size[1]) // 45))
+        prop.SetColor(*colour)
+        prop.BoldOn()
+        text.SetDisplayPosition(12, int(size[1]) - (row + 1) * (max(12, int(size[1]) // 45) + 8) - 6)
+        overlay.AddActor2D(text)
     camera = renderer.GetActiveCamera()
     centre = 0.5 * (lo + hi)
     camera.SetFocalPoint(*centre)
@@ -203,7 +255,10 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     window.SetOffScreenRendering(1)
     window.SetSize(int(size[0]), int(size[1]))
     window.SetMultiSamples(4)
+    window.SetNumberOfLayers(2)
     window.AddRenderer(renderer)
+    overlay.SetActiveCamera(camera)
+    window.AddRenderer(overlay)
     window.Render()
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(window)
@@ -217,7 +272,7 @@ def _render_vtk(meshes, lines, patches, path: Path, size) -> None:
     window.Finalize()
 
 
-def _render_matplotlib(meshes, lines, patches, path: Path, size) -> None:
+def _render_matplotlib(meshes, lines, patches, path: Path, size, *, legend: Legend = ()) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -244,6 +299,10 @@ def _render_matplotlib(meshes, lines, patches, path: Path, size) -> None:
     ax.set_ylim(c[1] - r, c[1] + r)
     ax.set_zlim(c[2] - r, c[2] + r)
     ax.set_axis_off()
+    if legend:
+        from matplotlib.patches import Patch
+
+        ax.legend(handles=[Patch(color=c, label=t) for t, c in legend], loc="upper left", fontsize=9, frameon=False)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)

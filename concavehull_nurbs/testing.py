@@ -13,7 +13,10 @@ In a pytest suite, keep the report of a reviewed hull next to the model and comp
 
 Topology (inputs, removed inputs, component membership, genus, shells, which components and
 inputs each bridge joins, patch kinds) is compared exactly; numbers (volumes, lengths, end
-points, areas) within ``rtol``/``atol``. ``stats`` is ignored.
+points, areas) within ``rtol``/``atol``; warnings exactly, as a multiset of texts (each added,
+lost or changed warning is a difference; ``warnings=False`` opts out). ``stats`` is ignored,
+and so are keys a report version added (``input_names``, ``contacts``): version 1 reports
+written before them compare as they did.
 """
 from __future__ import annotations
 
@@ -42,7 +45,7 @@ def assert_hull_matches(
     *,
     rtol: float = 1e-6,
     atol: float = 1e-9,
-    warnings: bool = False,
+    warnings: bool = True,
 ) -> None:
     """Assert that a hull report matches an expected one.
 
@@ -55,7 +58,9 @@ def assert_hull_matches(
     rtol, atol : float
         Numbers match when ``|a - b| <= atol + rtol * |b|``.
     warnings : bool
-        Also compare the warning texts exactly.
+        Compare the warnings (default True): every warning of one report missing from the
+        other is reported, so a changed warning shows as the old text lost and the new one
+        added.
 
     Raises
     ------
@@ -109,6 +114,12 @@ def assert_hull_matches(
         num(f"patches[{k}].area", a.get("area"), b.get("area"))
     num("volume", got.get("volume"), want.get("volume"))
     if warnings:
-        same("warnings", got.get("warnings"), want.get("warnings"))
+        from collections import Counter
+
+        gw, ww = Counter(map(str, got.get("warnings", []))), Counter(map(str, want.get("warnings", [])))
+        for text in sorted((ww - gw).elements()):
+            problems.append(f"warning expected but missing: {text!r}")
+        for text in sorted((gw - ww).elements()):
+            problems.append(f"unexpected warning: {text!r}")
     if problems:
         raise AssertionError("hull does not match the expected report:\n  " + "\n  ".join(problems))
