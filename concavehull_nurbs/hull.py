@@ -102,14 +102,13 @@ class ConcaveHull:
     def report(self) -> dict[str, Any]:
         """The report dictionary of the contract (deterministic apart from ``stats``).
 
-        Besides the contract's keys (version 1) it holds ``input_names`` (each input's
-        ``name`` or None, in input order) and, per component, ``contacts`` (its inputs that only
-        touch, see :meth:`contacts`).
+        The top-level keys are exactly the contract's (version 1). Each component entry adds
+        ``names`` (its inputs' ``name`` or None, in ``inputs`` order) and ``contacts`` (its
+        inputs that only touch, see :meth:`contacts`).
         """
         return {
             "version": REPORT_VERSION,
             "inputs": len(self.inputs),
-            "input_names": [None if s.name is None else str(s.name) for s in self.inputs],
             "removed": [int(i) for i in self.removed],
             "components": [
                 {
@@ -117,6 +116,7 @@ class ConcaveHull:
                     "genus": int(c.genus),
                     "shells": int(c.shells),
                     "volume": _round(c.volume),
+                    "names": [None if self.inputs[i].name is None else str(self.inputs[i].name) for i in c.inputs],
                     "contacts": self.contacts(k),
                 }
                 for k, c in enumerate(self.components)

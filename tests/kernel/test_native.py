@@ -1,0 +1,106 @@
+"""cadquery objects of inputs and hull parts; STEP product names written and read back."""
+from __future__ import annotations
+
+import warnings
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+
+import concavehull_nurbs as chn
+from concavehull_nurbs.kernel.names import step_part_names
+
+pytestmark = pytest.mark.occt
+
+
+def _volume(shape: cq.Shape, eps: float = 1e-9) -> float:
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape.wrapped, props, eps)
+    return props.Mass()
+
+
+@pytest.fixture(scope="module")
+def named_hull():
+    surfaces = [
+        chn.shapes.sphere((0, 0, 0), 1.0, name="left"),
+        chn.shapes.sphere((1.5, 0, 0), 1.0, name="middle"),
+        chn.shapes.sphere((5, 0, 0), 1.0, name="right"),
+        chn.shapes.sphere((0, 5, 0), 1.0),
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", chn.HullWarning)
+        return chn.concave_hull(surfaces)
+
+
+def test_parts_are_cadquery_objects_with_the_reported_measures(named_hull) -> None:
+    h = named_hull
+    comp = h.to_compound()
+    assert isinstance(comp, cq.Compound)
+    assert len(comp.Solids()) == len(h.components) == 3
+    rep = h.report()
+    for c, entry, solid in zip(h.components, rep["components"], comp.Solids()):
+        assert isinstance(c.shape, cq.Solid)
+        assert _volume(c.shape) == pytest.approx(entry["volume"], rel=1e-6)
+        assert _volume(solid) == pytest.approx(entry["volume"], rel=1e-6)
+    for b in h.bridges:
+        e = b.edge
+        assert isinstance(e, cq.Edge)
+        assert e.Length() == pytest.approx(b.length, rel=1e-12)
+        np.testing.assert_allclose(e.startPoint().toTuple(), b.start, atol=1e-12)
+    assert len(comp.Edges()) >= len(h.bridges)
+
+
+def test_input_shape_is_the_solid_of_the_surface() -> None:
+    s = chn.shapes.sphere((0, 0, 0), 0.5)
+    solid = s.shape
+    assert isinstance(solid, cq.Solid) and solid.isValid()
+    assert _volume(solid) == pytest.approx(4 / 3 * np.pi * 0.125, rel=1e-7)
+    bb = solid.BoundingBox()
+    np.testing.assert_allclose([bb.xmin, bb.xmax], s.bounding_box[:, 0], atol=1e-6)
+
+
+def test_brep_input_shape_is_the_original_solid() -> None:
+    box = cq.Workplane().box(1, 2, 3)
+    (s,) = chn.from_cadquery(box)
+    assert isinstance(s.shape, cq.Solid)
+    assert _volume(s.shape) == pytest.approx(6.0, rel=1e-12)
+    np.testing.assert_allclose(s.bounding_box, [[-0.5, -1, -1.5], [0.5, 1, 1.5]], atol=1e-6)
+
+
+def test_drsp_face_is_a_cadquery_face() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", chn.HullWarning)
+        h = chn.concave_hull([chn.shapes.torus((0, 0, 0), (0, 0, 1), 1.0, 0.3)])
+    assert h.patches
+    face = h.patches[0].face
+    assert isinstance(face, cq.Face)
+    assert face.Area() == pytest.approx(h.patches[0].area, rel=1e-3)
+    assert len(h.to_compound().Faces()) > len(h.components[0].shape.Faces())
+
+
+def test_step_product_names_read_back(named_hull, tmp_path) -> None:
+    path = tmp_path / "hull.step"
+    named_hull.to_step(path)
+    names = [n for _, n in step_part_names(path)]
+    assert names == ["left+middle", "right", "component_2", "bridge_0", "bridge_1"]
+    with pytest.warns(UserWarning, match="loose edges"):
+        back = chn.load(path, solids_only=True)
+    assert [s.name for s in back] == ["left+middle", "right", "component_2"]
+    vols = [c.volume for c in named_hull.components]
+    np.testing.assert_allclose([s.volume for s in back], vols, rtol=1e-6)
+
+
+def test_assembly_part_names_are_kept(tmp_path) -> None:
+    assy = cq.Assembly(name="top")
+    assy.add(cq.Workplane().sphere(1.0), name="ball")
+    sub = cq.Assembly(name="sub", loc=cq.Location((0, 5, 0)))
+    sub.add(cq.Workplane().box(1, 1, 1), name="cube", loc=cq.Location((3, 0, 0)))
+    assy.add(sub)
+    assert [s.name for s in chn.from_cadquery(assy)] == ["ball", "cube"]
+    path = tmp_path / "assy.step"
+    assy.export(str(path))
+    loaded = chn.load(path)
+    assert [s.name for s in loaded] == ["ball", "cube"]
+    np.testing.assert_allclose(loaded[1].bounding_box.mean(axis=0), [3, 5, 0], atol=1e-6)
