@@ -3,10 +3,11 @@
 ::
 
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
-                     [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--workers N]
-                     [--dask ADDRESS] [--allow-outside-references]
+                     [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--verbose]
+                     [--workers N] [--dask ADDRESS] [--allow-outside-references] [--stl-all]
     concavehull demo [-o OUTDIR]
     concavehull info INPUT... [--allow-outside-references]
+    concavehull antipodal A B [--png FILE.png] [--tol T]     (A, B: FILE or FILE:INDEX)
     concavehull --version
 
 ``hull`` first checks the output paths (``-o`` must be a writable folder or creatable, no output
@@ -48,7 +49,7 @@ from .geometry.surface import ClosedSurface
 if TYPE_CHECKING:  # pragma: no cover
     from .hull import ConcaveHull
 
-__all__ = ["main", "build_parser", "load_inputs", "describe_surface", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
+__all__ = ["main", "build_parser", "load_inputs", "describe_surface", "summary_lines", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -56,6 +57,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 PROG = "concavehull"
+TOL_HELP = ("linear tolerance in model units (the units of the input coordinates): points closer than T "
+            "are the same point; default 1e-7")
 
 
 class Terminated(BaseException):
@@ -94,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Concave hull of a set of closed NURBS surfaces.")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     outside_help = "follow scene file references outside the scene's folder (trusted scenes only)"
-    sub = parser.add_subparsers(dest="command", metavar="{hull,demo,info}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{hull,demo,info,antipodal}", parser_class=_Parser)
     hull = sub.add_parser("hull", help="compute the concave hull of the input surfaces")
     hull.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
     hull.add_argument("-o", "--outdir", default="out", metavar="OUTDIR", help="output directory (default: out)")
@@ -103,9 +106,12 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--iges", action="store_true", help="write the hull as IGES")
     hull.add_argument("--stl", action="store_true", help="write the hull as STL")
     hull.add_argument("--png", action="store_true", help="render the hull to PNG")
+    hull.add_argument("--stl-all", action="store_true",
+                      help="write an STL of every part: component solids, bridges as thin tubes, DRSPs as two-sided "
+                           "faces (plain --stl holds the component solids only)")
     hull.add_argument("--svg", action="store_true", help="write a planar hull as SVG (curve scenes)")
     hull.add_argument("--dxf", action="store_true", help="write a planar hull as DXF (curve scenes)")
-    hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
+    hull.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     hull.add_argument(
         "--time-budget", type=_positive_float, default=None, metavar="SECONDS",
         help="wall-clock budget of the hull computation (Tolerance.time_budget; default none)",
@@ -115,7 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="sub-patch pairs one antipodal solve may examine (Tolerance.max_boxes; default 400000)",
     )
     hull.add_argument("--allow-outside-references", action="store_true", help=outside_help)
-    hull.add_argument("--quiet", action="store_true", help="no progress output")
+    hull.add_argument("--quiet", action="store_true", help="no progress bars (for scripts); the summary is still printed")
+    hull.add_argument("-v", "--verbose", action="store_true",
+                      help="list every component, bridge and warning (default: a summary)")
     hull.add_argument("--workers", type=_positive_int, default=None, metavar="N", help="worker processes")
     hull.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     demo = sub.add_parser("demo", help="the hull of the bundled default model, all outputs")
@@ -125,24 +133,43 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--dask", default=None, metavar="ADDRESS", help="run the pair solves on a Dask scheduler")
     info = sub.add_parser("info", help="what the inputs contain and whether they are valid")
     info.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
-    info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help="linear tolerance (default 1e-7)")
+    info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     info.add_argument("--allow-outside-references", action="store_true", help=outside_help)
+    anti = sub.add_parser("antipodal", help="every antipodal line of two surfaces, optionally drawn (PNG)")
+    anti.add_argument("first", metavar="A", help="FILE or FILE:INDEX (the surface at INDEX of a scene or CAD file)")
+    anti.add_argument("second", metavar="B", help="FILE or FILE:INDEX")
+    anti.add_argument("--png", metavar="FILE.png", default=None, help="draw both surfaces and all antipodal lines")
+    anti.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     return parser
 
 
-def load_inputs(
-    paths: Sequence[str], tol: float | None = None, *, allow_outside: bool = False
-) -> list[tuple[str, list[ClosedSurface]]]:
-    """Load every input file: ``[(path, surfaces), ...]``.
+def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside: bool = False,
+                progress: bool = False) -> list[tuple[str, list[ClosedSurface]]]:
+    """Load every input file: ``[(path, surfaces), ...]`` (``progress``: a "loading" bar on
+    stderr, one step per file, shown from the start).
 
     Raises
     ------
     InvalidInputError
         At the first bad input, naming its file, surface index and defect.
     """
-    from .scene import load
+    if not progress:
+        from .scene import load
 
-    return [(p, load(p, tol=tol, allow_outside=allow_outside)) for p in paths]
+        return [(p, load(p, tol=tol, allow_outside=allow_outside)) for p in paths]
+    from tqdm import tqdm
+
+    from .hull import BAR_FORMAT
+
+    with tqdm(total=len(paths), desc="loading", unit="file", leave=False, bar_format=BAR_FORMAT) as bar:
+        bar.refresh()  # before the first (slow) import
+        from .scene import load
+
+        out = []
+        for p in paths:
+            out.append((p, load(p, tol=tol, allow_outside=allow_outside)))
+            bar.update(1)
+    return out
 
 
 def _fmt(x: float) -> str:
@@ -207,10 +234,16 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-OUTPUT_NAMES = {"step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png", "svg": "hull.svg", "dxf": "hull.dxf"}
+OUTPUT_NAMES = {
+    "step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png", "stl_all": "hull_all.stl",
+    "svg": "hull.svg", "dxf": "hull.dxf",
+}
 
 
-def _summary(hull: "ConcaveHull", source: str) -> list[str]:
+def summary_lines(hull: "ConcaveHull", source: str, *, verbose: bool = False,
+                  written: Sequence[Path] = ()) -> list[str]:
+    """What ``concavehull hull`` prints: counts, volume, the number of warnings and the files
+    written; ``verbose`` adds one line per component, bridge and warning."""
     rep = hull.report()
     lines = [
         f"{source}: {rep['inputs']} inputs -> {len(rep['components'])} components, "
@@ -218,6 +251,11 @@ def _summary(hull: "ConcaveHull", source: str) -> list[str]:
     ]
     if rep["removed"]:
         lines.append(f"  removed (inside another input): {rep['removed']}")
+    n = len(rep["warnings"])
+    if not verbose:
+        lines.append(f"  {n} warning{'s' if n != 1 else ''}" + (" (--verbose lists them)" if n else ""))
+        lines.extend(f"  wrote {p}" for p in written)
+        return lines
     for k, c in enumerate(rep["components"]):
         lines.append(
             f"  component {k}: inputs {c['inputs']}, genus {c['genus']}, shells {c['shells']}, volume {c['volume']:.9g}"
@@ -226,6 +264,8 @@ def _summary(hull: "ConcaveHull", source: str) -> list[str]:
         lines.append(f"  bridge components {b['components']} (inputs {b['inputs']}): length {b['length']:.12g}")
     for w in rep["warnings"]:
         lines.append(f"  warning: {w}")
+    lines.append(f"  {n} warning{'s' if n != 1 else ''}")
+    lines.extend(f"  wrote {p}" for p in written)
     return lines
 
 
@@ -239,7 +279,8 @@ def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], repo
     outdir.mkdir(parents=True, exist_ok=True)
     if report is not None:
         report.parent.mkdir(parents=True, exist_ok=True)
-    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png}
+    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png,
+               "stl_all": lambda target: hull.to_stl(target, all=True)}
     with output_batch() as written:
         if report is not None:
             hull.write_report(report)
@@ -381,15 +422,19 @@ def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[s
     outdir = Path(getattr(args, "outdir", "out"))
     _cap_workers(args, quiet)
     guard, executor = _cli_executor(args)
-    with guard:
+    import warnings
+
+    with guard, warnings.catch_warnings():
+        # the summary counts the hull's warnings (and --verbose lists them): not twice on stderr
+        from .diagnostics import HullWarning
+
+        warnings.simplefilter("ignore", HullWarning)
         hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show, workers=getattr(args, "workers", None))
     for folder in {outdir, *([report.parent] if report is not None else [])}:
         remove_stale_temporaries(folder, [t.name for t in _targets(outdir, kinds, report)])
     written = _write_outputs(hull, outdir, kinds, report)
-    for line in _summary(hull, source):
+    for line in summary_lines(hull, source, verbose=bool(getattr(args, "verbose", False)), written=written):
         _say(line)
-    for p in written:
-        _say(f"  wrote {p}")
     return 0
 
 
@@ -397,7 +442,7 @@ def _cmd_hull(args: argparse.Namespace) -> int:
     """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
     from .scene import load
 
-    kinds = [k for k in ("step", "iges", "stl", "png") if getattr(args, k, False)]
+    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png") if getattr(args, k, False)]
     planar = [k for k in ("svg", "dxf") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
     outdir = Path(getattr(args, "outdir", "out"))
@@ -433,6 +478,44 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return _cli_run(surfaces, args, "demo (paper_fig9.json)", kinds, outdir / "report.json")
 
 
+def _surface_arg(text: str, tol: float | None) -> ClosedSurface:
+    """``FILE`` (its only surface, or its first) or ``FILE:INDEX``."""
+    from .scene import load
+
+    path, index = text, None
+    head, sep, tail = text.rpartition(":")
+    if sep and tail.isdigit() and head:
+        path, index = head, int(tail)
+    surfaces = load(path, tol=tol)
+    k = 0 if index is None else index
+    if not 0 <= k < len(surfaces):
+        raise InvalidInputError(f"{path} has {len(surfaces)} surfaces; index {k} is out of range", source=path)
+    return surfaces[k]
+
+
+def _cmd_antipodal(args: argparse.Namespace) -> int:
+    """``concavehull antipodal A B``: every antipodal line of two surfaces (and a picture)."""
+    from .errors import SurfacesIntersectError
+    from .solver.antipodal import antipodal_points
+
+    a, b = _surface_arg(args.first, args.tol), _surface_arg(args.second, args.tol)
+    try:
+        lines = antipodal_points(a, b, tol=args.tol or 1e-7)
+    except SurfacesIntersectError as err:
+        raise InvalidInputError(f"{args.first} and {args.second}: {err}") from err
+    print(f"{a.label} - {b.label}: {len(lines)} antipodal line{'s' if len(lines) != 1 else ''}")
+    for k, line in enumerate(lines):
+        pa = ", ".join(map(_fmt, line.point_a))
+        pb = ", ".join(map(_fmt, line.point_b))
+        print(f"  {k}: length {line.distance:.12g}  [{pa}] -> [{pb}]")
+    if args.png:
+        from .render import render_antipodal
+
+        render_antipodal(a, b, lines, Path(args.png))
+        print(f"  wrote {args.png}")
+    return EXIT_OK
+
+
 def _one_line(err: BaseException) -> str:
     text = printable(" ".join(str(err).split()))
     return text or type(err).__name__
@@ -444,12 +527,13 @@ def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler sig
 
 def _hull_args_checked(args: argparse.Namespace) -> None:
     """``hull``: output paths and options checked, then every input loaded (before any work)."""
-    kinds = [k for k in ("step", "iges", "stl", "png", "svg", "dxf") if getattr(args, k, False)]
+    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png", "svg", "dxf") if getattr(args, k, False)]
     outdir = Path(args.outdir)
     report = Path(args.report) if args.report else (None if kinds else outdir / "report.json")
     check_outputs(args.inputs, outdir, kinds, report)
     _check_dask(args)
-    args.loaded = load_inputs(args.inputs, args.tol, allow_outside=bool(args.allow_outside_references))
+    args.loaded = load_inputs(args.inputs, args.tol, allow_outside=bool(args.allow_outside_references),
+                              progress=not args.quiet and sys.stderr.isatty())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -483,6 +567,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.simplefilter("ignore", HullWarning)  # the summary lists the hull's warnings itself
             if args.command == "info":
                 return _cmd_info(args)
+            if args.command == "antipodal":
+                return _cmd_antipodal(args)
             if args.command == "hull":
                 # output paths and every input are checked before any work starts
                 _hull_args_checked(args)

@@ -373,7 +373,9 @@ def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: b
     ]
 
 
-def load(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False) -> list[ClosedSurface]:
+def load(
+    path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False, solids_only: bool = False
+) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
     Parameters
@@ -385,11 +387,16 @@ def load(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = 
     allow_outside : bool
         Let a scene's ``file`` references resolve outside the scene's folder (default: refused,
         see the module notes). Only for scenes you trust.
+    solids_only : bool
+        STEP files: read only the solids' outer shells, skipping open faces and loose edges
+        with a :class:`UserWarning` (this reads a hull's own STEP output back: its component
+        solids, without the DRSP faces and bridge edges).
 
     Returns
     -------
     list of ClosedSurface
-        In file order; every closed shell of a STEP/IGES file is one surface.
+        In file order; every closed shell of a STEP/IGES file is one surface, named after its
+        STEP product when the file names it; scene entries keep their ``name``.
 
     Raises
     ------
@@ -416,7 +423,7 @@ def load(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = 
     if suffix in CAD_SUFFIXES:
         _check_readable(p, source)  # a regular, readable file within the size limit
         try:
-            return read_cad_file(p, tol=tol)
+            return read_cad_file(p, tol=tol, solids_only=solids_only)
         except InvalidInputError as err:
             raise err.located(source=source) from err
     if not p.exists():
