@@ -399,8 +399,13 @@ def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
 
 
 def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float, float] | None]],
-                     path: str | os.PathLike) -> Path:
-    """Write shapes to STEP (AP214) as top-level products named ``name``, coloured ``rgb``.
+                     path: str | os.PathLike, *, assembly: str = "concave_hull") -> Path:
+    """Write shapes to STEP (AP214) as the products ``name``, coloured ``rgb``, components of one
+    top-level assembly ``assembly``.
+
+    One top-level product keeps the file a single part for readers that take the first root
+    (``cadquery.importers.importStep(path).val()`` is then the compound of every part, and
+    ``cadquery.Assembly.importStep`` reads it as an assembly).
 
     Parameters
     ----------
@@ -408,6 +413,8 @@ def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float
         Names need not be unique. Colours are RGB in [0, 1].
     path : path-like
         Written atomically (temporary name in the same folder, then renamed).
+    assembly : str
+        Name of the top-level product.
 
     Raises
     ------
@@ -418,6 +425,7 @@ def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float
     from OCP.STEPCAFControl import STEPCAFControl_Writer
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDataStd import TDataStd_Name
+    from OCP.TopLoc import TopLoc_Location
     from OCP.XCAFDoc import XCAFDoc_ColorType, XCAFDoc_DocumentTool
 
     from .names import new_document
@@ -427,15 +435,20 @@ def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
     colours = XCAFDoc_DocumentTool.ColorTool_s(doc.Main())
     try:
+        top = tool.NewShape()
+        TDataStd_Name.Set_s(top, TCollection_ExtendedString(str(assembly)))
         for shape, name, rgb in parts:
             label = tool.AddShape(shape, False)
             TDataStd_Name.Set_s(label, TCollection_ExtendedString(str(name)))
+            instance = tool.AddComponent(top, label, TopLoc_Location())
+            TDataStd_Name.Set_s(instance, TCollection_ExtendedString(str(name)))
             if rgb is not None:
                 colours.SetColor(label, Quantity_Color(*map(float, rgb), Quantity_TOC_RGB), XCAFDoc_ColorType.XCAFDoc_ColorGen)
         with atomic_path(p) as tmp, _quiet_occt():
             writer = STEPCAFControl_Writer()
             writer.SetNameMode(True)
             writer.SetColorMode(True)
+            tool.UpdateAssemblies()
             if not writer.Transfer(doc, STEPControl_AsIs):
                 raise GeometryKernelError("OCCT could not translate the hull to STEP")
             if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:

@@ -43,6 +43,8 @@ def new_document() -> TDocStd_Document:
 
 
 def _label_name(label: TDF_Label) -> str | None:
+    if label.IsNull():
+        return None
     attr = TDataStd_Name()
     if label.FindAttribute(TDataStd_Name.GetID_s(), attr):
         text = attr.Get().ToExtString()
@@ -68,7 +70,8 @@ def step_part_names(path: str | os.PathLike) -> list[NamedShape]:
     def visit(label: TDF_Label, loc: TopLoc_Location, inherited: str | None) -> None:
         if tool.IsReference_s(label):  # an instance: the product name is on its prototype
             ref = TDF_Label()
-            tool.GetReferredShape_s(label, ref)
+            if not tool.GetReferredShape_s(label, ref) or ref.IsNull():
+                return
             visit(ref, loc.Multiplied(tool.GetLocation_s(label)), _label_name(ref) or _label_name(label) or inherited)
             return
         if tool.IsAssembly_s(label):
