@@ -43,13 +43,14 @@ def new_document() -> TDocStd_Document:
 
 
 def _label_name(label: TDF_Label) -> str | None:
-    if label.IsNull():
+    # ask IsAttribute first: FindAttribute on a label without the attribute leaves the Python
+    # wrapper of the out-parameter dangling (as cadquery's STEP importer does it)
+    if label.IsNull() or not label.IsAttribute(TDataStd_Name.GetID_s()):
         return None
     attr = TDataStd_Name()
-    if label.FindAttribute(TDataStd_Name.GetID_s(), attr):
-        text = attr.Get().ToExtString()
-        return text or None
-    return None
+    label.FindAttribute(TDataStd_Name.GetID_s(), attr)
+    text = attr.Get().ToExtString()
+    return text or None
 
 
 def step_part_names(path: str | os.PathLike) -> list[NamedShape]:

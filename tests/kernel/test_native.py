@@ -104,3 +104,17 @@ def test_assembly_part_names_are_kept(tmp_path) -> None:
     loaded = chn.load(path)
     assert [s.name for s in loaded] == ["ball", "cube"]
     np.testing.assert_allclose(loaded[1].bounding_box.mean(axis=0), [3, 5, 0], atol=1e-6)
+
+
+def test_step_is_one_assembly_that_cadquery_reads_whole(named_hull, tmp_path) -> None:
+    path = tmp_path / "hull.step"
+    named_hull.to_step(path)
+    imported = cq.importers.importStep(str(path))
+    assert len(imported.vals()) == 1  # one top-level product: the whole hull
+    whole = imported.val()
+    solids = whole.Solids()
+    assert len(solids) == len(named_hull.components)
+    assert sum(_volume(s) for s in solids) == pytest.approx(named_hull.volume, rel=1e-6)
+    assy = cq.Assembly.importStep(str(path))
+    assert assy.name == "concave_hull"
+    assert [c.name for c in assy.children] == ["left+middle", "right", "component_2", "bridge_0", "bridge_1"]
