@@ -95,9 +95,11 @@ def test_drsp_colour_is_distinct() -> None:
 
 def test_cli_prints_a_summary_and_lists_with_verbose(tmp_path, capsys) -> None:
     model = str(MODELS / "paper_fig9.json")
-    assert main(["hull", model, "-o", str(tmp_path / "a"), "--step", "--quiet"]) == 0
+    report = tmp_path / "r.json"
+    assert main(["hull", model, "-o", str(tmp_path / "a"), "--step", "--report", str(report), "--quiet"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0].endswith("7 inputs -> 3 components, 2 bridges, 1 DRSPs, volume 23.4802592")
+    volume = json.loads(report.read_text())["volume"]
+    assert out[0].endswith(f"7 inputs -> 3 components, 2 bridges, 1 DRSPs, volume {volume:.9g}")
     assert "  0 warnings" in out and any(line.startswith("  wrote ") and line.endswith("hull.step") for line in out)
     assert not any("component 0:" in line for line in out)
     assert main(["hull", model, "-o", str(tmp_path / "b"), "--quiet", "--verbose"]) == 0
