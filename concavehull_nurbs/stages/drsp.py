@@ -35,6 +35,7 @@ from scipy.spatial import cKDTree
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
+from .geodesic import GEODESIC_ITERATIONS, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
 from ..tolerance import Tolerance, as_tolerance
@@ -297,10 +298,15 @@ def geodesic(
     grid: _Grid,
     others: Sequence[SurfaceSampler] = (),
     n_points: int = 64,
-    iterations: int = 80,
+    iterations: int = GEODESIC_ITERATIONS,
     slack: float = 0.0,
+    size: float | None = None,
 ) -> FloatArray | None:
-    """A discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+    """The discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+
+    A shortest path on the parameter grid (nodes inside another member removed) is the start of
+    :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the discrete geodesic
+    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps).
 
     Returns
     -------
@@ -315,19 +321,7 @@ def geodesic(
     if rough is None:
         return None
     x = _resample(rough, n_points)
-    x[1:-1] = surface.project(x[1:-1])[2]
-    for it in range(iterations):
-        y = x.copy()
-        y[1:-1] = 0.5 * x[1:-1] + 0.25 * (x[:-2] + x[2:])
-        if it % 10 == 9:
-            y = _resample(y, n_points)
-        y[1:-1] = surface.project(y[1:-1], iterations=6)[2]
-        bad = np.zeros(n_points - 2, dtype=bool)
-        for o in others:
-            bad |= o.inside(y[1:-1], margin=slack)
-        y[1:-1][bad] = x[1:-1][bad]
-        x = y
-    return x
+    return shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
 
 
 # ---------------------------------------------------------------------- handles
@@ -393,6 +387,37 @@ def _loop_points(polys: Sequence[FloatArray]) -> list[FloatArray]:
             cost = np.linalg.norm(polys[k] - pts[k - 1], axis=1) + np.linalg.norm(polys[k] - pts[(k + 1) % m], axis=1)
             pts[k] = polys[k][int(np.argmin(cost))]
     return pts
+
+
+def _best_split(
+    segments: Sequence[FloatArray], pts: Sequence[FloatArray], step: int, index: int, nodes: tuple[int, ...]
+) -> DrspPatch:
+    """The ruled patch over a closed chain of geodesics, cut at the best pair of its points.
+
+    The chain ``P_0 -> P_1 -> .. -> P_0`` is cut at ``P_j`` and ``P_{j + m // 2}``; of the
+    ``m`` choices the patch of least area is kept (ties: the smaller cut-point coordinates),
+    so the result does not depend on which loop the cycle starts at or its direction.
+    """
+    m = len(segments)
+    h = max(1, m // 2)
+    best: tuple | None = None
+    for j in range(m if m > 2 else 1):
+        order = [segments[(j + k) % m] for k in range(m)]
+        half_a = _join(order[:h])
+        half_b = _join(order[h:])[::-1]
+        corners_a = [k * step for k in range(1, h)]
+        corners_b = [k * step for k in range(1, m - h)]
+        patch = ruled_patch(
+            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
+            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=nodes[j:] + nodes[:j],
+            loop_points=np.array([pts[(j + k) % m] for k in range(m)]),
+        )
+        cuts = sorted([tuple(np.round(pts[j], 12)), tuple(np.round(pts[(j + h) % m], 12))])
+        key = (round(patch.area, 12), cuts)
+        if best is None or key < best[0]:
+            best = (key, patch)
+    assert best is not None
+    return best[1]
 
 
 def _join(segments: Sequence[FloatArray]) -> FloatArray:
@@ -548,7 +573,8 @@ def span_handles(
     handled = 0
     for loop_ids, nodes in cycles:
         polys = [loops[k].points for k in loop_ids]
-        pts = _loop_points(polys)
+        curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
+        pts = list(refine_cut_points(curves, np.array(_loop_points(polys)), size=size))
         m = len(polys)
         segments = []
         for k in range(m):
@@ -558,7 +584,7 @@ def span_handles(
             others = [samplers[o] for o in members if o != on]
             seg = geodesic(
                 samplers[on], pts[k], pts[(k + 1) % m], grid=grids[on], others=others,
-                n_points=t.geodesic_points, slack=slack,
+                n_points=t.geodesic_points, slack=slack, size=size,
             )
             if seg is None:
                 segments = None
@@ -572,16 +598,7 @@ def span_handles(
                 "(no geodesic on the union's boundary)", component=index, inputs=around,
             ))
             continue
-        h = max(1, m // 2)
-        half_a = _join(segments[:h])
-        half_b = _join(segments[h:])[::-1]
-        step = t.geodesic_points - 1
-        corners_a = [k * step for k in range(1, h)]
-        corners_b = [k * step for k in range(1, m - h)]
-        patch = ruled_patch(
-            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
-            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=tuple(nodes), loop_points=np.array(pts),
-        )
+        patch = _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
         patches.append(patch)
         handled += 1
     for m_ in members:

@@ -54,7 +54,7 @@ class SurfaceSampler:
         return out
 
     def project(
-        self, points: ArrayLike, *, iterations: int = 12
+        self, points: ArrayLike, *, iterations: int = 12, start: tuple[ArrayLike, ArrayLike] | None = None
     ) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray]:
         """Closest points on the surface.
 
@@ -62,7 +62,10 @@ class SurfaceSampler:
         ----------
         points : (m, 3) float
         iterations : int
-            Gauss-Newton steps after the nearest-sample guess.
+            Newton steps after the initial guess (fewer when the step stops moving).
+        start : ((m,) int, (m, 2) float), optional
+            Initial patches and parameters (a previous foot of a nearby point); default the
+            nearest sample of the grid.
 
         Returns
         -------
@@ -73,59 +76,79 @@ class SurfaceSampler:
         distance : (m,) float
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        _, idx = self._tree.query(x)
-        patch = self._patch[idx].copy()
-        uv = self._uv[idx].copy()
-        foot = self._pts[idx].copy()
+        if start is None:
+            _, idx = self._tree.query(x)
+            patch = self._patch[idx].copy()
+            uv = self._uv[idx].copy()
+            foot = self._pts[idx].copy()
+        else:
+            patch = np.asarray(start[0], dtype=np.intp).copy()
+            uv = np.array(start[1], dtype=float, ndmin=2)
+            foot = np.zeros_like(x)
+            for k in np.unique(patch):
+                sel = np.flatnonzero(patch == k)
+                foot[sel] = self.surface.evaluate(uv[sel], int(k))
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
-            u = uv[sel]
-            xs = x[sel]
-            for _ in range(iterations):
-                skl = self.surface.derivatives(u, 2, int(k))
-                s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
-                r = xs - s
-                a11 = np.einsum("mi,mi->m", su, su)
-                a12 = np.einsum("mi,mi->m", su, sv)
-                a22 = np.einsum("mi,mi->m", sv, sv)
-                # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
-                h11 = a11 - np.einsum("mi,mi->m", r, skl[:, 2, 0])
-                h12 = a12 - np.einsum("mi,mi->m", r, skl[:, 1, 1])
-                h22 = a22 - np.einsum("mi,mi->m", r, skl[:, 0, 2])
-                pd = (h11 > 0) & (h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12))
-                a11, a12, a22 = np.where(pd, h11, a11), np.where(pd, h12, a12), np.where(pd, h22, a22)
-                b1 = np.einsum("mi,mi->m", su, r)
-                b2 = np.einsum("mi,mi->m", sv, r)
-                reg = 1e-12 * (a11 + a22) + 1e-300
-                a11 = a11 + reg
-                a22 = a22 + reg
-                det = a11 * a22 - a12 * a12
-                du = (a22 * b1 - a12 * b2) / det
-                dv = (a11 * b2 - a12 * b1) / det
-                step = np.column_stack([du, dv])
-                # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
-                span = self._domains[k][:, 1] - self._domains[k][:, 0]
-                step = np.clip(step, -0.1 * span, 0.1 * span)
-                d_old = np.linalg.norm(r, axis=1)
-                accepted = np.zeros(len(u), dtype=bool)
-                u_next = u.copy()
-                for _ in range(6):  # backtracking: Gauss-Newton overshoots far from the surface
-                    u_new = self._wrap(u + step, int(k))
-                    s_new = self.surface.evaluate(u_new, int(k))
-                    ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
-                    u_next[ok] = u_new[ok]
-                    accepted |= ok
-                    if accepted.all():
-                        break
-                    step = 0.5 * step
-                moved = np.max(np.abs(u_next - u)) if len(u) else 0.0
-                u = u_next
-                if moved <= 1e-13 * float(np.max(span)):
-                    break
+            u = self.polish(x[sel], int(k), uv[sel], iterations=iterations)
             on = self.surface.inside_trim(u, int(k))  # a foot that left its trimmed face
-            uv[sel[on]] = u[on]  # falls back to the nearest sample
+            uv[sel[on]] = u[on]  # falls back to the initial guess
             foot[sel[on]] = self.surface.evaluate(u[on], int(k))
         return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
+
+    def polish(self, points: FloatArray, k: int, uv: FloatArray, *, iterations: int = 12) -> FloatArray:
+        """Newton steps towards the closest points of ``points (m, 3)`` on patch ``k``.
+
+        Full Newton where the Hessian of ``|x - S|^2 / 2`` is positive definite, else
+        Gauss-Newton; steps are capped at a tenth of the domain and backtracked (at most 6
+        halvings) until the distance does not grow. Returns the parameters ``(m, 2)``.
+        """
+        u = np.array(uv, dtype=float, ndmin=2)
+        xs = points
+        span = self._domains[k][:, 1] - self._domains[k][:, 0]
+        for _ in range(iterations):
+            if not len(u):
+                break
+            skl = self.surface.derivatives(u, 2, k)
+            s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
+            r = xs - s
+            a11 = np.einsum("mi,mi->m", su, su)
+            a12 = np.einsum("mi,mi->m", su, sv)
+            a22 = np.einsum("mi,mi->m", sv, sv)
+            # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
+            h11 = a11 - np.einsum("mi,mi->m", r, skl[:, 2, 0])
+            h12 = a12 - np.einsum("mi,mi->m", r, skl[:, 1, 1])
+            h22 = a22 - np.einsum("mi,mi->m", r, skl[:, 0, 2])
+            pd = (h11 > 0) & (h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12))
+            a11, a12, a22 = np.where(pd, h11, a11), np.where(pd, h12, a12), np.where(pd, h22, a22)
+            b1 = np.einsum("mi,mi->m", su, r)
+            b2 = np.einsum("mi,mi->m", sv, r)
+            reg = 1e-12 * (a11 + a22) + 1e-300
+            a11 = a11 + reg
+            a22 = a22 + reg
+            det = a11 * a22 - a12 * a12
+            du = (a22 * b1 - a12 * b2) / det
+            dv = (a11 * b2 - a12 * b1) / det
+            step = np.column_stack([du, dv])
+            # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
+            step = np.clip(step, -0.1 * span, 0.1 * span)
+            d_old = np.linalg.norm(r, axis=1)
+            accepted = np.zeros(len(u), dtype=bool)
+            u_next = u.copy()
+            for _ in range(6):  # backtracking: Gauss-Newton overshoots far from the surface
+                u_new = self._wrap(u + step, k)
+                s_new = self.surface.evaluate(u_new, k)
+                ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
+                u_next[ok] = u_new[ok]
+                accepted |= ok
+                if accepted.all():
+                    break
+                step = 0.5 * step
+            moved = np.max(np.abs(u_next - u))
+            u = u_next
+            if moved <= 1e-13 * float(np.max(span)):
+                break
+        return u
 
     def signed_distance(self, points: ArrayLike) -> FloatArray:
         """Signed distance ``(m,)``: positive outside the closed surface, negative inside.
@@ -151,11 +174,14 @@ class SurfaceSampler:
     def inside(self, points: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
         """True for points deeper than ``margin`` inside the surface.
 
-        Points outside the control-point box are outside without a closest-point query.
+        Points outside the control-point box or bounding sphere are outside without a
+        closest-point query.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         box = self.surface.bounding_box
         near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
+        centre, radius = self.surface.bounding_sphere
+        near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
         out = np.zeros(len(x), dtype=bool)
         if np.any(near):
             out[near] = self.signed_distance(x[near]) < -margin

@@ -1,0 +1,482 @@
+"""Converged geodesics and cut points on the boundary of a union.
+
+Two solvers on the exact surfaces, both bounded and both with a stopping rule:
+
+* :func:`shortest_path` - the discrete geodesic between two points of one input, restricted to
+  the part of it outside the other members of a component: the polyline ``x_0 .. x_{n-1}``
+  with the end points fixed and every other vertex on the surface, minimising the discrete
+  energy ``sum |x_{i+1} - x_i|^2`` (its minimiser is a constant-speed discrete geodesic, and
+  does not depend on how the surface is parametrised). Newton's method in the local parameters
+  of every vertex, with the block-tridiagonal Hessian including the surfaces' second
+  derivatives, a Levenberg shift where it is not positive definite, and a backtracking line
+  search on the energy. Vertices that would enter another member are put on the intersection
+  curve with it and move only along that curve (an active set), until the energy gradient
+  points out of the member again. The inside test is done once per iteration, only for the
+  vertices inside another member's box and bounding sphere.
+* :func:`refine_cut_points` - points ``P_k`` on intersection curves ``A_k n B_k`` minimising the
+  closed chain length ``sum |P_k - P_{k+1}|`` (for two loops: their closest pair), by Newton's
+  method in the arc lengths along the exact curves (:func:`curve_point` solves
+  ``S_A(u_A) = S_B(u_B)`` on a plane normal to the curve).
+
+Both depend only on the surfaces as point sets and on the starting guess through the basin it
+lies in, so results are invariant under input order, rigid motions and uniform scaling up to
+the solvers' precision.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .._typing import FloatArray
+from .sampling import SurfaceSampler
+
+__all__ = ["GeodesicPath", "shortest_path", "curve_point", "refine_cut_points", "GEODESIC_ITERATIONS"]
+
+#: Newton iterations bound of one discrete geodesic (quadratic convergence: ~5-15 are used)
+GEODESIC_ITERATIONS = 60
+#: backtracking halvings of one Newton step
+LINE_SEARCH = 30
+#: Newton steps putting one point on an intersection curve
+CURVE_ITERATIONS = 30
+#: Newton iterations bound of the cut-point refinement
+CUT_ITERATIONS = 40
+#: relative (to the model size) change of length under which a geodesic is converged
+LENGTH_TOL = 1e-13
+#: relative (to the model size) vertex step under which a geodesic is converged
+STEP_TOL = 1e-10
+#: relative (to the model size) residual of a point on an intersection curve
+CURVE_TOL = 1e-14
+
+
+@dataclass
+class GeodesicPath:
+    """A converged discrete geodesic.
+
+    Attributes
+    ----------
+    points : (n, 3) float
+        Vertices, end points as given, the others on the surface.
+    length : float
+        Polyline length.
+    iterations : int
+        Newton iterations used.
+    converged : bool
+        Whether the stopping rule was met within the iteration bound.
+    active : int
+        Vertices lying on an intersection curve with another member at the end.
+    """
+
+    points: FloatArray
+    length: float
+    iterations: int
+    converged: bool
+    active: int = 0
+
+
+def _length(x: FloatArray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=1)))
+
+
+class _Vertices:
+    """The interior vertices of a path: patch and parameters on one sampler's surface."""
+
+    def __init__(self, sampler: SurfaceSampler, points: FloatArray) -> None:
+        self.sampler = sampler
+        self.patch, self.uv, self.points, _ = sampler.project(points)
+
+    def derivatives(self) -> FloatArray:
+        """(m, 3, 3, 3) second-order derivatives at the vertices."""
+        out = np.zeros((len(self.uv), 3, 3, 3))
+        for k in np.unique(self.patch):
+            sel = np.flatnonzero(self.patch == k)
+            out[sel] = self.sampler.surface.derivatives(self.uv[sel], 2, int(k))
+        return out
+
+    def moved(self, delta: FloatArray, jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Patches, parameters and points after the parameter steps ``delta (m, 2)``.
+
+        A vertex whose step leaves its patch's domain (or trim) is put at the closest surface
+        point of its linearised position instead.
+        """
+        s = self.sampler
+        patch, uv = self.patch.copy(), self.uv + delta
+        pts = np.zeros((len(uv), 3))
+        lost = np.zeros(len(uv), dtype=bool)
+        for k in np.unique(patch):
+            sel = np.flatnonzero(patch == k)
+            dom = s._domains[int(k)]
+            w = s._wrap(uv[sel], int(k))
+            out = np.zeros(len(sel), dtype=bool)
+            for axis in (0, 1):
+                if not s._periodic[int(k)][axis]:
+                    out |= (uv[sel, axis] < dom[axis, 0]) | (uv[sel, axis] > dom[axis, 1])
+            out |= ~s.surface.inside_trim(w, int(k))
+            uv[sel] = w
+            lost[sel] = out
+            pts[sel] = s.surface.evaluate(w, int(k))
+        if np.any(lost):
+            lin = self.points[lost] + np.einsum("mij,mj->mi", jac[lost], delta[lost])
+            p2, uv2, f2, _ = s.project(lin)
+            patch[lost], uv[lost], pts[lost] = p2, uv2, f2
+        return patch, uv, pts
+
+    def set(self, patch: FloatArray, uv: FloatArray, pts: FloatArray) -> None:
+        self.patch, self.uv, self.points = patch, uv, pts
+
+
+class _Obstacle:
+    """Another member of the component: signed distance, outward normal, warm-started feet."""
+
+    def __init__(self, sampler: SurfaceSampler, margin: float) -> None:
+        self.sampler = sampler
+        box = sampler.surface.bounding_box
+        self.lo, self.hi = box[0] - margin, box[1] + margin
+        c, r = sampler.surface.bounding_sphere
+        self.centre, self.radius = c, r + margin
+
+    def near(self, x: FloatArray) -> np.ndarray:
+        """Which points could be inside (box and bounding sphere)."""
+        d = x - self.centre
+        return np.all((x >= self.lo) & (x <= self.hi), axis=1) & (np.einsum("mi,mi->m", d, d) <= self.radius**2)
+
+    def depth(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Signed distances ``(m,)`` (negative inside) and outward unit normals ``(m, 3)``."""
+        s = self.sampler
+        patch, uv, foot, dist = s.project(x)
+        normal = np.zeros_like(x)
+        for k in np.unique(patch):
+            sel = np.flatnonzero(patch == k)
+            normal[sel] = s.surface.normals(uv[sel], int(k))
+        along = np.einsum("mi,mi->m", x - foot, normal)
+        if s.surface.brep is None:
+            return np.where(along < 0, -1.0, 1.0) * dist, normal
+        # a trimmed B-rep: the sign from the solid classifier, the normal oriented by it where
+        # the foot is well apart from the point
+        sd = s.signed_distance(x)
+        far = dist > 1e-9 * s.size
+        flip = far & (np.sign(along) != np.sign(sd)) & (sd != 0)
+        normal[flip] *= -1.0
+        return sd, normal
+
+
+def _onto_curve(
+    verts: _Vertices, idx: int, obstacle: _Obstacle, size: float
+) -> bool:
+    """Move vertex ``idx`` (in its surface's parameters) onto the intersection with ``obstacle``."""
+    s = verts.sampler
+    k = int(verts.patch[idx])
+    uv = verts.uv[idx].copy()
+    for _ in range(CURVE_ITERATIONS):
+        skl = s.surface.derivatives(uv[None], 1, k)[0]
+        x = skl[0, 0]
+        sd, n = obstacle.depth(x[None])
+        if abs(sd[0]) <= CURVE_TOL * size:
+            break
+        grad = np.array([skl[1, 0] @ n[0], skl[0, 1] @ n[0]])
+        g2 = float(grad @ grad)
+        if g2 <= 1e-300:
+            return False
+        uv = s._wrap((uv - sd[0] * grad / g2)[None], k)[0]
+    verts.uv[idx] = uv
+    verts.points[idx] = s.surface.evaluate(uv[None], k)[0]
+    return True
+
+
+def shortest_path(
+    sampler: SurfaceSampler,
+    initial: FloatArray,
+    *,
+    others: Sequence[SurfaceSampler] = (),
+    slack: float = 0.0,
+    size: float | None = None,
+    iterations: int = GEODESIC_ITERATIONS,
+) -> GeodesicPath:
+    """The discrete geodesic with the end points of ``initial`` on the surface outside ``others``.
+
+    Parameters
+    ----------
+    sampler : SurfaceSampler
+        The surface carrying the path.
+    initial : (n, 3) float
+        Starting polyline (for example a shortest path on a parameter grid); its end points are
+        kept, the other vertices are projected onto the surface first.
+    others : sequence of SurfaceSampler
+        Members the path must not enter (deeper than ``slack``).
+    slack : float
+    size : float, optional
+        Model size for the stopping rule (default the surface's box diagonal).
+    iterations : int
+        Newton iteration bound.
+
+    Returns
+    -------
+    GeodesicPath
+    """
+    x = np.array(initial, dtype=float)
+    n = len(x)
+    size = float(size if size is not None else sampler.size)
+    if n < 3:
+        return GeodesicPath(x, _length(x), 0, True)
+    obstacles = [_Obstacle(o, slack) for o in others]
+    verts = _Vertices(sampler, x[1:-1])
+    m = n - 2
+    active = np.full(m, -1)  # obstacle index a vertex is held on, or -1
+
+    def full(points: FloatArray) -> FloatArray:
+        return np.vstack([x[:1], points, x[-1:]])
+
+    def energy(points: FloatArray) -> float:
+        return float(np.sum(np.diff(full(points), axis=0) ** 2))
+
+    def enforce() -> bool:
+        """Hold the vertices that entered a member on its intersection curve."""
+        changed = False
+        pts = verts.points
+        for j, ob in enumerate(obstacles):
+            cand = np.flatnonzero(ob.near(pts) & (active < 0))
+            if not len(cand):
+                continue
+            sd, _ = ob.depth(pts[cand])
+            for i in cand[sd < -slack]:
+                if _onto_curve(verts, int(i), ob, size):
+                    active[i] = j
+                    changed = True
+        return changed
+
+    enforce()
+    length = _length(full(verts.points))
+    converged = False
+    it = 0
+    for it in range(1, iterations + 1):
+        skl = verts.derivatives()
+        pts = skl[:, 0, 0]
+        jac = np.stack([skl[:, 1, 0], skl[:, 0, 1]], axis=2)  # (m, 3, 2)
+        xf = full(pts)
+        d = 2.0 * xf[1:-1] - xf[:-2] - xf[2:]
+        grad = 2.0 * np.einsum("mia,mi->ma", jac, d)
+        hd = 4.0 * np.einsum("mia,mib->mab", jac, jac)
+        curv = np.stack([np.stack([np.einsum("mi,mi->m", d, skl[:, 2, 0]), np.einsum("mi,mi->m", d, skl[:, 1, 1])], 1),
+                         np.stack([np.einsum("mi,mi->m", d, skl[:, 1, 1]), np.einsum("mi,mi->m", d, skl[:, 0, 2])], 1)], 1)
+        hd += 2.0 * curv
+        ho = -2.0 * np.einsum("mia,mib->mab", jac[:-1], jac[1:])
+        # active vertices move along their intersection curve; release those pulled outward
+        basis = np.tile(np.eye(2), (m, 1, 1))
+        dims = np.full(m, 2)
+        released = False
+        for i in np.flatnonzero(active >= 0):
+            ob = obstacles[int(active[i])]
+            _, nrm = ob.depth(pts[i][None])
+            gg = jac[i].T @ nrm[0]
+            if -grad[i] @ gg > 0:  # descent leaves the member: the constraint is not binding
+                active[i] = -1
+                released = True
+                continue
+            tau = np.array([-gg[1], gg[0]])
+            norm = np.linalg.norm(tau)
+            basis[i] = 0.0
+            if norm > 0:
+                basis[i][:, 0] = tau / norm
+                dims[i] = 1
+            else:
+                dims[i] = 0
+        h = np.zeros((2 * m, 2 * m))
+        rows = np.arange(m) * 2
+        for a in range(2):
+            for b in range(2):
+                h[rows + a, rows + b] = hd[:, a, b]
+                h[rows[:-1] + a, rows[1:] + b] = ho[:, a, b]
+                h[rows[1:] + b, rows[:-1] + a] = ho[:, a, b]
+        z = np.zeros((2 * m, int(dims.sum())))
+        col = 0
+        for i in range(m):
+            z[2 * i : 2 * i + 2, col : col + dims[i]] = basis[i][:, : dims[i]]
+            col += dims[i]
+        hr = z.T @ h @ z
+        gr = z.T @ grad.ravel()
+        scale = float(np.trace(hr)) / max(len(hr), 1) or 1.0
+        shift = 0.0
+        for _ in range(12):
+            try:
+                chol = np.linalg.cholesky(hr + shift * np.eye(len(hr)))
+                break
+            except np.linalg.LinAlgError:
+                shift = max(1e-10 * scale, 10.0 * shift)
+        else:
+            break
+        step = -(z @ np.linalg.solve(chol.T, np.linalg.solve(chol, gr))).reshape(m, 2)
+        e0 = energy(pts)
+        accepted = False
+        t = 1.0
+        for _ in range(LINE_SEARCH):
+            patch, uv, new = verts.moved(t * step, jac)
+            if energy(new) <= e0 * (1 + 1e-15):
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            converged = not released
+            break
+        moved = float(np.max(np.linalg.norm(new - pts, axis=1)))
+        verts.set(patch, uv, new)
+        # vertices held on a curve drift off it by second order: put them back
+        for i in np.flatnonzero(active >= 0):
+            _onto_curve(verts, int(i), obstacles[int(active[i])], size)
+        entered = enforce()
+        new_length = _length(full(verts.points))
+        change = abs(new_length - length)
+        length = new_length
+        if not entered and not released and change <= LENGTH_TOL * size and moved <= STEP_TOL * size:
+            converged = True
+            break
+    return GeodesicPath(full(verts.points), _length(full(verts.points)), it, converged, int(np.sum(active >= 0)))
+
+
+# ---------------------------------------------------------------------- intersection curves
+def curve_point(
+    sa: SurfaceSampler, sb: SurfaceSampler, x: FloatArray, *, size: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """The point of the intersection curve of two surfaces on the plane through ``x`` normal to it.
+
+    Newton's method on ``S_A(u_A) = S_B(u_B), (S_A(u_A) - x) . T = 0`` (``T`` the curve tangent
+    at the current iterate), started from the closest points of ``x`` on both surfaces.
+
+    Returns
+    -------
+    (point (3,), tangent (3,)) or None
+        None when the iteration does not reach the curve (tangential surfaces).
+    """
+    x = np.asarray(x, dtype=float)
+    pa, ua, _, _ = sa.project(x[None])
+    pb, ub, _, _ = sb.project(x[None])
+    ka, kb = int(pa[0]), int(pb[0])
+    ua, ub = ua[0].copy(), ub[0].copy()
+    for _ in range(CURVE_ITERATIONS):
+        da = sa.surface.derivatives(ua[None], 1, ka)[0]
+        db = sb.surface.derivatives(ub[None], 1, kb)[0]
+        na = np.cross(da[1, 0], da[0, 1])
+        nb = np.cross(db[1, 0], db[0, 1])
+        tan = np.cross(na, nb)
+        tn = np.linalg.norm(tan)
+        if tn <= 1e-300:
+            return None
+        tan /= tn
+        res = np.concatenate([da[0, 0] - db[0, 0], [(da[0, 0] - x) @ tan]])
+        if np.linalg.norm(res[:3]) <= CURVE_TOL * size and abs(res[3]) <= CURVE_TOL * size:
+            return da[0, 0], tan
+        jac = np.zeros((4, 4))
+        jac[:3, 0], jac[:3, 1] = da[1, 0], da[0, 1]
+        jac[:3, 2], jac[:3, 3] = -db[1, 0], -db[0, 1]
+        jac[3, :2] = [da[1, 0] @ tan, da[0, 1] @ tan]
+        try:
+            step = np.linalg.solve(jac, -res)
+        except np.linalg.LinAlgError:
+            return None
+        ua = sa._wrap((ua + step[:2])[None], ka)[0]
+        ub = sb._wrap((ub + step[2:])[None], kb)[0]
+    pt = sa.surface.evaluate(ua[None], ka)[0]
+    if np.linalg.norm(pt - sb.surface.evaluate(ub[None], kb)[0]) > 1e-9 * size:
+        return None
+    da = sa.surface.derivatives(ua[None], 1, ka)[0]
+    db = sb.surface.derivatives(ub[None], 1, kb)[0]
+    tan = np.cross(np.cross(da[1, 0], da[0, 1]), np.cross(db[1, 0], db[0, 1]))
+    return pt, tan / np.linalg.norm(tan)
+
+
+def _chain(points: FloatArray) -> float:
+    return float(np.sum(np.linalg.norm(points - np.roll(points, -1, axis=0), axis=1)))
+
+
+def refine_cut_points(
+    curves: Sequence[tuple[SurfaceSampler, SurfaceSampler]],
+    start: FloatArray,
+    *,
+    size: float,
+    iterations: int = CUT_ITERATIONS,
+) -> FloatArray:
+    """Points on exact intersection curves minimising the closed chain ``sum |P_k - P_{k+1}|``.
+
+    Parameters
+    ----------
+    curves : sequence of (SurfaceSampler, SurfaceSampler)
+        The two surfaces of each loop, in the cycle's order.
+    start : (m, 3) float
+        Starting points near the curves (for example the best vertices of sampled loops).
+    size : float
+        Model size (stopping rule, finite-difference step).
+    iterations : int
+        Newton iteration bound.
+
+    Returns
+    -------
+    (m, 3) float
+        The refined points (the starting points projected onto the curves if the refinement
+        cannot proceed).
+    """
+    m = len(curves)
+    pts, tans = [], []
+    for (sa, sb), p in zip(curves, np.asarray(start, float)):
+        got = curve_point(sa, sb, p, size=size)
+        if got is None:
+            return np.asarray(start, float)
+        pts.append(got[0])
+        tans.append(got[1])
+    p = np.array(pts)
+    tan = np.array(tans)
+
+    def gradient(q: FloatArray, t: FloatArray) -> FloatArray:
+        g = np.zeros(m)
+        for k in range(m):
+            for j in ((k - 1) % m, (k + 1) % m):
+                dv = q[k] - q[j]
+                dn = np.linalg.norm(dv)
+                if dn > 0:
+                    g[k] += (dv / dn) @ t[k]
+        return g
+
+    def move(q: FloatArray, t: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        q2, t2 = q.copy(), t.copy()
+        for k in range(m):
+            if sigma[k] == 0.0:
+                continue
+            got = curve_point(*curves[k], q[k] + sigma[k] * t[k], size=size)
+            if got is None:
+                return None
+            q2[k] = got[0]
+            # keep the tangent's orientation along the curve
+            t2[k] = got[1] if got[1] @ t[k] >= 0 else -got[1]
+        return q2, t2
+
+    h = 1e-6 * size
+    for _ in range(iterations):
+        g = gradient(p, tan)
+        if np.max(np.abs(g)) <= 1e-12:
+            break
+        hess = np.zeros((m, m))
+        for k in range(m):
+            sig = np.zeros(m)
+            sig[k] = h
+            got = move(p, tan, sig)
+            if got is None:
+                return p
+            hess[:, k] = (gradient(*got) - g) / h
+        hess = 0.5 * (hess + hess.T)
+        w, v = np.linalg.eigh(hess)
+        w = np.maximum(w, 1e-3 * max(float(np.max(np.abs(w))), 1e-300) + 1e-12 / size)
+        sigma = -(v @ ((v.T @ g) / w))
+        cap = 0.05 * size
+        if np.max(np.abs(sigma)) > cap:
+            sigma *= cap / np.max(np.abs(sigma))
+        f0 = _chain(p)
+        for _ in range(LINE_SEARCH):
+            got = move(p, tan, sigma)
+            if got is not None and _chain(got[0]) <= f0 + 1e-15 * size:
+                break
+            sigma *= 0.5
+        else:
+            break
+        p, tan = got
+        if np.max(np.abs(sigma)) <= 1e-13 * size:
+            break
+    return p
