@@ -46,6 +46,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
 
+#: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
+GRID_NEWTON = 1
+
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
 
@@ -316,7 +319,8 @@ def geodesic(
     """
     allowed = np.ones(len(grid.points), dtype=bool)
     for o in others:
-        allowed &= ~o.inside(grid.points, margin=slack)
+        # the grid path is only the start of the Newton finish: a coarse inside test does
+        allowed &= ~o.inside(grid.points, margin=slack, iterations=GRID_NEWTON)
     rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
     if rough is None:
         return None

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy.linalg import solveh_banded
 
 from .._typing import FloatArray
 from .sampling import SurfaceSampler
@@ -184,6 +185,57 @@ def _onto_curve(
     return True
 
 
+def _banded_newton_step(
+    hd: FloatArray, ho: FloatArray, grad: FloatArray, basis: FloatArray, dims: np.ndarray
+) -> FloatArray | None:
+    """Newton step ``(m, 2)`` of the block-tridiagonal system restricted to the vertices' bases.
+
+    ``hd (m, 2, 2)`` and ``ho (m - 1, 2, 2)`` are the diagonal and upper blocks of the Hessian,
+    ``basis (m, 2, 2)`` holds each vertex's ``dims`` admissible directions (two for a free
+    vertex, one along an intersection curve). The reduced matrix has bandwidth 3; it is
+    factored as a band (a Levenberg shift is added where it is not positive definite).
+    """
+    m = len(hd)
+    start = np.concatenate([[0], np.cumsum(dims)])
+    q = int(start[-1])
+    if q == 0:
+        return np.zeros((m, 2))
+    band = np.zeros((4, q))  # upper form: band[3 + i - j, j] = A[i, j]
+    rhs = np.zeros(q)
+    for i in range(m):
+        bi = basis[i][:, : dims[i]]
+        if not dims[i]:
+            continue
+        blk = bi.T @ hd[i] @ bi
+        rhs[start[i] : start[i + 1]] = -(bi.T @ grad[i])
+        for a in range(dims[i]):
+            for b in range(a, dims[i]):
+                band[3 + a - b, start[i] + b] = blk[a, b]
+        if i + 1 < m and dims[i + 1]:
+            bj = basis[i + 1][:, : dims[i + 1]]
+            off = bi.T @ ho[i] @ bj
+            for a in range(dims[i]):
+                for b in range(dims[i + 1]):
+                    band[3 + (start[i] + a) - (start[i + 1] + b), start[i + 1] + b] = off[a, b]
+    scale = float(np.mean(band[3])) or 1.0
+    shift = 0.0
+    for _ in range(12):
+        shifted = band.copy()
+        shifted[3] += shift
+        try:
+            sol = solveh_banded(shifted, rhs, check_finite=False)
+            break
+        except np.linalg.LinAlgError:
+            shift = max(1e-10 * abs(scale), 10.0 * shift)
+    else:
+        return None
+    step = np.zeros((m, 2))
+    for i in range(m):
+        if dims[i]:
+            step[i] = basis[i][:, : dims[i]] @ sol[start[i] : start[i + 1]]
+    return step
+
+
 def shortest_path(
     sampler: SurfaceSampler,
     initial: FloatArray,
@@ -281,31 +333,9 @@ def shortest_path(
                 dims[i] = 1
             else:
                 dims[i] = 0
-        h = np.zeros((2 * m, 2 * m))
-        rows = np.arange(m) * 2
-        for a in range(2):
-            for b in range(2):
-                h[rows + a, rows + b] = hd[:, a, b]
-                h[rows[:-1] + a, rows[1:] + b] = ho[:, a, b]
-                h[rows[1:] + b, rows[:-1] + a] = ho[:, a, b]
-        z = np.zeros((2 * m, int(dims.sum())))
-        col = 0
-        for i in range(m):
-            z[2 * i : 2 * i + 2, col : col + dims[i]] = basis[i][:, : dims[i]]
-            col += dims[i]
-        hr = z.T @ h @ z
-        gr = z.T @ grad.ravel()
-        scale = float(np.trace(hr)) / max(len(hr), 1) or 1.0
-        shift = 0.0
-        for _ in range(12):
-            try:
-                chol = np.linalg.cholesky(hr + shift * np.eye(len(hr)))
-                break
-            except np.linalg.LinAlgError:
-                shift = max(1e-10 * scale, 10.0 * shift)
-        else:
+        step = _banded_newton_step(hd, ho, grad, basis, dims)
+        if step is None:
             break
-        step = -(z @ np.linalg.solve(chol.T, np.linalg.solve(chol, gr))).reshape(m, 2)
         e0 = energy(pts)
         accepted = False
         t = 1.0
@@ -335,23 +365,29 @@ def shortest_path(
 
 # ---------------------------------------------------------------------- intersection curves
 def curve_point(
-    sa: SurfaceSampler, sb: SurfaceSampler, x: FloatArray, *, size: float
-) -> tuple[FloatArray, FloatArray] | None:
+    sa: SurfaceSampler, sb: SurfaceSampler, x: FloatArray, *, size: float, start: tuple | None = None
+) -> tuple[FloatArray, FloatArray, tuple] | None:
     """The point of the intersection curve of two surfaces on the plane through ``x`` normal to it.
 
     Newton's method on ``S_A(u_A) = S_B(u_B), (S_A(u_A) - x) . T = 0`` (``T`` the curve tangent
     at the current iterate), started from the closest points of ``x`` on both surfaces.
 
+    ``start`` is the parameter state ``(patch_a, uv_a, patch_b, uv_b)`` of a nearby curve
+    point (warm start) instead.
+
     Returns
     -------
-    (point (3,), tangent (3,)) or None
+    (point (3,), tangent (3,), state) or None
         None when the iteration does not reach the curve (tangential surfaces).
     """
     x = np.asarray(x, dtype=float)
-    pa, ua, _, _ = sa.project(x[None])
-    pb, ub, _, _ = sb.project(x[None])
-    ka, kb = int(pa[0]), int(pb[0])
-    ua, ub = ua[0].copy(), ub[0].copy()
+    if start is None:
+        pa, ua, _, _ = sa.project(x[None])
+        pb, ub, _, _ = sb.project(x[None])
+        ka, kb = int(pa[0]), int(pb[0])
+        ua, ub = ua[0].copy(), ub[0].copy()
+    else:
+        ka, ua, kb, ub = start[0], np.array(start[1], float), start[2], np.array(start[3], float)
     for _ in range(CURVE_ITERATIONS):
         da = sa.surface.derivatives(ua[None], 1, ka)[0]
         db = sb.surface.derivatives(ub[None], 1, kb)[0]
@@ -364,7 +400,7 @@ def curve_point(
         tan /= tn
         res = np.concatenate([da[0, 0] - db[0, 0], [(da[0, 0] - x) @ tan]])
         if np.linalg.norm(res[:3]) <= CURVE_TOL * size and abs(res[3]) <= CURVE_TOL * size:
-            return da[0, 0], tan
+            return da[0, 0], tan, (ka, ua, kb, ub)
         jac = np.zeros((4, 4))
         jac[:3, 0], jac[:3, 1] = da[1, 0], da[0, 1]
         jac[:3, 2], jac[:3, 3] = -db[1, 0], -db[0, 1]
@@ -381,7 +417,7 @@ def curve_point(
     da = sa.surface.derivatives(ua[None], 1, ka)[0]
     db = sb.surface.derivatives(ub[None], 1, kb)[0]
     tan = np.cross(np.cross(da[1, 0], da[0, 1]), np.cross(db[1, 0], db[0, 1]))
-    return pt, tan / np.linalg.norm(tan)
+    return pt, tan / np.linalg.norm(tan), (ka, ua, kb, ub)
 
 
 def _chain(points: FloatArray) -> float:
@@ -415,13 +451,14 @@ def refine_cut_points(
         cannot proceed).
     """
     m = len(curves)
-    pts, tans = [], []
+    pts, tans, states = [], [], []
     for (sa, sb), p in zip(curves, np.asarray(start, float)):
         got = curve_point(sa, sb, p, size=size)
         if got is None:
             return np.asarray(start, float)
         pts.append(got[0])
         tans.append(got[1])
+        states.append(got[2])
     p = np.array(pts)
     tan = np.array(tans)
 
@@ -435,18 +472,19 @@ def refine_cut_points(
                     g[k] += (dv / dn) @ t[k]
         return g
 
-    def move(q: FloatArray, t: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray] | None:
-        q2, t2 = q.copy(), t.copy()
+    def move(q: FloatArray, t: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray, list] | None:
+        q2, t2, st2 = q.copy(), t.copy(), list(states)
         for k in range(m):
             if sigma[k] == 0.0:
                 continue
-            got = curve_point(*curves[k], q[k] + sigma[k] * t[k], size=size)
+            got = curve_point(*curves[k], q[k] + sigma[k] * t[k], size=size, start=states[k])
             if got is None:
                 return None
             q2[k] = got[0]
             # keep the tangent's orientation along the curve
             t2[k] = got[1] if got[1] @ t[k] >= 0 else -got[1]
-        return q2, t2
+            st2[k] = got[2]
+        return q2, t2, st2
 
     h = 1e-6 * size
     for _ in range(iterations):
@@ -460,7 +498,7 @@ def refine_cut_points(
             got = move(p, tan, sig)
             if got is None:
                 return p
-            hess[:, k] = (gradient(*got) - g) / h
+            hess[:, k] = (gradient(got[0], got[1]) - g) / h
         hess = 0.5 * (hess + hess.T)
         w, v = np.linalg.eigh(hess)
         w = np.maximum(w, 1e-3 * max(float(np.max(np.abs(w))), 1e-300) + 1e-12 / size)
@@ -476,7 +514,7 @@ def refine_cut_points(
             sigma *= 0.5
         else:
             break
-        p, tan = got
+        p, tan, states = got
         if np.max(np.abs(sigma)) <= 1e-13 * size:
             break
     return p

@@ -150,14 +150,15 @@ class SurfaceSampler:
                 break
         return u
 
-    def signed_distance(self, points: ArrayLike) -> FloatArray:
+    def signed_distance(self, points: ArrayLike, *, iterations: int = 12) -> FloatArray:
         """Signed distance ``(m,)``: positive outside the closed surface, negative inside.
 
         For a trimmed B-rep surface the sign comes from OCCT's solid classifier (a foot
-        point's normal is ambiguous next to a crease).
+        point's normal is ambiguous next to a crease). ``iterations`` bounds the Newton steps
+        of the closest-point query.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        patch, uv, foot, dist = self.project(x)
+        patch, uv, foot, dist = self.project(x, iterations=iterations)
         if self.surface.brep is not None:
             from ..kernel import occ
 
@@ -171,7 +172,7 @@ class SurfaceSampler:
             sign[sel] = np.where(np.einsum("mi,mi->m", x[sel] - foot[sel], n) < 0, -1.0, 1.0)
         return sign * dist
 
-    def inside(self, points: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
+    def inside(self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12) -> NDArray[np.bool_]:
         """True for points deeper than ``margin`` inside the surface.
 
         Points outside the control-point box or bounding sphere are outside without a
@@ -184,5 +185,5 @@ class SurfaceSampler:
         near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
         out = np.zeros(len(x), dtype=bool)
         if np.any(near):
-            out[near] = self.signed_distance(x[near]) < -margin
+            out[near] = self.signed_distance(x[near], iterations=iterations) < -margin
         return out
