@@ -1,0 +1,147 @@
+"""Converged geodesics, exact cut points and reproducible DRSP areas."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from concavehull_nurbs import scene, shapes
+from concavehull_nurbs.stages.drsp import span_union
+from concavehull_nurbs.stages.geodesic import curve_point, refine_cut_points, shortest_path
+from concavehull_nurbs.stages.sampling import SurfaceSampler
+from concavehull_nurbs.stages.union import unite
+
+FIG9 = Path(__file__).resolve().parents[2] / "models" / "paper_fig9.json"
+RING = [
+    shapes.sphere((1.5 * np.cos(k * np.pi / 2 + 0.1 * k), 1.5 * np.sin(k * np.pi / 2 + 0.1 * k), 0.05 * k), 1.2 + 0.03 * k)
+    for k in range(4)
+]
+ROTATION = Rotation.from_euler("xyz", [0.3, -1.1, 2.0]).as_matrix()
+
+
+def _areas(surfaces):
+    res = unite(surfaces)
+    patches, notes = span_union(res, surfaces)
+    assert notes == []
+    return sorted(p.area for p in patches)
+
+
+def _same(a, b, rel=1e-7):
+    assert len(a) == len(b) and len(a) > 0
+    for x, y in zip(a, b):
+        assert abs(x - y) <= rel * abs(y), (x, y)
+
+
+# ---------------------------------------------------------------------- geodesics
+def _sphere_start(c, r, p, q, n, wobble):
+    """A polyline from p to q near the great circle, bent off it by ``wobble``."""
+    t = np.linspace(0, 1, n)
+    x = (1 - t)[:, None] * (p - c) + t[:, None] * (q - c)
+    x += wobble * np.sin(np.pi * t)[:, None] * np.array([0.0, 0.0, 1.0])
+    return c + r * x / np.linalg.norm(x, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("n", [9, 64])
+def test_discrete_geodesic_on_a_sphere_is_the_equal_chord_great_circle(n):
+    c, r = np.array([0.3, -0.2, 0.1]), 1.7
+    sph = shapes.sphere(c, r)
+    p = c + r * np.array([1.0, 0.0, 0.0])
+    q = c + r * np.array([np.cos(2.0), np.sin(2.0), 0.0])
+    path = shortest_path(SurfaceSampler(sph), _sphere_start(c, r, p, q, n, 0.4), size=2 * r)
+    assert path.converged
+    # the minimiser of the discrete energy: n - 1 equal chords of the great circle's arc
+    exact = (n - 1) * 2 * r * np.sin(2.0 / (2 * (n - 1)))
+    assert abs(path.length - exact) <= 1e-10 * r
+    assert np.max(np.abs(path.points[:, 2] - c[2])) <= 1e-9 * r
+    assert np.max(np.abs(np.linalg.norm(path.points - c, axis=1) - r)) <= 1e-12 * r
+
+
+def test_geodesic_length_converged_within_its_iteration_bound():
+    # doubling the iteration bound does not change the length (to 1e-9 of the model size)
+    surf = shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4)
+    sampler = SurfaceSampler(surf)
+    t = np.linspace(0, 1, 64)
+    start = np.column_stack([0.2 + 5.6 * t, 1.5 * np.sin(np.pi * t), 0.6 + 0.3 * np.cos(3 * t)])
+    start = sampler.project(start)[2]  # a bent path on the surface
+    size = 8.0
+    a = shortest_path(sampler, start, size=size)
+    b = shortest_path(sampler, start, size=size, iterations=2 * a.iterations)
+    c = shortest_path(sampler, start, size=size, iterations=4 * a.iterations)
+    assert a.converged and a.iterations < 60
+    assert abs(a.length - b.length) <= 1e-9 * size
+    assert abs(b.length - c.length) <= 1e-9 * size
+    assert a.length < float(np.sum(np.linalg.norm(np.diff(start, axis=0), axis=1)))
+
+
+def test_geodesic_stays_outside_another_member_on_the_intersection_curve():
+    # a sphere in the way: the path wraps along the intersection circle instead of entering it
+    big = shapes.sphere((0, 0, 0), 1.0)
+    blocker = shapes.sphere((0.0, 0.0, 1.0), 0.5)
+    sb, so = SurfaceSampler(big), SurfaceSampler(blocker)
+    p = np.array([np.sin(0.9), 0.05, np.cos(0.9)])
+    q = np.array([-np.sin(0.9), 0.05, np.cos(0.9)])
+    p, q = sb.project(np.array([p, q]))[2]
+    t = np.linspace(0, 1, 64)
+    start = (1 - t)[:, None] * p + t[:, None] * q + np.sin(np.pi * t)[:, None] * np.array([0.0, 0.6, -0.3])
+    path = shortest_path(sb, start, others=[so], size=2.0)
+    assert path.converged and path.active > 0
+    assert np.all(so.signed_distance(path.points[1:-1]) >= -1e-9)
+    # shorter than around the far side, longer than the blocked great circle
+    assert path.length > 2 * 0.9 - 1e-9
+
+
+# ---------------------------------------------------------------------- cut points
+def test_curve_point_lies_on_the_circle_of_two_spheres():
+    a, b = shapes.sphere((0, 0, 0), 1.0), shapes.sphere((1.2, 0, 0), 0.5)
+    x0 = (1 + 1.44 - 0.25) / 2.4
+    rho = np.sqrt(1 - x0**2)
+    got = curve_point(SurfaceSampler(a), SurfaceSampler(b), np.array([0.8, 0.3, 0.25]), size=2.0)
+    assert got is not None
+    pt, tan, _ = got
+    assert abs(pt[0] - x0) <= 1e-12
+    assert abs(np.hypot(pt[1], pt[2]) - rho) <= 1e-12
+    assert abs(tan[0]) <= 1e-9 and abs(np.hypot(pt[1], pt[2]) * tan @ (pt - [x0, 0, 0])) <= 1e-9
+
+
+def test_cut_points_are_the_closest_pair_of_two_exact_loops():
+    a = SurfaceSampler(shapes.sphere((0, 0, 0), 1.0))
+    b = SurfaceSampler(shapes.sphere((1.2, 0, 0), 0.5))
+    c = SurfaceSampler(shapes.sphere((0, 1.2, 0), 0.5))
+    x0 = (1 + 1.44 - 0.25) / 2.4
+    rho = np.sqrt(1 - x0**2)
+    start = np.array([[x0, rho * np.cos(0.5), rho * np.sin(0.5)], [rho * np.cos(-0.7), x0, rho * np.sin(-0.7)]])
+    got = refine_cut_points([(a, b), (a, c)], start, size=2.4)
+    expect = np.array([[x0, rho, 0.0], [rho, x0, 0.0]])
+    assert np.max(np.abs(got - expect)) <= 1e-8
+
+
+# ---------------------------------------------------------------------- reproducible areas
+def test_drsp_area_invariant_under_input_reversal_of_paper_fig9():
+    surfaces = scene.load(str(FIG9))
+    _same(_areas(surfaces[::-1]), _areas(surfaces))
+
+
+@pytest.mark.parametrize("order", [(3, 2, 1, 0), (2, 0, 3, 1)])
+def test_drsp_area_invariant_under_reordering_a_ring_of_four_spheres(order):
+    _same(_areas([RING[k] for k in order]), _areas(RING))
+
+
+@pytest.mark.parametrize("case", ["ring", "fig9"])
+def test_drsp_area_invariant_under_rigid_motion_and_scaled_by_s_squared(case):
+    surfaces = RING if case == "ring" else scene.load(str(FIG9))[2:5]
+    base = _areas(surfaces)
+    moved = _areas([s.transformed(ROTATION, (0.7, -2.0, 3.1)) for s in surfaces])
+    _same(moved, base)
+    s = 2.5
+    scaled = _areas([x.transformed(s * np.eye(3), (0.1, 0.2, 0.3)) for x in surfaces])
+    _same(scaled, [a * s * s for a in base])
+
+
+@pytest.mark.parametrize("major, minor, axis", [(1.0, 0.25, (0.0, 0.6, 0.8)), (10.0, 1.0, (1.0, 0.0, 0.0))])
+def test_torus_disc_area_is_analytic(major, minor, axis):
+    tor = shapes.torus((0.2, -0.1, 0.3), axis, major, minor)
+    (area,) = _areas([tor])
+    exact = np.pi * (major - minor) ** 2
+    assert abs(area - exact) <= 1e-6 * exact
