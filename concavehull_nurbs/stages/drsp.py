@@ -35,7 +35,8 @@ from scipy.spatial import cKDTree
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
-from .geodesic import GEODESIC_ITERATIONS, refine_cut_points, shortest_path
+from .crossing import crossed_inputs
+from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
 from ..tolerance import Tolerance, as_tolerance
@@ -47,7 +48,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
 
 #: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
-GRID_NEWTON = 1
+GRID_NEWTON = 0
 
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
@@ -424,6 +425,46 @@ def _best_split(
     return best[1]
 
 
+def _other_cut_points(polys: Sequence[FloatArray], curves: Sequence[tuple], size: float) -> list[list[FloatArray]]:
+    """Other cut points of a cycle of loops, for when the closest ones give a crossing patch.
+
+    ``P_0`` at the extreme points of loop 0 along its two principal axes (both ways), the
+    other points by the chain rule with ``P_0`` held, all put on the exact curves.
+    """
+    centred = polys[0] - polys[0].mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2][:2]
+    out = []
+    for ax in axes:
+        for sign in (1.0, -1.0):
+            p0 = polys[0][int(np.argmax(sign * centred @ ax))]
+            pts = [p0] + [p[int(np.argmin(np.linalg.norm(p - p0, axis=1)))] for p in polys[1:]]
+            for _ in range(6):
+                for k in range(1, len(polys)):
+                    cost = np.linalg.norm(polys[k] - pts[k - 1], axis=1) + np.linalg.norm(polys[k] - pts[(k + 1) % len(polys)], axis=1)
+                    pts[k] = polys[k][int(np.argmin(cost))]
+            exact = [curve_point(*c, q, size=size) for c, q in zip(curves, pts)]
+            out.append([q if e is None else e[0] for q, e in zip(pts, exact)])
+    return out
+
+
+def _rim_other_halves(loop: FloatArray, n: int = 8) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """A closed rim cut at ``n`` other pairs of opposite points (by arc length)."""
+    closed = np.vstack([loop, loop[:1]])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+    s /= s[-1]
+    out = []
+    for k in range(n):
+        i = int(np.searchsorted(s, k / (2 * n))) % len(loop)
+        j = int(np.searchsorted(s, (s[i] + 0.5) % 1.0)) % len(loop)
+        if i == j:
+            continue
+        rolled = np.roll(loop, -i, axis=0)
+        jj = (j - i) % len(loop)
+        c = np.vstack([rolled, rolled[:1]])
+        out.append((c[: jj + 1], c[jj:][::-1], np.array([rolled[0], rolled[jj]])))
+    return out
+
+
 def _join(segments: Sequence[FloatArray]) -> FloatArray:
     out = [segments[0]]
     for s in segments[1:]:
@@ -500,37 +541,6 @@ def _union_rims(component: "Component") -> list[FloatArray]:
     return rim_points(component.solid, component.genus)
 
 
-def _check_clear(
-    patch: DrspPatch, samplers: dict[int, SurfaceSampler], size: float, t: Tolerance
-) -> list[int]:
-    s = np.linspace(0, 1, 33)[1:-1]
-    tt = np.linspace(0, 1, 17)[1:-1]
-    ss, tg = np.meshgrid(s, tt, indexing="ij")
-    pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    crossed = []
-    for k in sorted(samplers):
-        box = samplers.surface(k).bounding_box
-        if np.any(box[0] > hi) or np.any(box[1] < lo):
-            continue  # the input's control-net box misses the patch: it cannot contain a point of it
-        deep = samplers[k].inside(pts, margin=t.drsp_clearance * size)
-        if np.any(deep) and _confirmed_inside(samplers.surface(k), pts[deep], t):
-            crossed.append(k)
-    return crossed
-
-
-def _confirmed_inside(surface: ClosedSurface, points: FloatArray, t: Tolerance) -> bool:
-    """Whether OCCT's classifier also puts one of the points inside the input's solid.
-
-    The closest-point sign is unreliable for points in the plane of a face and beside its
-    edge (a DRSP in the plane of a ring's end faces); a crossing counts when both agree.
-    """
-    from ..kernel import occ
-
-    solid = occ.surface_to_solid(surface, tol=t.linear)
-    return bool(np.any(occ.PointClassifier(solid).inside(points, tol=t.linear)))
-
-
 def span_handles(
     component: "Component",
     index: int,
@@ -575,11 +585,8 @@ def span_handles(
                                  component=index, inputs=members))
     cycles = _fundamental_cycles(members, [lp.inputs for lp in loops])
     handled = 0
-    for loop_ids, nodes in cycles:
-        polys = [loops[k].points for k in loop_ids]
-        curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
-        pts = list(refine_cut_points(curves, np.array(_loop_points(polys)), size=size))
-        m = len(polys)
+    def cycle_patch(loop_ids: list[int], nodes: list[int], pts: Sequence[FloatArray]) -> DrspPatch | None:
+        m = len(loop_ids)
         segments = []
         for k in range(m):
             on = nodes[k]
@@ -591,10 +598,17 @@ def span_handles(
                 n_points=t.geodesic_points, slack=slack, size=size,
             )
             if seg is None:
-                segments = None
-                break
+                return None
             segments.append(seg)
-        if segments is None:
+        return _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
+
+    alternatives: list = []  # per patch: a function giving other spanning patches
+    for loop_ids, nodes in cycles:
+        polys = [loops[k].points for k in loop_ids]
+        curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
+        pts = list(refine_cut_points(curves, np.array(_loop_points(polys)), size=size))
+        patch = cycle_patch(loop_ids, nodes, pts)
+        if patch is None:
             around = sorted({i for k in loop_ids for i in loops[k].inputs})
             notes.append(HullWarning(
                 WarningKind.HANDLE_UNSPANNED,
@@ -602,8 +616,12 @@ def span_handles(
                 "(no geodesic on the union's boundary)", component=index, inputs=around,
             ))
             continue
-        patch = _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
         patches.append(patch)
+        alternatives.append(
+            lambda loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves: [
+                cycle_patch(loop_ids, nodes, q) for q in _other_cut_points(polys, curves, size)
+            ]
+        )
         handled += 1
     for m_ in members:
         if surfaces[m_].genus <= 0:
@@ -619,6 +637,9 @@ def span_handles(
         for loop in loops_m:
             half_a, half_b, cuts = _rim_halves(loop)
             patches.append(ruled_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
+            alternatives.append(lambda loop=loop, m_=m_: [
+                ruled_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
+            ])
             handled += 1
     if handled != component.genus and len(members) > 1:
         # the intersection loops do not account for the handles (coplanar or glued faces give
@@ -629,11 +650,21 @@ def span_handles(
                 ruled_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
                 for loop in rims
             ]
+            alternatives = [
+                lambda loop=loop: [ruled_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
+                                   for a, b, c in _rim_other_halves(loop)]
+                for loop in rims
+            ]
             handled = len(patches)
             notes = [n for n in notes if "intersection" not in n.message]
-    for patch in patches:
-        crossed = _check_clear(patch, samplers, size, t)
+    for j, patch in enumerate(list(patches)):
+        crossed = crossed_inputs(patch, samplers, members, size, t)
         if crossed:
+            # another spanning surface: other cut points, the geodesics on another side
+            clear = [p for p in alternatives[j]() if p is not None and not crossed_inputs(p, samplers, members, size, t)]
+            if clear:
+                patches[j] = min(clear, key=lambda p: (round(p.area, 12), tuple(np.round(p.loop_points.ravel(), 12))))
+                continue
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))
     if handled != component.genus:

@@ -47,6 +47,8 @@ CUT_ITERATIONS = 40
 LENGTH_TOL = 1e-13
 #: relative (to the model size) vertex step under which a geodesic is converged
 STEP_TOL = 1e-10
+#: Newton steps of a closest-point query started from the previous foot of the same vertex
+WARM_NEWTON = 5
 #: relative (to the model size) residual of a point on an intersection curve
 CURVE_TOL = 1e-14
 
@@ -136,16 +138,36 @@ class _Obstacle:
         self.lo, self.hi = box[0] - margin, box[1] + margin
         c, r = sampler.surface.bounding_sphere
         self.centre, self.radius = c, r + margin
+        self._feet: dict[int, tuple[int, FloatArray]] = {}  # vertex -> last foot (warm start)
 
     def near(self, x: FloatArray) -> np.ndarray:
         """Which points could be inside (box and bounding sphere)."""
         d = x - self.centre
         return np.all((x >= self.lo) & (x <= self.hi), axis=1) & (np.einsum("mi,mi->m", d, d) <= self.radius**2)
 
-    def depth(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Signed distances ``(m,)`` (negative inside) and outward unit normals ``(m, 3)``."""
+    def depth(self, x: FloatArray, ids: np.ndarray | None = None) -> tuple[FloatArray, FloatArray]:
+        """Signed distances ``(m,)`` (negative inside) and outward unit normals ``(m, 3)``.
+
+        ``ids`` name the vertices the points belong to: a vertex queried before starts from
+        its last foot (a few Newton steps) instead of the nearest sample.
+        """
         s = self.sampler
-        patch, uv, foot, dist = s.project(x)
+        if ids is None:
+            patch, uv, foot, dist = s.project(x)
+        else:
+            ids = np.asarray(ids)
+            patch = np.zeros(len(x), dtype=np.intp)
+            uv = np.zeros((len(x), 2))
+            foot = np.zeros_like(x)
+            warm = np.array([int(i) in self._feet for i in ids], dtype=bool)
+            if np.any(warm):
+                start = (np.array([self._feet[int(i)][0] for i in ids[warm]]), np.array([self._feet[int(i)][1] for i in ids[warm]]))
+                patch[warm], uv[warm], foot[warm], _ = s.project(x[warm], iterations=WARM_NEWTON, start=start)
+            if np.any(~warm):
+                patch[~warm], uv[~warm], foot[~warm], _ = s.project(x[~warm])
+            dist = np.linalg.norm(x - foot, axis=1)
+            for i, k, w in zip(ids, patch, uv):
+                self._feet[int(i)] = (int(k), w.copy())
         normal = np.zeros_like(x)
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
@@ -162,27 +184,39 @@ class _Obstacle:
         return sd, normal
 
 
-def _onto_curve(
-    verts: _Vertices, idx: int, obstacle: _Obstacle, size: float
-) -> bool:
-    """Move vertex ``idx`` (in its surface's parameters) onto the intersection with ``obstacle``."""
+def _onto_curve(verts: _Vertices, idx: np.ndarray, obstacle: _Obstacle, size: float) -> np.ndarray:
+    """Move vertices ``idx`` (in their surface's parameters) onto the intersection with ``obstacle``.
+
+    Newton's method on the signed distance to the obstacle along its parameter gradient, all
+    vertices at once. Returns which of them reached the curve.
+    """
     s = verts.sampler
-    k = int(verts.patch[idx])
-    uv = verts.uv[idx].copy()
+    idx = np.asarray(idx, dtype=np.intp)
+    ok = np.zeros(len(idx), dtype=bool)
+    todo = np.arange(len(idx))
     for _ in range(CURVE_ITERATIONS):
-        skl = s.surface.derivatives(uv[None], 1, k)[0]
-        x = skl[0, 0]
-        sd, n = obstacle.depth(x[None])
-        if abs(sd[0]) <= CURVE_TOL * size:
+        if not len(todo):
             break
-        grad = np.array([skl[1, 0] @ n[0], skl[0, 1] @ n[0]])
-        g2 = float(grad @ grad)
-        if g2 <= 1e-300:
-            return False
-        uv = s._wrap((uv - sd[0] * grad / g2)[None], k)[0]
-    verts.uv[idx] = uv
-    verts.points[idx] = s.surface.evaluate(uv[None], k)[0]
-    return True
+        ids = idx[todo]
+        skl = np.zeros((len(ids), 2, 2, 3))
+        for k in np.unique(verts.patch[ids]):
+            sel = np.flatnonzero(verts.patch[ids] == k)
+            skl[sel] = s.surface.derivatives(verts.uv[ids[sel]], 1, int(k))
+        sd, n = obstacle.depth(skl[:, 0, 0], ids)
+        done = np.abs(sd) <= CURVE_TOL * size
+        ok[todo[done]] = True
+        grad = np.column_stack([np.einsum("mi,mi->m", skl[:, 1, 0], n), np.einsum("mi,mi->m", skl[:, 0, 1], n)])
+        g2 = np.einsum("ma,ma->m", grad, grad)
+        live = ~done & (g2 > 1e-300)
+        for k in np.unique(verts.patch[ids[live]]):
+            sel = np.flatnonzero(live & (verts.patch[ids] == k))
+            step = -(sd[sel] / g2[sel])[:, None] * grad[sel]
+            verts.uv[ids[sel]] = s._wrap(verts.uv[ids[sel]] + step, int(k))
+        todo = todo[live]
+    for k in np.unique(verts.patch[idx]):
+        sel = idx[verts.patch[idx] == k]
+        verts.points[sel] = s.surface.evaluate(verts.uv[sel], int(k))
+    return ok | np.isin(np.arange(len(idx)), todo)  # converged, or still moving at the bound
 
 
 def _banded_newton_step(
@@ -290,11 +324,12 @@ def shortest_path(
             cand = np.flatnonzero(ob.near(pts) & (active < 0))
             if not len(cand):
                 continue
-            sd, _ = ob.depth(pts[cand])
-            for i in cand[sd < -slack]:
-                if _onto_curve(verts, int(i), ob, size):
-                    active[i] = j
-                    changed = True
+            sd, _ = ob.depth(pts[cand], cand)
+            inside = cand[sd < -slack]
+            if len(inside):
+                held = inside[_onto_curve(verts, inside, ob, size)]
+                active[held] = j
+                changed = True
         return changed
 
     enforce()
@@ -319,7 +354,7 @@ def shortest_path(
         released = False
         for i in np.flatnonzero(active >= 0):
             ob = obstacles[int(active[i])]
-            _, nrm = ob.depth(pts[i][None])
+            _, nrm = ob.depth(pts[i][None], np.array([i]))
             gg = jac[i].T @ nrm[0]
             if -grad[i] @ gg > 0:  # descent leaves the member: the constraint is not binding
                 active[i] = -1
@@ -351,8 +386,8 @@ def shortest_path(
         moved = float(np.max(np.linalg.norm(new - pts, axis=1)))
         verts.set(patch, uv, new)
         # vertices held on a curve drift off it by second order: put them back
-        for i in np.flatnonzero(active >= 0):
-            _onto_curve(verts, int(i), obstacles[int(active[i])], size)
+        for j in np.unique(active[active >= 0]):
+            _onto_curve(verts, np.flatnonzero(active == j), obstacles[int(j)], size)
         entered = enforce()
         new_length = _length(full(verts.points))
         change = abs(new_length - length)

@@ -145,3 +145,28 @@ def test_torus_disc_area_is_analytic(major, minor, axis):
     (area,) = _areas([tor])
     exact = np.pi * (major - minor) ** 2
     assert abs(area - exact) <= 1e-6 * exact
+
+
+# ---------------------------------------------------------------------- crossing
+def test_drsp_crossing_an_input_is_replaced_by_one_that_does_not():
+    from concavehull_nurbs.kernel import occ
+
+    # a small sphere in the plane of the closest-point patch, below the necks' tops: the
+    # patch over other cut points (the geodesics on another side) clears it
+    dumbbells = [shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4), shapes.dumbbell((0, 2.2, 0), (6, 2.2, 0), 1.0, 0.4)]
+    obstacle = shapes.sphere((3.0, 1.1, -0.05), 0.1)
+    res = unite(dumbbells)
+    (first,), _ = span_union(res, dumbbells)
+    solid = occ.surface_to_solid(obstacle, tol=1e-7)
+    assert not occ.section_is_empty(first.to_face(), solid)  # the closest-point patch crosses it
+    surfaces = dumbbells + [obstacle]
+    res = unite(surfaces)
+    patches, notes = span_union(res, surfaces)
+    assert len(patches) == 1 and notes == []
+    assert occ.section_is_empty(patches[0].to_face(), solid)
+    s = np.linspace(0, 1, 25)[1:-1]
+    ss, tt = np.meshgrid(s, s, indexing="ij")
+    pts = patches[0].evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
+    for surf in surfaces:
+        states = [occ.classify_point(occ.surface_to_solid(surf, tol=1e-7), p) for p in pts[::4]]
+        assert states.count("in") == 0

@@ -1,0 +1,93 @@
+"""DRSP stage per handle: time, area and its invariance under input reversal.
+
+For each scene the union stage runs once (not timed), then the DRSP stage (``span_union``) is
+timed ``--repeat`` times (best wall-clock time; the stage is single-threaded apart from small
+BLAS calls) on the inputs in their order and on the reversed inputs. Prints one row per
+scene: handles, best time per handle, the area and the relative change of the area when the
+inputs are reversed. The whole ``concavehull hull models/paper_fig9.json`` run is timed as a
+subprocess (best of ``--repeat``, process start included).
+
+Usage::
+
+    python benchmarks/drsp_geodesics.py [--repeat 3]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from concavehull_nurbs import scene, shapes
+from concavehull_nurbs.stages.drsp import span_union
+from concavehull_nurbs.stages.union import unite
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def scenes() -> dict[str, list]:
+    """The benchmark scenes: the paper's figure 9, a ring of four spheres, dumbbells, a torus."""
+    ring = [
+        shapes.sphere((1.5 * np.cos(k * np.pi / 2 + 0.1 * k), 1.5 * np.sin(k * np.pi / 2 + 0.1 * k), 0.05 * k), 1.2 + 0.03 * k)
+        for k in range(4)
+    ]
+    dumbbells = [
+        shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4),
+        shapes.dumbbell((0.3, 2.3, 0.2), (6.1, 2.1, -0.1), 1.0, 0.45),
+    ]
+    return {
+        "paper_fig9": scene.load(str(ROOT / "models" / "paper_fig9.json")),
+        "ring of 4 spheres": ring,
+        "two dumbbells": dumbbells,
+        "torus R=1 r=0.25": [shapes.torus((0.2, -0.1, 0.3), (0.0, 0.6, 0.8), 1.0, 0.25)],
+    }
+
+
+def drsp_row(surfaces: list, repeat: int) -> tuple[int, float, float, float]:
+    """(handles, best seconds per handle, area sum, relative area change under reversal)."""
+    out = []
+    for order in (surfaces, surfaces[::-1]):
+        res = unite(order)
+        best = float("inf")
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            patches, _ = span_union(res, order)
+            best = min(best, time.perf_counter() - t0)
+        out.append((len(patches), best, sum(p.area for p in patches)))
+    (n, t, a), (_, t_rev, a_rev) = out
+    return n, min(t, t_rev) / max(n, 1), a, abs(a_rev - a) / a if a else 0.0
+
+
+def hull_seconds(repeat: int) -> float:
+    """Best wall-clock time of the CLI hull of paper_fig9 (a fresh process each time)."""
+    env = dict(os.environ, PYTHONPATH=str(Path(sys.modules["concavehull_nurbs"].__file__).parents[1]))
+    best = float("inf")
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "concavehull_nurbs", "hull", str(ROOT / "models" / "paper_fig9.json"),
+                            "-o", out, "--quiet"], check=True, capture_output=True, env=env, cwd=out)
+            best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    print(f"package: {Path(sys.modules['concavehull_nurbs'].__file__).parent}")
+    print("| scene | handles | s per handle | area | reversed: relative change |")
+    print("|---|---|---|---|---|")
+    for name, surfaces in scenes().items():
+        n, t, a, change = drsp_row(surfaces, args.repeat)
+        print(f"| {name} | {n} | {t:.3f} | {a:.10f} | {change:.2e} |")
+    print(f"\n`concavehull hull models/paper_fig9.json`: {hull_seconds(args.repeat):.2f} s (best of {args.repeat})")
+
+
+if __name__ == "__main__":
+    main()
