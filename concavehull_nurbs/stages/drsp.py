@@ -2,23 +2,22 @@
 
 For a handle whose hole is bounded by intersection loops ``L_0 .. L_{m-1}`` (two loops of the
 same two inputs for the paper's dumbbells, ``m`` loops for a ring of ``m`` inputs) a point
-``P_k`` is chosen on every loop (the closest pair for ``m = 2``; for ``m > 2`` points that
-minimise the length of the chain ``P_0 P_1 .. P_{m-1}``), and a discrete geodesic joins ``P_k``
-to ``P_{k+1}`` on the input carrying both loops, restricted to the part of that input on the
-union's boundary:
+``P_k`` is chosen on every loop: the points of the exact intersection curves minimising the
+length of the closed chain ``P_0 P_1 .. P_{m-1}`` (the closest pair for ``m = 2``), started
+from the sampled loops. A geodesic joins ``P_k`` to ``P_{k+1}`` on the input carrying both
+loops, restricted to the part of that input on the union's boundary: a shortest path on a
+16-neighbour parameter grid of the input (seams and poles welded, nodes inside another member
+removed) starts :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the
+discrete geodesic to convergence on the exact surface.
 
-* Dijkstra on a 16-neighbour parameter grid of the input (seams and poles welded), nodes inside
-  another member of the component removed;
-* curve shortening: every interior point moves half way to the midpoint of its neighbours and
-  is pulled back onto the exact surface (Newton closest point); points that would enter another
-  member stay where they are.
-
-The closed chain of geodesics is cut at ``P_0`` and ``P_{m//2}`` into two halves ``g_A`` and
-``g_B`` (both from ``P_0``); the DRSP is the ruled NURBS surface
+The closed chain of geodesics is cut at ``P_j`` and ``P_{j + m//2}`` (the ``j`` of least patch
+area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
 ``R(s, t) = (1 - t) g_A(s) + t g_B(s)`` whose rulings shrink to points at ``s = 0`` and
 ``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
 vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
-loop whose centroid lies outside it (the inner equator of a torus).
+loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
+(:mod:`concavehull_nurbs.stages.crossing`) is replaced by one over other cut points that clears,
+if there is one.
 """
 from __future__ import annotations
 

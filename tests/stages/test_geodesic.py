@@ -170,3 +170,12 @@ def test_drsp_crossing_an_input_is_replaced_by_one_that_does_not():
     for surf in surfaces:
         states = [occ.classify_point(occ.surface_to_solid(surf, tol=1e-7), p) for p in pts[::4]]
         assert states.count("in") == 0
+
+
+def test_drsp_area_invariant_under_a_step_round_trip(tmp_path):
+    from concavehull_nurbs.kernel import exchange, occ
+
+    path = exchange.write_step(occ.compound([occ.surface_to_solid(s, tol=1e-7) for s in RING]), tmp_path / "ring.step")
+    back = exchange.read_step(path)
+    assert len(back) == 4
+    _same(_areas(back), _areas(RING))
