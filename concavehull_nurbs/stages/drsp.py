@@ -516,21 +516,23 @@ def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129
     if len(surface.data) != 1 or any(k != "seam" for k in surface.data[0].boundaries.values()):
         return None
     dom = surface.data[0].domain
-    best = None
+    loops, lengths = [], []
     for axis in (0, 1):
         fixed = np.linspace(dom[axis, 0], dom[axis, 1], 65)[:-1]
         run = np.linspace(dom[1 - axis, 0], dom[1 - axis, 1], n)
-        for value in fixed:
-            uv = np.empty((n, 2))
-            uv[:, axis] = value
-            uv[:, 1 - axis] = run
-            pts = surface.evaluate(uv)
-            length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
-            if best is not None and length >= best[0]:
-                continue
-            if sampler.signed_distance(pts.mean(axis=0)[None])[0] > 0:
-                best = (length, pts[:-1])
-    return None if best is None else best[1]
+        uv = np.empty((len(fixed), n, 2))
+        uv[:, :, axis] = fixed[:, None]
+        uv[:, :, 1 - axis] = run[None, :]
+        pts = surface.evaluate(uv.reshape(-1, 2)).reshape(len(fixed), n, 3)
+        loops.extend(pts)
+        lengths.extend(np.sum(np.linalg.norm(np.diff(pts, axis=1), axis=2), axis=1))
+    # one signed-distance query for all centroids; the shortest loop whose centroid is outside
+    outside = sampler.signed_distance(np.array([lp.mean(axis=0) for lp in loops])) > 0
+    best = None
+    for k in range(len(loops)):  # first of equal lengths in the order axis 0, axis 1
+        if outside[k] and (best is None or lengths[k] < lengths[best]):
+            best = k
+    return None if best is None else loops[best][:-1]
 
 
 def _union_rims(component: "Component") -> list[FloatArray]:
