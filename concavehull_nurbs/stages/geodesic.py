@@ -352,10 +352,12 @@ def shortest_path(
         basis = np.tile(np.eye(2), (m, 1, 1))
         dims = np.full(m, 2)
         released = False
+        normals = np.zeros((m, 3))
+        for j in np.unique(active[active >= 0]):  # one query per member for its held vertices
+            held = np.flatnonzero(active == j)
+            normals[held] = obstacles[int(j)].depth(pts[held], held)[1]
         for i in np.flatnonzero(active >= 0):
-            ob = obstacles[int(active[i])]
-            _, nrm = ob.depth(pts[i][None], np.array([i]))
-            gg = jac[i].T @ nrm[0]
+            gg = jac[i].T @ normals[i]
             if -grad[i] @ gg > 0:  # descent leaves the member: the constraint is not binding
                 active[i] = -1
                 released = True
