@@ -662,9 +662,12 @@ def span_handles(
         crossed = crossed_inputs(patch, samplers, members, size, t)
         if crossed:
             # another spanning surface: other cut points, the geodesics on another side
-            clear = [p for p in alternatives[j]() if p is not None and not crossed_inputs(p, samplers, members, size, t)]
-            if clear:
-                patches[j] = min(clear, key=lambda p: (round(p.area, 12), tuple(np.round(p.loop_points.ravel(), 12))))
+            # the least-area one that clears: candidates checked in order of area
+            others = sorted((p for p in alternatives[j]() if p is not None),
+                            key=lambda p: (round(p.area, 12), tuple(np.round(p.loop_points.ravel(), 12))))
+            clear = next((p for p in others if not crossed_inputs(p, samplers, members, size, t)), None)
+            if clear is not None:
+                patches[j] = clear
                 continue
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))

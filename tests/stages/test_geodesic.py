@@ -168,8 +168,7 @@ def test_drsp_crossing_an_input_is_replaced_by_one_that_does_not():
     ss, tt = np.meshgrid(s, s, indexing="ij")
     pts = patches[0].evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
     for surf in surfaces:
-        states = [occ.classify_point(occ.surface_to_solid(surf, tol=1e-7), p) for p in pts[::4]]
-        assert states.count("in") == 0
+        assert not np.any(occ.PointClassifier(occ.surface_to_solid(surf, tol=1e-7)).inside(pts[::4]))
 
 
 def test_drsp_area_invariant_under_a_step_round_trip(tmp_path):
