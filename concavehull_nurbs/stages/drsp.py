@@ -38,7 +38,7 @@ from .crossing import crossed_inputs
 from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
-from ..tolerance import Tolerance, as_tolerance
+from ..tolerance import as_tolerance
 from .._typing import FloatArray, TolLike
 
 if TYPE_CHECKING:  # pragma: no cover
