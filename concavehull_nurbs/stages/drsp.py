@@ -46,6 +46,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
 
+#: turning angle (radians) of a rim polyline above which a vertex is a corner the fit keeps
+CORNER_ANGLE = 0.5
 #: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
 GRID_NEWTON = 0
 
@@ -424,6 +426,24 @@ def _best_split(
     return best[1]
 
 
+def _corners(poly: FloatArray, angle: float = CORNER_ANGLE) -> list[int]:
+    """Interior vertices of a polyline where it turns by more than ``angle`` radians."""
+    d = np.diff(poly, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    keep = n > 1e-12 * max(float(n.sum()), 1e-300)
+    idx = np.flatnonzero(keep)
+    if len(idx) < 2:
+        return []
+    u = d[idx] / n[idx, None]
+    turn = np.arccos(np.clip(np.einsum("mi,mi->m", u[:-1], u[1:]), -1.0, 1.0))
+    return [int(idx[k + 1]) for k in np.flatnonzero(turn > angle)]
+
+
+def _rim_patch(half_a: FloatArray, half_b: FloatArray, **kw) -> DrspPatch:
+    """The ruled patch over two halves of a rim, keeping the rim's corners (C0 knots there)."""
+    return ruled_patch(half_a, half_b, corners_a=_corners(half_a), corners_b=_corners(half_b), **kw)
+
+
 def _other_cut_points(polys: Sequence[FloatArray], curves: Sequence[tuple], size: float) -> list[list[FloatArray]]:
     """Other cut points of a cycle of loops, for when the closest ones give a crossing patch.
 
@@ -637,9 +657,9 @@ def span_handles(
             ))
         for loop in loops_m:
             half_a, half_b, cuts = _rim_halves(loop)
-            patches.append(ruled_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
+            patches.append(_rim_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
             alternatives.append(lambda loop=loop, m_=m_: [
-                ruled_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
+                _rim_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
             ])
             handled += 1
     if handled != component.genus and len(members) > 1:
@@ -648,11 +668,11 @@ def span_handles(
         rims = _union_rims(component)
         if len(rims) == component.genus:
             patches = [
-                ruled_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
+                _rim_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
                 for loop in rims
             ]
             alternatives = [
-                lambda loop=loop: [ruled_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
+                lambda loop=loop: [_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
                                    for a, b, c in _rim_other_halves(loop)]
                 for loop in rims
             ]

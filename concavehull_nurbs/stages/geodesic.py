@@ -415,7 +415,8 @@ def curve_point(
     Returns
     -------
     (point (3,), tangent (3,), state) or None
-        None when the iteration does not reach the curve (tangential surfaces).
+        None when the iteration does not reach the curve (tangential surfaces) or reaches it
+        outside a trimmed face.
     """
     x = np.asarray(x, dtype=float)
     if start is None:
@@ -437,6 +438,8 @@ def curve_point(
         tan /= tn
         res = np.concatenate([da[0, 0] - db[0, 0], [(da[0, 0] - x) @ tan]])
         if np.linalg.norm(res[:3]) <= CURVE_TOL * size and abs(res[3]) <= CURVE_TOL * size:
+            if not (sa.surface.inside_trim(ua[None], ka)[0] and sb.surface.inside_trim(ub[None], kb)[0]):
+                return None  # the curve left a trimmed face: not a point of both surfaces
             return da[0, 0], tan, (ka, ua, kb, ub)
         jac = np.zeros((4, 4))
         jac[:3, 0], jac[:3, 1] = da[1, 0], da[0, 1]
@@ -450,6 +453,8 @@ def curve_point(
         ub = sb._wrap((ub + step[2:])[None], kb)[0]
     pt = sa.surface.evaluate(ua[None], ka)[0]
     if np.linalg.norm(pt - sb.surface.evaluate(ub[None], kb)[0]) > 1e-9 * size:
+        return None
+    if not (sa.surface.inside_trim(ua[None], ka)[0] and sb.surface.inside_trim(ub[None], kb)[0]):
         return None
     da = sa.surface.derivatives(ua[None], 1, ka)[0]
     db = sb.surface.derivatives(ub[None], 1, kb)[0]

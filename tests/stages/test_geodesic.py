@@ -178,3 +178,32 @@ def test_drsp_area_invariant_under_a_step_round_trip(tmp_path):
     back = exchange.read_step(path)
     assert len(back) == 4
     _same(_areas(back), _areas(RING))
+
+
+def test_frame_of_bars_of_different_heights_spanned_without_crossing():
+    # the handle is spanned over the union's rim, which has corners: the fit keeps them, and
+    # the patch's interior keeps off every bar (OCCT's classifier, no clearance)
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.kernel import occ
+
+    length, w = 4.0, 1.0
+    bars = [
+        cq.Workplane().box(length, w, 0.6).translate((0, (length - w) / 2, 0)),
+        cq.Workplane().box(length, w, 0.8).translate((0, -(length - w) / 2, 0.05)),
+        cq.Workplane().box(w, length, 0.7).translate(((length - w) / 2, 0, -0.04)),
+        cq.Workplane().box(w, length, 0.9).translate((-(length - w) / 2, 0, 0.02)),
+    ]
+    surfaces = [s for b in bars for s in chn.from_cadquery(b)]
+    res = unite(surfaces)
+    patches, notes = span_union(res, surfaces)
+    assert [c.genus for c in res.components] == [1]
+    assert len(patches) == 1 and notes == []
+    patch = patches[0]
+    assert patch.fit_error <= 1e-9
+    s = np.linspace(0, 1, 41)[1:-1]
+    ss, tt = np.meshgrid(s, s, indexing="ij")
+    pts = patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
+    for surf in surfaces:
+        assert not np.any(occ.PointClassifier(occ.surface_to_solid(surf, tol=1e-7)).inside(pts, tol=1e-9))
+    assert patch.area >= (length - 2 * w) ** 2  # at least the hole's footprint
