@@ -48,6 +48,8 @@ __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
 
 #: turning angle (radians) of a rim polyline above which a vertex is a corner the fit keeps
 CORNER_ANGLE = 0.5
+#: relative difference of areas under which two candidate patches tie
+AREA_TIE = 1e-9
 #: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
 GRID_NEWTON = 0
 
@@ -406,7 +408,7 @@ def _best_split(
     """
     m = len(segments)
     h = max(1, m // 2)
-    best: tuple | None = None
+    found = []
     for j in range(m if m > 2 else 1):
         order = [segments[(j + k) % m] for k in range(m)]
         half_a = _join(order[:h])
@@ -418,12 +420,21 @@ def _best_split(
             n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=nodes[j:] + nodes[:j],
             loop_points=np.array([pts[(j + k) % m] for k in range(m)]),
         )
-        cuts = sorted([tuple(np.round(pts[j], 12)), tuple(np.round(pts[(j + h) % m], 12))])
-        key = (round(patch.area, 12), cuts)
-        if best is None or key < best[0]:
-            best = (key, patch)
-    assert best is not None
-    return best[1]
+        found.append(patch)
+    return _least_area(found)
+
+
+def _least_area(patches: Sequence[DrspPatch]) -> DrspPatch:
+    """The patch of least area; areas within ``AREA_TIE`` relative tie, broken by the smallest
+    sorted coordinates of the cut points (``loop_points[0]`` and ``loop_points[m // 2]``)."""
+    low = min(p.area for p in patches)
+    tied = [p for p in patches if p.area <= low * (1 + AREA_TIE)]
+
+    def cuts(p: DrspPatch) -> list[tuple[float, ...]]:
+        lp = p.loop_points
+        return sorted(tuple(np.round(q, 9)) for q in (lp[0], lp[len(lp) // 2])) if len(lp) else []
+
+    return min(tied, key=cuts)
 
 
 def _corners(poly: FloatArray, angle: float = CORNER_ANGLE) -> list[int]:
@@ -683,11 +694,14 @@ def span_handles(
         if crossed:
             # another spanning surface: other cut points, the geodesics on another side
             # the least-area one that clears: candidates checked in order of area
-            others = sorted((p for p in alternatives[j]() if p is not None),
-                            key=lambda p: (round(p.area, 12), tuple(np.round(p.loop_points.ravel(), 12))))
-            clear = next((p for p in others if not crossed_inputs(p, samplers, members, size, t)), None)
-            if clear is not None:
-                patches[j] = clear
+            others = [p for p in alternatives[j]() if p is not None]
+            while others:
+                pick = _least_area(others)
+                if not crossed_inputs(pick, samplers, members, size, t):
+                    patches[j] = pick
+                    break
+                others = [p for p in others if p is not pick]
+            if others:
                 continue
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))
