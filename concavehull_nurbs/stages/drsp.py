@@ -2,23 +2,22 @@
 
 For a handle whose hole is bounded by intersection loops ``L_0 .. L_{m-1}`` (two loops of the
 same two inputs for the paper's dumbbells, ``m`` loops for a ring of ``m`` inputs) a point
-``P_k`` is chosen on every loop (the closest pair for ``m = 2``; for ``m > 2`` points that
-minimise the length of the chain ``P_0 P_1 .. P_{m-1}``), and a discrete geodesic joins ``P_k``
-to ``P_{k+1}`` on the input carrying both loops, restricted to the part of that input on the
-union's boundary:
+``P_k`` is chosen on every loop: the points of the exact intersection curves minimising the
+length of the closed chain ``P_0 P_1 .. P_{m-1}`` (the closest pair for ``m = 2``), started
+from the sampled loops. A geodesic joins ``P_k`` to ``P_{k+1}`` on the input carrying both
+loops, restricted to the part of that input on the union's boundary: a shortest path on a
+16-neighbour parameter grid of the input (seams and poles welded, nodes inside another member
+removed) starts :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the
+discrete geodesic to convergence on the exact surface.
 
-* Dijkstra on a 16-neighbour parameter grid of the input (seams and poles welded), nodes inside
-  another member of the component removed;
-* curve shortening: every interior point moves half way to the midpoint of its neighbours and
-  is pulled back onto the exact surface (Newton closest point); points that would enter another
-  member stay where they are.
-
-The closed chain of geodesics is cut at ``P_0`` and ``P_{m//2}`` into two halves ``g_A`` and
-``g_B`` (both from ``P_0``); the DRSP is the ruled NURBS surface
+The closed chain of geodesics is cut at ``P_j`` and ``P_{j + m//2}`` (the ``j`` of least patch
+area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
 ``R(s, t) = (1 - t) g_A(s) + t g_B(s)`` whose rulings shrink to points at ``s = 0`` and
 ``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
 vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
-loop whose centroid lies outside it (the inner equator of a torus).
+loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
+(:mod:`concavehull_nurbs.stages.crossing`) is replaced by one over other cut points that clears,
+if there is one.
 """
 from __future__ import annotations
 
@@ -35,15 +34,24 @@ from scipy.spatial import cKDTree
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
+from .crossing import crossed_inputs
+from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
-from ..tolerance import Tolerance, as_tolerance
+from ..tolerance import as_tolerance
 from .._typing import FloatArray, TolLike
 
 if TYPE_CHECKING:  # pragma: no cover
     from .union import Component, UnionResult
 
 __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
+
+#: turning angle (radians) of a rim polyline above which a vertex is a corner the fit keeps
+CORNER_ANGLE = 0.5
+#: relative difference of areas under which two candidate patches tie
+AREA_TIE = 1e-9
+#: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
+GRID_NEWTON = 0
 
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
@@ -307,10 +315,15 @@ def geodesic(
     grid: _Grid,
     others: Sequence[SurfaceSampler] = (),
     n_points: int = 64,
-    iterations: int = 80,
+    iterations: int = GEODESIC_ITERATIONS,
     slack: float = 0.0,
+    size: float | None = None,
 ) -> FloatArray | None:
-    """A discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+    """The discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+
+    A shortest path on the parameter grid (nodes inside another member removed) is the start of
+    :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the discrete geodesic
+    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps).
 
     Returns
     -------
@@ -320,24 +333,13 @@ def geodesic(
     """
     allowed = np.ones(len(grid.points), dtype=bool)
     for o in others:
-        allowed &= ~o.inside(grid.points, margin=slack)
+        # the grid path is only the start of the Newton finish: a coarse inside test does
+        allowed &= ~o.inside(grid.points, margin=slack, iterations=GRID_NEWTON)
     rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
     if rough is None:
         return None
     x = _resample(rough, n_points)
-    x[1:-1] = surface.project(x[1:-1])[2]
-    for it in range(iterations):
-        y = x.copy()
-        y[1:-1] = 0.5 * x[1:-1] + 0.25 * (x[:-2] + x[2:])
-        if it % 10 == 9:
-            y = _resample(y, n_points)
-        y[1:-1] = surface.project(y[1:-1], iterations=6)[2]
-        bad = np.zeros(n_points - 2, dtype=bool)
-        for o in others:
-            bad |= o.inside(y[1:-1], margin=slack)
-        y[1:-1][bad] = x[1:-1][bad]
-        x = y
-    return x
+    return shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
 
 
 # ---------------------------------------------------------------------- handles
@@ -405,6 +407,104 @@ def _loop_points(polys: Sequence[FloatArray]) -> list[FloatArray]:
     return pts
 
 
+def _best_split(
+    segments: Sequence[FloatArray], pts: Sequence[FloatArray], step: int, index: int, nodes: tuple[int, ...]
+) -> DrspPatch:
+    """The ruled patch over a closed chain of geodesics, cut at the best pair of its points.
+
+    The chain ``P_0 -> P_1 -> .. -> P_0`` is cut at ``P_j`` and ``P_{j + m // 2}``; of the
+    ``m`` choices the patch of least area is kept (ties: the smaller cut-point coordinates),
+    so the result does not depend on which loop the cycle starts at or its direction.
+    """
+    m = len(segments)
+    h = max(1, m // 2)
+    found = []
+    for j in range(m if m > 2 else 1):
+        order = [segments[(j + k) % m] for k in range(m)]
+        half_a = _join(order[:h])
+        half_b = _join(order[h:])[::-1]
+        corners_a = [k * step for k in range(1, h)]
+        corners_b = [k * step for k in range(1, m - h)]
+        patch = ruled_patch(
+            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
+            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=nodes[j:] + nodes[:j],
+            loop_points=np.array([pts[(j + k) % m] for k in range(m)]),
+        )
+        found.append(patch)
+    return _least_area(found)
+
+
+def _least_area(patches: Sequence[DrspPatch]) -> DrspPatch:
+    """The patch of least area; areas within ``AREA_TIE`` relative tie, broken by the smallest
+    sorted coordinates of the cut points (``loop_points[0]`` and ``loop_points[m // 2]``)."""
+    low = min(p.area for p in patches)
+    tied = [p for p in patches if p.area <= low * (1 + AREA_TIE)]
+
+    def cuts(p: DrspPatch) -> list[tuple[float, ...]]:
+        lp = p.loop_points
+        return sorted(tuple(np.round(q, 9)) for q in (lp[0], lp[len(lp) // 2])) if len(lp) else []
+
+    return min(tied, key=cuts)
+
+
+def _corners(poly: FloatArray, angle: float = CORNER_ANGLE) -> list[int]:
+    """Interior vertices of a polyline where it turns by more than ``angle`` radians."""
+    d = np.diff(poly, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    keep = n > 1e-12 * max(float(n.sum()), 1e-300)
+    idx = np.flatnonzero(keep)
+    if len(idx) < 2:
+        return []
+    u = d[idx] / n[idx, None]
+    turn = np.arccos(np.clip(np.einsum("mi,mi->m", u[:-1], u[1:]), -1.0, 1.0))
+    return [int(idx[k + 1]) for k in np.flatnonzero(turn > angle)]
+
+
+def _rim_patch(half_a: FloatArray, half_b: FloatArray, **kw) -> DrspPatch:
+    """The ruled patch over two halves of a rim, keeping the rim's corners (C0 knots there)."""
+    return ruled_patch(half_a, half_b, corners_a=_corners(half_a), corners_b=_corners(half_b), **kw)
+
+
+def _other_cut_points(polys: Sequence[FloatArray], curves: Sequence[tuple], size: float) -> list[list[FloatArray]]:
+    """Other cut points of a cycle of loops, for when the closest ones give a crossing patch.
+
+    ``P_0`` at the extreme points of loop 0 along its two principal axes (both ways), the
+    other points by the chain rule with ``P_0`` held, all put on the exact curves.
+    """
+    centred = polys[0] - polys[0].mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2][:2]
+    out = []
+    for ax in axes:
+        for sign in (1.0, -1.0):
+            p0 = polys[0][int(np.argmax(sign * centred @ ax))]
+            pts = [p0] + [p[int(np.argmin(np.linalg.norm(p - p0, axis=1)))] for p in polys[1:]]
+            for _ in range(6):
+                for k in range(1, len(polys)):
+                    cost = np.linalg.norm(polys[k] - pts[k - 1], axis=1) + np.linalg.norm(polys[k] - pts[(k + 1) % len(polys)], axis=1)
+                    pts[k] = polys[k][int(np.argmin(cost))]
+            exact = [curve_point(*c, q, size=size) for c, q in zip(curves, pts)]
+            out.append([q if e is None else e[0] for q, e in zip(pts, exact)])
+    return out
+
+
+def _rim_other_halves(loop: FloatArray, n: int = 8) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """A closed rim cut at ``n`` other pairs of opposite points (by arc length)."""
+    closed = np.vstack([loop, loop[:1]])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+    s /= s[-1]
+    out = []
+    for k in range(n):
+        i = int(np.searchsorted(s, k / (2 * n))) % len(loop)
+        j = int(np.searchsorted(s, (s[i] + 0.5) % 1.0)) % len(loop)
+        if i == j:
+            continue
+        rolled = np.roll(loop, -i, axis=0)
+        jj = (j - i) % len(loop)
+        c = np.vstack([rolled, rolled[:1]])
+        out.append((c[: jj + 1], c[jj:][::-1], np.array([rolled[0], rolled[jj]])))
+    return out
+
+
 def _join(segments: Sequence[FloatArray]) -> FloatArray:
     out = [segments[0]]
     for s in segments[1:]:
@@ -457,21 +557,23 @@ def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129
     if len(surface.data) != 1 or any(k != "seam" for k in surface.data[0].boundaries.values()):
         return None
     dom = surface.data[0].domain
-    best = None
+    loops, lengths = [], []
     for axis in (0, 1):
         fixed = np.linspace(dom[axis, 0], dom[axis, 1], 65)[:-1]
         run = np.linspace(dom[1 - axis, 0], dom[1 - axis, 1], n)
-        for value in fixed:
-            uv = np.empty((n, 2))
-            uv[:, axis] = value
-            uv[:, 1 - axis] = run
-            pts = surface.evaluate(uv)
-            length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
-            if best is not None and length >= best[0]:
-                continue
-            if sampler.signed_distance(pts.mean(axis=0)[None])[0] > 0:
-                best = (length, pts[:-1])
-    return None if best is None else best[1]
+        uv = np.empty((len(fixed), n, 2))
+        uv[:, :, axis] = fixed[:, None]
+        uv[:, :, 1 - axis] = run[None, :]
+        pts = surface.evaluate(uv.reshape(-1, 2)).reshape(len(fixed), n, 3)
+        loops.extend(pts)
+        lengths.extend(np.sum(np.linalg.norm(np.diff(pts, axis=1), axis=2), axis=1))
+    # one signed-distance query for all centroids; the shortest loop whose centroid is outside
+    outside = sampler.signed_distance(np.array([lp.mean(axis=0) for lp in loops])) > 0
+    best = None
+    for k in range(len(loops)):  # first of equal lengths in the order axis 0, axis 1
+        if outside[k] and (best is None or lengths[k] < lengths[best]):
+            best = k
+    return None if best is None else loops[best][:-1]
 
 
 def _union_rims(component: "Component") -> list[FloatArray]:
@@ -479,37 +581,6 @@ def _union_rims(component: "Component") -> list[FloatArray]:
     from ..kernel.holes import rim_points
 
     return rim_points(component.solid, component.genus)
-
-
-def _check_clear(
-    patch: DrspPatch, samplers: dict[int, SurfaceSampler], size: float, t: Tolerance
-) -> list[int]:
-    s = np.linspace(0, 1, 33)[1:-1]
-    tt = np.linspace(0, 1, 17)[1:-1]
-    ss, tg = np.meshgrid(s, tt, indexing="ij")
-    pts = patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    crossed = []
-    for k in sorted(samplers):
-        box = samplers.surface(k).bounding_box
-        if np.any(box[0] > hi) or np.any(box[1] < lo):
-            continue  # the input's control-net box misses the patch: it cannot contain a point of it
-        deep = samplers[k].inside(pts, margin=t.drsp_clearance * size)
-        if np.any(deep) and _confirmed_inside(samplers.surface(k), pts[deep], t):
-            crossed.append(k)
-    return crossed
-
-
-def _confirmed_inside(surface: ClosedSurface, points: FloatArray, t: Tolerance) -> bool:
-    """Whether OCCT's classifier also puts one of the points inside the input's solid.
-
-    The closest-point sign is unreliable for points in the plane of a face and beside its
-    edge (a DRSP in the plane of a ring's end faces); a crossing counts when both agree.
-    """
-    from ..kernel import occ
-
-    solid = occ.surface_to_solid(surface, tol=t.linear)
-    return bool(np.any(occ.PointClassifier(solid).inside(points, tol=t.linear)))
 
 
 def span_handles(
@@ -556,10 +627,8 @@ def span_handles(
                                  component=index, inputs=members))
     cycles = _fundamental_cycles(members, [lp.inputs for lp in loops])
     handled = 0
-    for loop_ids, nodes in cycles:
-        polys = [loops[k].points for k in loop_ids]
-        pts = _loop_points(polys)
-        m = len(polys)
+    def cycle_patch(loop_ids: list[int], nodes: list[int], pts: Sequence[FloatArray]) -> DrspPatch | None:
+        m = len(loop_ids)
         segments = []
         for k in range(m):
             on = nodes[k]
@@ -568,13 +637,20 @@ def span_handles(
             others = [samplers[o] for o in members if o != on]
             seg = geodesic(
                 samplers[on], pts[k], pts[(k + 1) % m], grid=grids[on], others=others,
-                n_points=t.geodesic_points, slack=slack,
+                n_points=t.geodesic_points, slack=slack, size=size,
             )
             if seg is None:
-                segments = None
-                break
+                return None
             segments.append(seg)
-        if segments is None:
+        return _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
+
+    alternatives: list = []  # per patch: a function giving other spanning patches
+    for loop_ids, nodes in cycles:
+        polys = [loops[k].points for k in loop_ids]
+        curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
+        pts = list(refine_cut_points(curves, np.array(_loop_points(polys)), size=size))
+        patch = cycle_patch(loop_ids, nodes, pts)
+        if patch is None:
             around = sorted({i for k in loop_ids for i in loops[k].inputs})
             notes.append(HullWarning(
                 WarningKind.HANDLE_UNSPANNED,
@@ -582,17 +658,12 @@ def span_handles(
                 "(no geodesic on the union's boundary)", component=index, inputs=around,
             ))
             continue
-        h = max(1, m // 2)
-        half_a = _join(segments[:h])
-        half_b = _join(segments[h:])[::-1]
-        step = t.geodesic_points - 1
-        corners_a = [k * step for k in range(1, h)]
-        corners_b = [k * step for k in range(1, m - h)]
-        patch = ruled_patch(
-            half_a, half_b, component=index, corners_a=corners_a, corners_b=corners_b,
-            n_spans=int(np.clip(12 * max(h, m - h), 12, 48)), inputs=tuple(nodes), loop_points=np.array(pts),
-        )
         patches.append(patch)
+        alternatives.append(
+            lambda loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves: [
+                cycle_patch(loop_ids, nodes, q) for q in _other_cut_points(polys, curves, size)
+            ]
+        )
         handled += 1
     for m_ in members:
         if surfaces[m_].genus <= 0:
@@ -607,7 +678,10 @@ def span_handles(
             ))
         for loop in loops_m:
             half_a, half_b, cuts = _rim_halves(loop)
-            patches.append(ruled_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
+            patches.append(_rim_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
+            alternatives.append(lambda loop=loop, m_=m_: [
+                _rim_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
+            ])
             handled += 1
     if handled != component.genus and len(members) > 1:
         # the intersection loops do not account for the handles (coplanar or glued faces give
@@ -615,14 +689,30 @@ def span_handles(
         rims = _union_rims(component)
         if len(rims) == component.genus:
             patches = [
-                ruled_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
+                _rim_patch(*_rim_halves(loop)[:2], component=index, inputs=tuple(members), loop_points=_rim_halves(loop)[2])
+                for loop in rims
+            ]
+            alternatives = [
+                lambda loop=loop: [_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
+                                   for a, b, c in _rim_other_halves(loop)]
                 for loop in rims
             ]
             handled = len(patches)
             notes = [n for n in notes if "intersection" not in n.message]
-    for patch in patches:
-        crossed = _check_clear(patch, samplers, size, t)
+    for j, patch in enumerate(list(patches)):
+        crossed = crossed_inputs(patch, samplers, members, size, t)
         if crossed:
+            # another spanning surface: other cut points, the geodesics on another side
+            # the least-area one that clears: candidates checked in order of area
+            others = [p for p in alternatives[j]() if p is not None]
+            while others:
+                pick = _least_area(others)
+                if not crossed_inputs(pick, samplers, members, size, t):
+                    patches[j] = pick
+                    break
+                others = [p for p in others if p is not pick]
+            if others:
+                continue
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))
     if handled != component.genus:
