@@ -31,6 +31,7 @@ class WarningKind(str, Enum):
     NOT_UNIQUE = "not_unique"  # several minimum antipodal pairs of one pair of inputs
     CONTINUUM = "continuum"  # a continuum of minimum antipodal pairs
     UNCERTIFIED = "uncertified"  # a certificate was lost (budget fallback, depth budget)
+    SELF_INTERSECTION = "self_intersection"  # an input not proven free of self-intersection (budget)
 
 
 class HullWarning(UserWarning):

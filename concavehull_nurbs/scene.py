@@ -61,7 +61,7 @@ from ._typing import TolLike
 from .geometry.surface import MAX_CONTROL_POINTS, MAX_KNOTS, ClosedSurface
 
 __all__ = [
-    "load", "load_scene", "save_scene", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
+    "load", "load_scene", "save_scene", "check_self_intersection", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
 ]
 
 _COMMON = ("type", "name", "description")
@@ -323,11 +323,20 @@ def scene_entry(
 
 
 # ---------------------------------------------------------------------------- load
-def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False) -> list[ClosedSurface]:
+def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False,
+               allow_self_intersecting: bool = False) -> list[ClosedSurface]:
     """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches).
 
-    ``allow_outside`` lets ``file`` references leave the scene's folder (trusted scenes only).
+    ``allow_outside`` lets ``file`` references leave the scene's folder (trusted scenes only);
+    ``allow_self_intersecting`` accepts surfaces that intersect themselves (see :func:`load`).
     """
+    surfaces = _load_scene(path, tol=tol, allow_outside=allow_outside)
+    if not allow_self_intersecting:
+        check_self_intersection(surfaces, tol=tol, source=str(path))
+    return surfaces
+
+
+def _load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False) -> list[ClosedSurface]:
     p = Path(path)
     source = str(path)
     doc = _read_json(p, source)
@@ -374,7 +383,8 @@ def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: b
 
 
 def load(
-    path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False, solids_only: bool = False
+    path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False, solids_only: bool = False,
+    allow_self_intersecting: bool = False,
 ) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
@@ -391,6 +401,9 @@ def load(
         STEP files: read only the solids' outer shells, skipping open faces and loose edges
         with a :class:`UserWarning` (this reads a hull's own STEP output back: its component
         solids, without the DRSP faces and bridge edges).
+    allow_self_intersecting : bool
+        Accept surfaces that intersect themselves. By default every loaded surface is tested
+        (:func:`check_self_intersection`) and one that crosses itself is refused.
 
     Returns
     -------
@@ -412,7 +425,7 @@ def load(
     source = str(path)
     suffix = p.suffix.lower()
     if suffix == ".json":
-        return load_scene(p, tol=tol, allow_outside=allow_outside)
+        return load_scene(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self_intersecting)
     if suffix == ".dxf":  # planar closed curves
         from .planar.scene import read_dxf
 
@@ -423,15 +436,75 @@ def load(
     if suffix in CAD_SUFFIXES:
         _check_readable(p, source)  # a regular, readable file within the size limit
         try:
-            return read_cad_file(p, tol=tol, solids_only=solids_only)
+            surfaces = read_cad_file(p, tol=tol, solids_only=solids_only)
         except InvalidInputError as err:
             raise err.located(source=source) from err
+        if not allow_self_intersecting:
+            check_self_intersection(surfaces, tol=tol, source=source)
+        return surfaces
     if not p.exists():
         raise InvalidInputError("file not found", source=source)
     raise InvalidInputError(
         f"unsupported file type {suffix or '(no extension)'!r}; expected .json, .step, .stp, .iges, .igs or .dxf",
         source=source,
     )
+
+
+# ---------------------------------------------------------------------------- self-intersection
+SELF_INTERSECTING_HINT = "load it with --allow-self-intersecting (allow_self_intersecting=True) to go on"
+
+
+def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike = None, source: str | None = None) -> None:
+    """Refuse surfaces that intersect themselves.
+
+    Each surface goes through
+    :func:`~concavehull_nurbs.solver.selfintersect.self_intersection` (exact primitives and
+    trimmed B-rep faces are skipped). A test that cannot decide within its budget accepts the
+    surface with a :class:`~concavehull_nurbs.diagnostics.HullWarning` of kind
+    ``SELF_INTERSECTION``.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+    tol : float or Tolerance, optional
+        Points closer than ``tol.linear`` (with parameters apart) count as an intersection.
+    source : str, optional
+        The file named in errors.
+
+    Raises
+    ------
+    InvalidInputError
+        ``surface K (name): the surface intersects itself near (x, y, z)``.
+    """
+    import warnings
+
+    from .diagnostics import HullWarning, WarningKind
+    from .solver.selfintersect import Verdict, self_intersection
+
+    for k, s in enumerate(surfaces):
+        if not isinstance(s, ClosedSurface):  # planar curves
+            continue
+        res = self_intersection(s, tol=tol)
+        named = f" ({_show_name(s)})" if s.name else ""
+        if res.verdict is Verdict.INTERSECTS:
+            x, y, z = (float(c) for c in res.point)
+            raise InvalidInputError(
+                f"the surface{named} intersects itself near ({x:.6g}, {y:.6g}, {z:.6g}); {SELF_INTERSECTING_HINT}",
+                surface=k, source=source,
+            )
+        if res.verdict is Verdict.UNDECIDED:
+            where = f"{source}: " if source else ""
+            warnings.warn(HullWarning(
+                WarningKind.SELF_INTERSECTION,
+                f"{where}surface {k}{named}: not proven free of self-intersection ({res.reason}); accepted",
+                inputs=(k,),
+            ), stacklevel=3)
+
+
+def _show_name(s: ClosedSurface) -> str:
+    from .errors import printable
+
+    return printable(s.name)
 
 
 # ---------------------------------------------------------------------------- cadquery

@@ -425,7 +425,11 @@ def dumbbell(
     if length < 4 * rb:
         raise InvalidInputError("a dumbbell needs a length of at least 4 bulb radii")
     L = length
-    zs = np.array([0, 0, 0.3 * rb, rb, 1.8 * rb, 2.6 * rb, L / 2, L - 2.6 * rb, L - 1.8 * rb, L - rb, L - 0.3 * rb, L, L])
+    # the neck's ends stay short of the middle: the profile's heights then increase along it,
+    # so it is a graph over the axis and the surface cannot cross itself
+    z5 = min(2.6 * rb, 0.5 * L - 0.1 * rb)
+    z4 = min(1.8 * rb, z5 - 0.1 * rb)
+    zs = np.array([0, 0, 0.3 * rb, rb, z4, z5, L / 2, L - z5, L - z4, L - rb, L - 0.3 * rb, L, L])
     rs = np.array([0, 0.9 * rb, 1.35 * rb, 1.35 * rb, 1.1 * rb, rn, rn, rn, 1.1 * rb, 1.35 * rb, 1.35 * rb, 0.9 * rb, 0])
     prof = np.column_stack([rs, zs])
     prof[1, 1] = 0.0
