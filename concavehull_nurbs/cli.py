@@ -5,8 +5,9 @@
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
                      [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--verbose]
                      [--workers N] [--dask ADDRESS] [--allow-outside-references] [--stl-all]
+                     [--allow-self-intersecting]
     concavehull demo [-o OUTDIR]
-    concavehull info INPUT... [--allow-outside-references]
+    concavehull info INPUT... [--allow-outside-references] [--allow-self-intersecting]
     concavehull antipodal A B [--png FILE.png] [--tol T]     (A, B: FILE or FILE:INDEX)
     concavehull --version
 
@@ -36,7 +37,8 @@ import tempfile
 import traceback
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, Iterator, Sequence
 
 import numpy as np
 
@@ -57,6 +59,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 PROG = "concavehull"
+SELF_HELP = ("accept surfaces that intersect themselves (by default a surface that crosses itself is refused, "
+             "exit 2)")
 TOL_HELP = ("linear tolerance in model units (the units of the input coordinates): points closer than T "
             "are the same point; default 1e-7")
 
@@ -121,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="sub-patch pairs one antipodal solve may examine (Tolerance.max_boxes; default 400000)",
     )
     hull.add_argument("--allow-outside-references", action="store_true", help=outside_help)
+    hull.add_argument("--allow-self-intersecting", action="store_true", help=SELF_HELP)
     hull.add_argument("--quiet", action="store_true", help="no progress bars (for scripts); the summary is still printed")
     hull.add_argument("-v", "--verbose", action="store_true",
                       help="list every component, bridge and warning (default: a summary)")
@@ -135,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("inputs", nargs="+", metavar="INPUT", help="scene .json, geomdl .json, .step/.stp, .iges/.igs")
     info.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     info.add_argument("--allow-outside-references", action="store_true", help=outside_help)
+    info.add_argument("--allow-self-intersecting", action="store_true", help=SELF_HELP)
     anti = sub.add_parser("antipodal", help="every antipodal line of two surfaces, optionally drawn (PNG)")
     anti.add_argument("first", metavar="A", help="FILE or FILE:INDEX (the surface at INDEX of a scene or CAD file)")
     anti.add_argument("second", metavar="B", help="FILE or FILE:INDEX")
@@ -144,19 +150,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside: bool = False,
-                progress: bool = False) -> list[tuple[str, list[ClosedSurface]]]:
+                progress: bool = False, allow_self_intersecting: bool = False) -> list[tuple[str, list[ClosedSurface]]]:
     """Load every input file: ``[(path, surfaces), ...]`` (``progress``: a "loading" bar on
     stderr, one step per file, shown from the start).
+
+    Surfaces that intersect themselves are refused unless ``allow_self_intersecting``; one
+    whose test ran out of budget is accepted with a "note:" line on stderr.
 
     Raises
     ------
     InvalidInputError
         At the first bad input, naming its file, surface index and defect.
     """
+    allow_self = allow_self_intersecting
     if not progress:
         from .scene import load
 
-        return [(p, load(p, tol=tol, allow_outside=allow_outside)) for p in paths]
+        with _load_notes():
+            return [(p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self))
+                    for p in paths]
     from tqdm import tqdm
 
     from .hull import BAR_FORMAT
@@ -166,10 +178,26 @@ def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside
         from .scene import load
 
         out = []
-        for p in paths:
-            out.append((p, load(p, tol=tol, allow_outside=allow_outside)))
-            bar.update(1)
+        with _load_notes():
+            for p in paths:
+                out.append((p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self)))
+                bar.update(1)
     return out
+
+
+@contextmanager
+def _load_notes() -> Iterator[None]:
+    """Print the loaders' warnings (an undecided self-intersection test) as one "note:" line each."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HullWarning)
+        try:
+            yield
+        finally:
+            for w in caught:
+                if isinstance(w.message, HullWarning):
+                    print(f"note: {w.message.message}", file=sys.stderr)
+                else:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _fmt(x: float) -> str:
@@ -219,7 +247,8 @@ def _say(line: str) -> None:
 
 def _cmd_info(args: argparse.Namespace) -> int:
     allow = bool(getattr(args, "allow_outside_references", False))
-    for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow):
+    for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow,
+                                      allow_self_intersecting=bool(getattr(args, "allow_self_intersecting", False))):
         n = len(surfaces)
         if surfaces and not isinstance(surfaces[0], ClosedSurface):  # a planar scene
             from .planar.cli import describe_curve
@@ -453,7 +482,9 @@ def _cmd_hull(args: argparse.Namespace) -> int:
         check_outputs(args.inputs, outdir, kinds + planar, report)
         _check_dask(args)
         allow = bool(getattr(args, "allow_outside_references", False))
-        loaded = [(path, load(path, tol=getattr(args, "tol", None), allow_outside=allow)) for path in args.inputs]
+        allow_self = bool(getattr(args, "allow_self_intersecting", False))
+        loaded = [(path, load(path, tol=getattr(args, "tol", None), allow_outside=allow, allow_self_intersecting=allow_self))
+                  for path in args.inputs]
     surfaces = [s for _, group in loaded for s in group]
     source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
     if any(not isinstance(s, ClosedSurface) for s in surfaces):  # closed planar curves
@@ -533,6 +564,7 @@ def _hull_args_checked(args: argparse.Namespace) -> None:
     check_outputs(args.inputs, outdir, kinds, report)
     _check_dask(args)
     args.loaded = load_inputs(args.inputs, args.tol, allow_outside=bool(args.allow_outside_references),
+                              allow_self_intersecting=bool(args.allow_self_intersecting),
                               progress=not args.quiet and sys.stderr.isatty())
 
 

@@ -488,8 +488,9 @@ def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike =
         named = f" ({_show_name(s)})" if s.name else ""
         if res.verdict is Verdict.INTERSECTS:
             x, y, z = (float(c) for c in res.point)
+            label = f"{_show_name(s)!r}" if s.name else "the surface"
             raise InvalidInputError(
-                f"the surface{named} intersects itself near ({x:.6g}, {y:.6g}, {z:.6g}); {SELF_INTERSECTING_HINT}",
+                f"{label} intersects itself near ({x:.6g}, {y:.6g}, {z:.6g}); {SELF_INTERSECTING_HINT}",
                 surface=k, source=source,
             )
         if res.verdict is Verdict.UNDECIDED:

@@ -80,6 +80,7 @@ from ..geometry.curve import ClosedCurve
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .distance import min_distance
+from .local import local_origin, moved_back, translated
 from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
@@ -258,6 +259,9 @@ def minimum_antipodal_line(a: "ClosedSurface | ClosedCurve", b: "ClosedSurface |
     if isinstance(a, ClosedCurve) and isinstance(b, ClosedCurve):
         return curve_mal(a, b, tol=tol)  # type: ignore[return-value]
     t = as_tolerance(tol)
+    origin = local_origin(a, b, t.linear)
+    if origin is not None:  # far from the origin: solved in local coordinates (solver.local)
+        return moved_back(minimum_antipodal_line(translated(a, origin), translated(b, origin), tol=t), origin)
     res, swapped = _solve(a, b, t, stop_below=t.linear)
     if res.distance <= t.linear:
         raise SurfacesIntersectError(
@@ -342,6 +346,9 @@ def antipodal_points(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = None)
     [2.0, 6.0]
     """
     t = as_tolerance(tol)
+    origin = local_origin(a, b, t.linear)
+    if origin is not None:  # far from the origin: solved in local coordinates (solver.local)
+        return moved_back(minimum_antipodal_line(translated(a, origin), translated(b, origin), tol=t), origin)
     res, swapped = _solve(a, b, t, stop_below=t.linear)
     if res.distance <= t.linear:
         raise SurfacesIntersectError(

@@ -1,0 +1,166 @@
+"""The self-intersection test of closed surfaces (solver.selfintersect) and its use at load."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import concavehull_nurbs as chn
+from concavehull_nurbs import InvalidInputError, shapes
+from concavehull_nurbs.diagnostics import HullWarning, WarningKind
+from concavehull_nurbs.geometry.surface import ClosedSurface
+from concavehull_nurbs.solver import selfintersect
+from concavehull_nurbs.solver.selfintersect import Verdict, self_intersection
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: a profile that runs out, back in and out again: its second arc crosses the first
+CROSSED_PROFILE = {
+    "type": "revolution", "name": "crossed", "degree": 2,
+    "profile": [[0, 0], [2, 0], [2, 2], [0.3, 0.6], [0.3, 1.4], [2, 0], [2, 2.5], [0, 2.5]],
+    "knots": [0, 0, 0, 1 / 6, 2 / 6, 3 / 6, 4 / 6, 5 / 6, 1, 1, 1],
+}
+
+
+def crossed_revolution() -> ClosedSurface:
+    e = CROSSED_PROFILE
+    return shapes.revolution(e["profile"], knots=e["knots"], degree=e["degree"], name=e["name"])
+
+
+def figure_eight_tube(radius: float = 0.2, n: int = 16, m: int = 8) -> ClosedSurface:
+    """A bicubic tube around a planar figure-eight (lemniscate of Gerono): it passes through
+    its own crossing twice."""
+    s = 2 * np.pi * np.arange(n) / n
+    centre = np.column_stack([2 * np.cos(s), 2 * np.sin(s) * np.cos(s), np.zeros(n)])
+    tangent = np.roll(centre, -1, axis=0) - np.roll(centre, 1, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    z = np.array([0.0, 0.0, 1.0])
+    normal = np.cross(z, tangent)
+    theta = 2 * np.pi * np.arange(m) / m
+    net = centre[:, None] + radius * (np.cos(theta)[None, :, None] * normal[:, None] + np.sin(theta)[None, :, None] * z)
+    p = 3
+    net = np.concatenate([net, net[:p]], axis=0)
+    net = np.concatenate([net, net[:, :p]], axis=1)
+    nu, nv = net.shape[:2]
+    ku = (np.arange(nu + p + 1, dtype=float) - p) / (nu - p)
+    kv = (np.arange(nv + p + 1, dtype=float) - p) / (nv - p)
+    cw = np.concatenate([net, np.ones(net.shape[:2] + (1,))], axis=2)
+    return ClosedSurface.from_arrays([(cw, ku, kv, p, p)], homogeneous=False, name="figure eight")
+
+
+VALID = {
+    "sphere": lambda: shapes.sphere((0, 0, 0), 1.0),
+    "ellipsoid": lambda: shapes.ellipsoid((1, 2, 3), (1.0, 2.0, 0.5)),
+    "capsule": lambda: shapes.capsule((0, 0, 0), (3, 1, 0), 0.7),
+    "torus": lambda: shapes.torus((0, 0, 0), (0, 1, 1), 2.0, 0.6),
+    "blob": lambda: shapes.blob((0, 0, 0), 1.0, seed=3),
+    "blob wild": lambda: shapes.blob((0, 0, 0), 1.0, amplitude=0.6, seed=1),
+    "bowl": lambda: shapes.bowl((0, 0, 0), (0, 0, 1), 2.0, 0.3),
+    "dumbbell long": lambda: shapes.dumbbell((0, 0, 0), (6, 0, 0), 1.0, 0.4),
+    "dumbbell short": lambda: shapes.dumbbell((0, 0, 0), (0, 0, 5), 1.0, 0.4),
+}
+
+
+@pytest.mark.parametrize("name", sorted(VALID))
+def test_valid_surfaces_are_certified_clear(name: str) -> None:
+    res = self_intersection(VALID[name](), exact=False)  # the exact primitives are tested too
+    assert res.verdict is Verdict.CLEAR, res
+    assert res.pairs <= selfintersect.MAX_PAIRS
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_blobs_of_every_seed_are_clear(seed: int) -> None:
+    assert self_intersection(shapes.blob((0, 0, 0), 1.0, amplitude=0.45, seed=seed)).verdict is Verdict.CLEAR
+
+
+def test_exact_primitives_are_skipped_unless_asked() -> None:
+    assert self_intersection(shapes.sphere((0, 0, 0), 1.0)).verdict is Verdict.SKIPPED
+
+
+def test_short_dumbbell_profile_rises_along_its_axis() -> None:
+    """At the smallest length (4 bulb radii) the neck's profile points used to pass the middle,
+    so the profile doubled back and the surface crossed itself at the neck."""
+    s = shapes.dumbbell((0, 0, 0), (4, 0, 0), 1.0, 0.4)
+    z = s.data[0].points[0, :, 0]  # the profile's control points' heights along the axis (x)
+    assert np.all(np.diff(z) >= 0)
+    assert self_intersection(s, exact=False).verdict is Verdict.CLEAR
+
+
+@pytest.mark.parametrize("make", [crossed_revolution, figure_eight_tube], ids=["crossed profile", "figure eight"])
+def test_self_intersecting_surfaces_are_found(make) -> None:
+    s = make()
+    res = self_intersection(s)
+    assert res.verdict is Verdict.INTERSECTS
+    # the two parameter points are different and map within the tolerance onto the point
+    uv = res.uv
+    pa = s.evaluate(uv[:1], res.patches[0])[0]
+    pb = s.evaluate(uv[1:], res.patches[1])[0]
+    assert np.linalg.norm(pa - pb) <= 1e-7
+    assert np.linalg.norm(0.5 * (pa + pb) - res.point) <= 1e-7
+    assert np.linalg.norm(uv[0] - uv[1]) > 1e-3
+
+
+def test_figure_eight_crosses_near_the_centre() -> None:
+    res = self_intersection(figure_eight_tube())
+    assert np.linalg.norm(res.point[:2]) < 0.5  # the lemniscate crosses itself at the origin
+
+
+def _scene(tmp_path: Path, entry: dict) -> Path:
+    p = tmp_path / "scene.json"
+    p.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [9, 0, 0], "radius": 1}, entry]}))
+    return p
+
+
+def test_load_refuses_a_self_intersecting_surface(tmp_path: Path) -> None:
+    path = _scene(tmp_path, CROSSED_PROFILE)
+    with pytest.raises(InvalidInputError) as err:
+        chn.load(path)
+    msg = str(err.value)
+    assert "surface 1" in msg and "'crossed' intersects itself near (" in msg
+    assert err.value.surface == 1
+    surfaces = chn.load(path, allow_self_intersecting=True)
+    assert len(surfaces) == 2
+
+
+def test_cli_exit_2_and_the_opt_in(tmp_path: Path) -> None:
+    path = _scene(tmp_path, CROSSED_PROFILE)
+    cmd = [sys.executable, "-m", "concavehull_nurbs", "info", str(path)]
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "intersects itself near (" in lines[0] and "--allow-self-intersecting" in lines[0]
+    assert "Traceback" not in proc.stderr
+    proc = subprocess.run(cmd + ["--allow-self-intersecting"], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_undecided_test_accepts_with_a_warning(tmp_path: Path, monkeypatch) -> None:
+    """Out of budget (no refinement allowed): the surface loads, with a warning that says so."""
+    monkeypatch.setattr(selfintersect, "MAX_LEVEL", 0)
+    res = self_intersection(shapes.blob((0, 0, 0), 1.0, amplitude=0.6, seed=1))
+    assert res.verdict is Verdict.UNDECIDED and "refinements" in res.reason
+    path = _scene(tmp_path, {"type": "blob", "name": "wild", "center": [0, 0, 0], "radius": 1, "amplitude": 0.6, "seed": 1})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        surfaces = chn.load(path)
+    assert len(surfaces) == 2
+    found = [w.message for w in caught if isinstance(w.message, HullWarning)]
+    assert len(found) == 1 and found[0].kind is WarningKind.SELF_INTERSECTION and found[0].inputs == (1,)
+    assert "not proven free of self-intersection" in found[0].message
+
+
+def test_separation_budget_is_bounded(monkeypatch) -> None:
+    monkeypatch.setattr(selfintersect, "MAX_PAIRS", 1)
+    res = self_intersection(shapes.bowl((0, 0, 0), (0, 0, 1), 2.0, 0.3))
+    assert res.verdict is Verdict.UNDECIDED and "separation budget" in res.reason
+
+
+def test_bundled_models_load_with_the_check() -> None:
+    for path in sorted((ROOT / "models").glob("paper_fig*.json")):
+        assert chn.load(path)
