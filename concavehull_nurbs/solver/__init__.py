@@ -4,7 +4,9 @@
 ``subdivision`` (prepared surfaces, sub-patch trees, polish), ``bounds`` (lower bounds and
 screening of sub-patch pairs), ``distance`` (the certified minimum-distance branch and bound),
 ``poles`` (the finish next to poles), ``certify`` and ``roots`` (all antipodal roots with
-Krawczyk certificates), ``antipodal`` (the public functions).
+Krawczyk certificates), ``local`` (pairs far from the origin on translated copies),
+``selfintersect`` (the certified self-intersection test of one surface), ``antipodal`` (the
+public functions).
 """
 from __future__ import annotations
 
