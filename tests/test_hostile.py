@@ -169,6 +169,16 @@ def test_report_may_not_overwrite_the_input(tmp_path: Path) -> None:
     assert proc.returncode == 2 and scene.read_bytes() == before
 
 
+def _wait_for_work(proc: subprocess.Popen, out: Path, limit: float = 2.5) -> None:
+    """Until the run writes its first temporary output (then a signal lands during a write) or
+    ``limit`` seconds pass (then it lands during the computation), whichever comes first."""
+    end = time.monotonic() + limit
+    while time.monotonic() < end and proc.poll() is None:
+        if out.exists() and any(".partial" in p.name for p in out.iterdir()):
+            return
+        time.sleep(0.005)
+
+
 def test_sigterm_during_a_run_leaves_no_temporaries_and_no_partial_outputs(tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()
@@ -180,7 +190,7 @@ def test_sigterm_during_a_run_leaves_no_temporaries_and_no_partial_outputs(tmp_p
          "--png", "--report", out / "report.json"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
     )
-    time.sleep(4.0)
+    _wait_for_work(proc, out)
     assert proc.poll() is None, "the run ended before the signal; the scene is too quick"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
@@ -196,7 +206,7 @@ def test_sigint_with_a_worker_pool_prints_one_line(tmp_path: Path) -> None:
          "--step", "--png"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), start_new_session=True,
     )
-    time.sleep(4.0)
+    _wait_for_work(proc, tmp_path / "out")
     assert proc.poll() is None
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
     _, err = proc.communicate(timeout=60)
