@@ -355,13 +355,48 @@ def blob(
     if n_u < 4 or n_v < 5:
         raise InvalidInputError("blob needs n_u >= 4 and n_v >= 5")
     rng = np.random.default_rng(int(seed))
-    p = 3
     rho = 1.0 + amp * rng.uniform(-1.0, 1.0, size=(n_u, n_v))
     rho[:, 0] = rho[0, 0]
     rho[:, -1] = rho[0, -1]
+    spec = {"type": "blob", "center": c.tolist(), "radius": r, "amplitude": amp, "seed": int(seed), "n_u": n_u, "n_v": n_v}
+    surface = _build(*_blob_arrays(rho, r, capped=False), np.eye(3), c, kind="blob", spec=spec, name=name)
+    if _folded(surface, c):
+        # the plain net folds next to a pole (normals turning inward): rebuild it with the
+        # pole rows pulled in; nets that do not fold keep their geometry exactly
+        surface = _build(*_blob_arrays(rho, r, capped=True), np.eye(3), c, kind="blob", spec=spec, name=name)
+    return surface
+
+
+#: sample grid per direction of the fold check of a blob
+_FOLD_SAMPLES = 48
+#: a blob counts as folded where a normal turns this close to tangential (or inward)
+_FOLD_COSINE = 0.05
+
+
+def _folded(surface: ClosedSurface, center: FloatArray) -> bool:
+    """Whether a star-shaped surface's normal turns away from the radial direction somewhere."""
+    d = surface.data[0].domain
+    u = np.linspace(d[0, 0], d[0, 1], _FOLD_SAMPLES)
+    v = np.linspace(d[1, 0], d[1, 1], _FOLD_SAMPLES)[1:-1]  # the poles' normals are the axis
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    uv = np.column_stack([uu.ravel(), vv.ravel()])
+    radial = surface.evaluate(uv) - center
+    radial /= np.linalg.norm(radial, axis=1)[:, None]
+    return bool(np.min(np.einsum("ij,ij->i", surface.normals(uv), radial)) <= _FOLD_COSINE)
+
+
+def _blob_arrays(rho: FloatArray, r: float, *, capped: bool) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """Homogeneous net, knot vectors and degrees of a blob with radial factors ``rho (n_u, n_v)``.
+
+    ``capped``: the rows after the pole-adjacent ones stay below the poles' tangent planes and
+    the pole-adjacent rows inside the next ring (what keeps large nets from folding).
+    """
+    n_u, n_v = rho.shape
+    p = 3
+    rho = rho.copy()
     theta = 2 * np.pi * np.arange(n_u) / n_u
     phi = np.linspace(0.0, np.pi, n_v - 2)  # rows 1 .. n_v - 2 sit on these polar angles
-    if n_v > 5:
+    if capped and n_v > 5:
         # the rows after the pole-adjacent ones stay below the poles' tangent planes (a row
         # reaching past a pole's plane folds the surface there)
         for j, pole in ((2, 0), (n_v - 3, -1)):
@@ -380,7 +415,7 @@ def blob(
                 ph = phi[j - 1]
                 ring = r * rho[i, j] * (0.55 if j in (1, n_v - 2) else np.sin(ph))
                 z = z_south if j == 1 else z_north if j == n_v - 2 else -r * rho[i, j] * np.cos(ph)
-                if j in (1, n_v - 2):
+                if capped and j in (1, n_v - 2):
                     # the row beside a pole must stay inside the next row's ring (or the net
                     # folds there and the normals turn inward): at most POLE_RING of it
                     nxt = 2 if j == 1 else n_v - 3
@@ -392,8 +427,7 @@ def blob(
     knots_u = (knots_u - p) / (nu - p)
     knots_v = np.concatenate([np.zeros(p), np.linspace(0, 1, n_v - p + 1), np.ones(p)])
     cw = np.concatenate([wrapped, np.ones(wrapped.shape[:2] + (1,))], axis=2)
-    spec = {"type": "blob", "center": c.tolist(), "radius": r, "amplitude": amp, "seed": int(seed), "n_u": n_u, "n_v": n_v}
-    return _build(cw, knots_u, knots_v, p, p, np.eye(3), c, kind="blob", spec=spec, name=name)
+    return cw, knots_u, knots_v, p, p
 
 
 def dumbbell(

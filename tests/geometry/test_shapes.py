@@ -99,3 +99,19 @@ def test_blob_is_closed_and_smooth():
 def test_bad_parameters_rejected(build):
     with pytest.raises(InvalidInputError):
         build()
+
+
+@pytest.mark.parametrize("seed, amplitude, n_v", [(4, 0.25, 7), (11, 0.3, 7), (0, 0.6, 7), (1, 0.6, 12), (2, 0.25, 16)])
+def test_blob_is_rebuilt_only_where_its_plain_net_folds(seed, amplitude, n_v):
+    """The fold fix changes only nets whose plain form folds: the bundled models' blobs stay."""
+    from concavehull_nurbs.geometry.shapes import _blob_arrays, _build, _folded
+
+    centre = np.array([0.5, -0.2, 0.1])
+    s = shapes.blob(centre, 1.3, amplitude=amplitude, seed=seed, n_u=8, n_v=n_v)
+    rng = np.random.default_rng(seed)
+    rho = 1.0 + amplitude * rng.uniform(-1.0, 1.0, size=(8, n_v))
+    rho[:, 0], rho[:, -1] = rho[0, 0], rho[0, -1]
+    plain = _build(*_blob_arrays(rho, 1.3, capped=False), np.eye(3), centre, kind="blob", spec=None)
+    assert not _folded(s, centre)
+    same = np.array_equal(s.data[0].ctrlw, plain.data[0].ctrlw)
+    assert same == (not _folded(plain, centre))
