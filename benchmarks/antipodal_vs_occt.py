@@ -54,7 +54,7 @@ def main() -> None:
     for k in range(args.pairs):
         pa, pb = make_pair(k)
         a, b = shapes.blob(**pa), shapes.blob(**pb)
-        sa, sb = occ.surface_to_solid(a), occ.surface_to_solid(b)
+        sa, sb = occ.surface_to_solid(a, tol=1e-7), occ.surface_to_solid(b, tol=1e-7)
         t_occ = float("inf")
         for _ in range(args.repeat):
             t0 = time.process_time()

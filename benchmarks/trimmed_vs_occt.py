@@ -76,7 +76,7 @@ def main() -> None:
                 pairs.append((loaded[names[i]], loaded[names[j]].transformed(None, rng.uniform(-1, 1, 3) + (4.0, 0.0, 0.0))))
         t_ours, t_occ, diffs, longer = [], [], [], 0
         for a, b in pairs:
-            sa, sb = occ.surface_to_solid(a), occ.surface_to_solid(b)
+            sa, sb = occ.surface_to_solid(a, tol=1e-7), occ.surface_to_solid(b, tol=1e-7)
             d_occ, _ = occ_distance(sa, sb)
             if d_occ < 1e-3:
                 continue

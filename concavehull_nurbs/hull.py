@@ -281,7 +281,7 @@ def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
 
     if not surfaces:
         return
-    sizes = [float(np.linalg.norm(s.bounding_box[1] - s.bounding_box[0])) for s in surfaces]
+    sizes = [float(np.linalg.norm(s.control_box[1] - s.control_box[0])) for s in surfaces]
     k = int(np.argmin(sizes))
     if t.linear > MAX_TOL_FRACTION * sizes[k]:
         raise InvalidInputError(

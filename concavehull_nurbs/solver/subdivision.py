@@ -76,7 +76,7 @@ class Prepared:
         self.patch = np.array([b.patch for b in bez], np.intp)
         w = self.nets[..., 3]
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
-        box = surface.bounding_box
+        box = surface.control_box  # the scale of step tolerances: the net, cheap and exact
         self.scale = float(np.linalg.norm(box[1] - box[0]))
         self.n_faces = nf
         self.edges = surface.edges
