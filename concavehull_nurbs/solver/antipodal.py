@@ -80,6 +80,7 @@ from ..geometry.curve import ClosedCurve
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .distance import min_distance
+from .elementary import sphere_line, spheres_intersect
 from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
@@ -214,6 +215,9 @@ def surfaces_intersect(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = Non
     t = as_tolerance(tol)
     if distance_lower_bound(a, b) > t.linear:
         return False
+    exact = spheres_intersect(a, b, t)
+    if exact is not None:
+        return exact
     res, _ = _solve(a, b, t, stop_below=t.linear)
     return bool(res.distance <= t.linear)
 
@@ -258,6 +262,10 @@ def minimum_antipodal_line(a: "ClosedSurface | ClosedCurve", b: "ClosedSurface |
     if isinstance(a, ClosedCurve) and isinstance(b, ClosedCurve):
         return curve_mal(a, b, tol=tol)  # type: ignore[return-value]
     t = as_tolerance(tol)
+    if isinstance(a, ClosedSurface) and isinstance(b, ClosedSurface):
+        exact = sphere_line(a, b, t)  # two exact spheres: the closed form
+        if exact is not None:
+            return exact
     res, swapped = _solve(a, b, t, stop_below=t.linear)
     if res.distance <= t.linear:
         raise SurfacesIntersectError(
