@@ -281,6 +281,10 @@ def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
 
     if not surfaces:
         return
+    # the patches' corners lie on an untrimmed surface: their box is inside the tight box, so a
+    # tolerance small against it passes without building the tight boxes
+    if t.linear <= MAX_TOL_FRACTION * min(_corner_size(s) for s in surfaces):
+        return
     sizes = [float(np.linalg.norm(s.bounding_box[1] - s.bounding_box[0])) for s in surfaces]
     k = int(np.argmin(sizes))
     if t.linear > MAX_TOL_FRACTION * sizes[k]:
@@ -289,6 +293,14 @@ def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
             f"{sizes[k]:.6g}: it must stay below {MAX_TOL_FRACTION:g} of the size",
             surface=k,
         )
+
+
+def _corner_size(s: ClosedSurface) -> float:
+    """Diagonal of the box of the patches' corner points (0 for trimmed faces: no bound)."""
+    if s.trimmed:
+        return 0.0
+    pts = np.array([d.ctrlw[i, j, :3] / d.ctrlw[i, j, 3] for d in s.data for i in (0, -1) for j in (0, -1)])
+    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
 
 def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers) -> ConcaveHull:

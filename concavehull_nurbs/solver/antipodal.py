@@ -80,7 +80,7 @@ from ..geometry.curve import ClosedCurve
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .distance import min_distance
-from .elementary import sphere_line, spheres_intersect
+from .elementary import sphere_line, sphere_lower_bound, spheres_intersect
 from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
@@ -161,6 +161,8 @@ def distance_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float:
 
     The largest of the separations of the control nets' axis-aligned boxes, bounding spheres
     and projections on the line through the boxes' centres (each net contains its surface).
+    For two exact spheres (:mod:`~concavehull_nurbs.solver.elementary`) it is their surface
+    distance, less the certified deviations of the nets from the spheres.
 
     Parameters
     ----------
@@ -177,6 +179,9 @@ def distance_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float:
     >>> distance_lower_bound(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 1)) <= 1.0
     True
     """
+    exact = sphere_lower_bound(a, b)
+    if exact is not None:
+        return exact
     ba, bb = a.bounding_box, b.bounding_box
     gap = np.maximum(0.0, np.maximum(bb[0] - ba[1], ba[0] - bb[1]))
     lb = float(np.linalg.norm(gap))

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from math import comb, sqrt
+from math import atan2, comb, cos, hypot, pi, sin, sqrt
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -45,11 +45,14 @@ from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance
 from .results import AntipodalLine, NestedSurfacesError
 
-__all__ = ["Sphere", "recognise_sphere", "sphere_gap", "sphere_parameters", "sphere_line", "spheres_intersect"]
+__all__ = ["Sphere", "recognise_sphere", "sphere_gap", "sphere_parameters", "sphere_line", "spheres_intersect",
+           "sphere_lower_bound"]
 
 # a surface is a sphere when its certified deviation from the sphere is below this fraction of
 # (radius + |centre|): rounding of the control net is ~1e-16 of that, a non-uniform scaling far above
 DEVIATION_REL = 1e-12
+# corners farther than this fraction of (radius + |centre|) from the candidate sphere reject it
+CORNER_REL = 1e-9
 # the fast path is taken only when the deviation is below this fraction of tol.linear
 DEVIATION_OF_TOL = 1e-3
 # enclosed volume within this fraction of the ball's: the surface covers the sphere exactly once
@@ -62,6 +65,10 @@ CANDIDATES = 3
 BACKTRACKS = 6
 # regularisation of the 2 x 2 normal equations (relative to their trace): a pole's free direction
 RANK_EPS = 1e-14
+# the middle weight of a rational quadratic quarter circle
+_W = sqrt(0.5)
+# nets matching the unit sphere's moved by c + r A (A orthogonal), relative
+FRAME_REL = 1e-13
 # the projection has reached the point within this fraction of (radius + |centre|)
 EXACT_REL = 2e-15
 # Gauss-Newton stops when a parameter step is below this (local parameters in [0, 1])
@@ -82,6 +89,9 @@ class Sphere:
         Homogeneous nets of the surface's Bezier pieces.
     ranges : (k, 2, 2) float
         ``[[u0, u1], [v0, v1]]`` of each piece in the patch's parameters.
+    frame : (3, 3) float or None
+        Orthogonal ``A`` when the patch is the net of ``shapes.sphere`` moved by ``c + r A``
+        (then its parameters invert in closed form), else None.
     """
 
     center: FloatArray
@@ -89,7 +99,7 @@ class Sphere:
     deviation: float
     nets: FloatArray
     ranges: FloatArray
-
+    frame: FloatArray | None = None
     nets_t: FloatArray = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
@@ -180,7 +190,8 @@ def _recognise(s: ClosedSurface) -> Sphere | None:
     if len(shapes) != 1:
         return None
     nets = np.stack([bp.ctrlw for bp in pieces])
-    if not np.all(nets[..., 3] > 0):
+    w = nets[..., 3]
+    if not np.all(w > 0) or np.ptp(w) == 0.0:  # a polynomial surface is never an exact sphere
         return None
     ranges = np.array([[bp.u_range, bp.v_range] for bp in pieces], float)
 
@@ -191,13 +202,16 @@ def _recognise(s: ClosedSurface) -> Sphere | None:
                 yield np.asarray(spec["center"], float).reshape(3), float(spec["radius"])
             except (KeyError, TypeError, ValueError):
                 pass
-        corners = nets[:, [0, 0, -1, -1], [0, -1, 0, -1]]
-        fitted = _fit((corners[..., :3] / corners[..., 3:4]).reshape(-1, 3))
+        fitted = _fit(corner_pts)
         if fitted is not None:
             yield fitted
 
+    corner_pts = (nets[:, [0, 0, -1, -1], [0, -1, 0, -1], :3] / nets[:, [0, 0, -1, -1], [0, -1, 0, -1], 3:4]).reshape(-1, 3)
     for c, r in candidates():
         if not (np.all(np.isfinite(c)) and np.isfinite(r) and r > 0):
+            continue
+        # the corners lie on the surface: a cheap necessary test before the identity
+        if np.max(np.abs(np.linalg.norm(corner_pts - c, axis=1) - r)) > CORNER_REL * (r + float(np.linalg.norm(c))):
             continue
         dev = _deviation(nets, c, r)
         if dev > DEVIATION_REL * (r + float(np.linalg.norm(c))):
@@ -205,7 +219,7 @@ def _recognise(s: ClosedSurface) -> Sphere | None:
         ball = 4.0 / 3.0 * np.pi * r ** 3
         if abs(s.volume - ball) > VOLUME_REL * ball:
             continue
-        return Sphere(c.copy(), float(r), dev, nets, ranges)
+        return Sphere(c.copy(), float(r), dev, nets, ranges, _frame(s, c, r))
     return None
 
 
@@ -360,7 +374,10 @@ def _solve_on(nets_t: FloatArray, pieces, near: FloatArray, g: FloatArray, point
 def sphere_parameters(s: ClosedSurface, sp: Sphere, point: FloatArray, t: Tolerance) -> FloatArray:
     """Parameters ``(u, v)`` of a point of the sphere ``sp`` on the surface ``s``.
 
-    When the nearest sample lies inside a piece, at most ``t.max_newton`` damped Gauss-Newton
+    A net of ``shapes.sphere`` moved by a similarity inverts in closed form: the azimuth
+    and the angle from the south pole give the quarter arcs and the local parameters on them
+    (``t = tan(a/2) / (tan(a/2) + tan(pi/4 - a/2))`` on the rational quadratic quarter circle).
+    Otherwise, when the nearest sample lies inside a piece, at most ``t.max_newton`` damped Gauss-Newton
     steps run on that piece from it. Otherwise, or when they do not reach the point, the
     ``CANDIDATES`` pieces with the nearest samples (a point on a piece boundary has samples on
     several) are tried, the one whose first step stays inside its parameter square first.
@@ -369,6 +386,8 @@ def sphere_parameters(s: ClosedSurface, sp: Sphere, point: FloatArray, t: Tolera
     -------
     uv : (2,) float
     """
+    if sp.frame is not None:  # the net of shapes.sphere, moved: the closed-form inverse
+        return _unit_parameters(sp.frame.T @ ((point - sp.center) / sp.radius))
     pts, g = _samples(s, sp)
     diff = pts - point
     d2 = np.einsum("kabc,kabc->kab", diff, diff).reshape(len(pts), -1)
@@ -387,6 +406,62 @@ def sphere_parameters(s: ClosedSurface, sp: Sphere, point: FloatArray, t: Tolera
     return rng[:, 0] + st * (rng[:, 1] - rng[:, 0])
 
 
+@lru_cache(maxsize=1)
+def _unit_sphere() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Cartesian points, weights and knots of the unit sphere's net as ``shapes.sphere`` builds it."""
+    from ..geometry.shapes import sphere
+
+    d = sphere((0.0, 0.0, 0.0), 1.0).data[0]
+    return d.ctrlw[..., :3] / d.ctrlw[..., 3:4], d.ctrlw[..., 3].copy(), d.knots_u.copy(), d.knots_v.copy()
+
+
+def _frame(s: ClosedSurface, c: FloatArray, r: float) -> FloatArray | None:
+    """Orthogonal ``A`` with ``net = c + r A (unit net)`` (same weights and knots), or None."""
+    pts, w, ku, kv = _unit_sphere()
+    d = s.data[0]
+    if d.ctrlw.shape != (*w.shape, 4) or d.degree_u != 2 or d.degree_v != 2:
+        return None
+    if not (np.array_equal(d.knots_u, ku) and np.array_equal(d.knots_v, kv)):
+        return None
+    if np.max(np.abs(d.ctrlw[..., 3] / d.ctrlw[0, 0, 3] - w)) > FRAME_REL:
+        return None
+    cart = d.ctrlw[..., :3] / d.ctrlw[..., 3:4]
+    # the unit net's (1, 0, 0), (0, 1, 0), (0, 0, 1)
+    A = np.column_stack([cart[0, 2] - c, cart[2, 2] - c, cart[0, 4] - c]) / r
+    if np.max(np.abs(A.T @ A - np.eye(3))) > FRAME_REL:
+        return None
+    if np.max(np.abs(c + r * (pts @ A.T) - cart)) > FRAME_REL * (r + float(np.linalg.norm(c))):
+        return None
+    return A
+
+
+def _arc_parameter(angle: float) -> float:
+    """Local parameter of the point at ``angle`` in [0, pi/2] on the rational quadratic quarter circle.
+
+    With ``s = t / (1 - t)`` the arc is ``(1 + 2 w s, 2 w s + s^2)`` up to scale (``w = sqrt(1/2)``),
+    so ``s`` is the positive root of ``x s^2 + 2 w (x - y) s - y = 0`` at ``(x, y) = (cos, sin)``;
+    each branch below is the cancellation-free form of that root.
+    """
+    x, y = cos(angle), sin(angle)
+    b = 2.0 * _W * (x - y)
+    root = sqrt(b * b + 4.0 * x * y)
+    if b >= 0.0:
+        return 2.0 * y / (2.0 * y + b + root)
+    return (root - b) / (root - b + 2.0 * x)
+
+
+def _unit_parameters(q: FloatArray) -> FloatArray:
+    """``(u, v)`` of a unit vector on the unit net: quarter arcs in u (azimuth), two in v (from the south pole)."""
+    quarter = 0.5 * pi
+    phi = atan2(float(q[1]), float(q[0])) % (2.0 * pi)
+    k = min(3, int(phi // quarter))
+    gamma = atan2(hypot(float(q[0]), float(q[1])), -float(q[2]))  # angle from the south pole, [0, pi]
+    j = min(1, int(gamma // quarter))
+    u = (k + _arc_parameter(min(quarter, max(0.0, phi - k * quarter)))) / 4.0
+    v = (j + _arc_parameter(min(quarter, max(0.0, gamma - j * quarter)))) / 2.0
+    return np.array([u, v])
+
+
 def _pair(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[Sphere, Sphere] | None:
     sa = recognise_sphere(a)
     if sa is None:
@@ -395,6 +470,17 @@ def _pair(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[Sphere, Sph
     if not usable(sa, sb, t):
         return None
     return sa, sb  # type: ignore[return-value]
+
+
+def sphere_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float | None:
+    """The two spheres' surface distance less their certified deviations; None if not both exact spheres."""
+    sa = recognise_sphere(a)
+    if sa is None:
+        return None
+    sb = recognise_sphere(b)
+    if sb is None:
+        return None
+    return max(0.0, sphere_gap(sa, sb)[0] - (sa.deviation + sb.deviation))
 
 
 def spheres_intersect(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> bool | None:
