@@ -7,7 +7,7 @@ arrays (:mod:`concavehull_nurbs.geometry.bspline`), about two orders of magnitud
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any, Iterable, Literal, Sequence
 
 import numpy as np
@@ -469,22 +469,25 @@ class ClosedSurface:
             self._data = [_reverse_u(p) for p in self._data]
             vol = -vol
         self._volume = vol
-        self._patches = tuple(_to_geomdl(p) for p in self._data)
+        self._patches = None  # geomdl objects, built on first use (:attr:`patches`)
 
     # ------------------------------------------------------------------ data model
     @property
     def patches(self) -> tuple[NURBS.Surface, ...]:
         """All patches as geomdl ``NURBS.Surface`` objects (outward oriented, snapped)."""
+        if self._patches is None:
+            self._patches = tuple(_to_geomdl(p) for p in self._data)
         return self._patches
 
     @property
     def nurbs(self) -> NURBS.Surface:
         """The geomdl ``NURBS.Surface`` of a single-patch surface."""
-        if len(self._patches) != 1:
+        patches = self.patches
+        if len(patches) != 1:
             raise ConcaveHullError(
-                f"{self.label} has {len(self._patches)} patches; use .patches instead of .nurbs"
+                f"{self.label} has {len(patches)} patches; use .patches instead of .nurbs"
             )
-        return self._patches[0]
+        return patches[0]
 
     @property
     def data(self) -> tuple[PatchData, ...]:
@@ -771,12 +774,18 @@ def _check_size(size: float, t: Tolerance) -> None:
         )
 
 
+@lru_cache(maxsize=None)
+def _gauss_legendre(n: int) -> tuple[FloatArray, FloatArray]:
+    """Nodes and weights of the ``n``-point Gauss-Legendre rule on [-1, 1] (computed once per ``n``)."""
+    return np.polynomial.legendre.leggauss(n)
+
+
 def _quadrature(p: PatchData, integrand) -> float:
     """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain.
 
     The points are evaluated in blocks of rows, so memory stays in proportion to the net.
     """
-    nodes, wts = np.polynomial.legendre.leggauss(max(8, 2 * max(p.degree_u, p.degree_v) + 4))
+    nodes, wts = _gauss_legendre(max(8, 2 * max(p.degree_u, p.degree_v) + 4))
     bu = np.unique(p.knots_u[p.degree_u : p.ctrlw.shape[0] + 1])
     bv = np.unique(p.knots_v[p.degree_v : p.ctrlw.shape[1] + 1])
     uq = ((bu[:-1, None] + bu[1:, None]) / 2 + (bu[1:, None] - bu[:-1, None]) / 2 * nodes[None, :]).ravel()

@@ -26,13 +26,24 @@ from scipy.spatial import cKDTree
 from .._typing import TolLike
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import BudgetExceededError
-from ..kernel import occ
 from ..solver.antipodal import surfaces_intersect
 from ..solver.subdivision import prepare
 from ..solver.winding import winding_number
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, surface_point
 from ..tolerance import Tolerance, as_tolerance
+
+
+class _Kernel:
+    """``kernel.occ``, imported on first use: scenes that never reach OCCT never load OCP."""
+
+    def __getattr__(self, name: str):
+        from ..kernel import occ as module
+
+        return getattr(module, name)
+
+
+occ = _Kernel()
 
 __all__ = [
     "DISJOINT",

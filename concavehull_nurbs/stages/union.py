@@ -22,7 +22,6 @@ from typing import Sequence
 import networkx as nx
 import numpy as np
 
-from ..kernel import occ
 from .classify import INTERSECTING, Classification, classify
 from .components import Component, IntersectionLoop, MeshTopology, mesh_topology
 from ..diagnostics import HullWarning, WarningKind
@@ -31,6 +30,18 @@ from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, surface_point
 from ..tolerance import Tolerance, as_tolerance
 from .._typing import FloatArray, TolLike
+
+
+class _Kernel:
+    """``kernel.occ``, imported on first use: scenes that never reach OCCT never load OCP."""
+
+    def __getattr__(self, name: str):
+        from ..kernel import occ as module
+
+        return getattr(module, name)
+
+
+occ = _Kernel()
 
 __all__ = ["IntersectionLoop", "Component", "UnionResult", "MeshTopology", "mesh_topology", "unite"]
 
