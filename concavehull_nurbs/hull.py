@@ -295,6 +295,19 @@ def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
         )
 
 
+def _all_closed_form(surfaces: Sequence[ClosedSurface], t: Tolerance) -> bool:
+    """Whether every MAL of these inputs comes from a closed form (then no process pool pays off)."""
+    from .solver.elementary import recognise_sphere, usable
+
+    spheres = []
+    for s in surfaces:
+        sp = recognise_sphere(s)
+        if sp is None:
+            return False
+        spheres.append(sp)
+    return all(usable(sp, sp, t) for sp in spheres)
+
+
 def _corner_size(s: ClosedSurface) -> float:
     """Diagonal of the box of the patches' corner points (0 for trimmed faces: no bound)."""
     if s.trimmed:
@@ -330,7 +343,7 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
     own_pool = None
     if executor is None and len(components) >= PARALLEL_FROM:
         n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
-        if n_workers > 1:
+        if n_workers > 1 and not _all_closed_form(surfaces, t):
             from ._workers import process_pool
 
             own_pool = executor = process_pool(n_workers)
@@ -366,6 +379,7 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
 def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, deadline, report_progress):
     """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run."""
     from .solver.antipodal import distance_lower_bound
+    from .solver.elementary import closed_form
 
     centres = np.zeros((len(surfaces), 3))
     radii = np.zeros(len(surfaces))
@@ -377,12 +391,15 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
         _check_deadline(deadline, "the spanning tree stage")
         if executor is None or len(pairs) == 1:
             return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) for a, b in pairs]
+        # closed forms (two exact spheres) cost less here than a trip to a worker
+        here = {k for k, (a, b) in enumerate(pairs) if closed_form(surfaces[a], surfaces[b], t)}
+        away = [p for k, p in enumerate(pairs) if k not in here]
         # only the two surfaces of a pair travel to the worker
-        return list(
-            executor.map(
-                _solve_pair, [surfaces[a] for a, _ in pairs], [surfaces[b] for _, b in pairs], [t] * len(pairs), pairs
-            )
-        )
+        remote = executor.map(
+            _solve_pair, [surfaces[a] for a, _ in away], [surfaces[b] for _, b in away], [t] * len(away), away
+        ) if away else iter(())
+        local = {k: _solve_pair(surfaces[a], surfaces[b], t, (a, b)) for k, (a, b) in enumerate(pairs) if k in here}
+        return [local[k] if k in here else next(remote) for k in range(len(pairs))]
 
     return minimum_spanning_bridges(
         component_of,

@@ -46,7 +46,7 @@ from ..tolerance import Tolerance
 from .results import AntipodalLine, NestedSurfacesError
 
 __all__ = ["Sphere", "recognise_sphere", "sphere_gap", "sphere_parameters", "sphere_line", "spheres_intersect",
-           "sphere_lower_bound"]
+           "sphere_lower_bound", "closed_form"]
 
 # a surface is a sphere when its certified deviation from the sphere is below this fraction of
 # (radius + |centre|): rounding of the control net is ~1e-16 of that, a non-uniform scaling far above
@@ -185,13 +185,16 @@ def recognise_sphere(s: ClosedSurface) -> Sphere | None:
 def _recognise(s: ClosedSurface) -> Sphere | None:
     if len(s.data) != 1 or s.trimmed or s.edges:
         return None
+    w0 = s.data[0].ctrlw[..., 3]
+    if np.ptp(w0) == 0.0:  # a polynomial surface is never an exact sphere
+        return None
     pieces = s.bezier_patches
     shapes = {bp.ctrlw.shape for bp in pieces}
     if len(shapes) != 1:
         return None
     nets = np.stack([bp.ctrlw for bp in pieces])
     w = nets[..., 3]
-    if not np.all(w > 0) or np.ptp(w) == 0.0:  # a polynomial surface is never an exact sphere
+    if not np.all(w > 0):
         return None
     ranges = np.array([[bp.u_range, bp.v_range] for bp in pieces], float)
 
@@ -473,14 +476,22 @@ def _pair(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[Sphere, Sph
 
 
 def sphere_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float | None:
-    """The two spheres' surface distance less their certified deviations; None if not both exact spheres."""
+    """Two spheres' surface distance less their certified deviations; None unless both are exact spheres, apart."""
     sa = recognise_sphere(a)
     if sa is None:
         return None
     sb = recognise_sphere(b)
     if sb is None:
         return None
-    return max(0.0, sphere_gap(sa, sb)[0] - (sa.deviation + sb.deviation))
+    gap, how = sphere_gap(sa, sb)
+    if how != "apart":  # crossing or nested: the bounding volumes overlap, the general bound (0) stands
+        return None
+    return max(0.0, gap - (sa.deviation + sb.deviation))
+
+
+def closed_form(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> bool:
+    """Whether the pair's MAL comes from the closed form (both exact spheres at this tolerance)."""
+    return _pair(a, b, t) is not None
 
 
 def spheres_intersect(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> bool | None:
