@@ -111,6 +111,30 @@ def basis_derivatives(
     return ders
 
 
+# evaluations of at least this many points keep their spans and basis functions (quadrature
+# and sampling grids repeat the same parameters on every surface with the same knot vectors)
+BASIS_CACHE_FROM = 64
+BASIS_CACHE_SIZE = 64  # entries; the cache is emptied when full
+_BASIS_CACHE: dict[tuple, tuple[NDArray[np.intp], FloatArray]] = {}
+
+
+def _spans_and_basis(knots: FloatArray, degree: int, n_ctrl: int, t: FloatArray, order: int
+                     ) -> tuple[NDArray[np.intp], FloatArray]:
+    """:func:`find_spans` and :func:`basis_derivatives` of ``t``, remembered for large repeated grids."""
+    if t.shape[0] < BASIS_CACHE_FROM:
+        spans = find_spans(knots, degree, n_ctrl, t)
+        return spans, basis_derivatives(knots, degree, spans, t, order)
+    key = (np.ascontiguousarray(knots, float).tobytes(), degree, n_ctrl, order, np.ascontiguousarray(t, float).tobytes())
+    hit = _BASIS_CACHE.get(key)
+    if hit is None:
+        spans = find_spans(knots, degree, n_ctrl, t)
+        hit = (spans, basis_derivatives(knots, degree, spans, t, order))
+        if len(_BASIS_CACHE) >= BASIS_CACHE_SIZE:
+            _BASIS_CACHE.clear()
+        _BASIS_CACHE[key] = hit
+    return hit
+
+
 def surface_derivatives(
     ctrlw: FloatArray,
     knots_u: FloatArray,
@@ -140,12 +164,10 @@ def surface_derivatives(
     nu, nv, _ = ctrlw.shape
     u = np.clip(uv[:, 0], knots_u[degree_u], knots_u[nu])
     v = np.clip(uv[:, 1], knots_v[degree_v], knots_v[nv])
-    su = find_spans(knots_u, degree_u, nu, u)
-    sv = find_spans(knots_v, degree_v, nv, v)
     du = min(order, degree_u)
     dv = min(order, degree_v)
-    bu = basis_derivatives(knots_u, degree_u, su, u, du)
-    bv = basis_derivatives(knots_v, degree_v, sv, v, dv)
+    su, bu = _spans_and_basis(knots_u, degree_u, nu, u, du)
+    sv, bv = _spans_and_basis(knots_v, degree_v, nv, v, dv)
     iu = (su - degree_u)[:, None] + np.arange(degree_u + 1)[None, :]
     iv = (sv - degree_v)[:, None] + np.arange(degree_v + 1)[None, :]
     local = ctrlw[iu[:, :, None], iv[:, None, :]]  # (m, p+1, q+1, 4)

@@ -86,13 +86,11 @@ def _revolve_net(profile: FloatArray, weights: FloatArray) -> FloatArray:
     """Homogeneous net ``(9, n, 4)`` of the revolution of an (r, z) profile about z."""
     n = profile.shape[0]
     net = np.zeros((9, n, 4))
-    for i in range(9):
-        for j in range(n):
-            r, z = profile[j]
-            w = _CIRCLE_W[i] * weights[j]
-            p = np.array([r * _CIRCLE_XY[i, 0], r * _CIRCLE_XY[i, 1], z])
-            net[i, j, :3] = p * w
-            net[i, j, 3] = w
+    w = _CIRCLE_W[:, None] * weights[None, :]  # (9, n)
+    net[..., 0] = (profile[None, :, 0] * _CIRCLE_XY[:, None, 0]) * w
+    net[..., 1] = (profile[None, :, 0] * _CIRCLE_XY[:, None, 1]) * w
+    net[..., 2] = np.broadcast_to(profile[None, :, 1], (9, n)) * w
+    net[..., 3] = w
     return net
 
 

@@ -123,3 +123,32 @@ def test_single_component_has_no_bridges():
     centres = np.zeros((1, 3))
     tree = minimum_spanning_bridges({0: 0}, 1, centres=centres, radii=np.ones(1), lower_bound=None, solve=None, tol=1e-9)
     assert tree.bridges == [] and tree.pair_solves == 0
+
+
+def test_scattered_spheres_hull_unchanged_by_the_closed_form(monkeypatch):
+    """The hull of scattered spheres is the same with the closed form and with the general solver."""
+    import numpy as np
+
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.solver import elementary
+
+    rng = np.random.default_rng(11)
+    g = np.array(np.unravel_index(np.arange(12), (3, 2, 2))).T
+    centres = g * 3.0 + rng.uniform(-0.6, 0.6, (12, 3))
+    radii = rng.uniform(0.4, 0.9, 12)
+
+    def scene():
+        return [chn.shapes.sphere(c, r) for c, r in zip(centres, radii)]
+
+    fast = chn.concave_hull(scene(), workers=1)
+    monkeypatch.setattr(elementary, "recognise_sphere", lambda s: None)
+    general = chn.concave_hull(scene(), workers=1)
+    assert len(fast.bridges) == len(general.bridges) == 11
+    key = lambda b: tuple(sorted(b.inputs))  # noqa: E731
+    for bf, bg in zip(sorted(fast.bridges, key=key), sorted(general.bridges, key=key)):
+        assert key(bf) == key(bg)
+        assert abs(bf.length - bg.length) <= 1e-12
+        # the general solver's points are as good as the flat distance allows
+        assert np.abs(bf.start - bg.start).max() <= 1e-6 and np.abs(bf.end - bg.end).max() <= 1e-6
+    assert abs(fast.volume - general.volume) <= 1e-9 * general.volume
+    assert fast.report()["components"] == general.report()["components"]
