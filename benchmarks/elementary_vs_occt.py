@@ -2,7 +2,8 @@
 
 Same pairs, same run. Ours: ``minimum_antipodal_line`` on the exact NURBS primitives, every run
 on freshly constructed surfaces ("cold": recognition, decomposition and solve included; the
-construction itself is not timed). OCCT: ``BRepExtrema_DistShapeShape`` on its analytic solids
+construction itself is not timed); next to it the general branch and bound on the same
+fresh surfaces (``solver.antipodal._solve``, which the closed form bypasses). OCCT: ``BRepExtrema_DistShapeShape`` on its analytic solids
 (``BRepPrimAPI_MakeSphere``, ``MakeCylinder``, ``MakeCone``; built before timing). Times are the
 best of ``--repeat`` runs of process CPU time. Prints a markdown table and the median ratio per
 kind of pair.
@@ -25,6 +26,8 @@ from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.gp import gp_Pnt
 
 from concavehull_nurbs import minimum_antipodal_line, shapes
+from concavehull_nurbs.solver import antipodal
+from concavehull_nurbs.tolerance import Tolerance
 
 
 def _occ_sphere(c, r):
@@ -50,8 +53,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
-    print("| pair | ours ms | OCCT ms | ours / OCCT | ours distance | OCCT distance | ours - OCCT |")
-    print("|---|---|---|---|---|---|---|")
+    print("| pair | ours ms | general solver ms | OCCT ms | ours / OCCT | general / OCCT | ours distance | OCCT distance | ours - OCCT |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    t = Tolerance()
     rows = []
     for k, (c1, r1), (c2, r2) in sphere_pairs(args.pairs):
         sa, sb = _occ_sphere(c1, r1), _occ_sphere(c2, r2)
@@ -68,8 +72,14 @@ def main() -> None:
             t0 = time.process_time()
             mal = minimum_antipodal_line(a, b)
             t_ours = min(t_ours, time.process_time() - t0)
+        t_gen = float("inf")
+        for _ in range(args.repeat):
+            a, b = shapes.sphere(c1, r1), shapes.sphere(c2, r2)
+            t0 = time.process_time()
+            antipodal._solve(a, b, t, stop_below=t.linear)
+            t_gen = min(t_gen, time.process_time() - t0)
         rows.append(t_ours / t_occ)
-        print(f"| two spheres {k} | {t_ours * 1e3:.3f} | {t_occ * 1e3:.3f} | {t_ours / t_occ:.2f} | "
+        print(f"| two spheres {k} | {t_ours * 1e3:.3f} | {t_gen * 1e3:.2f} | {t_occ * 1e3:.3f} | {t_ours / t_occ:.2f} | {t_gen / t_occ:.1f} | "
               f"{mal.distance:.12f} | {d_occ:.12f} | {mal.distance - d_occ:.1e} |", flush=True)
     print(f"# two spheres: median ours / OCCT {statistics.median(rows):.2f}")
 
