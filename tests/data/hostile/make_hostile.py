@@ -84,7 +84,9 @@ def make_escape_name(folder: Path) -> Path:
 
 
 def make_escape_name_valid(folder: Path) -> Path:
-    return _scene(folder / "escape_valid.json", sphere(name=ESCAPE_NAME), sphere((3, 0, 0), 1.0))
+    # the second input is an ellipsoid: two spheres are solved in closed form, under any box budget
+    ellipsoid = {"type": "ellipsoid", "center": [3.0, 0.0, 0.0], "radii": [1.0, 0.8, 0.6]}
+    return _scene(folder / "escape_valid.json", sphere(name=ESCAPE_NAME), ellipsoid)
 
 
 def make_huge_integer_coordinate(folder: Path) -> Path:
