@@ -81,6 +81,7 @@ from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .distance import min_distance
 from .local import local_origin, moved_back, translated
+from .elementary import sphere_line, sphere_lower_bound, spheres_intersect
 from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
@@ -161,6 +162,8 @@ def distance_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float:
 
     The largest of the separations of the control nets' axis-aligned boxes, bounding spheres
     and projections on the line through the boxes' centres (each net contains its surface).
+    For two exact spheres (:mod:`~concavehull_nurbs.solver.elementary`) it is their surface
+    distance, less the certified deviations of the nets from the spheres.
 
     Parameters
     ----------
@@ -177,6 +180,9 @@ def distance_lower_bound(a: ClosedSurface, b: ClosedSurface) -> float:
     >>> distance_lower_bound(shapes.sphere((0, 0, 0), 1), shapes.sphere((3, 0, 0), 1)) <= 1.0
     True
     """
+    exact = sphere_lower_bound(a, b)
+    if exact is not None:
+        return exact
     ba, bb = a.bounding_box, b.bounding_box
     gap = np.maximum(0.0, np.maximum(bb[0] - ba[1], ba[0] - bb[1]))
     lb = float(np.linalg.norm(gap))
@@ -215,6 +221,9 @@ def surfaces_intersect(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = Non
     t = as_tolerance(tol)
     if distance_lower_bound(a, b) > t.linear:
         return False
+    exact = spheres_intersect(a, b, t)
+    if exact is not None:
+        return exact
     res, _ = _solve(a, b, t, stop_below=t.linear)
     return bool(res.distance <= t.linear)
 
@@ -259,6 +268,10 @@ def minimum_antipodal_line(a: "ClosedSurface | ClosedCurve", b: "ClosedSurface |
     if isinstance(a, ClosedCurve) and isinstance(b, ClosedCurve):
         return curve_mal(a, b, tol=tol)  # type: ignore[return-value]
     t = as_tolerance(tol)
+    if isinstance(a, ClosedSurface) and isinstance(b, ClosedSurface):
+        exact = sphere_line(a, b, t)  # two exact spheres: the closed form
+        if exact is not None:
+            return exact
     origin = local_origin(a, b, t.linear)
     if origin is not None:  # far from the origin: solved in local coordinates (solver.local)
         return moved_back(minimum_antipodal_line(translated(a, origin), translated(b, origin), tol=t), origin)
