@@ -301,9 +301,7 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
     from .stages.drsp import span_union
     from .stages.union import unite
 
-    report_progress("union", 0, 1)
-    union = unite(surfaces, tol=t, executor=executor)
-    report_progress("union", 1, 1)
+    union = unite(surfaces, tol=t, executor=executor, progress=report_progress)
     _check_deadline(deadline, "the Boolean union stage")
     patches, drsp_warnings = span_union(union, surfaces, tol=t)
     _check_deadline(deadline, "the DRSP stage")
@@ -425,6 +423,8 @@ def _progress_callback(progress) -> Callable[[str, int, int], None]:
         bar = bars.get(stage)
         if bar is None:
             bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False, bar_format=BAR_FORMAT)
+        if bar.total != total:
+            bar.total = total
         bar.n = done
         bar.refresh()
         if done >= total:

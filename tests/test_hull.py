@@ -127,3 +127,15 @@ def test_time_budget_raises_a_clear_error():
 def test_non_surface_input_is_rejected_with_its_index():
     with pytest.raises(chn.InvalidInputError, match="surface 1"):
         concave_hull([shapes.sphere((0, 0, 0), 1.0), "not a surface"])
+
+
+def test_progress_callable_sees_the_union_stage_in_several_steps():
+    spheres = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((1.2, 0, 0), 1.0),
+               shapes.sphere((6, 0, 0), 1.0), shapes.sphere((7.2, 0.1, 0), 0.9)]
+    calls = []
+    hull = concave_hull(spheres, progress=lambda *a: calls.append(a))
+    union = [(k, n) for stage, k, n in calls if stage == "union"]
+    assert len(hull.components) == 2
+    assert union[-1] == (2, 2) and len(union) == 3  # 0, 1, 2 of 2: one step per fused component
+    stages = [stage for stage, _, _ in calls]
+    assert stages.index("classify") < stages.index("union") < stages.index("bridges")

@@ -17,7 +17,7 @@ from __future__ import annotations
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import linprog
@@ -262,6 +262,7 @@ def classify(
     tol: TolLike = None,
     executor: Executor | None = None,
     test: IntersectionTest = IntersectionTest.CERTIFIED,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Classification:
     """Classify every pair of inputs.
 
@@ -274,6 +275,9 @@ def classify(
         Runs the exact intersection tests (``None``: in this process).
     test : IntersectionTest
         The certified solver (default) or OCCT (a cross-check).
+    progress : callable, optional
+        Receives ``(done, total)``: exact pair tests done out of all of them (``total`` is at
+        least 1), once before the first test and after each test (each result of the executor).
 
     Returns
     -------
@@ -305,10 +309,19 @@ def classify(
         exact.append((i, j))
     test = IntersectionTest(test)
     tasks = [(surfaces[i], surfaces[j], t, test) for i, j in exact]
+    report = progress if progress is not None else (lambda done, total: None)
+    steps = max(len(tasks), 1)
+    report(0, steps)
     if executor is not None and tasks:
-        verdicts = list(executor.map(_exact_task, tasks))
+        results = executor.map(_exact_task, tasks)
     else:
-        verdicts = [_exact_task(task) for task in tasks]
+        results = map(_exact_task, tasks)
+    verdicts = []
+    for verdict in results:  # both maps are lazy: one step per finished test
+        verdicts.append(verdict)
+        report(len(verdicts), steps)
+    if not tasks:
+        report(steps, steps)
     result.exact_tests = len(tasks)
     for (i, j), (meets, certified) in zip(exact, verdicts):
         if not certified:

@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import networkx as nx
 import numpy as np
@@ -279,6 +279,7 @@ def unite(
     *,
     tol: TolLike = None,
     executor: Executor | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> UnionResult:
     """Remove contained inputs, fuse intersecting ones and fill voids.
 
@@ -292,6 +293,10 @@ def unite(
     executor : concurrent.futures.Executor, optional
         Runs the exact pair tests of the classification and the Boolean union of each
         multi-input component as independent tasks (``None``: in this process).
+    progress : callable, optional
+        Receives ``(stage, done, total)``: ``("classify", k, n)`` after each exact pair test
+        of the classification, then ``("union", k, n)`` after each component is built (``n``
+        components; a multi-input one is a Boolean union, a single input is immediate).
 
     Returns
     -------
@@ -305,7 +310,8 @@ def unite(
     t = as_tolerance(tol)
     surfaces = list(surfaces)
     warnings: list[HullWarning] = []
-    cls = classify(surfaces, tol=t, executor=executor)
+    report = progress if progress is not None else (lambda stage, done, total: None)
+    cls = classify(surfaces, tol=t, executor=executor, progress=lambda done, total: report("classify", done, total))
     removed = cls.removed
     kept = [k for k in range(len(surfaces)) if k not in set(removed)]
     graph = nx.Graph()
@@ -316,6 +322,9 @@ def unite(
     samplers = _OnDemand(surfaces, kept, SurfaceSampler)
     components: list[Component | None] = [None] * len(groups)
     remote = []
+    steps = max(len(groups), 1)
+    built = 0
+    report("union", 0, steps)
     for index, members in enumerate(groups):
         if len(members) == 1 and len(surfaces[members[0]].data) == 1:
             components[index] = _single_component(members[0], surfaces[members[0]], solids)
@@ -323,11 +332,18 @@ def unite(
             components[index] = _fuse_component(members, surfaces, solids, samplers, t, index, warnings)
         else:
             remote.append(index)
+            continue
+        built += 1
+        report("union", built, steps)
     if remote:  # each union is an independent task; its shapes travel in binary form
         tasks = [(groups[i], {m: surfaces[m] for m in groups[i]}, t, i) for i in remote]
         for index, (packed, notes) in zip(remote, executor.map(_fuse_task, tasks)):
             components[index] = _unpack(packed)
             warnings.extend(notes)
+            built += 1
+            report("union", built, steps)
+    if not groups:
+        report("union", steps, steps)
     components, in_voids = _drop_components_in_voids(components, surfaces, t)
     removed = sorted(set(removed) | set(in_voids))
     kept = [k for k in kept if k not in set(in_voids)]

@@ -135,3 +135,38 @@ def test_input_inside_the_void_of_a_union_is_removed():
     assert result.removed == [2]
     assert [c.inputs for c in result.components] == [(0, 1), (3,)]
     assert result.components[0].shells == 2
+
+
+def _two_pairs_and_one():
+    """Two intersecting pairs of spheres and a lone sphere: 3 components, 2 of them unions."""
+    return [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((1.2, 0, 0), 1.0), shapes.sphere((6, 0, 0), 1.0),
+            shapes.sphere((7.2, 0.1, 0), 0.9), shapes.sphere((3, 5, 0), 1.0)]
+
+
+def test_unite_reports_one_step_per_component_and_per_pair_test():
+    calls = []
+    res = unite(_two_pairs_and_one(), progress=lambda *a: calls.append(a))
+    union = [(k, n) for stage, k, n in calls if stage == "union"]
+    tests = [(k, n) for stage, k, n in calls if stage == "classify"]
+    assert {stage for stage, _, _ in calls} == {"classify", "union"}
+    n = len(res.components)
+    assert n == 3 and union == [(k, n) for k in range(n + 1)]
+    exact = res.classification.exact_tests
+    assert exact >= 2 and tests == [(k, exact) for k in range(exact + 1)]
+    # the classification runs before any union
+    assert max(i for i, c in enumerate(calls) if c[0] == "classify") < min(i for i, c in enumerate(calls) if c[0] == "union")
+
+
+def test_unite_progress_with_an_executor_counts_the_same_steps():
+    from concurrent.futures import Executor, Future
+
+    class InProcess(Executor):  # the executor code path (tasks, packed shapes), run here
+        def submit(self, fn, /, *args, **kwargs):
+            future = Future()
+            future.set_result(fn(*args, **kwargs))
+            return future
+
+    serial, pooled = [], []
+    unite(_two_pairs_and_one(), progress=lambda *a: serial.append(a))
+    unite(_two_pairs_and_one(), executor=InProcess(), progress=lambda *a: pooled.append(a))
+    assert sorted(serial) == sorted(pooled)
