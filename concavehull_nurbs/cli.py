@@ -3,12 +3,12 @@
 ::
 
     concavehull hull INPUT... [-o OUTDIR] [--report FILE.json] [--step] [--iges] [--stl] [--png]
-                     [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--verbose]
+                     [--png-section] [--view VIEW] [--tol T] [--time-budget SECONDS] [--max-boxes N] [--quiet] [--verbose]
                      [--workers N] [--dask ADDRESS] [--allow-outside-references] [--stl-all]
                      [--allow-self-intersecting]
     concavehull demo [-o OUTDIR]
     concavehull info INPUT... [--allow-outside-references] [--allow-self-intersecting]
-    concavehull antipodal A B [--png FILE.png] [--tol T]     (A, B: FILE or FILE:INDEX)
+    concavehull antipodal A B [--png FILE.png] [--view VIEW] [--tol T]     (A, B: FILE or FILE:INDEX)
     concavehull --version
 
 ``hull`` first checks the output paths (``-o`` must be a writable folder or creatable, no output
@@ -79,6 +79,21 @@ def _positive_float(text: str) -> float:
     return value
 
 
+VIEW_HELP = ("camera of the pictures: iso, front, back, side (= right), left, top, bottom, or AZIMUTH,ELEVATION in "
+             "degrees (z up, azimuth from +x towards +y; default: a three-quarter view turned towards the DRSPs)")
+
+
+def _view(text: str) -> str:
+    """A ``--view`` value, checked when the command line is read."""
+    from .render import view_direction
+
+    try:
+        view_direction(text)
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -110,6 +125,10 @@ def build_parser() -> argparse.ArgumentParser:
     hull.add_argument("--iges", action="store_true", help="write the hull as IGES")
     hull.add_argument("--stl", action="store_true", help="write the hull as STL")
     hull.add_argument("--png", action="store_true", help="render the hull to PNG")
+    hull.add_argument("--png-section", action="store_true",
+                      help="also render a section view (hull_section.png): the component solids cut by a plane "
+                           "through the scene's centre facing the camera, filled voids shown solid")
+    hull.add_argument("--view", type=_view, default=None, metavar="VIEW", help=VIEW_HELP)
     hull.add_argument("--stl-all", action="store_true",
                       help="write an STL of every part: component solids, bridges as thin tubes, DRSPs as two-sided "
                            "faces (plain --stl holds the component solids only)")
@@ -145,6 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     anti.add_argument("first", metavar="A", help="FILE or FILE:INDEX (the surface at INDEX of a scene or CAD file)")
     anti.add_argument("second", metavar="B", help="FILE or FILE:INDEX")
     anti.add_argument("--png", metavar="FILE.png", default=None, help="draw both surfaces and all antipodal lines")
+    anti.add_argument("--view", type=_view, default=None, metavar="VIEW", help=VIEW_HELP)
     anti.add_argument("--tol", type=_positive_float, default=None, metavar="T", help=TOL_HELP)
     return parser
 
@@ -265,7 +285,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 OUTPUT_NAMES = {
     "step": "hull.step", "iges": "hull.iges", "stl": "hull.stl", "png": "hull.png", "stl_all": "hull_all.stl",
-    "svg": "hull.svg", "dxf": "hull.dxf",
+    "png_section": "hull_section.png", "svg": "hull.svg", "dxf": "hull.dxf",
 }
 
 
@@ -303,12 +323,16 @@ def _targets(outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Pa
     return ([report] if report is not None else []) + [outdir / OUTPUT_NAMES[k] for k in kinds]
 
 
-def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], report: Path | None) -> list[Path]:
-    """Write every output all-or-nothing: temporaries first, renamed together at the end."""
+def _write_outputs(hull: "ConcaveHull", outdir: Path, kinds: Sequence[str], report: Path | None, *,
+                   view: str | None = None) -> list[Path]:
+    """Write every output all-or-nothing: temporaries first, renamed together at the end
+    (``view``: the camera of the pictures)."""
     outdir.mkdir(parents=True, exist_ok=True)
     if report is not None:
         report.parent.mkdir(parents=True, exist_ok=True)
-    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl, "png": hull.to_png,
+    writers = {"step": hull.to_step, "iges": hull.to_iges, "stl": hull.to_stl,
+               "png": lambda target: hull.to_png(target, view=view),
+               "png_section": lambda target: hull.to_png(target, view=view, section=True),
                "stl_all": lambda target: hull.to_stl(target, all=True)}
     with output_batch() as written:
         if report is not None:
@@ -461,7 +485,7 @@ def _cli_run(surfaces: list[ClosedSurface], args, source: str, kinds: Sequence[s
         hull = concave_hull(surfaces, tol=tol, executor=executor, progress=show, workers=getattr(args, "workers", None))
     for folder in {outdir, *([report.parent] if report is not None else [])}:
         remove_stale_temporaries(folder, [t.name for t in _targets(outdir, kinds, report)])
-    written = _write_outputs(hull, outdir, kinds, report)
+    written = _write_outputs(hull, outdir, kinds, report, view=getattr(args, "view", None))
     for line in summary_lines(hull, source, verbose=bool(getattr(args, "verbose", False)), written=written):
         _say(line)
     return 0
@@ -471,7 +495,7 @@ def _cmd_hull(args: argparse.Namespace) -> int:
     """``concavehull hull``: load every input, compute the hull, write the requested outputs."""
     from .scene import load
 
-    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png") if getattr(args, k, False)]
+    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png", "png_section") if getattr(args, k, False)]
     planar = [k for k in ("svg", "dxf") if getattr(args, k, False)]
     report = Path(args.report) if getattr(args, "report", None) else None
     outdir = Path(getattr(args, "outdir", "out"))
@@ -489,6 +513,9 @@ def _cmd_hull(args: argparse.Namespace) -> int:
     source = args.inputs[0] if len(args.inputs) == 1 else f"{len(args.inputs)} files"
     if any(not isinstance(s, ClosedSurface) for s in surfaces):  # closed planar curves
         from .planar.cli import run_planar
+
+        if "png_section" in kinds or getattr(args, "view", None) is not None:
+            raise InvalidInputError("--png-section and --view are for surfaces; a planar hull's picture is a plan")
 
         return run_planar(surfaces, args, source, kinds + planar, report, tol=_tolerance(args), say=_say)
     if planar:
@@ -542,7 +569,7 @@ def _cmd_antipodal(args: argparse.Namespace) -> int:
     if args.png:
         from .render import render_antipodal
 
-        render_antipodal(a, b, lines, Path(args.png))
+        render_antipodal(a, b, lines, Path(args.png), view=getattr(args, "view", None))
         print(f"  wrote {args.png}")
     return EXIT_OK
 
@@ -558,7 +585,7 @@ def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler sig
 
 def _hull_args_checked(args: argparse.Namespace) -> None:
     """``hull``: output paths and options checked, then every input loaded (before any work)."""
-    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png", "svg", "dxf") if getattr(args, k, False)]
+    kinds = [k for k in ("step", "iges", "stl", "stl_all", "png", "png_section", "svg", "dxf") if getattr(args, k, False)]
     outdir = Path(args.outdir)
     report = Path(args.report) if args.report else (None if kinds else outdir / "report.json")
     check_outputs(args.inputs, outdir, kinds, report)

@@ -207,12 +207,30 @@ class ConcaveHull:
 
         return compound_shape(self)
 
-    def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900)) -> None:
-        """Render the hull headless to a PNG picture."""
+    def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900), view=None,
+               section=False) -> None:
+        """Render the hull headless to a PNG picture.
+
+        Parameters
+        ----------
+        path : path-like
+        size : (int, int)
+            Width and height in pixels.
+        view : str or (float, float), optional
+            The camera: ``"iso"``, ``"front"``, ``"back"``, ``"side"`` (= ``"right"``),
+            ``"left"``, ``"top"``, ``"bottom"``, ``(azimuth, elevation)`` in degrees or the
+            text ``"AZ,EL"`` (z up; azimuth from +x towards +y). None or ``"auto"``: a
+            three-quarter view turned towards the DRSPs.
+        section : bool or (origin, normal)
+            A section view: the component solids (voids filled) cut by a plane, the cut faces
+            drawn flat in a darker shade of the component's colour. True: through the centre
+            of the scene, normal to the axis closest to the view direction; or a plane
+            ``(origin, normal)`` whose normal points to the removed half.
+        """
         self._check_writable("picture")
         from .render import render_hull
 
-        render_hull(self, Path(path), size=size)
+        render_hull(self, Path(path), size=size, view=view, section=section)
 
 
 def concave_hull(
