@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import concavehull_nurbs as chn
@@ -155,3 +156,28 @@ def test_console_script_entry_point() -> None:
 
     (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "concavehull"]
     assert ep.value == "concavehull_nurbs.cli:main"
+
+
+def test_png_section_and_view_write_both_pictures(tmp_path: Path, capsys) -> None:
+    from matplotlib.image import imread
+
+    out = tmp_path / "o"
+    assert main(["hull", str(MODELS_DIR / "paper_fig8.json"), "-o", str(out), "--png", "--png-section",
+                 "--view", "30,20", "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["hull.png", "hull_section.png"]
+    plain, section = imread(out / "hull.png"), imread(out / "hull_section.png")
+    assert plain.shape == section.shape and np.abs(plain - section).mean() > 0.01
+    assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("view", ["sideways", "1,2,3", "0,95"])
+def test_bad_view_is_exit_2_before_any_work(tmp_path: Path, view: str) -> None:
+    proc = run("hull", str(MODELS_DIR / "paper_fig6.json"), "-o", str(tmp_path / "o"), "--png", "--view", view)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "view" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_section_and_view_are_refused_for_planar_scenes(tmp_path: Path) -> None:
+    proc = run("hull", str(MODELS_DIR / "profiles_2d.json"), "-o", str(tmp_path / "o"), "--png-section")
+    assert proc.returncode == 2 and "--png-section" in proc.stderr and "Traceback" not in proc.stderr
