@@ -1,4 +1,5 @@
-"""Render the hull of every model in models/ into docs/images/ (used by docs/models.md).
+"""Render the hull of every model in models/ into docs/images/ (used by docs/models.md); a
+hull with a filled void also gets a section view (``<model>_section.png``).
 
     python docs/make_pictures.py
 """
@@ -23,6 +24,8 @@ def main() -> None:
             continue
         hull = chn.concave_hull(inputs)
         hull.to_png(out / f"{model.stem}.png", size=(900, 650))
+        if any(c.shells > 1 for c in hull.components):  # a void the hull fills: show it cut open
+            hull.to_png(out / f"{model.stem}_section.png", size=(900, 650), section=True)
         rep = hull.report()
         print(
             f"{model.stem}: {len(rep['components'])} components, {len(rep['bridges'])} bridges, "

@@ -164,3 +164,18 @@ def test_legend_is_colour_swatches(torus_and_sphere, tmp_path):
         top = 14 + row * step
         swatch = img[top + 2: top + font - 2, 14: 12 + font - 2]
         assert _near(swatch, colour, 0.02).all(), row
+
+
+def test_antipodal_picture_follows_the_view(tmp_path):
+    from concavehull_nurbs.render import render_antipodal
+
+    a, b = shapes.sphere((0, 0, 0), 1.0), shapes.ellipsoid((4.0, 1.0, 0.5), (1.0, 0.6, 0.8))
+    lines = chn.antipodal_points(a, b)
+    assert lines
+    pictures = []
+    for view in ("top", "front"):
+        render_antipodal(a, b, lines, tmp_path / f"{view}.png", size=(200, 160), view=view)
+        pictures.append(imread(tmp_path / f"{view}.png")[..., :3])
+    assert pictures[0].shape == (160, 200, 3)
+    assert np.abs(pictures[0] - pictures[1]).mean() > 0.01
+    assert _near(pictures[0], BRIDGE_COLOUR, 0.1).sum() > 5  # the lines, over the surfaces
