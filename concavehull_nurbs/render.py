@@ -249,6 +249,12 @@ def _section_meshes(hull: "ConcaveHull", origin, normal, bounds) -> tuple[list[M
     out: list[Mesh] = []
     any_void = False
     for k, comp in enumerate(hull.components):
+        side = _side_of(np.array([hull.inputs[i].bounding_box for i in comp.inputs]), origin, normal)
+        if side > 0:  # wholly in the removed half
+            continue
+        if side < 0:  # wholly behind the plane: drawn as it is
+            out.extend(_input_meshes([hull.inputs[i] for i in comp.inputs], [_colour(k)] * len(comp.inputs)))
+            continue
         v, f, cut = section_mesh(comp.solid, origin, normal, size=diag, deflection=diag / 600)
         if len(f[~cut]):
             out.append(Mesh(v, f[~cut], _colour(k)))
@@ -262,6 +268,20 @@ def _section_meshes(hull: "ConcaveHull", origin, normal, bounds) -> tuple[list[M
                 any_void = True
                 out.append(Mesh(vv + 1e-4 * diag * normal, fv[cv], void_colour(_colour(k)), flat=True))
     return out, any_void
+
+
+def _side_of(boxes: np.ndarray, origin: np.ndarray, normal: np.ndarray) -> int:
+    """Where the union of boxes ``(m, 2, 3)`` lies: -1 wholly behind the plane, +1 wholly in
+    the removed half, 0 across it (or too close to tell)."""
+    lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    d = (corners - origin) @ normal
+    margin = 1e-9 * (float(np.linalg.norm(hi - lo)) or 1.0)
+    if np.all(d < -margin):
+        return -1
+    if np.all(d > margin):
+        return 1
+    return 0
 
 
 def _behind(patches: list[Mesh], origin, normal) -> list[Mesh]:

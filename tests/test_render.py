@@ -179,3 +179,26 @@ def test_antipodal_picture_follows_the_view(tmp_path):
     assert pictures[0].shape == (160, 200, 3)
     assert np.abs(pictures[0] - pictures[1]).mean() > 0.01
     assert _near(pictures[0], BRIDGE_COLOUR, 0.1).sum() > 5  # the lines, over the surfaces
+
+
+def test_section_keeps_whole_components_behind_the_plane_and_drops_those_in_front(tmp_path):
+    from concavehull_nurbs.render import _section_meshes, _side_of
+
+    spheres = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((0, 4, 0), 1.0), shapes.sphere((0, -4, 0), 1.0)]
+    hull = concave_hull(spheres)
+    origin, normal = np.zeros(3), np.array([0.0, -1.0, 0.0])  # removes y < 0
+    boxes = [np.array([s.bounding_box]) for s in spheres]
+    assert [_side_of(b, origin, normal) for b in boxes] == [0, -1, 1]
+    bounds = (np.array([-1.0, -5.0, -1.0]), np.array([1.0, 5.0, 1.0]))
+    meshes, voids = _section_meshes(hull, origin, normal, bounds)
+    assert not voids
+    cut = [m for m in meshes if m.flat]
+    assert len(cut) == 1 and np.allclose(cut[0].vertices[cut[0].faces][..., 1], 0.0, atol=1e-9)
+    tri = cut[0].vertices[cut[0].faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+    assert np.pi * (1 - 2 * 10 / 600) < area <= np.pi  # the unit sphere's great disc, inscribed mesh (deflection 1/600 of 10)
+    every = np.concatenate([m.vertices[m.faces].reshape(-1, 3) for m in meshes])
+    assert every[:, 1].min() > -1e-6  # nothing of the removed half
+    whole = surface_mesh(spheres[1], 40)[0]  # the sphere behind the plane: its own mesh, exact normals
+    assert any(m.normals is not None and m.vertices.shape == whole.shape and np.allclose(m.vertices, whole)
+               for m in meshes)
