@@ -207,12 +207,30 @@ class ConcaveHull:
 
         return compound_shape(self)
 
-    def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900)) -> None:
-        """Render the hull headless to a PNG picture."""
+    def to_png(self, path: str | os.PathLike, *, size: tuple[int, int] = (1200, 900), view=None,
+               section=False) -> None:
+        """Render the hull headless to a PNG picture.
+
+        Parameters
+        ----------
+        path : path-like
+        size : (int, int)
+            Width and height in pixels.
+        view : str or (float, float), optional
+            The camera: ``"iso"``, ``"front"``, ``"back"``, ``"side"`` (= ``"right"``),
+            ``"left"``, ``"top"``, ``"bottom"``, ``(azimuth, elevation)`` in degrees or the
+            text ``"AZ,EL"`` (z up; azimuth from +x towards +y). None or ``"auto"``: a
+            three-quarter view turned towards the DRSPs.
+        section : bool or (origin, normal)
+            A section view: the component solids (voids filled) cut by a plane, the cut faces
+            drawn flat in a darker shade of the component's colour. True: through the centre
+            of the scene, normal to the axis closest to the view direction; or a plane
+            ``(origin, normal)`` whose normal points to the removed half.
+        """
         self._check_writable("picture")
         from .render import render_hull
 
-        render_hull(self, Path(path), size=size)
+        render_hull(self, Path(path), size=size, view=view, section=section)
 
 
 def concave_hull(
@@ -326,9 +344,7 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
     from .stages.drsp import span_union
     from .stages.union import unite
 
-    report_progress("union", 0, 1)
-    union = unite(surfaces, tol=t, executor=executor)
-    report_progress("union", 1, 1)
+    union = unite(surfaces, tol=t, executor=executor, progress=report_progress)
     _check_deadline(deadline, "the Boolean union stage")
     patches, drsp_warnings = span_union(union, surfaces, tol=t)
     _check_deadline(deadline, "the DRSP stage")
@@ -454,6 +470,8 @@ def _progress_callback(progress) -> Callable[[str, int, int], None]:
         bar = bars.get(stage)
         if bar is None:
             bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False, bar_format=BAR_FORMAT)
+        if bar.total != total:
+            bar.total = total
         bar.n = done
         bar.refresh()
         if done >= total:
