@@ -63,13 +63,27 @@ class InvalidInputError(ConcaveHullError, ValueError):
         Index of the offending surface in its scene.
     source : str, optional
         The file the surface came from.
+    curve : int, optional
+        Index of the offending closed planar curve in its scene (instead of ``surface``).
+
+    Attributes
+    ----------
+    kind : str
+        ``"curve"`` when the error locates a curve, else ``"surface"``.
     """
 
-    def __init__(self, message: str, *, surface: int | None = None, source: str | None = None):
+    def __init__(self, message: str, *, surface: int | None = None, source: str | None = None,
+                 curve: int | None = None):
         self.defect = message
         self.surface = surface
+        self.curve = curve
         self.source = source
         super().__init__(self._compose())
+
+    @property
+    def kind(self) -> str:
+        """What the index names: ``"curve"`` or ``"surface"``."""
+        return "curve" if self.curve is not None else "surface"
 
     def _compose(self) -> str:
         parts = []
@@ -77,15 +91,19 @@ class InvalidInputError(ConcaveHullError, ValueError):
             parts.append(str(self.source))
         if self.surface is not None:
             parts.append(f"surface {self.surface}")
+        if self.curve is not None:
+            parts.append(f"curve {self.curve}")
         prefix = ": ".join(parts)
         return f"{prefix}: {self.defect}" if prefix else self.defect
 
-    def located(self, *, surface: int | None = None, source: str | None = None) -> "InvalidInputError":
-        """Return a copy of this error with the surface index and/or file filled in."""
+    def located(self, *, surface: int | None = None, source: str | None = None,
+                curve: int | None = None) -> "InvalidInputError":
+        """Return a copy of this error with the surface (or curve) index and/or file filled in."""
         err = type(self)(
             self.defect,
             surface=self.surface if surface is None else surface,
             source=self.source if source is None else source,
+            curve=self.curve if curve is None else curve,
         )
         err.__cause__ = self.__cause__
         return err

@@ -234,22 +234,29 @@ def curves_from_cadquery(obj: Any) -> list[ClosedCurve]:
     out: list[ClosedCurve] = []
     for k, item in enumerate(items):
         where = f"curve {k}"
-        if isinstance(item, cq.Face):
-            face = item.wrapped
-            wire = BRepTools.OuterWire_s(face)
-            if face.Orientation() == TopAbs_REVERSED:
-                face = TopoDS.Face_s(face.Reversed())
-            curve = _wire_curve(wire, face, where)
-        elif isinstance(item, cq.Wire):
-            if not item.IsClosed():
-                raise InvalidInputError(f"{where}: the wire is open; a planar input must be a closed wire")
-            curve = _wire_curve(item.wrapped, None, where)
-        else:
-            raise InvalidInputError(
-                f"{where}: expected a cadquery Sketch, Wire or Face, got {type(item).__name__}"
-            )
+        try:
+            curve = _item_curve(item, where)
+        except InvalidInputError as err:  # located as curve k (the text stays "curve k: ...")
+            raise InvalidInputError(err.defect.removeprefix(f"{where}: "), curve=k, source=err.source) from err
         out.append(curve)
     return out
+
+
+def _item_curve(item: Any, where: str) -> ClosedCurve:
+    """The closed curve of one cadquery Face (its outer wire) or closed Wire."""
+    import cadquery as cq
+
+    if isinstance(item, cq.Face):
+        face = item.wrapped
+        wire = BRepTools.OuterWire_s(face)
+        if face.Orientation() == TopAbs_REVERSED:
+            face = TopoDS.Face_s(face.Reversed())
+        return _wire_curve(wire, face, where)
+    if isinstance(item, cq.Wire):
+        if not item.IsClosed():
+            raise InvalidInputError(f"{where}: the wire is open; a planar input must be a closed wire")
+        return _wire_curve(item.wrapped, None, where)
+    raise InvalidInputError(f"{where}: expected a cadquery Sketch, Wire or Face, got {type(item).__name__}")
 
 
 def is_planar_cadquery(obj: Any) -> bool:

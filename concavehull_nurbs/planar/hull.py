@@ -209,7 +209,7 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     curves = list(curves)
     for k, c in enumerate(curves):
         if not isinstance(c, ClosedCurve):
-            raise InvalidInputError(f"expected a ClosedCurve, got {type(c).__name__}", surface=k)
+            raise InvalidInputError(f"expected a ClosedCurve, got {type(c).__name__}", curve=k)
     if not curves:
         return ConcaveHull2D([], [], [], [], 0.0, [], {"pair_solves": 0, "intersection_tests": 0, "seconds": 0.0})
     deadline = None if t.time_budget is None else t0 + t.time_budget

@@ -101,8 +101,7 @@ def _entry(entry: Any, index: int, source: str) -> ClosedCurve:
                 raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
         return _build(kind, entry)
     except InvalidInputError as err:
-        located = InvalidInputError(f"curve {index}: {err.defect}", source=source)
-        raise located from err
+        raise InvalidInputError(err.defect, curve=index, source=source) from err
 
 
 def load_curve_scene(doc: dict, path: Path, source: str) -> list[ClosedCurve]:
@@ -223,9 +222,9 @@ def read_dxf(path: str | Path) -> list[ClosedCurve]:
         try:
             c = _dxf_curve(e)
         except InvalidInputError as err:
-            raise InvalidInputError(f"curve {len(out)} ({e.dxftype()} {e.dxf.handle}): {err.defect}", source=source) from err
+            raise InvalidInputError(f"{e.dxftype()} {e.dxf.handle}: {err.defect}", curve=len(out), source=source) from err
         except (ValueError, TypeError, ArithmeticError) as err:
-            raise InvalidInputError(f"curve {len(out)} ({e.dxftype()} {e.dxf.handle}): {err}", source=source) from err
+            raise InvalidInputError(f"{e.dxftype()} {e.dxf.handle}: {err}", curve=len(out), source=source) from err
         if c is not None:
             out.append(c)
     if not out:

@@ -93,7 +93,7 @@ def test_dxf_input_entities(tmp_path):
     open_doc = ezdxf.new("R2010")
     open_doc.modelspace().add_lwpolyline([(0, 0), (1, 0), (1, 1)])
     open_doc.saveas(tmp_path / "open.dxf")
-    with pytest.raises(chn.InvalidInputError, match="open.dxf: curve 0 .*open"):
+    with pytest.raises(chn.InvalidInputError, match="open.dxf: curve 0: LWPOLYLINE .*open"):
         chn.load(tmp_path / "open.dxf")
 
 
