@@ -30,7 +30,7 @@ GAUSS_ORDER = 32
 _GX, _GW = np.polynomial.legendre.leggauss(GAUSS_ORDER)
 _GX = 0.5 * (_GX + 1.0)
 _GW = 0.5 * _GW
-#: polyline points per Bezier piece in the self-intersection test
+#: polyline points per Bezier piece in the collinearity test (all points on one line)
 _CHECK_SAMPLES = 48
 
 
@@ -427,8 +427,11 @@ def make_curve(
     """Validate a clamped homogeneous curve and orient it counter-clockwise.
 
     Checks, in order: closed (first and last point within ``tol.closure`` of the size; they are
-    snapped together), positive length, no self-intersection (a polyline of
-    ``_CHECK_SAMPLES`` points per piece, adjacent chords excepted), non-zero area.
+    snapped together), positive length, not all on one line, no self-intersection (certified:
+    :func:`~concavehull_nurbs.geometry.curve_simple.curve_self_intersection`), non-zero area.
+    A curve the self-intersection test cannot decide within its budgets is accepted with a
+    :class:`~concavehull_nurbs.diagnostics.HullWarning` (kind ``self_intersection``), as
+    surfaces are on loading.
 
     Raises
     ------
@@ -453,53 +456,27 @@ def make_curve(
     sv = np.linalg.svd(poly - poly.mean(axis=0), compute_uv=False)
     if sv[1] <= 1e-12 * sv[0]:
         raise _defect("the curve encloses no area (all its points lie on one line)")
-    hit = _self_intersection(poly, size)
-    if hit is not None:
-        raise _defect(f"the curve intersects itself near ({hit[0]:.6g}, {hit[1]:.6g})")
+    _check_simple(curve, t)
     area = curve.area
     if not np.isfinite(area) or abs(area) <= max(t.linear * size, 1e-12 * size * size):
         raise _defect(f"the curve encloses no area (area {area:.3g})")
     return curve if area > 0 else _reversed(curve)
 
 
-def _self_intersection(poly: FloatArray, size: float) -> FloatArray | None:
-    """A point where two non-adjacent chords of a closed polyline cross, or None."""
-    a, b = poly[:-1], poly[1:]
-    keep = np.linalg.norm(b - a, axis=1) > 1e-12 * size
-    a, b = a[keep], b[keep]
-    n = len(a)
-    if n < 3:
-        return np.asarray(a[0]) if n else poly[0]
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    eps = 1e-12 * size
-    chunk = max(1, 4_000_000 // n)
-    for s in range(0, n, chunk):
-        i = np.arange(s, min(n, s + chunk))
-        over = (lo[i, None, 0] <= hi[None, :, 0] + eps) & (lo[None, :, 0] <= hi[i, None, 0] + eps)
-        over &= (lo[i, None, 1] <= hi[None, :, 1] + eps) & (lo[None, :, 1] <= hi[i, None, 1] + eps)
-        ii, jj = np.nonzero(over)
-        ii = i[ii]
-        sel = (jj > ii + 1) & ~((ii == 0) & (jj == n - 1))
-        ii, jj = ii[sel], jj[sel]
-        if not len(ii):
-            continue
-        p, r = a[ii], b[ii] - a[ii]
-        q, u = a[jj], b[jj] - a[jj]
-        den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
-        qp = q - p
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tt = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / den
-            uu = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / den
-        cross = (den != 0) & (tt >= 0) & (tt <= 1) & (uu >= 0) & (uu <= 1)
-        # collinear overlapping chords (a polygon doubling back on itself)
-        par = (np.abs(den) <= 1e-14 * size * size) & (np.abs(qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) <= 1e-12 * size * size)
-        if np.any(par):
-            rr = np.einsum("ij,ij->i", r, r)
-            t0 = np.einsum("ij,ij->i", qp, r) / np.maximum(rr, 1e-300)
-            t1 = t0 + np.einsum("ij,ij->i", u, r) / np.maximum(rr, 1e-300)
-            overlap = np.minimum(np.maximum(t0, t1), 1) - np.maximum(np.minimum(t0, t1), 0) > 1e-9
-            cross |= par & overlap
-        if np.any(cross):
-            k = int(np.argmax(cross))
-            return p[k] + np.clip(tt[k], 0, 1) * r[k] if np.isfinite(tt[k]) else p[k]
-    return None
+def _check_simple(curve: ClosedCurve, t: Tolerance) -> None:
+    """Refuse a self-intersecting curve; warn about one the certified test cannot decide."""
+    from .curve_simple import curve_self_intersection
+
+    res = curve_self_intersection(curve.pieces, curve.piece_ranges, t)
+    if res.verdict == "intersects":
+        x, y = (float(c) for c in res.point)
+        raise _defect(f"the curve intersects itself near ({x:.6g}, {y:.6g})")
+    if res.verdict == "undecided":
+        import warnings
+
+        from ..diagnostics import HullWarning, WarningKind
+
+        warnings.warn(HullWarning(
+            WarningKind.SELF_INTERSECTION,
+            f"{curve.label}: not proven free of self-intersection ({res.reason}); accepted",
+        ), stacklevel=4)
