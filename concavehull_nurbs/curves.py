@@ -170,7 +170,8 @@ def polygon(points: ArrayLike, *, name: str | None = None) -> ClosedCurve:
 
 
 def nurbs_curve(
-    degree: int, knots: Sequence[float], control_points: ArrayLike, *, name: str | None = None
+    degree: int, knots: Sequence[float], control_points: ArrayLike, *, name: str | None = None,
+    homogeneous: bool = False,
 ) -> ClosedCurve:
     """A closed NURBS curve given by its degree, knots and ``[x, y, w]`` control points.
 
@@ -184,6 +185,9 @@ def nurbs_curve(
         Cartesian ``x, y`` and weight ``w > 0`` (``[x, y]`` means weight 1). The curve must
         close: its first and last points coincide.
     name : str, optional
+    homogeneous : bool
+        The control points are ``[w x, w y, w]`` instead (exact homogeneous coordinates, as
+        ``save_scene`` writes them when ``[x, y, w]`` cannot give them back bit for bit).
 
     Returns
     -------
@@ -199,9 +203,13 @@ def nurbs_curve(
     3.14159265359
     """
     try:
-        ctrlw, kv, p = validate_curve_arrays(degree, knots, control_points)
+        if not isinstance(homogeneous, (bool, np.bool_)):
+            raise InvalidInputError(f"homogeneous must be true or false, got {homogeneous!r}")
+        ctrlw, kv, p = validate_curve_arrays(degree, knots, control_points, homogeneous=bool(homogeneous))
         spec = {"type": "nurbs_curve", "degree": p, "knots": [float(x) for x in knots],
                 "control_points": np.asarray(control_points, float).tolist()}
+        if homogeneous:
+            spec["homogeneous"] = True
         return make_curve(ctrlw, kv, p, name=name, kind="nurbs_curve", spec=spec)
     except InvalidInputError as err:
         raise _named(err, name, "nurbs curve") from err

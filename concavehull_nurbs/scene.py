@@ -571,17 +571,26 @@ def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Pa
 
     Primitives are written as their scene entry (``.spec``); other surfaces as inline nurbs
     (``patches`` for multi-patch surfaces). The file is written to a temporary name and renamed
-    into place, so a failure never leaves a partial file.
+    into place, so a failure never leaves a partial file. Closed planar curves are written as a
+    curve scene ``{"curves": [...]}``
+    (:func:`concavehull_nurbs.planar.scene.save_curve_scene`).
 
     Parameters
     ----------
-    surfaces : sequence of ClosedSurface
+    surfaces : sequence of ClosedSurface, or sequence of ClosedCurve
     path : path-like
 
     Returns
     -------
     Path
     """
+    from .geometry.curve import ClosedCurve
+
+    surfaces = list(surfaces)
+    if surfaces and all(isinstance(s, ClosedCurve) for s in surfaces):
+        from .planar.scene import save_curve_scene
+
+        return save_curve_scene(surfaces, path)  # type: ignore[arg-type]
     p = Path(path)
     entries = []
     for i, s in enumerate(surfaces):

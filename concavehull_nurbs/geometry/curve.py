@@ -450,7 +450,8 @@ def make_curve(
             f"the curve is not closed: it starts at ({xy[0, 0]:.6g}, {xy[0, 1]:.6g}) and ends at "
             f"({xy[-1, 0]:.6g}, {xy[-1, 1]:.6g}), {gap:.3g} apart"
         )
-    ctrlw[-1, :2] = xy[0] * ctrlw[-1, 2]
+    if not np.array_equal(xy[-1], xy[0]):  # snap (an exactly closed curve is left as it is)
+        ctrlw[-1, :2] = xy[0] * ctrlw[-1, 2]
     curve = ClosedCurve(ctrlw, np.asarray(knots, float), int(degree), name, kind, dict(spec or {}))
     poly = curve.sample(_CHECK_SAMPLES)
     sv = np.linalg.svd(poly - poly.mean(axis=0), compute_uv=False)

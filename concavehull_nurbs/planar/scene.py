@@ -10,6 +10,8 @@ ellipse    ``center``, ``radii`` [a, b], ``angle``    exact rational ellipse, ax
            (optional, radians)                        ``angle`` from the x axis
 polygon    ``points`` [[x, y], ...]                   closed polygon (corners at the vertices)
 nurbs_curve ``degree``, ``knots``, ``control_points`` closed NURBS curve, ``[x, y, w]`` points
+           (``homogeneous``: true for ``[w x, w y, w]``
+           points, optional)
 ========== ========================================== =========================================
 
 Every entry may carry ``name`` and ``description``; the top level may carry ``version`` (1),
@@ -23,15 +25,16 @@ entity types (text, dimensions, lines) are skipped, an open curve entity is an e
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
 from ..errors import InvalidInputError
 from ..geometry.curve import ClosedCurve, join_segments, make_curve, validate_curve_arrays
 
-__all__ = ["CURVE_TYPES", "load_curve_scene", "is_curve_scene", "read_dxf", "curve_entry"]
+__all__ = ["CURVE_TYPES", "load_curve_scene", "is_curve_scene", "read_dxf", "curve_entry", "save_curve_scene"]
 
 _COMMON = ("type", "name", "description")
 _TOP_LEVEL = ("curves", "version", "name", "description", "units")
@@ -41,7 +44,7 @@ CURVE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "circle": (("center", "radius"), ()),
     "ellipse": (("center", "radii"), ("angle",)),
     "polygon": (("points",), ()),
-    "nurbs_curve": (("degree", "knots", "control_points"), ()),
+    "nurbs_curve": (("degree", "knots", "control_points"), ("homogeneous",)),
 }
 
 
@@ -69,8 +72,13 @@ def _build(kind: str, e: dict) -> ClosedCurve:
     cps = e["control_points"]
     if not isinstance(cps, list):
         raise InvalidInputError("control_points must be a list of [x, y, w] points")
-    rows = [_numbers(p, f"control_points[{i}]", 3, "numbers [x, y, w]") for i, p in enumerate(cps)]
-    return curves.nurbs_curve(_integer(e["degree"], "degree"), _numbers(e["knots"], "knots"), rows, name=name)
+    homogeneous = e.get("homogeneous", False)
+    if not isinstance(homogeneous, bool):
+        raise InvalidInputError(f"homogeneous must be true or false, got {homogeneous!r}")
+    what = "numbers [wx, wy, w]" if homogeneous else "numbers [x, y, w]"
+    rows = [_numbers(p, f"control_points[{i}]", 3, what) for i, p in enumerate(cps)]
+    return curves.nurbs_curve(_integer(e["degree"], "degree"), _numbers(e["knots"], "knots"), rows, name=name,
+                              homogeneous=homogeneous)
 
 
 def _entry(entry: Any, index: int, source: str) -> ClosedCurve:
@@ -132,17 +140,90 @@ def load_curve_scene(doc: dict, path: Path, source: str) -> list[ClosedCurve]:
     return [_entry(e, i, source) for i, e in enumerate(entries)]
 
 
+def _cartesian_exact(ctrlw: np.ndarray) -> np.ndarray:
+    """``[x, y, w]`` rows with ``x = wx / w`` nudged by an ulp where that makes ``x * w == wx``.
+
+    The reader multiplies back (``wx = x * w``), so the homogeneous control points come back
+    bit for bit (the curve version of the surfaces' ``scene._cartesian_exact``).
+    """
+    w = ctrlw[:, 2:3]
+    x = ctrlw[:, :2] / w
+    for direction in (np.inf, -np.inf):
+        bad = x * w != ctrlw[:, :2]
+        if not bad.any():
+            break
+        trial = np.nextafter(x, direction)
+        fix = bad & (trial * w == ctrlw[:, :2])
+        x = np.where(fix, trial, x)
+    return np.concatenate([x, w], axis=1)
+
+
 def curve_entry(curve: ClosedCurve) -> dict:
-    """A scene entry describing a curve (its constructor's arguments, or its NURBS data)."""
+    """A scene entry describing a curve: its constructor's arguments, or its exact NURBS data.
+
+    :func:`load_curve_scene` rebuilds the same curve from it (the same homogeneous control
+    points, knots and name, bit for bit).
+    """
     if curve.spec:
         out = dict(curve.spec)
+        if out.get("type") == "nurbs_curve":  # [x, y] rows mean weight 1
+            out["control_points"] = [list(map(float, r)) + ([1.0] if len(r) == 2 else []) for r in out["control_points"]]
     else:
-        pts = curve.control_points
-        out = {"type": "nurbs_curve", "degree": int(curve.degree), "knots": curve.knots.tolist(),
-               "control_points": [[float(x), float(y), float(w)] for (x, y), w in zip(pts, curve.weights)]}
+        xyw = _cartesian_exact(curve.ctrlw)
+        out = {"type": "nurbs_curve", "degree": int(curve.degree), "knots": curve.knots.tolist()}
+        if np.array_equal(xyw[:, :2] * xyw[:, 2:3], curve.ctrlw[:, :2]):
+            out["control_points"] = xyw.tolist()
+        else:  # no [x, y, w] gives every w x back exactly: write the homogeneous points
+            out["control_points"] = curve.ctrlw.tolist()
+            out["homogeneous"] = True
+    out.pop("name", None)
     if curve.name:
-        out["name"] = curve.name
+        out = {"type": out.pop("type"), "name": str(curve.name), **out}
     return out
+
+
+def save_curve_scene(curves: Sequence[ClosedCurve], path: str | os.PathLike) -> Path:
+    """Write closed curves as a scene ``{"curves": [...]}`` that :func:`load_curve_scene` reads back.
+
+    Circles, ellipses, polygons and NURBS curves built by their constructors are written as
+    their constructor's arguments; other curves (unions, DXF and cadquery inputs, transformed
+    curves) as ``nurbs_curve`` entries with Cartesian control points chosen so that the
+    reader's ``x * w`` gives the homogeneous control points back exactly. The file is written
+    to a temporary name and renamed into place.
+
+    Parameters
+    ----------
+    curves : sequence of ClosedCurve
+    path : path-like
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InvalidInputError
+        When the sequence is empty or holds something other than a ClosedCurve.
+    """
+    import json
+
+    from .._files import atomic_write_text
+    from .._reading import SCENE_VERSION
+
+    p = Path(path)
+    entries = []
+    for i, c in enumerate(curves):
+        if not isinstance(c, ClosedCurve):
+            raise InvalidInputError(f"expected a ClosedCurve, got {type(c).__name__}", curve=i)
+        entries.append(curve_entry(c))
+    if not entries:
+        raise InvalidInputError("save_scene needs at least one curve")
+    try:
+        text = json.dumps({"version": SCENE_VERSION, "curves": entries}, indent=1, allow_nan=False)
+    except ValueError as err:
+        raise InvalidInputError(f"a curve holds a non-finite number ({err})", source=str(p)) from err
+    atomic_write_text(p, text + "\n")
+    return p
 
 
 # ---------------------------------------------------------------------- DXF
