@@ -13,9 +13,10 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 import networkx as nx
 import numpy as np
@@ -180,7 +181,9 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     curves : sequence of ClosedCurve
         The inputs (an empty sequence gives an empty hull).
     tol : float or Tolerance
-        Linear tolerance (touching, ties, certification), default 1e-7.
+        Linear tolerance (touching, ties, certification), default 1e-7. A ``Tolerance`` also
+        sets the budgets: ``max_boxes`` bounds every pair's intersection test and MAL solve,
+        ``time_budget`` the whole computation (each solve gets the time left).
 
     Returns
     -------
@@ -191,7 +194,8 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     InvalidInputError
         When an input is not a ClosedCurve.
     BudgetExceededError
-        When a solve exceeds its budget.
+        When a solve exceeds its budget (the message names both inputs) or the time budget
+        runs out.
 
     Examples
     --------
@@ -221,10 +225,11 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     inside: set[int] = set()
     tests = 0
     for i, j in _candidate_pairs(curves, t.linear):
-        _check_deadline(deadline, "the intersection stage")
         tests += 1
         a, b = curves[i], curves[j]
-        if curves_intersect(a, b, t):
+        with _budget_of(curves, i, j):
+            touching = curves_intersect(a, b, _pair_tolerance(t, deadline, "the intersection stage", i, j))
+        if touching:
             graph.add_edge(i, j)
         elif b.contains(a.points([a.domain[0]]))[0]:
             inside.add(i)
@@ -266,8 +271,8 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     def solve(pairs: list[tuple[int, int]]) -> list:
         out = []
         for a, b in pairs:
-            _check_deadline(deadline, "the spanning tree stage")
-            line = curve_min_distance(curves[a], curves[b], t)
+            with _budget_of(curves, a, b):
+                line = curve_min_distance(curves[a], curves[b], _pair_tolerance(t, deadline, "the spanning tree stage", a, b))
             if not line.certified:
                 notes.append(HullWarning(
                     WarningKind.UNCERTIFIED,
@@ -294,3 +299,28 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
 def _check_deadline(deadline: float | None, stage: str) -> None:
     if deadline is not None and time.perf_counter() > deadline:
         raise BudgetExceededError(f"the time budget ran out during {stage}")
+
+
+def _pair_tolerance(t: Tolerance, deadline: float | None, stage: str, i: int, j: int) -> Tolerance:
+    """``t`` with the time left of the hull's budget as the solve's own time budget.
+
+    Called inside :func:`_budget_of`, which puts inputs ``i`` and ``j`` into the message.
+    """
+    if deadline is None:
+        return t
+    left = deadline - time.perf_counter()
+    if left <= 0:
+        raise BudgetExceededError(f"the time budget of {t.time_budget:g} s ran out during {stage}")
+    return replace(t, time_budget=left)
+
+
+@contextmanager
+def _budget_of(curves: Sequence[ClosedCurve], i: int, j: int) -> Iterator[None]:
+    """A budget error of a pair's solve names both inputs (indices, and names where given)."""
+    try:
+        yield
+    except BudgetExceededError as err:
+        def name(k: int) -> str:
+            return f" ({curves[k].label})" if curves[k].name else ""
+
+        raise BudgetExceededError(f"inputs {i}{name(i)} and {j}{name(j)}: {err}") from err

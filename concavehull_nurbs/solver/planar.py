@@ -402,7 +402,7 @@ def curve_min_distance(
     """
     from .results import Clock as _Clock
 
-    clock = _Clock(t, f"minimum distance of {a.label} and {b.label}")
+    clock = _Clock(t, f"minimum distance of {a.label} and {b.label}", unit="sub-piece pairs")
     A, B = _Side(a), _Side(b)
     search = _Search(A, B, t, clock)
     best = _initial(A, B, search)
@@ -444,7 +444,7 @@ def curves_intersect(a: ClosedCurve, b: ClosedCurve, t: Tolerance) -> bool:
 
     if curve_distance_lower_bound(a, b) > t.linear:
         return False
-    clock = _Clock(t, f"intersection test of {a.label} and {b.label}")
+    clock = _Clock(t, f"intersection test of {a.label} and {b.label}", unit="sub-piece pairs")
     A, B = _Side(a), _Side(b)
     search = _Search(A, B, t, clock)
     best = _initial(A, B, search)

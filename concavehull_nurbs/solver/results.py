@@ -122,12 +122,15 @@ class Clock:
         What is being solved, for the budget error's message (names both inputs).
     share : float
         The box budget in units of ``max_boxes`` (>= 1: budgets grow with the inputs' pieces).
+    unit : str
+        What the boxes are, for the message (``"sub-patch pairs"``; curves: ``"sub-piece pairs"``).
     """
 
-    def __init__(self, t: Tolerance, what: str, share: float = 1.0) -> None:
+    def __init__(self, t: Tolerance, what: str, share: float = 1.0, unit: str = "sub-patch pairs") -> None:
         self.start = time.perf_counter()
         self.t = t
         self.what = what
+        self.unit = unit
         self.boxes = 0
         self.limit = int(t.max_boxes * max(1.0, float(share)))
 
@@ -137,7 +140,7 @@ class Clock:
         if self.boxes > self.limit:
             scaled = "" if self.limit == self.t.max_boxes else f", scaled to {self.limit} for the inputs' sub-patches"
             raise BudgetExceededError(
-                f"{self.what}: more than {self.limit} sub-patch pairs examined (budget Tolerance.max_boxes = "
+                f"{self.what}: more than {self.limit} {self.unit} examined (budget Tolerance.max_boxes = "
                 f"{self.t.max_boxes}{scaled})"
             )
         if self.t.time_budget is not None and time.perf_counter() - self.start > self.t.time_budget:
