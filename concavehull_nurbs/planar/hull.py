@@ -243,7 +243,7 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     groups = sorted((sorted(g) for g in nx.connected_components(graph)), key=lambda g: g[0])
     comps: list[Component2D] = []
     for g in groups:
-        _check_deadline(deadline, "the union stage")
+        _check_deadline(deadline, f"the union stage, before the union of inputs {g}", t)
         loops = [lf[0] for lf in fuse_outer([curves[i] for i in g])] if len(g) > 1 else [curves[g[0]]]
         comps.append(Component2D(list(g), loops, float(sum(loop.area for loop in loops))))
     # a region in a filled hole of another component is inside the hull's region
@@ -296,9 +296,9 @@ def concave_hull_2d(curves: Sequence[ClosedCurve], tol: "float | Tolerance" = 1e
     return ConcaveHull2D(curves, comps, tree.bridges, removed, area, warns, stats)
 
 
-def _check_deadline(deadline: float | None, stage: str) -> None:
+def _check_deadline(deadline: float | None, stage: str, t: Tolerance) -> None:
     if deadline is not None and time.perf_counter() > deadline:
-        raise BudgetExceededError(f"the time budget ran out during {stage}")
+        raise BudgetExceededError(f"the time budget of {t.time_budget:g} s ran out during {stage}")
 
 
 def _pair_tolerance(t: Tolerance, deadline: float | None, stage: str, i: int, j: int) -> Tolerance:
