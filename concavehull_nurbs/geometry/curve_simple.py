@@ -317,6 +317,12 @@ def curve_self_intersection(nets: FloatArray, ranges: FloatArray, tol: Tolerance
     CurveSimplicity
     """
     nets = np.asarray(nets, float)
+    ranges = np.asarray(ranges, float)
+    X = nets[..., :2] / nets[..., 2:3]
+    point = np.all(X == X[:, :1], axis=(1, 2))  # a piece that is a single point adds nothing
+    if point.all():
+        return CurveSimplicity("undecided", X[0, 0], reason="the curve is a single point")
+    nets, ranges = nets[~point], ranges[~point]
     w = nets[..., 2]
     cells = _Cells(nets, ranges, rational=bool(np.any(w != w.ravel()[0])))
     straight = nets.shape[1] == 2
