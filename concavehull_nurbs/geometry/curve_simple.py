@@ -115,7 +115,7 @@ class _Cells:
         mark = np.zeros(len(self), bool)
         mark[which] = True
         count = np.where(mark, 2, 1)
-        nets, ranges, depth = _halve(self.nets[mark], self.ranges[mark])
+        nets, ranges = _halve(self.nets[mark], self.ranges[mark])
         new_nets = np.empty((count.sum(),) + self.nets.shape[1:])
         new_ranges = np.empty((count.sum(), 2))
         new_depth = np.empty(count.sum(), np.intp)
@@ -136,7 +136,7 @@ class _Cells:
         return _arcs(hodograph(self.nets, self.rational))
 
 
-def _halve(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray, None]:
+def _halve(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The two halves of every net ``(k, p + 1, 3)``, in order, and their parameter ranges."""
     k, n1, c = nets.shape
     M = half_matrices(n1 - 1)
@@ -145,7 +145,7 @@ def _halve(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray, N
     r = np.empty((k, 2, 2))
     r[:, 0, 0], r[:, 0, 1] = rng[:, 0], mid
     r[:, 1, 0], r[:, 1, 1] = mid, rng[:, 1]
-    return out, r.reshape(2 * k, 2), None
+    return out, r.reshape(2 * k, 2)
 
 
 def hodograph(nets: FloatArray, rational: bool) -> FloatArray:
@@ -197,7 +197,7 @@ def _arcs(coef: FloatArray) -> tuple[FloatArray, FloatArray]:
     return start, width
 
 
-def _corner_ok(start: FloatArray, width: FloatArray, a: IntArray, b: IntArray) -> FloatArray:
+def _corner_ok(start: FloatArray, width: FloatArray, a: IntArray, b: IntArray) -> np.ndarray:
     """Whether ``-K_a`` and ``K_b`` are disjoint (cells ``a`` end where cells ``b`` start)."""
     d = np.mod(start[b] - start[a] - np.pi, 2 * np.pi)
     ok = (d > width[a] + _CONE_MARGIN) & (d + width[b] < 2 * np.pi - _CONE_MARGIN)
@@ -466,8 +466,8 @@ def _separate(cells: _Cells, straight: bool, tol: Tolerance) -> CurveSimplicity:
             return CurveSimplicity("clear", cells=len(cells), pairs=pairs)
         if depth == tol.max_depth:
             break
-        ha, rha, _ = _halve(na, ra)
-        hb, rhb, _ = _halve(nb, rb)
+        ha, rha = _halve(na, ra)
+        hb, rhb = _halve(nb, rb)
         ca = (2 * np.arange(len(na)))[:, None] + np.array([0, 0, 1, 1])
         cb = (2 * np.arange(len(nb)))[:, None] + np.array([0, 1, 0, 1])
         na, ra = ha[ca.ravel()], rha[ca.ravel()]
