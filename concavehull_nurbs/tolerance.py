@@ -34,6 +34,7 @@ class Accuracy:
     cone_leaf: float
     weld: float
     drsp_clearance: float
+    sewing: float
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,10 @@ class Tolerance:
     drsp_clearance : float
         Depth, relative to the size, beyond which a DRSP sample counts as inside an input
         (absorbs the B-spline fit error). Default 2e-3.
+    sewing : float
+        Largest sewing tolerance, relative to the model's size, tried when loose faces of a
+        file are sewn into shells (after 1e-7 and 1e-6 of the size; a larger ``linear`` is
+        tried last). Default 1e-5.
     """
 
     linear: float = 1e-7
@@ -133,6 +138,7 @@ class Tolerance:
     geodesic_grid: int = 121
     geodesic_points: int = 64
     drsp_clearance: float = 2e-3
+    sewing: float = 1e-5
 
     def __post_init__(self) -> None:
         for name in _field_names(Accuracy) + ("mesh_deflection",):

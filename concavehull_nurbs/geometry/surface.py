@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from .bezier import BezierPatch, bezier_decompose
 from .extent import tight_box
 from .bspline import insert_knot_curve, surface_derivatives
+from .closure import first_matches
 from ..errors import ConcaveHullError, InvalidInputError
 from ..tolerance import Tolerance, as_tolerance
 from .trim import INSIDE, EdgeCurve, TrimRegion
@@ -372,6 +373,16 @@ class ClosedSurface:
     InvalidInputError
         If a patch is malformed or the surface is not closed.
     """
+
+    #: Length unit of the STEP/IGES file the surface was read from (``"millimetre"``,
+    #: ``"inch"``, ...; None when it was not read from such a file). Coordinates are then
+    #: millimetres: the file's were multiplied by :attr:`unit_scale`.
+    source_unit: str | None = None
+    #: Millimetres per file unit (1.0 when not read from a file, or read in millimetres).
+    unit_scale: float = 1.0
+    #: Tolerance (model units) at which the surface's faces were sewn into a closed shell on
+    #: reading; None when they were not sewn.
+    sewing_tolerance: float | None = None
 
     def __init__(
         self,
@@ -820,20 +831,15 @@ def _close_multi_patch(datas, gap: float, strict: bool = True) -> list[PatchData
             pts = surface_derivatives(cw, ku, kv, pu, pv, uv, 0)[:, 0, 0]
             edges.append((k, key, pts))
     kinds: list[dict[str, BoundaryKind]] = [dict() for _ in datas]
+    # the other edge may cover only part of this one (T-junctions are not supported)
+    poles, matches = first_matches(np.stack([pts for _, _, pts in edges]), gap)
     for idx, (k, key, pts) in enumerate(edges):
-        if np.max(np.linalg.norm(pts - pts.mean(axis=0), axis=1)) <= gap:
+        if poles[idx]:
             kinds[k][key] = "pole"
             continue
         found = None
-        for jdx, (k2, key2, pts2) in enumerate(edges):
-            if jdx == idx:
-                continue
-            # the other edge may cover only part of this one (T-junctions are not supported)
-            d_same = np.max(np.linalg.norm(pts - pts2, axis=1))
-            d_rev = np.max(np.linalg.norm(pts - pts2[::-1], axis=1))
-            if min(d_same, d_rev) <= gap:
-                found = "seam" if k2 == k else "shared"
-                break
+        if matches[idx] >= 0:
+            found = "seam" if edges[matches[idx]][0] == k else "shared"
         if found is None and not strict:
             found = "shared"
         if found is None:

@@ -38,7 +38,6 @@ from pathlib import Path
 from typing import Any, Sequence
 
 
-from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
 from OCP.BRepClass3d import BRepClass3d
 from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IGESControl import IGESControl_Controller, IGESControl_Reader, IGESControl_Writer
@@ -78,15 +77,40 @@ def _parser_message(captured: list[str]) -> str:
     return m.group(1).strip().rstrip(".") if m else ""
 
 
+IGES_RECORD = 80
+
+
+def iges_records(data: bytes) -> list[str]:
+    """The records of an IGES file: its lines, or its 80-column slices when the file has no
+    line breaks at all (a length that is a multiple of 80, as some writers produce).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole file.
+
+    Returns
+    -------
+    list of str
+        The non-blank records, in file order.
+    """
+    text = data.decode("latin-1")
+    body = text.rstrip("\r\n\x1a")
+    if "\n" not in body and "\r" not in body and len(body) >= IGES_RECORD and len(body) % IGES_RECORD == 0:
+        lines = [body[i : i + IGES_RECORD] for i in range(0, len(body), IGES_RECORD)]
+    else:
+        lines = text.splitlines()
+    return [ln for ln in lines if ln.strip()]
+
+
 def _check_iges_sections(path: Path) -> None:
     """IGES is a fixed-format file: 80-column records tagged S, G, D, P, T in column 73."""
     name = path.name
     try:
         with open(path, "rb") as fh:
-            lines = fh.read().decode("latin-1").splitlines()
+            lines = iges_records(fh.read())
     except OSError as err:  # pragma: no cover - read just before
         raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=name) from err
-    lines = [ln for ln in lines if ln.strip()]
     tags = {ln[72] for ln in lines if len(ln) >= 73}
     if not {"S", "G", "D"} & tags or (lines and (len(lines[0]) < 73 or lines[0][72] not in "SG")):
         raise InvalidInputError(
@@ -189,18 +213,30 @@ def _free_edge_count(shell: Any, tol: float) -> int:
     return count(fb.GetClosedWires(), TopAbs_EDGE) + count(fb.GetOpenWires(), TopAbs_EDGE)
 
 
-def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> ClosedSurface:
+def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, *, sewn: Any = None) -> ClosedSurface:
+    """One closed shell as a surface; ``sewn`` (a :class:`~.sewing.Sewn`) is recorded on it
+    as ``surface.sewing_tolerance`` when the shell is one of the sewn ones."""
     faces = explore(shell, TopAbs_FACE)
     if not faces:
         raise InvalidInputError(f"shell {index} has no faces", surface=index, source=source)
     free = _free_edge_count(shell, 1e-7)
     if free:
+        after = ""
+        if sewn is not None and any(shell.IsSame(s) for s in sewn.shells):
+            after = f" after sewing at tolerance {sewn.tolerance:.3g} ({sewn.tolerance / sewn.size:.2g} of the model size)"
         raise InvalidInputError(
             f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
-            "only one face (free edges); a closed shell is needed",
+            f"only one face (free edges){after}; a closed shell is needed",
             surface=index,
             source=source,
         )
+    surface = _closed_shell_to_surface(shell, faces, index, source, tol)
+    if sewn is not None and any(shell.IsSame(s) for s in sewn.shells):
+        surface.sewing_tolerance = sewn.tolerance
+    return surface
+
+
+def _closed_shell_to_surface(shell: Any, faces: list, index: int, source: str | None, tol: TolLike) -> ClosedSurface:
     patches = []
     for k, f in enumerate(faces):
         try:
@@ -272,12 +308,11 @@ def shape_to_surfaces(
         shells.extend(explore(shape, TopAbs_SHELL, TopAbs_SOLID))
     else:
         shells = explore(shape, TopAbs_SHELL)
-    loose = explore(shape, TopAbs_FACE, TopAbs_SHELL)
-    if loose:
-        shells.extend(_sew(loose, source))
+    shells, sewn = _sew_open(shape, shells, source, tol)
     if not shells:
         raise InvalidInputError("the file contains no closed shell or solid", source=source)
-    return _named([_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)], shells, names)
+    surfaces = [_shell_to_surface(sh, k, source, tol, sewn=sewn) for k, sh in enumerate(shells)]
+    return _named(surfaces, shells, names)
 
 
 def _count_outside(shape: Any, kind: Any, avoid: Any) -> int:
@@ -308,27 +343,28 @@ def _named(surfaces: list[ClosedSurface], shells: list, names: Sequence[tuple[To
     return surfaces
 
 
-def _sew(faces: list, source: str | None) -> list:
-    """Sew loose faces into shells; faces that stay alone become one-face shells."""
-    try:
-        sewing = BRepBuilderAPI_Sewing(1e-6)
-        for f in faces:
-            sewing.Add(f)
-        sewing.Perform()
-        sewed = sewing.SewedShape()
-    except Standard_Failure as err:
-        raise InvalidInputError(f"OCCT could not sew the loose faces into shells ({err})", source=source) from err
-    shells = explore(sewed, TopAbs_SHELL)
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Shell
+def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tuple[list, Any]:
+    """Closed shells as they are; loose faces and the faces of open shells sewn together.
 
-    for f in explore(sewed, TopAbs_FACE, TopAbs_SHELL):
-        shell = TopoDS_Shell()
-        builder = BRep_Builder()
-        builder.MakeShell(shell)
-        builder.Add(shell, f)
-        shells.append(shell)
-    return shells
+    Returns the shells (closed ones first, in file order, then the sewn ones) and the
+    :class:`~.sewing.Sewn` outcome (None when nothing needed sewing). Sewing says which
+    tolerance it used in a :class:`UserWarning`.
+    """
+    closed, faces = [], explore(shape, TopAbs_FACE, TopAbs_SHELL)
+    for sh in shells:
+        if _free_edge_count(sh, 1e-7):
+            faces.extend(explore(sh, TopAbs_FACE))
+        else:
+            closed.append(sh)
+    if not faces:
+        return closed, None
+    from .sewing import model_size, sew_faces
+
+    sewn = sew_faces(faces, size=model_size([shape]), tol=tol, source=source)
+    import warnings
+
+    warnings.warn(sewn.message(source), UserWarning, stacklevel=5)
+    return closed + sewn.shells, sewn
 
 
 # ---------------------------------------------------------------------------- writing
