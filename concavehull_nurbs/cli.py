@@ -217,9 +217,26 @@ def _say(line: str) -> None:
     print(printable(line))
 
 
+def _reading_notes(surfaces: Sequence[ClosedSurface]) -> list[str]:
+    """``concavehull info``'s notes on how a file was read: its length unit, sewing."""
+    from .kernel.units import describe_units
+
+    units = {(s.source_unit, s.unit_scale): None for s in surfaces if s.source_unit is not None}
+    notes = [f"  units: {describe_units(u)}" for u in units]
+    sewn = [(i, s.sewing_tolerance) for i, s in enumerate(surfaces) if s.sewing_tolerance is not None]
+    notes.extend(f"  surface {i}: faces sewn into a closed shell at tolerance {t:.3g}" for i, t in sewn)
+    return notes
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     allow = bool(getattr(args, "allow_outside_references", False))
-    for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loaded = load_inputs(args.inputs, args.tol, allow_outside=allow)
+    for w in caught:  # reading notes (sewing, skipped parts): one line each
+        if issubclass(w.category, UserWarning):
+            print(f"{PROG}: warning: {printable(str(w.message))}", file=sys.stderr)
+    for path, surfaces in loaded:
         n = len(surfaces)
         if surfaces and not isinstance(surfaces[0], ClosedSurface):  # a planar scene
             from .planar.cli import describe_curve
@@ -229,6 +246,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
                 _say(describe_curve(i, c))
             continue
         _say(f"{path}: {n} surface{'s' if n != 1 else ''}, all valid (closed, outward oriented)")
+        for line in _reading_notes(surfaces):
+            _say(line)
         for i, s in enumerate(surfaces):
             _say(describe_surface(i, s))
     return EXIT_OK

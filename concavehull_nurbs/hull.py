@@ -106,8 +106,11 @@ class ConcaveHull:
         """The report dictionary of the contract (deterministic apart from ``stats``).
 
         The top-level keys are exactly the contract's (version 1). Each component entry adds
-        ``names`` (its inputs' ``name`` or None, in ``inputs`` order) and ``contacts`` (its
-        inputs that only touch, see :meth:`contacts`).
+        ``names`` (its inputs' ``name`` or None, in ``inputs`` order), ``units`` (the length
+        unit of the file each input was read from, ``"mm"``, ``"inch"``, ``"m"``, ..., or None
+        for inputs not read from a STEP/IGES file; coordinates, lengths and volumes are always
+        in the model's millimetres) and ``contacts`` (its inputs that only touch, see
+        :meth:`contacts`).
         """
         return {
             "version": REPORT_VERSION,
@@ -120,6 +123,7 @@ class ConcaveHull:
                     "shells": int(c.shells),
                     "volume": _round(c.volume),
                     "names": [None if self.inputs[i].name is None else str(self.inputs[i].name) for i in c.inputs],
+                    "units": [getattr(self.inputs[i], "source_unit", None) for i in c.inputs],
                     "contacts": self.contacts(k),
                 }
                 for k, c in enumerate(self.components)

@@ -15,7 +15,7 @@ Topology (inputs, removed inputs, component membership, genus, shells, which com
 inputs each bridge joins, patch kinds) is compared exactly; numbers (volumes, lengths, end
 points, areas) within ``rtol``/``atol``; warnings exactly, as a multiset of texts (each added,
 lost or changed warning is a difference; ``warnings=False`` opts out). ``stats`` is ignored,
-and so are the keys added to component entries (``names``, ``contacts``): version 1 reports
+and so are the keys added to component entries (``names``, ``units``, ``contacts``): version 1 reports
 written before them compare as they did.
 """
 from __future__ import annotations

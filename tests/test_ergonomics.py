@@ -66,7 +66,7 @@ def test_assert_hull_matches_compares_warnings_by_default(touching) -> None:
             assert_hull_matches(touching, reworded)
     # a version 1 report without the added keys still matches
     old = dict(rep)
-    old["components"] = [{k: v for k, v in c.items() if k not in ("names", "contacts")} for c in rep["components"]]
+    old["components"] = [{k: v for k, v in c.items() if k not in ("names", "units", "contacts")} for c in rep["components"]]
     assert_hull_matches(touching, old)
 
 

@@ -378,8 +378,9 @@ class ClosedSurface:
     #: ``"inch"``, ...; None when it was not read from such a file). Coordinates are then
     #: millimetres: the file's were multiplied by :attr:`unit_scale`.
     source_unit: str | None = None
-    #: Millimetres per file unit (1.0 when not read from a file, or read in millimetres).
-    unit_scale: float = 1.0
+    #: Millimetres per file unit (1.0 when not read from a file, or read in millimetres; None
+    #: when the file's unit is not one this package knows).
+    unit_scale: float | None = 1.0
     #: Tolerance (model units) at which the surface's faces were sewn into a closed shell on
     #: reading; None when they were not sewn.
     sewing_tolerance: float | None = None

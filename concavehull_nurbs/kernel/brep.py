@@ -154,6 +154,9 @@ class BrepSurface(ClosedSurface):
         shape = occ.transform_shape(occ.shape_from_bytes(self.brep), m, t)
         out = brep_surface(explore(shape, TopAbs_SHELL)[0], 0, None, self.tolerance)
         out.name = self.name
+        for key in ("source_unit", "unit_scale", "sewing_tolerance"):
+            if key in self.__dict__:
+                setattr(out, key, self.__dict__[key])
         return out
 
 

@@ -2,8 +2,8 @@
 
 Reading: every shell of a STEP or IGES file becomes one :class:`ClosedSurface`, its faces
 converted to NURBS (``BRepBuilderAPI_NurbsConvert``) and used as the patches of that surface.
-Faces that are not part of any shell (IGES files written in surface mode) are sewn into shells
-first. An open shell (free edges) and a file OCCT cannot read are rejected with
+Faces that are not part of any shell (IGES files written in surface mode) and the faces of open
+shells are sewn into shells first. An open shell (free edges) and a file OCCT cannot read are rejected with
 :class:`InvalidInputError`.
 
 Trimmed faces
@@ -21,6 +21,14 @@ adjacent faces), which the solvers treat as a boundary of the trimmed faces. Vol
 come from OCCT on the original solid (``eps = 1e-12``), the genus from the B-rep's Euler
 characteristic (faces with ``w`` wires count ``2 - w``, degenerate edges count as points), and
 the original solid is kept for the Boolean stage and the exports.
+
+Units: OCCT's readers scale every file to millimetres; the file's own length unit is kept
+on each surface as ``surface.source_unit`` (``"inch"``, ``"m"``, ...) and ``surface.unit_scale``
+(millimetres per file unit), see :mod:`.units`.
+
+Sewing: loose faces, and the faces of shells that are not closed, are sewn together at a
+tolerance relative to the model's size (:mod:`.sewing`); a :class:`UserWarning` names the
+tolerance used and the surfaces keep it as ``surface.sewing_tolerance``.
 
 Writing: :func:`write_step` and :func:`write_iges` write any OCCT shape (IGES in B-rep mode,
 ``write.iges.brep.mode = 1``), to a temporary file renamed into place, so a failed write
@@ -177,10 +185,13 @@ def read_step(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool
         For an unreadable, truncated or empty file, an open shell or an unsupported face.
     """
     p = Path(path)
-    shape = _read_with(STEPControl_Reader(), p, "STEP")
+    reader = STEPControl_Reader()
+    shape = _read_with(reader, p, "STEP")
     from .names import step_part_names
+    from .units import step_file_unit
 
-    return shape_to_surfaces(shape, source=p.name, tol=tol, names=step_part_names(p), solids_only=solids_only)
+    surfaces = shape_to_surfaces(shape, source=p.name, tol=tol, names=step_part_names(p), solids_only=solids_only)
+    return _with_unit(surfaces, step_file_unit(reader))
 
 
 def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
@@ -193,8 +204,19 @@ def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSur
     """
     p = Path(path)
     IGESControl_Controller.Init_s()
-    shape = _read_with(IGESControl_Reader(), p, "IGES")
-    return shape_to_surfaces(shape, source=p.name, tol=tol)
+    reader = IGESControl_Reader()
+    shape = _read_with(reader, p, "IGES")
+    from .units import iges_file_unit
+
+    return _with_unit(shape_to_surfaces(shape, source=p.name, tol=tol), iges_file_unit(reader))
+
+
+def _with_unit(surfaces: list[ClosedSurface], unit: tuple[str, float | None] | None) -> list[ClosedSurface]:
+    """Record the file's length unit on its surfaces (``source_unit``, ``unit_scale``)."""
+    for s in surfaces:
+        s.source_unit = None if unit is None else unit[0]
+        s.unit_scale = 1.0 if unit is None else unit[1]
+    return surfaces
 
 
 def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool = False) -> list[ClosedSurface]:
