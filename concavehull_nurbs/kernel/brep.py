@@ -167,7 +167,7 @@ def brep_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> "B
 
     where = f"shell {index}"
     try:
-        original = occ.solid_from_shell(TopoDS.Shell_s(shell), label=where)
+        original, volume = occ.solid_with_volume(TopoDS.Shell_s(shell), label=where, eps=1e-12)
         # one conversion of the whole solid: faces, edges and their parameter-space curves
         # then all refer to the same (B-spline) geometry; the original solid (exact analytic
         # surfaces where it has them) is kept for volume, area and the Boolean stage
@@ -223,7 +223,6 @@ def brep_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> "B
                 on_faces.append((fi, flip_u(curve_arrays(c2d, f0, f1, 2), umaps[fi])))
             if on_faces:
                 edges.append(EdgeCurve(cw, kv, p, on_faces))
-        volume = occ.solid_volume(original, eps=1e-12)
         area = float(sum(face_area(f) for f in occ.shapes_of(original, TopAbs_FACE)))
         genus = euler_genus(solid)
         brep = occ.shape_to_bytes(original)

@@ -252,13 +252,18 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, 
             surface=index,
             source=source,
         )
-    surface = _closed_shell_to_surface(shell, faces, index, source, tol)
-    if sewn is not None and any(shell.IsSame(s) for s in sewn.shells):
+    was_sewn = sewn is not None and any(shell.IsSame(s) for s in sewn.shells)
+    surface = _closed_shell_to_surface(shell, faces, index, source, tol, sewn=was_sewn)
+    if was_sewn:
         surface.sewing_tolerance = sewn.tolerance
     return surface
 
 
-def _closed_shell_to_surface(shell: Any, faces: list, index: int, source: str | None, tol: TolLike) -> ClosedSurface:
+def _closed_shell_to_surface(shell: Any, faces: list, index: int, source: str | None, tol: TolLike,
+                             *, sewn: bool = False) -> ClosedSurface:
+    """Untrimmed faces as plain patches, else the B-rep. A sewn shell whose patches do not
+    meet within the closure tolerance (sewing closed wider gaps) is read as a B-rep, whose
+    faces are watertight along their shared edges."""
     patches = []
     for k, f in enumerate(faces):
         try:
@@ -271,6 +276,8 @@ def _closed_shell_to_surface(shell: Any, faces: list, index: int, source: str | 
     try:
         return ClosedSurface.from_arrays(patches, homogeneous=True, tol=tol, kind="nurbs", name=None)
     except InvalidInputError as err:
+        if sewn:
+            return brep_surface(shell, index, source, tol)
         raise InvalidInputError(f"shell {index}: {err.defect}", surface=index, source=source) from err
 
 

@@ -82,8 +82,12 @@ def face_bspline(face: Any, where: str) -> tuple[Geom_BSplineSurface, bool]:
     """The face's surface as a non-periodic B-spline cut to its UV bounds, and whether the face
     is trimmed to less than that rectangle."""
     try:
-        converted = TopoDS.Face_s(BRepBuilderAPI_NurbsConvert(face, True).Shape())
-        surf = BRep_Tool.Surface_s(converted)
+        surf = BRep_Tool.Surface_s(face)
+        if isinstance(surf, Geom_BSplineSurface):  # already converted (the faces of a converted solid)
+            converted = face
+        else:
+            converted = TopoDS.Face_s(BRepBuilderAPI_NurbsConvert(face, True).Shape())
+            surf = BRep_Tool.Surface_s(converted)
     except Standard_Failure as err:
         raise InvalidInputError(f"{where} could not be converted to NURBS ({err})") from err
     if not isinstance(surf, Geom_BSplineSurface):

@@ -212,11 +212,58 @@ def tight_bounding_box(shape: TopoDS_Shape) -> FloatArray:
 
     box = Bnd_Box()
     try:
+        if shape.ShapeType() in (TopAbs_SOLID, TopAbs_SHELL) and count_faces(shape) > _PRUNE_FACES:
+            return _pruned_optimal_box(shape)
         BRepBndLib.AddOptimal_s(shape, box, False, True)
     except Standard_Failure as err:
         raise GeometryKernelError(f"OCCT could not bound the shape: {err}") from err
     x0, y0, z0, x1, y1, z1 = box.Get()
     return np.array([[x0, y0, z0], [x1, y1, z1]])
+
+
+#: above this many faces the optimal box is built face by face, skipping faces that cannot
+#: reach beyond the box of the faces already added
+_PRUNE_FACES = 32
+
+
+def count_faces(shape: TopoDS_Shape) -> int:
+    exp, n = TopExp_Explorer(shape, TopAbs_FACE), 0
+    while exp.More():
+        n += 1
+        exp.Next()
+    return n
+
+
+def _pruned_optimal_box(shape: TopoDS_Shape) -> FloatArray:
+    """The optimal box of a solid or shell as the union of its faces' optimal boxes (every
+    edge of a shell lies on a face), where a face whose cheap box (control points, grown by
+    its tolerance: it contains the face) lies inside the union so far is skipped. Faces are
+    taken in order of how far their cheap boxes reach out, so the few faces on the outside
+    of a large part decide the box and the others are skipped."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    faces = shapes_of(shape, TopAbs_FACE)
+    cheap = np.empty((len(faces), 6))
+    for k, f in enumerate(faces):
+        b = Bnd_Box()
+        BRepBndLib.Add_s(f, b, False)
+        cheap[k] = b.Get()
+    lo, hi = cheap[:, :3].min(axis=0), cheap[:, 3:].max(axis=0)
+    span = np.where(hi - lo > 0, hi - lo, 1.0)
+    reach = ((cheap[:, 3:] - lo) / span + (hi - cheap[:, :3]) / span).sum(axis=1)
+    acc = np.array([np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf])
+    for k in np.argsort(-reach, kind="stable"):
+        if np.all(cheap[k, :3] >= acc[:3]) and np.all(cheap[k, 3:] <= acc[3:]):
+            continue
+        b = Bnd_Box()
+        BRepBndLib.AddOptimal_s(faces[k], b, False, True)
+        if b.IsVoid():
+            continue
+        g = np.asarray(b.Get())
+        acc[:3] = np.minimum(acc[:3], g[:3])
+        acc[3:] = np.maximum(acc[3:], g[3:])
+    return np.array([acc[:3], acc[3:]])
 
 
 def transform_shape(shape: TopoDS_Shape, matrix: FloatArray, translation: FloatArray) -> TopoDS_Shape:
@@ -416,6 +463,18 @@ def solid_from_shell(shell: TopoDS_Shell, *, label: str = "a shell") -> TopoDS_S
     GeometryKernelError
         When OCCT cannot make exactly one valid solid of non-zero volume.
     """
+    return solid_with_volume(shell, label=label)[0]
+
+
+def solid_with_volume(shell: TopoDS_Shell, *, label: str = "a shell", eps: float = 1e-9) -> tuple[TopoDS_Solid, float]:
+    """:func:`solid_from_shell` and the solid's volume (integrated to ``eps``, see
+    :func:`solid_volume`), measured once.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT cannot make exactly one valid solid of non-zero volume.
+    """
     try:
         maker = BRepBuilderAPI_MakeSolid(shell)
         if not maker.IsDone():
@@ -428,14 +487,14 @@ def solid_from_shell(shell: TopoDS_Shell, *, label: str = "a shell") -> TopoDS_S
     if len(solids) != 1:
         raise GeometryKernelError(f"OCCT made {len(solids)} solids of {label}, expected 1")
     solid = solids[0]
-    vol = solid_volume(solid)
+    vol = solid_volume(solid, eps=eps)
     if vol < 0:
         solid = TopoDS.Solid_s(solid.Reversed())
     if vol == 0 or not np.isfinite(vol):
         raise GeometryKernelError(f"the solid of {label} has no volume ({vol:g})")
     if not is_valid(solid):
         raise GeometryKernelError(f"OCCT reports the solid of {label} as invalid")
-    return solid
+    return solid, abs(vol)
 
 
 def fill_voids(solid: TopoDS_Solid) -> TopoDS_Solid:
