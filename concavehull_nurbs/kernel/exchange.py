@@ -3,8 +3,8 @@
 Reading: every shell of a STEP or IGES file becomes one :class:`ClosedSurface`, its faces
 converted to NURBS (``BRepBuilderAPI_NurbsConvert``) and used as the patches of that surface.
 Faces that are not part of any shell (IGES files written in surface mode) and the faces of open
-shells are sewn into shells first. An open shell (free edges) and a file OCCT cannot read are rejected with
-:class:`InvalidInputError`.
+shells are sewn into shells first. A shell still open after sewing (free edges) and a file OCCT
+cannot read are rejected with :class:`InvalidInputError`.
 
 Trimmed faces
 -------------
@@ -241,10 +241,11 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, 
     faces = explore(shell, TopAbs_FACE)
     if not faces:
         raise InvalidInputError(f"shell {index} has no faces", surface=index, source=source)
+    was_sewn = sewn is not None and any(shell.IsSame(s) for s in sewn.shells)
     free = _free_edge_count(shell, 1e-7)
     if free:
         after = ""
-        if sewn is not None and any(shell.IsSame(s) for s in sewn.shells):
+        if was_sewn:
             after = f" after sewing at tolerance {sewn.tolerance:.3g} ({sewn.tolerance / sewn.size:.2g} of the model size)"
         raise InvalidInputError(
             f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
@@ -252,7 +253,6 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, 
             surface=index,
             source=source,
         )
-    was_sewn = sewn is not None and any(shell.IsSame(s) for s in sewn.shells)
     surface = _closed_shell_to_surface(shell, faces, index, source, tol, sewn=was_sewn)
     if was_sewn:
         surface.sewing_tolerance = sewn.tolerance
@@ -376,8 +376,9 @@ def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tup
     """Closed shells as they are; loose faces and the faces of open shells sewn together.
 
     Returns the shells (closed ones first, in file order, then the sewn ones) and the
-    :class:`~.sewing.Sewn` outcome (None when nothing needed sewing). Sewing says which
-    tolerance it used in a :class:`UserWarning`.
+    :class:`~.sewing.Sewn` outcome (None when nothing needed sewing). Sewing that closes
+    every shell says which tolerance it used in a :class:`UserWarning`; a shell left open is
+    refused later, the tolerance named in the error.
     """
     closed, faces = [], explore(shape, TopAbs_FACE, TopAbs_SHELL)
     for sh in shells:
@@ -390,9 +391,10 @@ def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tup
     from .sewing import model_size, sew_faces
 
     sewn = sew_faces(faces, size=model_size([shape]), tol=tol, source=source)
-    import warnings
+    if sewn.free_edges == 0:
+        import warnings
 
-    warnings.warn(sewn.message(source), UserWarning, stacklevel=5)
+        warnings.warn(sewn.message(source), UserWarning, stacklevel=5)
     return closed + sewn.shells, sewn
 
 

@@ -67,7 +67,7 @@ class Sewn:
         n = len(self.shells)
         closed = "closed " if self.free_edges == 0 else ""
         return (
-            f"{source or 'the shape'}: {self.faces} loose face{'s' if self.faces != 1 else ''} sewn into "
+            f"{source or 'the shape'}: {self.faces} face{'s' if self.faces != 1 else ''} sewn into "
             f"{n} {closed}shell{'s' if n != 1 else ''} at tolerance {self.tolerance:.3g} "
             f"({self.tolerance / self.size:.2g} of the model size {self.size:.6g})"
         )

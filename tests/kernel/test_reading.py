@@ -92,7 +92,7 @@ def test_one_face_shells_sewn_relative_to_size() -> None:
     (s,), notes = _load(CAD / "belever_gear.step")
     size = model_size([occ.shape_from_bytes(s.brep)])
     assert s.sewing_tolerance == pytest.approx(1e-6 * size, rel=1e-6)
-    assert any("53 loose faces sewn into 1 closed shell" in m for m in notes)
+    assert any("53 faces sewn into 1 closed shell" in m for m in notes)
     assert len(s.data) == 53 and s.genus == 0
     assert s.volume == pytest.approx(_occt_sewn_volume(CAD / "belever_gear.step", s.sewing_tolerance), rel=1e-9)
 
@@ -111,10 +111,8 @@ def _gapped_box_faces(gap: float):
 
 def test_tol_raises_the_sewing_tolerance() -> None:
     shape = _gapped_box_faces(1e-3)  # 5.8e-5 of the size: above the default steps
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        with pytest.raises(InvalidInputError, match=r"is open: .* after sewing at tolerance 0.000173"):
-            shape_to_surfaces(shape, source="gapped")
+    with pytest.raises(InvalidInputError, match=r"is open: .* after sewing at tolerance 0.000173"):
+        shape_to_surfaces(shape, source="gapped")
     with pytest.warns(UserWarning, match=r"sewn into 1 closed shell at tolerance 0.002 "):
         (s,) = shape_to_surfaces(shape, source="gapped", tol=2e-3)
     assert s.sewing_tolerance == 2e-3
@@ -131,7 +129,7 @@ def test_open_shell_still_refused_naming_the_tolerance() -> None:
 
     faces = explore(cq.Workplane().box(1, 2, 3).val().wrapped, TopAbs_FACE)[:5]
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
+        warnings.simplefilter("error", UserWarning)  # no sewing warning for a shell left open
         with pytest.raises(InvalidInputError, match=r"shell 0 is open: 4 edges bound only one face .*after sewing"):
             shape_to_surfaces(occ.compound(faces), source="five faces")
 
