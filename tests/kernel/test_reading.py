@@ -186,6 +186,18 @@ def test_real_step_in_centimetres_and_info_says_so() -> None:
     assert "  units: mm (file: cm, scaled 10)" in out.stdout.splitlines()
 
 
+def test_info_notes_sewing_on_one_line(capsys) -> None:
+    from concavehull_nurbs.cli import main
+
+    assert main(["info", str(CAD / "OCC8842_cone_CATIA.igs")]) == 0
+    captured = capsys.readouterr()
+    err = captured.err.splitlines()
+    assert len(err) == 1 and err[0].startswith("concavehull: warning: OCC8842_cone_CATIA.igs: 3 faces sewn into 1 closed")
+    out = captured.out.splitlines()
+    assert "  units: mm (file: mm)" in out
+    assert any(line.startswith("  surface 0: faces sewn into a closed shell at tolerance ") for line in out)
+
+
 def test_iges_units(tmp_path: Path) -> None:
     from OCP.IGESControl import IGESControl_Controller, IGESControl_Writer
     from OCP.Interface import Interface_Static
