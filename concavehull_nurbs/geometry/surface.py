@@ -374,15 +374,11 @@ class ClosedSurface:
         If a patch is malformed or the surface is not closed.
     """
 
-    #: Length unit of the STEP/IGES file the surface was read from (``"millimetre"``,
-    #: ``"inch"``, ...; None when it was not read from such a file). Coordinates are then
-    #: millimetres: the file's were multiplied by :attr:`unit_scale`.
+    #: Set by the STEP/IGES readers: the file's length unit (``"mm"``, ``"inch"``, ...), millimetres
+    #: per file unit (coordinates are millimetres; None: unknown unit) and the tolerance the faces
+    #: were sewn at (None: not sewn). Other surfaces keep these defaults.
     source_unit: str | None = None
-    #: Millimetres per file unit (1.0 when not read from a file, or read in millimetres; None
-    #: when the file's unit is not one this package knows).
     unit_scale: float | None = 1.0
-    #: Tolerance (model units) at which the surface's faces were sewn into a closed shell on
-    #: reading; None when they were not sewn.
     sewing_tolerance: float | None = None
 
     def __init__(
