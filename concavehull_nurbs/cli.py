@@ -187,17 +187,24 @@ def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside
 
 @contextmanager
 def _load_notes() -> Iterator[None]:
-    """Print the loaders' warnings (an undecided self-intersection test) as one "note:" line each."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HullWarning)
-        try:
+    """Print the loaders' warnings (an undecided self-intersection test, faces sewn on
+    reading) as one "note:" line each."""
+    caught: list = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", HullWarning)
             yield
-        finally:
-            for w in caught:
-                if isinstance(w.message, HullWarning):
-                    print(f"note: {w.message.message}", file=sys.stderr)
-                else:
-                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    finally:
+        # after the recording block: a warning passed on here must not be recorded (and
+        # passed on) again
+        sewing = sys.modules.get(f"{__package__}.kernel.sewing")  # imported by any reader that sews
+        for w in caught:
+            if isinstance(w.message, HullWarning):
+                print(f"note: {w.message.message}", file=sys.stderr)
+            elif sewing is not None and issubclass(w.category, sewing.SewingWarning):
+                print(f"note: {printable(str(w.message))}", file=sys.stderr)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _fmt(x: float) -> str:
@@ -258,14 +265,8 @@ def _reading_notes(surfaces: Sequence[ClosedSurface]) -> list[str]:
 
 def _cmd_info(args: argparse.Namespace) -> int:
     allow = bool(getattr(args, "allow_outside_references", False))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        loaded = load_inputs(args.inputs, args.tol, allow_outside=allow,
-                             allow_self_intersecting=bool(getattr(args, "allow_self_intersecting", False)))
-    for w in caught:  # reading notes (sewing, skipped parts): one line each
-        if issubclass(w.category, UserWarning):
-            print(f"{PROG}: warning: {printable(str(w.message))}", file=sys.stderr)
-    for path, surfaces in loaded:
+    for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow,
+                                      allow_self_intersecting=bool(getattr(args, "allow_self_intersecting", False))):
         n = len(surfaces)
         if surfaces and not isinstance(surfaces[0], ClosedSurface):  # a planar scene
             from .planar.cli import describe_curve

@@ -377,8 +377,8 @@ def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tup
 
     Returns the shells (closed ones first, in file order, then the sewn ones) and the
     :class:`~.sewing.Sewn` outcome (None when nothing needed sewing). Sewing that closes
-    every shell says which tolerance it used in a :class:`UserWarning`; a shell left open is
-    refused later, the tolerance named in the error.
+    every shell says which tolerance it used in a :class:`~.sewing.SewingWarning` (a
+    ``UserWarning``); a shell left open is refused later, the tolerance named in the error.
     """
     closed, faces = [], explore(shape, TopAbs_FACE, TopAbs_SHELL)
     for sh in shells:
@@ -394,7 +394,9 @@ def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tup
     if sewn.free_edges == 0:
         import warnings
 
-        warnings.warn(sewn.message(source), UserWarning, stacklevel=5)
+        from .sewing import SewingWarning
+
+        warnings.warn(sewn.message(source), SewingWarning, stacklevel=5)
     return closed + sewn.shells, sewn
 
 

@@ -32,7 +32,11 @@ from ..errors import InvalidInputError
 from ..tolerance import as_tolerance
 from .faces import explore
 
-__all__ = ["Sewn", "model_size", "sewing_tolerances", "sew_faces"]
+__all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces"]
+
+
+class SewingWarning(UserWarning):
+    """Faces of a file were sewn into closed shells; the message names the tolerance."""
 
 #: the first fractions of the model size tried, before ``Tolerance.sewing``
 FIRST_STEPS = (1e-7, 1e-6)

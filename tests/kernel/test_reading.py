@@ -192,7 +192,7 @@ def test_info_notes_sewing_on_one_line(capsys) -> None:
     assert main(["info", str(CAD / "OCC8842_cone_CATIA.igs")]) == 0
     captured = capsys.readouterr()
     err = captured.err.splitlines()
-    assert len(err) == 1 and err[0].startswith("concavehull: warning: OCC8842_cone_CATIA.igs: 3 faces sewn into 1 closed")
+    assert len(err) == 1 and err[0].startswith("note: OCC8842_cone_CATIA.igs: 3 faces sewn into 1 closed")
     out = captured.out.splitlines()
     assert "  units: mm (file: mm)" in out
     assert any(line.startswith("  surface 0: faces sewn into a closed shell at tolerance ") for line in out)
