@@ -207,17 +207,24 @@ def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside
 
 @contextmanager
 def _load_notes() -> Iterator[None]:
-    """Print the loaders' warnings (an undecided self-intersection test) as one "note:" line each."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HullWarning)
-        try:
+    """Print the loaders' warnings (an undecided self-intersection test, faces sewn on
+    reading) as one "note:" line each."""
+    caught: list = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", HullWarning)
             yield
-        finally:
-            for w in caught:
-                if isinstance(w.message, HullWarning):
-                    print(f"note: {w.message.message}", file=sys.stderr)
-                else:
-                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    finally:
+        # after the recording block: a warning passed on here must not be recorded (and
+        # passed on) again
+        sewing = sys.modules.get(f"{__package__}.kernel.sewing")  # imported by any reader that sews
+        for w in caught:
+            if isinstance(w.message, HullWarning):
+                print(f"note: {w.message.message}", file=sys.stderr)
+            elif sewing is not None and issubclass(w.category, sewing.SewingWarning):
+                print(f"note: {printable(str(w.message))}", file=sys.stderr)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _fmt(x: float) -> str:
@@ -265,6 +272,17 @@ def _say(line: str) -> None:
     print(printable(line))
 
 
+def _reading_notes(surfaces: Sequence[ClosedSurface]) -> list[str]:
+    """``concavehull info``'s notes on how a file was read: its length unit, sewing."""
+    from .kernel.units import describe_units
+
+    units = {(s.source_unit, s.unit_scale): None for s in surfaces if s.source_unit is not None}
+    notes = [f"  units: {describe_units(u)}" for u in units]
+    sewn = [(i, s.sewing_tolerance) for i, s in enumerate(surfaces) if s.sewing_tolerance is not None]
+    notes.extend(f"  surface {i}: faces sewn into a closed shell at tolerance {t:.3g}" for i, t in sewn)
+    return notes
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     allow = bool(getattr(args, "allow_outside_references", False))
     for path, surfaces in load_inputs(args.inputs, args.tol, allow_outside=allow,
@@ -278,6 +296,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
                 _say(describe_curve(i, c))
             continue
         _say(f"{path}: {n} surface{'s' if n != 1 else ''}, all valid (closed, outward oriented)")
+        for line in _reading_notes(surfaces):
+            _say(line)
         for i, s in enumerate(surfaces):
             _say(describe_surface(i, s))
     return EXIT_OK

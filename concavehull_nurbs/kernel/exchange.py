@@ -2,9 +2,9 @@
 
 Reading: every shell of a STEP or IGES file becomes one :class:`ClosedSurface`, its faces
 converted to NURBS (``BRepBuilderAPI_NurbsConvert``) and used as the patches of that surface.
-Faces that are not part of any shell (IGES files written in surface mode) are sewn into shells
-first. An open shell (free edges) and a file OCCT cannot read are rejected with
-:class:`InvalidInputError`.
+Faces that are not part of any shell (IGES files written in surface mode) and the faces of open
+shells are sewn into shells first. A shell still open after sewing (free edges) and a file OCCT
+cannot read are rejected with :class:`InvalidInputError`.
 
 Trimmed faces
 -------------
@@ -22,6 +22,14 @@ come from OCCT on the original solid (``eps = 1e-12``), the genus from the B-rep
 characteristic (faces with ``w`` wires count ``2 - w``, degenerate edges count as points), and
 the original solid is kept for the Boolean stage and the exports.
 
+Units: OCCT's readers scale every file to millimetres; the file's own length unit is kept
+on each surface as ``surface.source_unit`` (``"inch"``, ``"m"``, ...) and ``surface.unit_scale``
+(millimetres per file unit), see :mod:`.units`.
+
+Sewing: loose faces, and the faces of shells that are not closed, are sewn together at a
+tolerance relative to the model's size (:mod:`.sewing`); a :class:`UserWarning` names the
+tolerance used and the surfaces keep it as ``surface.sewing_tolerance``.
+
 Writing: :func:`write_step` and :func:`write_iges` write any OCCT shape (IGES in B-rep mode,
 ``write.iges.brep.mode = 1``), to a temporary file renamed into place, so a failed write
 leaves no partial file.
@@ -38,7 +46,6 @@ from pathlib import Path
 from typing import Any, Sequence
 
 
-from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
 from OCP.BRepClass3d import BRepClass3d
 from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IGESControl import IGESControl_Controller, IGESControl_Reader, IGESControl_Writer
@@ -78,15 +85,40 @@ def _parser_message(captured: list[str]) -> str:
     return m.group(1).strip().rstrip(".") if m else ""
 
 
+IGES_RECORD = 80
+
+
+def iges_records(data: bytes) -> list[str]:
+    """The records of an IGES file: its lines, or its 80-column slices when the file has no
+    line breaks at all (a length that is a multiple of 80, as some writers produce).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole file.
+
+    Returns
+    -------
+    list of str
+        The non-blank records, in file order.
+    """
+    text = data.decode("latin-1")
+    body = text.rstrip("\r\n\x1a")
+    if "\n" not in body and "\r" not in body and len(body) >= IGES_RECORD and len(body) % IGES_RECORD == 0:
+        lines = [body[i : i + IGES_RECORD] for i in range(0, len(body), IGES_RECORD)]
+    else:
+        lines = text.splitlines()
+    return [ln for ln in lines if ln.strip()]
+
+
 def _check_iges_sections(path: Path) -> None:
     """IGES is a fixed-format file: 80-column records tagged S, G, D, P, T in column 73."""
     name = path.name
     try:
         with open(path, "rb") as fh:
-            lines = fh.read().decode("latin-1").splitlines()
+            lines = iges_records(fh.read())
     except OSError as err:  # pragma: no cover - read just before
         raise InvalidInputError(f"cannot read the file ({err.strerror or err})", source=name) from err
-    lines = [ln for ln in lines if ln.strip()]
     tags = {ln[72] for ln in lines if len(ln) >= 73}
     if not {"S", "G", "D"} & tags or (lines and (len(lines[0]) < 73 or lines[0][72] not in "SG")):
         raise InvalidInputError(
@@ -153,10 +185,13 @@ def read_step(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool
         For an unreadable, truncated or empty file, an open shell or an unsupported face.
     """
     p = Path(path)
-    shape = _read_with(STEPControl_Reader(), p, "STEP")
+    reader = STEPControl_Reader()
+    shape = _read_with(reader, p, "STEP")
     from .names import step_part_names
+    from .units import step_file_unit
 
-    return shape_to_surfaces(shape, source=p.name, tol=tol, names=step_part_names(p), solids_only=solids_only)
+    surfaces = shape_to_surfaces(shape, source=p.name, tol=tol, names=step_part_names(p), solids_only=solids_only)
+    return _with_unit(surfaces, step_file_unit(reader))
 
 
 def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSurface]:
@@ -169,8 +204,19 @@ def read_iges(path: str | os.PathLike, *, tol: TolLike = None) -> list[ClosedSur
     """
     p = Path(path)
     IGESControl_Controller.Init_s()
-    shape = _read_with(IGESControl_Reader(), p, "IGES")
-    return shape_to_surfaces(shape, source=p.name, tol=tol)
+    reader = IGESControl_Reader()
+    shape = _read_with(reader, p, "IGES")
+    from .units import iges_file_unit
+
+    return _with_unit(shape_to_surfaces(shape, source=p.name, tol=tol), iges_file_unit(reader))
+
+
+def _with_unit(surfaces: list[ClosedSurface], unit: tuple[str, float | None] | None) -> list[ClosedSurface]:
+    """Record the file's length unit on its surfaces (``source_unit``, ``unit_scale``)."""
+    for s in surfaces:
+        s.source_unit = None if unit is None else unit[0]
+        s.unit_scale = 1.0 if unit is None else unit[1]
+    return surfaces
 
 
 def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None, solids_only: bool = False) -> list[ClosedSurface]:
@@ -189,18 +235,35 @@ def _free_edge_count(shell: Any, tol: float) -> int:
     return count(fb.GetClosedWires(), TopAbs_EDGE) + count(fb.GetOpenWires(), TopAbs_EDGE)
 
 
-def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> ClosedSurface:
+def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, *, sewn: Any = None) -> ClosedSurface:
+    """One closed shell as a surface; ``sewn`` (a :class:`~.sewing.Sewn`) is recorded on it
+    as ``surface.sewing_tolerance`` when the shell is one of the sewn ones."""
     faces = explore(shell, TopAbs_FACE)
     if not faces:
         raise InvalidInputError(f"shell {index} has no faces", surface=index, source=source)
+    was_sewn = sewn is not None and any(shell.IsSame(s) for s in sewn.shells)
     free = _free_edge_count(shell, 1e-7)
     if free:
+        after = ""
+        if was_sewn:
+            after = f" after sewing at tolerance {sewn.tolerance:.3g} ({sewn.tolerance / sewn.size:.2g} of the model size)"
         raise InvalidInputError(
             f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
-            "only one face (free edges); a closed shell is needed",
+            f"only one face (free edges){after}; a closed shell is needed",
             surface=index,
             source=source,
         )
+    surface = _closed_shell_to_surface(shell, faces, index, source, tol, sewn=was_sewn)
+    if was_sewn:
+        surface.sewing_tolerance = sewn.tolerance
+    return surface
+
+
+def _closed_shell_to_surface(shell: Any, faces: list, index: int, source: str | None, tol: TolLike,
+                             *, sewn: bool = False) -> ClosedSurface:
+    """Untrimmed faces as plain patches, else the B-rep. A sewn shell whose patches do not
+    meet within the closure tolerance (sewing closed wider gaps) is read as a B-rep, whose
+    faces are watertight along their shared edges."""
     patches = []
     for k, f in enumerate(faces):
         try:
@@ -213,6 +276,8 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike) 
     try:
         return ClosedSurface.from_arrays(patches, homogeneous=True, tol=tol, kind="nurbs", name=None)
     except InvalidInputError as err:
+        if sewn:
+            return brep_surface(shell, index, source, tol)
         raise InvalidInputError(f"shell {index}: {err.defect}", surface=index, source=source) from err
 
 
@@ -272,12 +337,11 @@ def shape_to_surfaces(
         shells.extend(explore(shape, TopAbs_SHELL, TopAbs_SOLID))
     else:
         shells = explore(shape, TopAbs_SHELL)
-    loose = explore(shape, TopAbs_FACE, TopAbs_SHELL)
-    if loose:
-        shells.extend(_sew(loose, source))
+    shells, sewn = _sew_open(shape, shells, source, tol)
     if not shells:
         raise InvalidInputError("the file contains no closed shell or solid", source=source)
-    return _named([_shell_to_surface(sh, k, source, tol) for k, sh in enumerate(shells)], shells, names)
+    surfaces = [_shell_to_surface(sh, k, source, tol, sewn=sewn) for k, sh in enumerate(shells)]
+    return _named(surfaces, shells, names)
 
 
 def _count_outside(shape: Any, kind: Any, avoid: Any) -> int:
@@ -308,27 +372,32 @@ def _named(surfaces: list[ClosedSurface], shells: list, names: Sequence[tuple[To
     return surfaces
 
 
-def _sew(faces: list, source: str | None) -> list:
-    """Sew loose faces into shells; faces that stay alone become one-face shells."""
-    try:
-        sewing = BRepBuilderAPI_Sewing(1e-6)
-        for f in faces:
-            sewing.Add(f)
-        sewing.Perform()
-        sewed = sewing.SewedShape()
-    except Standard_Failure as err:
-        raise InvalidInputError(f"OCCT could not sew the loose faces into shells ({err})", source=source) from err
-    shells = explore(sewed, TopAbs_SHELL)
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Shell
+def _sew_open(shape: Any, shells: list, source: str | None, tol: TolLike) -> tuple[list, Any]:
+    """Closed shells as they are; loose faces and the faces of open shells sewn together.
 
-    for f in explore(sewed, TopAbs_FACE, TopAbs_SHELL):
-        shell = TopoDS_Shell()
-        builder = BRep_Builder()
-        builder.MakeShell(shell)
-        builder.Add(shell, f)
-        shells.append(shell)
-    return shells
+    Returns the shells (closed ones first, in file order, then the sewn ones) and the
+    :class:`~.sewing.Sewn` outcome (None when nothing needed sewing). Sewing that closes
+    every shell says which tolerance it used in a :class:`~.sewing.SewingWarning` (a
+    ``UserWarning``); a shell left open is refused later, the tolerance named in the error.
+    """
+    closed, faces = [], explore(shape, TopAbs_FACE, TopAbs_SHELL)
+    for sh in shells:
+        if _free_edge_count(sh, 1e-7):
+            faces.extend(explore(sh, TopAbs_FACE))
+        else:
+            closed.append(sh)
+    if not faces:
+        return closed, None
+    from .sewing import model_size, sew_faces
+
+    sewn = sew_faces(faces, size=model_size([shape]), tol=tol, source=source)
+    if sewn.free_edges == 0:
+        import warnings
+
+        from .sewing import SewingWarning
+
+        warnings.warn(sewn.message(source), SewingWarning, stacklevel=5)
+    return closed + sewn.shells, sewn
 
 
 # ---------------------------------------------------------------------------- writing
