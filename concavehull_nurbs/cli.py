@@ -212,7 +212,7 @@ def _load_notes() -> Iterator[None]:
     caught: list = []
     try:
         with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", HullWarning)
+            warnings.simplefilter("always", UserWarning)  # the loaders' notes, whatever the caller's filters
             yield
     finally:
         # after the recording block: a warning passed on here must not be recorded (and
