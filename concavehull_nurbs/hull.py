@@ -299,7 +299,7 @@ def concave_hull(
 
 def _check_tolerance(surfaces: list[ClosedSurface], t: Tolerance) -> None:
     """Refuse a linear tolerance that is not small against the smallest input."""
-    from .geometry.surface import MAX_TOL_FRACTION
+    from .geometry.validation import MAX_TOL_FRACTION
 
     if not surfaces:
         return

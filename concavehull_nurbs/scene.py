@@ -58,7 +58,8 @@ from ._reading import (
     _points2,
 )
 from ._typing import TolLike
-from .geometry.surface import MAX_CONTROL_POINTS, MAX_KNOTS, ClosedSurface
+from .geometry.surface import ClosedSurface
+from .geometry.validation import MAX_CONTROL_POINTS, MAX_KNOTS
 
 __all__ = [
     "load", "load_scene", "save_scene", "check_self_intersection", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",

@@ -339,7 +339,7 @@ def join_segments(segments: Sequence[tuple[FloatArray, FloatArray, int]]) -> tup
 
 # ---------------------------------------------------------------------- validation
 def _clamp(ctrlw: FloatArray, knots: FloatArray, degree: int) -> tuple[FloatArray, FloatArray]:
-    from .surface import _clamp_axis
+    from .validation import _clamp_axis
 
     return _clamp_axis(ctrlw, knots, degree)
 

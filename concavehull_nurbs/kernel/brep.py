@@ -25,7 +25,8 @@ from OCP.TopoDS import TopoDS
 
 from .._typing import ArrayLike, FloatArray, IntArray, TolLike
 from ..errors import GeometryKernelError, InvalidInputError
-from ..geometry.surface import ClosedSurface, _check_size, _close_multi_patch, _defect, _to_geomdl, affine_map
+from ..geometry.surface import ClosedSurface, _close_multi_patch, _to_geomdl, affine_map
+from ..geometry.validation import _check_size, _defect
 from ..geometry.trim import EdgeCurve, TrimRegion
 from ..tolerance import as_tolerance
 from . import occ
