@@ -139,7 +139,6 @@ def surface_mesh(surface: ClosedSurface, n: int = 40) -> tuple[FloatArr, NDArray
     return v, f[area > 1e-12 * size * size], nv
 
 
-
 def _input_meshes(surfaces: Sequence[ClosedSurface], colours: Sequence[Colour]) -> list[Mesh]:
     out = []
     for s, colour in zip(surfaces, colours):

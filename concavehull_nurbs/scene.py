@@ -83,7 +83,6 @@ SCENE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 
 
-
 # ---------------------------------------------------------------------------- entries
 def _build_primitive(kind: str, e: dict) -> ClosedSurface:
     name = e.get("name")

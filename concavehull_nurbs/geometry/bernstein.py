@@ -14,7 +14,6 @@ from .._typing import FloatArray, IntArray
 __all__ = ["bernstein_basis", "bern_mul", "normal_coefficients", "cones"]
 
 
-
 # --------------------------------------------------------------------------- bases and products
 def elevate(net: FloatArray, axis: int) -> FloatArray:
     """Degree elevation by one of a batch of Bezier nets along ``axis`` (0: u, 1: v).

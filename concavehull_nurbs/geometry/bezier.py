@@ -16,7 +16,6 @@ from .._typing import FloatArray
 __all__ = ["BezierPatch", "bezier_decompose", "split_bezier", "bezier_cartesian"]
 
 
-
 @dataclass(frozen=True)
 class BezierPatch:
     """One rational Bezier sub-patch of a NURBS patch.

@@ -15,7 +15,6 @@ from .._typing import FloatArray
 __all__ = ["find_spans", "basis_derivatives", "surface_derivatives", "insert_knot_curve"]
 
 
-
 def find_spans(knots: FloatArray, degree: int, n_ctrl: int, t: FloatArray) -> NDArray[np.intp]:
     """Knot span index of every parameter.
 

@@ -35,7 +35,6 @@ __all__ = [
 ]
 
 
-
 def bridge_edge(start, end):
     """A straight ``TopoDS_Edge`` from ``start (3,)`` to ``end (3,)``."""
     a = gp_Pnt(*map(float, start))

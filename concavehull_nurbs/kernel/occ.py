@@ -80,7 +80,6 @@ __all__ = [
 ]
 
 
-
 def _knots_and_mults(knots: FloatArray) -> tuple[TColStd_Array1OfReal, TColStd_Array1OfInteger]:
     values, counts = np.unique(knots, return_counts=True)
     k = TColStd_Array1OfReal(1, len(values))

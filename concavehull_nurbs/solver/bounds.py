@@ -18,7 +18,6 @@ from ..geometry.trim import BOUNDARY, OUTSIDE
 from .._typing import FloatArray, IntArray
 
 
-
 def _plane_lb(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) -> FloatArray:
     """Separations of pairs' nets along each side's corner-plane normal (tight when one side is
     a long flat strip facing the other, e.g. a cone's flank around a ball in its hole)."""

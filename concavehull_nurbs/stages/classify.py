@@ -60,7 +60,6 @@ __all__ = [
 ]
 
 
-
 class Relation(str, Enum):
     """How two closed inputs relate (read with ``a`` the first, ``b`` the second)."""
 

@@ -27,7 +27,6 @@ from ..errors import ConcaveHullError
 __all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges"]
 
 
-
 @dataclass(frozen=True)
 class Bridge:
     """One straight MAL segment of the hull.

@@ -16,7 +16,6 @@ from .._typing import FloatArray
 __all__ = ["SurfaceSampler"]
 
 
-
 class SurfaceSampler:
     """Point queries against one closed surface.
 

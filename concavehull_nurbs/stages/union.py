@@ -46,7 +46,6 @@ occ = _Kernel()
 __all__ = ["IntersectionLoop", "Component", "UnionResult", "MeshTopology", "mesh_topology", "unite"]
 
 
-
 @dataclass
 class UnionResult:
     """Output of :func:`unite`.
