@@ -255,3 +255,51 @@ def _points2(v: Any, key: str) -> list[list[float]]:
     return [_numbers(p, f"{key}[{i}]", 2, "numbers [r, z]") for i, p in enumerate(v)]
 
 
+#: fields every scene entry may have besides its type's own
+COMMON_FIELDS = ("type", "name", "description")
+
+
+def checked_entry(entry: Any, types: dict[str, tuple[tuple[str, ...], tuple[str, ...]]], *, what: str,
+                  unknown: str) -> str:
+    """The type of a scene entry after the checks every entry gets: a JSON object without
+    non-finite numbers, a known ``type``, no unknown and no missing fields, string names.
+
+    Parameters
+    ----------
+    entry : Any
+        The parsed entry.
+    types : dict
+        ``type -> (required fields, optional fields)``.
+    what : str
+        The entries' noun in messages ("surface", "curve").
+    unknown : str
+        The words before an unknown type in its message ("unknown type").
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the defect (the caller adds the entry's index and file).
+    """
+    if not isinstance(entry, dict):
+        raise InvalidInputError(f'each {what} must be a JSON object with a "type", got {_show(entry)}')
+    found = _find_defect(entry, "")
+    if found:
+        raise InvalidInputError(found[1])
+    kind = entry.get("type")
+    known = ", ".join(types)
+    if kind is None:
+        raise InvalidInputError(f'missing field "type" (one of {known})')
+    if not isinstance(kind, str) or kind not in types:
+        raise InvalidInputError(f"{unknown} {_show(kind)}; expected one of {known}")
+    required, optional = types[kind]
+    extra = sorted(set(entry) - set(required) - set(optional) - set(COMMON_FIELDS))
+    if extra:
+        fields = ", ".join(sorted(set(required) | set(optional)) + ["name", "description"])
+        raise InvalidInputError(f"unknown field {extra[0]!r} for a {kind} (allowed: {fields})")
+    missing = [k for k in required if k not in entry]
+    if missing:
+        raise InvalidInputError(f"a {kind} needs {', '.join(required)}; missing {', '.join(missing)}")
+    for key in ("name", "description"):
+        if key in entry and not isinstance(entry[key], str):
+            raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
+    return kind

@@ -41,6 +41,7 @@ from .geometry import shapes
 from ._files import atomic_write_text
 from .errors import InvalidInputError
 from ._reading import (
+    checked_entry,
     MAX_FILE_BYTES,
     SCENE_VERSION,
     _DupDict,
@@ -65,7 +66,6 @@ __all__ = [
     "load", "load_scene", "save_scene", "check_self_intersection", "from_cadquery", "scene_entry", "default_model_path", "SCENE_TYPES", "MAX_FILE_BYTES",
 ]
 
-_COMMON = ("type", "name", "description")
 _TOP_LEVEL = ("surfaces", "version", "name", "description", "units")
 _INLINE = ("degree_u", "degree_v", "knots_u", "knots_v", "control_points")
 
@@ -287,29 +287,7 @@ def scene_entry(
         Naming ``source``, ``index`` and the defect.
     """
     try:
-        if not isinstance(entry, dict):
-            raise InvalidInputError(f'each surface must be a JSON object with a "type", got {_show(entry)}')
-        found = _find_defect(entry, "")
-        if found:
-            raise InvalidInputError(found[1])
-        kind = entry.get("type")
-        known = ", ".join(SCENE_TYPES)
-        if kind is None:
-            raise InvalidInputError(f'missing field "type" (one of {known})')
-        if not isinstance(kind, str) or kind not in SCENE_TYPES:
-            raise InvalidInputError(f"unknown type {_show(kind)}; expected one of {known}")
-        required, optional = SCENE_TYPES[kind]
-        allowed = set(required) | set(optional) | set(_COMMON)
-        extra = sorted(set(entry) - allowed)
-        if extra:
-            fields = ", ".join(sorted(set(required) | set(optional)) + ["name", "description"])
-            raise InvalidInputError(f"unknown field {extra[0]!r} for a {kind} (allowed: {fields})")
-        missing = [k for k in required if k not in entry]
-        if missing:
-            raise InvalidInputError(f"a {kind} needs {', '.join(required)}; missing {', '.join(missing)}")
-        for key in ("name", "description"):
-            if key in entry and not isinstance(entry[key], str):
-                raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
+        kind = checked_entry(entry, SCENE_TYPES, what="surface", unknown="unknown type")
         if kind == "nurbs":
             return _build_nurbs(entry, base, tol, allow_outside)
         try:

@@ -36,7 +36,6 @@ from ..geometry.curve import ClosedCurve, join_segments, make_curve, validate_cu
 
 __all__ = ["CURVE_TYPES", "load_curve_scene", "is_curve_scene", "read_dxf", "curve_entry", "save_curve_scene"]
 
-_COMMON = ("type", "name", "description")
 _TOP_LEVEL = ("curves", "version", "name", "description", "units")
 
 #: required and optional fields of every curve ``type``
@@ -82,31 +81,10 @@ def _build(kind: str, e: dict) -> ClosedCurve:
 
 
 def _entry(entry: Any, index: int, source: str) -> ClosedCurve:
-    from .._reading import _find_defect, _show
+    from .._reading import checked_entry
 
     try:
-        if not isinstance(entry, dict):
-            raise InvalidInputError(f'each curve must be a JSON object with a "type", got {_show(entry)}')
-        found = _find_defect(entry, "")
-        if found:
-            raise InvalidInputError(found[1])
-        kind = entry.get("type")
-        known = ", ".join(CURVE_TYPES)
-        if kind is None:
-            raise InvalidInputError(f'missing field "type" (one of {known})')
-        if not isinstance(kind, str) or kind not in CURVE_TYPES:
-            raise InvalidInputError(f"unknown curve type {_show(kind)}; expected one of {known}")
-        required, optional = CURVE_TYPES[kind]
-        extra = sorted(set(entry) - set(required) - set(optional) - set(_COMMON))
-        if extra:
-            fields = ", ".join(sorted(set(required) | set(optional)) + ["name", "description"])
-            raise InvalidInputError(f"unknown field {extra[0]!r} for a {kind} (allowed: {fields})")
-        missing = [k for k in required if k not in entry]
-        if missing:
-            raise InvalidInputError(f"a {kind} needs {', '.join(required)}; missing {', '.join(missing)}")
-        for key in ("name", "description"):
-            if key in entry and not isinstance(entry[key], str):
-                raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
+        kind = checked_entry(entry, CURVE_TYPES, what="curve", unknown="unknown curve type")
         return _build(kind, entry)
     except InvalidInputError as err:
         raise InvalidInputError(err.defect, curve=index, source=source) from err
