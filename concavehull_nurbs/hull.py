@@ -7,7 +7,6 @@ minimum antipodal lines between the remaining components.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from concurrent.futures import Executor
@@ -25,6 +24,7 @@ from .errors import BudgetExceededError, InvalidInputError
 from .stages.mst import Bridge, minimum_spanning_bridges
 from .geometry.surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
+from ._report import rounded as _round, rounded_vector as _vec
 
 __all__ = ["ConcaveHull", "concave_hull"]
 
@@ -33,17 +33,6 @@ PARALLEL_FROM = 256  # components from which the embedded default uses a process
 #: progress bars: stage, share, steps done and elapsed time (rates of unequal steps mislead)
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 
-
-def _round(x: float, digits: int = 12) -> float:
-    """Round to ``digits`` significant digits (reports stay byte-identical across executors)."""
-    x = float(x)
-    if x == 0.0 or not math.isfinite(x):
-        return 0.0 if x == 0.0 else x
-    return float(f"{x:.{digits}g}")
-
-
-def _vec(v) -> list[float]:
-    return [_round(c) for c in np.asarray(v, float).tolist()]
 
 
 @dataclass

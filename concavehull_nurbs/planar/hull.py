@@ -10,7 +10,6 @@ between the remaining regions - the same lazy Kruskal as the surfaces
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from contextlib import contextmanager
@@ -20,7 +19,6 @@ from typing import Any, Iterator, Sequence
 
 import networkx as nx
 import numpy as np
-from numpy.typing import NDArray
 
 from ..diagnostics import HullWarning, WarningKind, emit
 from ..errors import BudgetExceededError, InvalidInputError
@@ -28,22 +26,12 @@ from ..stages.mst import Bridge, minimum_spanning_bridges
 from ..tolerance import Tolerance, as_tolerance
 from ..solver.planar import curve_distance_lower_bound, curve_min_distance, curves_intersect
 from ..geometry.curve import ClosedCurve
+from .._report import rounded as _round, rounded_vector as _vec
 
 __all__ = ["ConcaveHull2D", "Component2D", "concave_hull_2d", "REPORT_VERSION"]
 
 REPORT_VERSION = 1
-FloatArray = NDArray[np.float64]
 
-
-def _round(x: float, digits: int = 12) -> float:
-    x = float(x)
-    if x == 0.0 or not math.isfinite(x):
-        return 0.0 if x == 0.0 else x
-    return float(f"{x:.{digits}g}")
-
-
-def _vec(v) -> list[float]:
-    return [_round(c) for c in np.asarray(v, float).tolist()]
 
 
 @dataclass
