@@ -115,7 +115,7 @@ class _Cells:
         mark = np.zeros(len(self), bool)
         mark[which] = True
         count = np.where(mark, 2, 1)
-        nets, ranges = _halve(self.nets[mark], self.ranges[mark])
+        nets, ranges = halve_pieces(self.nets[mark], self.ranges[mark])
         new_nets = np.empty((count.sum(),) + self.nets.shape[1:])
         new_ranges = np.empty((count.sum(), 2))
         new_depth = np.empty(count.sum(), np.intp)
@@ -136,7 +136,7 @@ class _Cells:
         return _arcs(hodograph(self.nets, self.rational))
 
 
-def _halve(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray]:
+def halve_pieces(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The two halves of every net ``(k, p + 1, 3)``, in order, and their parameter ranges."""
     k, n1, c = nets.shape
     M = half_matrices(n1 - 1)
@@ -249,7 +249,7 @@ def _close_points(na: FloatArray, nb: FloatArray) -> tuple[FloatArray, FloatArra
     return best, bs, bt
 
 
-def _segment_distance(a0, a1, b0, b1) -> tuple[FloatArray, FloatArray, FloatArray]:
+def segment_distances(a0, a1, b0, b1) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Exact distances of segment pairs (k, 2) each, and the fractions of the closest points."""
     u, v, w0 = a1 - a0, b1 - b0, a0 - b0
     uu = np.einsum("ij,ij->i", u, u)
@@ -393,7 +393,7 @@ def _cusp_witness(cells: _Cells, ka: int, kb: int, eps: float) -> tuple[FloatArr
     a0 = np.repeat(pa, len(s) - 1, axis=0)
     b0 = np.tile(pb[:-1], (len(s), 1))
     b1 = np.tile(pb[1:], (len(s), 1))
-    d, _, frac = _segment_distance(a0, a0, b0, b1)
+    d, _, frac = segment_distances(a0, a0, b0, b1)
     d = d.reshape(len(s), len(s) - 1)
     j = np.argmin(d, axis=1)
     tb = (j + frac.reshape(len(s), len(s) - 1)[np.arange(len(s)), j]) / (len(s) - 1)
@@ -445,7 +445,7 @@ def _separate(cells: _Cells, straight: bool, tol: Tolerance) -> CurveSimplicity:
                                    reason=f"more than Tolerance.max_boxes = {tol.max_boxes} cell pairs")
         XA, XB = na[..., :2] / na[..., 2:3], nb[..., :2] / nb[..., 2:3]
         if straight:
-            d, s, t = _segment_distance(XA[:, 0], XA[:, -1], XB[:, 0], XB[:, -1])
+            d, s, t = segment_distances(XA[:, 0], XA[:, -1], XB[:, 0], XB[:, -1])
             # parameters of the fractions on rational straight cells
             s = s * na[:, 0, 2] / np.maximum(s * na[:, 0, 2] + (1 - s) * na[:, -1, 2], 1e-300)
             t = t * nb[:, 0, 2] / np.maximum(t * nb[:, 0, 2] + (1 - t) * nb[:, -1, 2], 1e-300)
@@ -466,8 +466,8 @@ def _separate(cells: _Cells, straight: bool, tol: Tolerance) -> CurveSimplicity:
             return CurveSimplicity("clear", cells=len(cells), pairs=pairs)
         if depth == tol.max_depth:
             break
-        ha, rha = _halve(na, ra)
-        hb, rhb = _halve(nb, rb)
+        ha, rha = halve_pieces(na, ra)
+        hb, rhb = halve_pieces(nb, rb)
         ca = (2 * np.arange(len(na)))[:, None] + np.array([0, 0, 1, 1])
         cb = (2 * np.arange(len(nb)))[:, None] + np.array([0, 1, 0, 1])
         na, ra = ha[ca.ravel()], rha[ca.ravel()]

@@ -36,10 +36,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ..geometry.bernstein import half_matrices
 from ..errors import SurfacesIntersectError
 from ..tolerance import Tolerance, as_tolerance
 from ..geometry.curve import ClosedCurve, evaluate_pieces
+from ..geometry.curve_simple import halve_pieces, segment_distances
 
 __all__ = ["CurveLine", "curve_mal", "curve_distance_lower_bound", "curve_min_distance", "curves_intersect"]
 
@@ -112,51 +112,6 @@ class _Side:
 
     def eval(self, k: IntArray, t: FloatArray, order: int) -> FloatArray:
         return evaluate_pieces(self.nets[k], self.ranges[k], t, order)
-
-
-def _halve(nets: FloatArray, rng: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Children ``(2k, ...)`` of every node: halves at the middle, in order."""
-    k, n1, c = nets.shape
-    M = half_matrices(n1 - 1)
-    out = np.matmul(M[None], nets[:, None]).reshape(2 * k, n1, c)
-    mid = 0.5 * (rng[:, 0] + rng[:, 1])
-    r = np.empty((k, 2, 2))
-    r[:, 0, 0], r[:, 0, 1] = rng[:, 0], mid
-    r[:, 1, 0], r[:, 1, 1] = mid, rng[:, 1]
-    return out, r.reshape(2 * k, 2)
-
-
-def _segment_distance(a0, a1, b0, b1) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Exact distances of segment pairs and the parameters (in [0, 1]) of their closest points."""
-    u, v, w0 = a1 - a0, b1 - b0, a0 - b0
-    uu = np.einsum("ij,ij->i", u, u)
-    vv = np.einsum("ij,ij->i", v, v)
-    uv = np.einsum("ij,ij->i", u, v)
-    uw = np.einsum("ij,ij->i", u, w0)
-    vw = np.einsum("ij,ij->i", v, w0)
-    cands_s, cands_t = [], []
-    den = uu * vv - uv * uv
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(den > 1e-14 * uu * vv, (uv * vw - vv * uw) / den, 0.0)
-        t = np.where(den > 1e-14 * uu * vv, (uu * vw - uv * uw) / den, 0.0)
-    inside = (s >= 0) & (s <= 1) & (t >= 0) & (t <= 1)
-    cands_s.append(np.where(inside, s, 0.0))
-    cands_t.append(np.where(inside, t, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for fixed_t in (0.0, 1.0):  # point b(t) against segment a
-            ss = np.clip(np.where(uu > 0, (uv * fixed_t - uw) / uu, 0.0), 0, 1)
-            cands_s.append(ss)
-            cands_t.append(np.full_like(ss, fixed_t))
-        for fixed_s in (0.0, 1.0):  # point a(s) against segment b
-            tt = np.clip(np.where(vv > 0, (uv * fixed_s + vw) / vv, 0.0), 0, 1)
-            cands_s.append(np.full_like(tt, fixed_s))
-            cands_t.append(tt)
-    S, T = np.stack(cands_s), np.stack(cands_t)
-    diff = w0[None] + S[..., None] * u[None] - T[..., None] * v[None]
-    dist = np.linalg.norm(diff, axis=2)
-    k = np.argmin(dist, axis=0)
-    i = np.arange(len(a0))
-    return dist[k, i], S[k, i], T[k, i]
 
 
 def _rational_linear(rng: FloatArray, w0: FloatArray, w1: FloatArray, s: FloatArray) -> FloatArray:
@@ -278,7 +233,7 @@ class _Search:
                 ia, ib = ia[keep], ib[keep]
             pts = None
             if self.linear:
-                d, s, u = _segment_distance(XA[ia, 0], XA[ia, -1], XB[ib, 0], XB[ib, -1])
+                d, s, u = segment_distances(XA[ia, 0], XA[ia, -1], XB[ib, 0], XB[ib, -1])
                 pts = (XA[ia, 0] + s[:, None] * (XA[ia, -1] - XA[ia, 0]),
                        XB[ib, 0] + u[:, None] * (XB[ib, -1] - XB[ib, 0]))
                 ta = _rational_linear(rngA[ia], netsA[ia, 0, 2], netsA[ia, -1, 2], s)
@@ -315,8 +270,8 @@ class _Search:
             # halve the nodes still in use, then pair the children
             ua, inv_a = np.unique(ia, return_inverse=True)
             ub, inv_b = np.unique(ib, return_inverse=True)
-            netsA, rngA = _halve(netsA[ua], rngA[ua])
-            netsB, rngB = _halve(netsB[ub], rngB[ub])
+            netsA, rngA = halve_pieces(netsA[ua], rngA[ua])
+            netsB, rngB = halve_pieces(netsB[ub], rngB[ub])
             origA, origB = np.repeat(origA[ua], 2), np.repeat(origB[ub], 2)
             ca = (2 * inv_a)[:, None] + np.array([0, 0, 1, 1])
             cb = (2 * inv_b)[:, None] + np.array([0, 1, 0, 1])
