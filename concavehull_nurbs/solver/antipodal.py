@@ -85,6 +85,7 @@ from .elementary import sphere_line, sphere_lower_bound, spheres_intersect
 from .planar import curve_mal
 from .results import AntipodalLine, MinResult, NestedSurfacesError
 from .roots import all_antipodal_roots
+from .sphere_distance import sphere_min_distance
 from .subdivision import NodeTree, Prepared, prepare
 from .winding import winding_number
 
@@ -138,7 +139,9 @@ def _solve(a: ClosedSurface, b: ClosedSurface, t: Tolerance, *, stop_below: floa
         res = entry[1]
         if not res.early or (stop_below is not None and res.distance <= stop_below):
             return res, swapped
-    res = min_distance(prepare(p), prepare(q), t, stop_below=stop_below)
+    res = sphere_min_distance(p, q, t, stop_below=stop_below)  # an exact sphere: point to surface
+    if res is None:
+        res = min_distance(prepare(p), prepare(q), t, stop_below=stop_below)
     if len(slot) > 64:
         slot.clear()
     slot[(id(q), t)] = (ref(q), res)

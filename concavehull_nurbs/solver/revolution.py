@@ -92,7 +92,7 @@ class RevolutionNodes:
             self.margin = np.concatenate([self.margin, np.zeros(k)])
 
     def classify(self, nodes: IntArray) -> NDArray[np.int8]:
-        """(k,) int8: 0, 1 (rows along u turn about the axis) or 2 (rows along v)."""
+        """(k,) int8: 0, 1 (rows along u turn about the axis), 2 (rows along v) or 3 (a point)."""
         self._grow()
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.kind[nodes] < 0])
@@ -112,7 +112,25 @@ class RevolutionNodes:
                 pad = np.concatenate([prof, np.repeat(prof[:, :, -1:], self.width - prof.shape[2], axis=2)], axis=2)
                 self.prof[sel] = pad[ok]
                 self.margin[sel] = margin[ok]
+            rest = todo[self.kind[todo] == 0]
+            if rest.size:
+                self._points(rest)
         return self.kind[nodes]
+
+    def _points(self, nodes: IntArray) -> None:
+        """Nodes whose control points all coincide (a point, such as the centre of a sphere):
+        their meridian image is one exact point, kind 3."""
+        x = self.tree.pts[nodes]  # (k, 3, m)
+        spread = np.max(x.max(axis=2) - x.min(axis=2), axis=1)
+        sel = spread <= ARC_RESIDUAL * self.scale
+        if not np.any(sel):
+            return
+        nodes = nodes[sel]
+        rh = self.meridian(x[sel, :, 0])  # (k, 2)
+        self.kind[nodes] = 3
+        self.box[nodes] = np.column_stack([rh[:, 0], rh[:, 0], rh[:, 1], rh[:, 1]])
+        self.prof[nodes] = np.repeat(rh[:, :, None], self.width, axis=2)
+        self.margin[nodes] = 2.0 * spread[sel] + 1e-14 * self.scale
 
     def _check(self, net: FloatArray) -> tuple[NDArray[np.bool_], FloatArray, FloatArray, FloatArray]:
         """Arc structure of the rows ``net[:, 0:3, j]`` of nets ``(k, 3, m, 4)``."""
@@ -179,9 +197,13 @@ class RevolutionNodes:
         return np.where((ka > 0) & (kb > 0), np.maximum(lb, 0.0), 0.0)
 
     def profile_dirs(self, nodes: IntArray) -> IntArray:
-        """(k,) int: split code of the profile direction (2 for rows along u, 1 for v; 0 if none)."""
+        """(k,) int: split code of the profile direction (2 for rows along u, 1 for v; 0 if none).
+
+        A point (kind 3) has no profile to split; its code is 1 (splitting it in u leaves its
+        meridian image as it is).
+        """
         kind = self.classify(nodes)
-        return np.where(kind == 1, 2, np.where(kind == 2, 1, 0))
+        return np.where(kind == 1, 2, np.where(kind >= 2, 1, 0))
 
 
 def find_axis(tree: NodeTree, nodes: IntArray, scale: float) -> tuple[FloatArray, FloatArray] | None:
