@@ -6,6 +6,7 @@ the circular cones bounding them. Everything works on numpy batches ``(k, p + 1,
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from math import comb
 
 import numpy as np
@@ -167,8 +168,12 @@ def bezier_evaluate(pow_nets: FloatArray, ranges: FloatArray, loc: FloatArray, P
     return out
 
 
+@lru_cache(maxsize=None)
 def _binom(n: int) -> FloatArray:
-    return np.array([comb(n, i) for i in range(n + 1)], float)
+    """(n + 1,) float: the binomial coefficients of degree ``n`` (cached, read-only)."""
+    out = np.array([comb(n, i) for i in range(n + 1)], float)
+    out.flags.writeable = False
+    return out
 
 
 def bern_mul(a: FloatArray, b: FloatArray) -> FloatArray:

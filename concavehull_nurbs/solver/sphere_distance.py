@@ -45,7 +45,9 @@ from .subdivision import Prepared, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
 
+AXIS_FIRST = 2  # sub-patches nearest the centre tried for an axis through it before the first split
 AXIS_NODES = 8  # sub-patches nearest the centre whose arc rows are tried for an axis through it
+AXIS_BOXES = 256  # boxes after which the axis of a ring through the centre is looked for
 
 
 class _PointData:
@@ -112,10 +114,10 @@ def sphere_side(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[int, 
     return None
 
 
-def _axis_through(search: _Search, c: FloatArray) -> RevolutionNodes | None:
+def _axis_through(search: _Search, c: FloatArray, count: int) -> RevolutionNodes | None:
     """Meridian bounds about an axis through ``c`` about which the surface's nearest sub-patches turn.
 
-    The axis candidates are the circles of the widest arc row of each of the ``AXIS_NODES``
+    The axis candidates are the circles of the widest arc row of each of the ``count``
     lowest-bound sub-patches (:func:`~concavehull_nurbs.solver.revolution.arc_axis`), in both
     parameter directions; the first one passing through ``c`` about which its sub-patch passes
     the arc check is taken.
@@ -123,7 +125,7 @@ def _axis_through(search: _Search, c: FloatArray) -> RevolutionNodes | None:
     nodes, tree = search.ib, search.tb
     if nodes.size == 0:
         return None
-    order = nodes[np.argsort(search.lb, kind="stable")[:AXIS_NODES]]
+    order = nodes[np.argsort(search.lb, kind="stable")[:count]]
     eps = ARC_RESIDUAL * search.scale
     for node in order:
         for ax in (0, 1):
@@ -150,14 +152,19 @@ def _point_search(point: CentrePoint, prep: Prepared, t: Tolerance, stop_below: 
     # the point's node never splits (at the depth budget, a split returns the node itself)
     search.ta.depth[search.ta.roots[0]] = t.max_depth
     search.seed()
-    rev = _axis_through(search, point.nets[0, 0, 0, :3])
-    if rev is not None:
-        search.rev = rev
-        search.axis_tried = True
+    search.axis_tried = True  # the axis is looked for here, through the centre
+    c = point.nets[0, 0, 0, :3]
+    # the nearest sub-patches first (cheap); more of them once many boxes survive
+    search.rev = _axis_through(search, c, AXIS_FIRST)
+    looked = search.rev is not None
     while search.ia.size:
         if search.stop_below is not None and search.best.d <= search.stop_below:
             search.early = True
             break
+        if not looked and search.clock.boxes > AXIS_BOXES:
+            # many sub-patches survive: perhaps a ring about an axis through the centre
+            looked = True
+            search.rev = _axis_through(search, c, AXIS_NODES)
         if not search.prune() or not search.improve():
             break
         search.split()
