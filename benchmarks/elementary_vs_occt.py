@@ -1,5 +1,12 @@
 """Minimum distances of elementary surfaces: ours against OCCT on its analytic solids.
 
+Two tables. Two spheres (below); a sphere against OCCT's cylinder, cone, torus and box, read
+as B-rep faces with ``from_cadquery`` (trimmed NURBS faces, edges and creases; prepared once,
+as in the hull), and the exact NURBS torus of ``shapes.torus``. There, ours is the point to
+surface search on the sphere's centre (:mod:`concavehull_nurbs.solver.sphere_distance`), the
+general branch and bound (``solver.distance.min_distance`` on both surfaces, the path every
+such pair took before) next to it; each sphere is fresh in every run (recognition included).
+
 Same pairs, same run. Ours: ``minimum_antipodal_line`` on the exact NURBS primitives, every run
 on freshly constructed surfaces ("cold": recognition, decomposition and solve included; the
 construction itself is not timed); next to it the general branch and bound on the same
@@ -10,7 +17,7 @@ kind of pair.
 
 Usage::
 
-    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5]
+    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5] [--spheres 8]
 """
 from __future__ import annotations
 
@@ -25,8 +32,10 @@ from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.gp import gp_Pnt
 
-from concavehull_nurbs import minimum_antipodal_line, shapes
+from concavehull_nurbs import from_cadquery, minimum_antipodal_line, shapes
 from concavehull_nurbs.solver import antipodal
+from concavehull_nurbs.solver.distance import min_distance
+from concavehull_nurbs.solver.subdivision import prepare
 from concavehull_nurbs.tolerance import Tolerance
 
 
@@ -51,6 +60,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=8)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--spheres", type=int, default=8, help="spheres per elementary solid")
     args = ap.parse_args()
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
     print("| pair | ours ms | general solver ms | OCCT ms | ours / OCCT | general / OCCT | ours distance | OCCT distance | ours - OCCT |")
@@ -76,12 +86,88 @@ def main() -> None:
         for _ in range(args.repeat):
             a, b = shapes.sphere(c1, r1), shapes.sphere(c2, r2)
             t0 = time.process_time()
-            antipodal._solve(a, b, t, stop_below=t.linear)
+            min_distance(prepare(a), prepare(b), t, stop_below=t.linear)
             t_gen = min(t_gen, time.process_time() - t0)
         rows.append(t_ours / t_occ)
         print(f"| two spheres {k} | {t_ours * 1e3:.3f} | {t_gen * 1e3:.2f} | {t_occ * 1e3:.3f} | {t_ours / t_occ:.2f} | {t_gen / t_occ:.1f} | "
               f"{mal.distance:.12f} | {d_occ:.12f} | {mal.distance - d_occ:.1e} |", flush=True)
     print(f"# two spheres: median ours / OCCT {statistics.median(rows):.2f}")
+    elementary_rows(args.spheres, args.repeat, t)
+
+
+def _solids():
+    """OCCT's analytic solids and ours: B-rep faces read from them, and the exact NURBS torus."""
+    import cadquery as cq
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCone, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeTorus
+
+    from concavehull_nurbs.kernel import occ
+
+    def brep(shape):
+        return from_cadquery(cq.Workplane().add(cq.Shape.cast(shape)))[0]
+
+    made = {
+        "cylinder": BRepPrimAPI_MakeCylinder(0.5, 2.0).Shape(),
+        "cone": BRepPrimAPI_MakeCone(1.0, 0.3, 1.5).Shape(),
+        "torus": BRepPrimAPI_MakeTorus(2.0, 0.5).Shape(),
+        "box": BRepPrimAPI_MakeBox(gp_Pnt(-0.5, -1.0, 0.0), 1.0, 2.0, 1.5).Shape(),
+    }
+    out = [(f"{name} (B-rep)", brep(shape), shape) for name, shape in made.items()]
+    torus = shapes.torus((0, 0, 0), (0, 0, 1), 2.0, 0.5)
+    out.append(("torus (NURBS)", torus, occ.surface_to_solid(torus, tol=1e-7)))
+    return out
+
+
+def elementary_rows(n: int, repeat: int, t: Tolerance) -> None:
+    """A sphere against elementary solids: ours, the general solver and OCCT, medians per solid."""
+    print()
+    print("| sphere vs | pairs | ours ms | general ms | OCCT ms | ours / OCCT | general / OCCT | max ours - OCCT | max ours - general |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    ratios = []
+    for name, body, shape in _solids():
+        prepare(body)
+        rng = np.random.default_rng(11)
+        t_ours, t_gen, t_occ, d_occ_diff, d_gen_diff = [], [], [], [], []
+        while len(t_ours) < n:
+            c, r = rng.uniform(-3.0, 3.0, 3) + (0.0, 0.0, 0.75), float(rng.uniform(0.1, 0.6))
+            ball = _occ_sphere(c, r)
+            ext = BRepExtrema_DistShapeShape(shape, ball)
+            ext.Perform()
+            if ext.Value() < 1e-3:  # crossing or inside: not a MAL
+                continue
+            best_occ = float("inf")
+            for _ in range(repeat):
+                t0 = time.process_time()
+                ext = BRepExtrema_DistShapeShape(shape, ball)
+                ext.Perform()
+                best_occ = min(best_occ, time.process_time() - t0)
+            best, best_gen = float("inf"), float("inf")
+            try:
+                for _ in range(repeat):
+                    s = shapes.sphere(c, r)  # fresh: recognition included
+                    t0 = time.process_time()
+                    mal = minimum_antipodal_line(body, s)
+                    best = min(best, time.process_time() - t0)
+                    antipodal._RESULTS.clear()
+                for _ in range(repeat):
+                    s = shapes.sphere(c, r)
+                    p, q = (s, body) if antipodal._key(body) > antipodal._key(s) else (body, s)
+                    t0 = time.process_time()
+                    gen = min_distance(prepare(p), prepare(q), t, stop_below=t.linear)
+                    best_gen = min(best_gen, time.process_time() - t0)
+            except Exception:  # noqa: BLE001 - a nested pair (the sphere in the solid's hole): not a MAL
+                continue
+            t_ours.append(best)
+            t_gen.append(best_gen)
+            t_occ.append(best_occ)
+            d_occ_diff.append(mal.distance - float(ext.Value()))
+            d_gen_diff.append(mal.distance - gen.distance)
+        rs = [a / b for a, b in zip(t_ours, t_occ)]
+        gs = [a / b for a, b in zip(t_gen, t_occ)]
+        ratios.extend(rs)
+        print(f"| {name} | {len(t_ours)} | {statistics.median(t_ours) * 1e3:.2f} | {statistics.median(t_gen) * 1e3:.2f} | "
+              f"{statistics.median(t_occ) * 1e3:.2f} | {statistics.median(rs):.2f} | {statistics.median(gs):.2f} | "
+              f"{max(d_occ_diff):.1e} | {max(d_gen_diff):.1e} |", flush=True)
+    print(f"# sphere vs elementary solids: median ours / OCCT {statistics.median(ratios):.2f}")
 
 
 if __name__ == "__main__":
