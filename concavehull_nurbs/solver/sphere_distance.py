@@ -33,20 +33,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._typing import FloatArray
+from .._typing import FloatArray, IntArray
 from ..geometry.bernstein import to_power
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance
 from .distance import _Search
 from .elementary import Sphere, recognise_sphere, sphere_parameters, usable
 from .results import MinResult
-from .revolution import ARC_RESIDUAL, RevolutionNodes, arc_axis
-from .subdivision import Prepared, prepare
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_axis
+from ..geometry.trim import OUTSIDE
+from .subdivision import Prepared, polish, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
 
 AXIS_FIRST = 2  # sub-patches nearest the centre tried for an axis through it before the first split
 AXIS_NODES = 8  # sub-patches nearest the centre whose arc rows are tried for an axis through it
+TURN_ROUNDING = 1e-13  # rounding of the bounds about a node's own axis, relative to the size and |c|
+FOOT_LEVEL = 2  # levels after which the planar faces still surviving are tested for their foot
+FOOT_STEP = 1e-12  # step tolerance (relative to the size) of the polish to the foot on a planar face
+FOOT_OFF = 1e-9  # a polish ending farther than this (relative) from the foot: the foot is off the patch
 AXIS_BOXES = 256  # boxes after which the axis of a ring through the centre is looked for
 
 
@@ -147,13 +152,175 @@ def _axis_through(search: _Search, c: FloatArray, count: int) -> RevolutionNodes
     return None
 
 
+class _Turns:
+    """Lower bounds of ``|x - c|`` over sub-patches that turn about an axis of their own.
+
+    A sub-patch whose rows in one direction are rational quadratic arcs about an axis (the
+    check of :class:`~concavehull_nurbs.solver.revolution.RevolutionNodes`, the axis from its
+    own widest row, :func:`~concavehull_nurbs.solver.revolution.arc_axis`) is the set of
+    points ``Rot(phi) (r, h)`` with ``phi`` in the arc's angle range and ``(r, h)`` on a profile
+    inside the hull of its control points' ``(r_j, h_j)``. For ``c`` at radius ``rho`` and
+    height ``h_c`` with angular distance ``Delta`` from that range,
+
+        |x - c|^2 = rho^2 + r^2 - 2 rho r cos(phi - phi_c) + (h - h_c)^2
+                  >= rho^2 sin^2(Delta) + (r - rho cos(Delta))^2 + (h - h_c)^2,
+
+    and the last two terms are at least the squared distance of ``(rho cos(Delta), h_c)`` from
+    the profile hull (exact in 2D: the largest separation over the directions to the hull's
+    points and the normals of the segments between them). The bound is exact along the arcs
+    and, for straight profiles (cylinders, cones, the flat rings of their caps), exact: the
+    search then ends as soon as its incumbent is polished. The margin is the arc check's
+    (rounding of the net).
+    """
+
+    def __init__(self, tree, c: FloatArray, scale: float) -> None:
+        self.tree, self.c, self.scale = tree, np.asarray(c, float), float(scale)
+        self.n = 0
+        m = max(tree.net.shape[1], tree.net.shape[2])
+        self.m = m
+        self.ok = np.zeros(0, bool)
+        self.lb = np.zeros(0)
+
+    def bounds(self, nodes: IntArray) -> FloatArray:
+        """(k,) float: the bounds of nodes (0 where a node does not turn)."""
+        tree = self.tree
+        if self.ok.size < tree.n:
+            k = tree.n - self.ok.size
+            self.ok = np.concatenate([self.ok, np.zeros(k, bool)])
+            self.lb = np.concatenate([self.lb, np.full(k, np.nan)])
+        nodes = np.asarray(nodes, np.intp)
+        todo = np.unique(nodes[np.isnan(self.lb[nodes])])
+        if todo.size:
+            self.lb[todo] = 0.0
+            for ax in (0, 1):
+                rest = todo[self.lb[todo] == 0.0]
+                if rest.size == 0 or tree.net.shape[1 + ax] != 3:
+                    continue
+                net = tree.net[rest]
+                if ax == 1:
+                    net = net.transpose(0, 2, 1, 3)
+                self.lb[rest] = self._bound(net)
+        return self.lb[nodes]
+
+    def _bound(self, net: FloatArray) -> FloatArray:
+        """Bounds for nets ``(k, 3, m, 4)`` whose rows ``net[:, :, j]`` may be arcs (0 where not)."""
+        k = net.shape[0]
+        kk = np.arange(k)
+        w = net[..., 3]
+        x = net[..., :3] / w[..., None]  # (k, 3, m, 3)
+        j = np.argmax(np.linalg.norm(x[:, 0] - x[:, 1], axis=2), axis=1)
+        x0, x1, x2 = x[kk, 0, j], x[kk, 1, j], x[kk, 2, j]
+        mid = 0.5 * (x0 + x2)
+        nrm = np.cross(x0 - x1, x2 - x1)
+        nn = np.linalg.norm(nrm, axis=1)
+        d1 = np.einsum("kc,kc->k", x1 - mid, x1 - mid)
+        arc = (nn > 1e-12 * np.maximum(np.einsum("kc,kc->k", x0 - x1, x0 - x1), 1e-300)) & (d1 > 0)
+        o = x1 + (mid - x1) * (np.einsum("kc,kc->k", x1 - x0, x1 - x0) / np.where(arc, d1, 1.0))[:, None]
+        a = nrm / np.where(arc, nn, 1.0)[:, None]
+        d = x - o[:, None, None, :]
+        h = np.einsum("kijc,kc->kij", d, a)
+        rho = d - h[..., None] * a[:, None, None, :]
+        r = np.linalg.norm(rho, axis=-1)  # (k, 3, m)
+        eps = ARC_RESIDUAL * self.scale
+        rmax = r[kk, 0, j]
+        e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
+        e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
+        cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
+        res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
+        res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
+        res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
+        res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
+        middle = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]
+        res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * middle[:, None], axis=-1).max(axis=1))
+        q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
+        half = 0.5 * (1.0 + cos)
+        wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
+        wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+        ok = arc & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
+        ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
+        margin = 2.0 * res + 4.0 * wres * rmax + TURN_ROUNDING * (self.scale + float(np.linalg.norm(self.c)))
+        # the centre in the node's cylindrical coordinates
+        dc = self.c - o
+        hc = np.einsum("kc,kc->k", dc, a)
+        rv = dc - hc[:, None] * a
+        rc = np.linalg.norm(rv, axis=1)
+        uc = rv / np.maximum(rc, 1e-300)[:, None]
+        unit_mid = (e0 + e2) / np.maximum(np.linalg.norm(e0 + e2, axis=1), 1e-300)[:, None]
+        within = np.einsum("kc,kc->k", uc, unit_mid) >= np.sqrt(half)
+        cd = np.where(within, 1.0, np.maximum(np.einsum("kc,kc->k", uc, e0), np.einsum("kc,kc->k", uc, e2)))
+        cd = np.clip(cd, -1.0, 1.0)
+        sd2 = np.where(within, 0.0, 1.0 - cd * cd)
+        # the profile hull's distance from q = (rc cos(Delta), hc)
+        pr, ph = r[:, 0] - rc[:, None] * cd[:, None], h[:, 0] - hc[:, None]  # (k, m): points minus q
+        dirs = [np.stack([pr, ph], axis=2)]  # towards each point
+        m = pr.shape[1]
+        for i in range(m):
+            for jj in range(i + 1, m):
+                t = np.stack([-(ph[:, jj] - ph[:, i]), pr[:, jj] - pr[:, i]], axis=1)
+                dirs.append(np.stack([t, -t], axis=1))
+        u = np.concatenate(dirs, axis=1)  # (k, n, 2)
+        u = u / np.maximum(np.linalg.norm(u, axis=2), 1e-300)[:, :, None]
+        sep = np.einsum("knc,kmc->knm", u, np.stack([pr, ph], axis=2)).min(axis=2).max(axis=1)
+        lb = np.sqrt(rc * rc * sd2 + np.maximum(sep, 0.0) ** 2) - margin
+        return np.where(ok, np.maximum(lb, 0.0), 0.0)
+
+
+def _planar_faces_off_foot(search: _Search, c: FloatArray, patches: IntArray) -> IntArray:
+    """Planar trimmed faces among ``patches`` whose foot of ``c`` lies outside the face.
+
+    On a plane the only stationary point of ``|x - c|`` is the foot of ``c``; when it lies
+    outside the trimmed face the face's minimum is on its boundary, the B-rep edges solved as
+    patches of their own: the face's sub-patches hold nothing the edges do not. The foot's
+    parameters come from the bounded polish on the face (a convex problem on a plane); the foot
+    is outside when the polish ends away from it (it is off the patch) or at parameters that
+    the trim classifies as :data:`~concavehull_nurbs.geometry.trim.OUTSIDE` (points within the
+    trim's resolution of its boundary are kept).
+    """
+    pb = search.pb
+    cand = [int(k) for k in patches if k < pb.n_faces and pb.trims[k] is not None and np.any(pb.plane_normal[k] != 0)]
+    if not cand:
+        return np.zeros(0, np.intp)
+    ks = np.array(cand, np.intp)
+    n = pb.plane_normal[ks]  # (k, 3)
+    x0 = np.concatenate([np.full((ks.size, 2), 0.5), pb.domain_arr[ks].mean(axis=2)], axis=1)
+    x, _, _ = polish(search.pa, pb, x0, np.zeros(ks.size, np.intp), ks, mode="min", max_iter=search.t.max_newton,
+                     step_tol=FOOT_STEP * search.scale)
+    pts = pb.derivatives(x[:, 2:], ks, 1)[:, 0]
+    foot = c - np.einsum("kc,kc->k", c - pts, n)[:, None] * n  # the foot of c on each face's plane
+    off = np.linalg.norm(pts - foot, axis=1) > FOOT_OFF * search.scale
+    out = [k for j, k in enumerate(cand) if off[j] or pb.trims[k].classify_points(x[j : j + 1, 2:])[0] == OUTSIDE]
+    return np.array(out, np.intp)
+
+
 def _point_search(point: CentrePoint, prep: Prepared, t: Tolerance, stop_below: float | None) -> MinResult:
+    """The branch and bound of :class:`~concavehull_nurbs.solver.distance._Search` on the
+    point and the surface's sub-patches, with the bounds and rules of this module added
+    after the seed and after every split."""
     search = _Search(point, prep, t, stop_below)
     # the point's node never splits (at the depth budget, a split returns the node itself)
     search.ta.depth[search.ta.roots[0]] = t.max_depth
     search.seed()
-    search.axis_tried = True  # the axis is looked for here, through the centre
     c = point.nets[0, 0, 0, :3]
+    turns = _Turns(search.tb, c, search.scale)
+    # planar faces whose foot of c is off the face (their minimum is on their edges), each
+    # face tested once, when its sub-patches still survive after FOOT_LEVEL levels
+    tested: set[int] = set()
+    bare: list[int] = []
+
+    def tighten() -> None:
+        if search.level >= FOOT_LEVEL and search.ib.size:
+            todo = [int(k) for k in np.unique(search.tb.patch[search.ib]) if int(k) not in tested]
+            tested.update(todo)
+            bare.extend(_planar_faces_off_foot(search, c, np.array(todo, np.intp)).tolist())
+        if bare and search.ib.size:
+            gone = np.isin(search.tb.patch[search.ib], bare) & (search.tb.owner[search.ib] == 1)
+            if np.any(gone):
+                search._keep(~gone)
+        if search.ib.size:
+            search.lb = np.maximum(search.lb, turns.bounds(search.ib))
+
+    tighten()
+    search.axis_tried = True  # the axis is looked for here, through the centre
     # the nearest sub-patches first (cheap); more of them once many boxes survive
     search.rev = _axis_through(search, c, AXIS_FIRST)
     looked = search.rev is not None
@@ -168,6 +335,7 @@ def _point_search(point: CentrePoint, prep: Prepared, t: Tolerance, stop_below: 
         if not search.prune() or not search.improve():
             break
         search.split()
+        tighten()
     return search.finish()
 
 
