@@ -38,7 +38,8 @@ from ..geometry.bernstein import to_power
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance
 from .distance import _Search
-from .elementary import Sphere, recognise_sphere, sphere_parameters, usable
+from . import elementary
+from .elementary import Sphere, sphere_parameters, usable
 from .results import MinResult
 from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_axis
 from ..geometry.trim import OUTSIDE
@@ -113,7 +114,7 @@ class CentrePoint(Prepared):
 def sphere_side(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[int, Sphere] | None:
     """Which of two surfaces is an exact sphere at this tolerance (0 or 1, the first if both), and the sphere."""
     for k, s in enumerate((a, b)):
-        sp = recognise_sphere(s)
+        sp = elementary.recognise_sphere(s)  # looked up on the module: one switch for every closed form
         if sp is not None and usable(sp, sp, t):
             return k, sp
     return None

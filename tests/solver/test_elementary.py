@@ -7,15 +7,17 @@ from scipy.spatial.transform import Rotation
 
 from concavehull_nurbs import NestedSurfacesError, SurfacesIntersectError, minimum_antipodal_line, shapes, surfaces_intersect
 from concavehull_nurbs.solver import antipodal, elementary
+from concavehull_nurbs.solver.distance import min_distance
 from concavehull_nurbs.solver.subdivision import prepare
 from concavehull_nurbs.tolerance import as_tolerance
 
 
 def _general(a, b):
-    """The branch and bound's line (the closed form bypassed)."""
+    """The branch and bound's line on both surfaces (the closed forms bypassed)."""
     t = as_tolerance(None)
-    res, swapped = antipodal._solve(a, b, t, stop_below=t.linear)
+    swapped = antipodal._key(a) > antipodal._key(b)
     p, q = (b, a) if swapped else (a, b)
+    res = min_distance(prepare(p), prepare(q), t, stop_below=t.linear)
     return antipodal._line(res, swapped, prepare(p), prepare(q)), res
 
 
