@@ -46,6 +46,13 @@ Minima at or next to a pole are finished by :func:`refine_near_poles`. Every loo
 budget raises :class:`~concavehull_nurbs.errors.BudgetExceededError`, reaching the depth budget
 leaves the region unresolved and the result uncertified.
 
+When one surface is an exact sphere (recognised from its net,
+:mod:`concavehull_nurbs.solver.elementary`), the pair is solved as the distance from its
+centre to the other surface less the radius (:mod:`concavehull_nurbs.solver.sphere_distance`):
+the same branch and bound with the sphere reduced to one point, whatever its net's
+orientation, and the same certificate. Pairs closer than ``tol.linear`` or with the other
+surface inside the ball go to the general solve, which decides them as before.
+
 Nested surfaces (one strictly inside the other) do not intersect, but no segment between
 them has outward normals pointing at each other: :func:`minimum_antipodal_line` raises
 :class:`NestedSurfacesError` for them (the hull stage removes contained inputs before it asks
@@ -204,7 +211,14 @@ def surfaces_intersect(a: ClosedSurface, b: ClosedSurface, *, tol: TolLike = Non
     """Whether two closed surfaces cross or touch.
 
     True when two surface points closer than ``tol.linear`` exist, False when the certified
-    minimum distance exceeds it. Nested surfaces (one strictly inside the other) do not
+    minimum distance exceeds it. When one surface is an exact sphere (recognised from its net,
+:mod:`concavehull_nurbs.solver.elementary`), the pair is solved as the distance from its
+centre to the other surface less the radius (:mod:`concavehull_nurbs.solver.sphere_distance`):
+the same branch and bound with the sphere reduced to one point, whatever its net's
+orientation, and the same certificate. Pairs closer than ``tol.linear`` or with the other
+surface inside the ball go to the general solve, which decides them as before.
+
+Nested surfaces (one strictly inside the other) do not
     intersect.
 
     Parameters

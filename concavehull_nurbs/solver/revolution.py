@@ -22,6 +22,10 @@ control point from the exact arc structure (rounding) is kept as the node's marg
 subtracted from the bound (points of a rational patch are convex combinations of the control
 points, so they deviate from the exact surface by at most that much).
 
+A node whose control points all coincide (the centre of a sphere in
+:mod:`concavehull_nurbs.solver.sphere_distance`) is a *point node* (kind 3): its meridian image
+is one exact point, and its bound with a revolution node is the profile's distance from it.
+
 The axis comes from the data: the rows of the incumbent's sub-patches, each arc giving its
 centre and plane exactly (the middle control point is where the end tangents meet).
 
