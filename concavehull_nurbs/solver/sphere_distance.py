@@ -16,13 +16,23 @@ the returned distance minus ``tol.linear`` (control-net bounds, trims, creases a
 B-rep faces, uniqueness and continuum tests all unchanged). The sphere's orientation, its net,
 its poles and seams play no part.
 
+Two additions make the search short on CAD faces:
+
+* a sub-patch whose rows are circular arcs about an axis of its own (cylinders, cones, the
+  flat rings of their caps, tori, spheres as OCCT converts them) gets the exact distance of
+  ``c`` from its cylindrical box (:class:`_Turns`): exact along the arcs and, for straight
+  profiles, exact altogether, so the search ends once its incumbent is polished;
+* a planar trimmed face whose foot of ``c`` lies outside the face holds its minimum on its
+  edges, which are patches of their own: its sub-patches are dropped
+  (:func:`_planar_faces_off_foot`).
+
 A ring of minima (the centre on the axis of a torus, over a round hole or a split rational
-rim) is certified in the meridian plane from the start: when the sub-patches of ``S`` nearest
-``c`` turn about an axis through ``c`` (found from their own arc rows,
-:func:`~concavehull_nurbs.solver.revolution.find_axis`), ``|p - c|`` depends only on the
+rim) is certified in the meridian plane: when the sub-patches of ``S`` nearest ``c`` turn
+about an axis through ``c`` (found from their own arc rows,
+:func:`~concavehull_nurbs.solver.revolution.arc_axis`), ``|p - c|`` depends only on the
 meridian image of ``p`` and the meridian bounds of
-:class:`~concavehull_nurbs.solver.revolution.RevolutionNodes` are exact: only the profiles are
-subdivided, not the ring.
+:class:`~concavehull_nurbs.solver.revolution.RevolutionNodes` are exact in the ring's
+direction (the centre is a point node there): only the profiles are subdivided, not the ring.
 
 When ``min |S - c| <= r + tol`` the surfaces cross, touch, or ``S`` lies inside the ball: the
 caller falls back to the general solver (and its errors).
@@ -36,14 +46,14 @@ import numpy as np
 from .._typing import FloatArray, IntArray
 from ..geometry.bernstein import to_power
 from ..geometry.surface import ClosedSurface
+from ..geometry.trim import OUTSIDE
 from ..tolerance import Tolerance
-from .distance import _Search
 from . import elementary
+from .distance import _Search
 from .elementary import Sphere, sphere_parameters, usable
 from .results import MinResult
 from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_axis
-from ..geometry.trim import OUTSIDE
-from .subdivision import Prepared, polish, prepare
+from .subdivision import NodeTree, Prepared, polish, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
 
@@ -174,21 +184,15 @@ class _Turns:
     (rounding of the net).
     """
 
-    def __init__(self, tree, c: FloatArray, scale: float) -> None:
+    def __init__(self, tree: NodeTree, c: FloatArray, scale: float) -> None:
         self.tree, self.c, self.scale = tree, np.asarray(c, float), float(scale)
-        self.n = 0
-        m = max(tree.net.shape[1], tree.net.shape[2])
-        self.m = m
-        self.ok = np.zeros(0, bool)
-        self.lb = np.zeros(0)
+        self.lb = np.zeros(0)  # per tree node; nan until computed
 
     def bounds(self, nodes: IntArray) -> FloatArray:
         """(k,) float: the bounds of nodes (0 where a node does not turn)."""
         tree = self.tree
-        if self.ok.size < tree.n:
-            k = tree.n - self.ok.size
-            self.ok = np.concatenate([self.ok, np.zeros(k, bool)])
-            self.lb = np.concatenate([self.lb, np.full(k, np.nan)])
+        if self.lb.size < tree.n:
+            self.lb = np.concatenate([self.lb, np.full(tree.n - self.lb.size, np.nan)])
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[np.isnan(self.lb[nodes])])
         if todo.size:
@@ -200,7 +204,8 @@ class _Turns:
                 net = tree.net[rest]
                 if ax == 1:
                     net = net.transpose(0, 2, 1, 3)
-                self.lb[rest] = self._bound(net)
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # rows that are no arcs: masked
+                    self.lb[rest] = self._bound(net)
         return self.lb[nodes]
 
     def _bound(self, net: FloatArray) -> FloatArray:
@@ -263,7 +268,7 @@ class _Turns:
         u = u / np.maximum(np.linalg.norm(u, axis=2), 1e-300)[:, :, None]
         sep = np.einsum("knc,kmc->knm", u, np.stack([pr, ph], axis=2)).min(axis=2).max(axis=1)
         lb = np.sqrt(rc * rc * sd2 + np.maximum(sep, 0.0) ** 2) - margin
-        return np.where(ok, np.maximum(lb, 0.0), 0.0)
+        return np.where(ok & np.isfinite(lb), np.maximum(lb, 0.0), 0.0)
 
 
 def _planar_faces_off_foot(search: _Search, c: FloatArray, patches: IntArray) -> IntArray:
