@@ -267,8 +267,58 @@ class _Turns:
         u = np.concatenate(dirs, axis=1)  # (k, n, 2)
         u = u / np.maximum(np.linalg.norm(u, axis=2), 1e-300)[:, :, None]
         sep = np.einsum("knc,kmc->knm", u, np.stack([pr, ph], axis=2)).min(axis=2).max(axis=1)
-        lb = np.sqrt(rc * rc * sd2 + np.maximum(sep, 0.0) ** 2) - margin
+        sep = np.maximum(sep, 0.0)
+        if m == 3:  # a profile that is a circular arc (a torus, a sphere): its exact distance
+            arc_sep, arc_margin = _arc_distance(np.stack([pr, ph], axis=2), w[:, 0], self.scale)
+            better = arc_sep - arc_margin > sep
+            sep = np.where(better, arc_sep, sep)
+            margin = margin + np.where(better, arc_margin, 0.0)
+        lb = np.sqrt(rc * rc * sd2 + sep ** 2) - margin
         return np.where(ok & np.isfinite(lb), np.maximum(lb, 0.0), 0.0)
+
+
+def _arc_distance(P: FloatArray, w: FloatArray, scale: float) -> tuple[FloatArray, FloatArray]:
+    """Distance of the origin from rational quadratic arcs in the plane, and their margins.
+
+    Parameters
+    ----------
+    P : (k, 3, 2) float
+        Control points (relative to the point whose distance is wanted).
+    w : (k, 3) float
+        Weights.
+
+    Returns
+    -------
+    dist : (k,) float
+        ``| |m| - rho |`` when the origin's direction from the circle's centre ``m`` lies in
+        the arc's angle range, else the distance of the nearer end; ``0`` where the curve is
+        not a circular arc (equal legs, ``w1^2 / (w0 w2) = cos^2(half angle)``).
+    margin : (k,) float
+        The deviation of the control points from the exact arc (rounding), to subtract.
+    """
+    P0, P1, P2 = P[:, 0], P[:, 1], P[:, 2]
+    mid = 0.5 * (P0 + P2)
+    a2 = np.einsum("kc,kc->k", P1 - P0, P1 - P0)
+    d1 = np.einsum("kc,kc->k", P1 - mid, P1 - mid)
+    good = (d1 > 0) & (a2 > 0)
+    m = P1 + (mid - P1) * (a2 / np.where(good, d1, 1.0))[:, None]  # where the end normals meet
+    r0 = np.linalg.norm(P0 - m, axis=1)
+    r2 = np.linalg.norm(P2 - m, axis=1)
+    rho = 0.5 * (r0 + r2)
+    e0, e2 = (P0 - m) / np.maximum(r0, 1e-300)[:, None], (P2 - m) / np.maximum(r2, 1e-300)[:, None]
+    cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
+    legs = np.abs(np.sqrt(a2) - np.linalg.norm(P2 - P1, axis=1))
+    wres = np.abs(w[:, 1] ** 2 / (w[:, 0] * w[:, 2]) - 0.5 * (1.0 + cos))
+    res = np.abs(r0 - r2) + legs
+    good &= (res <= ARC_RESIDUAL * scale) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & np.all(w > 0, axis=1)
+    q = -m  # the origin seen from the centre
+    qn = np.linalg.norm(q, axis=1)
+    bis = (e0 + e2) / np.maximum(np.linalg.norm(e0 + e2, axis=1), 1e-300)[:, None]
+    within = np.einsum("kc,kc->k", q, bis) >= np.sqrt(0.5 * (1.0 + cos)) * qn
+    ends = np.minimum(np.linalg.norm(P0, axis=1), np.linalg.norm(P2, axis=1))
+    dist = np.where(within, np.abs(qn - rho), ends)
+    margin = 2.0 * res + 4.0 * wres * rho + TURN_ROUNDING * scale
+    return np.where(good & np.isfinite(dist), dist, 0.0), np.where(good, margin, 0.0)
 
 
 def _planar_faces_off_foot(search: _Search, c: FloatArray, patches: IntArray) -> IntArray:
