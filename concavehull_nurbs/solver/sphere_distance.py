@@ -119,6 +119,13 @@ class CentrePoint(Prepared):
         self.plane_normal = np.zeros((1, 3))
         self.crease_sides = np.zeros((1, 2, 2), bool)
         self.periodic_arr = np.zeros((1, 2), bool)
+        self._point = np.asarray(point, float).copy()
+
+    def derivatives(self, uv: FloatArray, patch: IntArray, order: int = 2) -> FloatArray:
+        """``(m, 6, 3)``: the point, and zero derivatives (no evaluation of the net)."""
+        out = np.zeros((np.asarray(uv).shape[0], 6, 3))
+        out[:, 0] = self._point
+        return out
 
 
 def sphere_side(a: ClosedSurface, b: ClosedSurface, t: Tolerance) -> tuple[int, Sphere] | None:
