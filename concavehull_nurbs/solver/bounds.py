@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _compiled
 from .subdivision import NodeTree, Prepared
 from ..geometry.trim import BOUNDARY, OUTSIDE
 from .._typing import FloatArray, IntArray
@@ -55,6 +56,11 @@ def pair_lower_bounds(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray, e:
     -------
     lb : (k,) float
     """
+    if ta is tb and _compiled.enabled():
+        return _compiled.kernels().lower_bounds(
+            ta.lo, ta.hi, ta.cen, ta.rad, ta.pts, ta.corners, np.ascontiguousarray(ia, np.intp), np.ascontiguousarray(ib, np.intp),
+            np.zeros(3) if e is None else np.ascontiguousarray(e, float), e is not None,
+            np.inf if refine_below is None else float(refine_below), refine_below is not None)
     # the direction between the boxes' nearest points (the line through the centres when the
     # boxes overlap): for long thin nets (a cylinder's straight flank) the centre line is tilted
     near_a = np.minimum(np.maximum(tb.cen[ib], ta.lo[ia]), ta.hi[ia])

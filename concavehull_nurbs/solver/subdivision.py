@@ -17,11 +17,12 @@ from weakref import WeakKeyDictionary
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry.bernstein import elevate, bezier_evaluate, halve, to_power, cones, normal_coefficients
+from ..geometry.bernstein import elevate, bezier_evaluate, halve, half_matrices, to_power, cones, normal_coefficients
 from ..geometry.bezier import BezierPatch
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import BOUNDARY, INSIDE, OUTSIDE
 from .._typing import FloatArray, IntArray
+from . import _compiled
 
 __all__ = ["Prepared", "NodeTree", "pair_children", "prepare", "pair_derivatives", "polish"]
 
@@ -71,7 +72,7 @@ class Prepared:
         self.surface = surface
         self.P, self.Q = P, Q
         self.nets = np.ascontiguousarray(np.stack(nets))
-        self.pow_nets = to_power(self.nets)
+        self.pow_nets = np.ascontiguousarray(to_power(self.nets))
         self.ranges = np.array([[b.u_range, b.v_range] for b in bez], float)
         self.patch = np.array([b.patch for b in bez], np.intp)
         w = self.nets[..., 3]
@@ -125,6 +126,19 @@ class Prepared:
                         self.crease_sides[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
         self.periodic_arr = np.array(self.periodic, bool)  # (npatch, 2)
 
+
+    @cached_property
+    def locate_tables(self) -> tuple[FloatArray, IntArray, FloatArray, IntArray, IntArray, IntArray]:
+        """The sub-patch breaks and grids of all patches, concatenated for the compiled polish:
+        ``(bu, bu_offsets, bv, bv_offsets, grid, grid_offsets)``; patch ``k``'s u breaks are
+        ``bu[bu_offsets[k]:bu_offsets[k + 1]]`` and its grid is row-major from
+        ``grid_offsets[k]``."""
+        bu = [b[0] for b in self.breaks]
+        bv = [b[1] for b in self.breaks]
+        off = lambda parts: np.concatenate([[0], np.cumsum([len(p) for p in parts])]).astype(np.intp)  # noqa: E731
+        grids = [g.ravel() for g in self.grids]
+        return (np.ascontiguousarray(np.concatenate(bu), float), off(bu), np.ascontiguousarray(np.concatenate(bv), float), off(bv),
+                np.ascontiguousarray(np.concatenate(grids), np.intp), off(grids))
 
     @cached_property
     def pole_points(self) -> FloatArray:
@@ -334,16 +348,21 @@ class NodeTree:
         self._grow(self.n + k)
         sl = slice(self.n, self.n + k)
         P1, Q1 = nets.shape[1], nets.shape[2]
-        # Cartesian points component-first, (k, 3, P + 1, Q + 1): reductions run on the last axis
-        pts = np.ascontiguousarray((nets[..., :3] / nets[..., 3:4]).transpose(0, 3, 1, 2))
-        flat = pts.reshape(k, 3, P1 * Q1)
-        lo, hi = flat.min(axis=2), flat.max(axis=2)
-        cen = 0.5 * (lo + hi)
         self.net[sl] = nets
-        self.pts[sl] = flat
-        self.lo[sl], self.hi[sl], self.cen[sl] = lo, hi, cen
-        self.rad[sl] = 0.5 * np.sqrt(np.einsum("kc,kc->k", hi - lo, hi - lo))  # the box's half-diagonal
-        self.corners[sl] = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
+        if _compiled.enabled():
+            flat, lo, hi, cen, rad, corners = _compiled.kernels().node_geometry(np.ascontiguousarray(nets, float))
+            self.pts[sl] = flat
+            self.lo[sl], self.hi[sl], self.cen[sl], self.rad[sl], self.corners[sl] = lo, hi, cen, rad, corners
+        else:
+            # Cartesian points component-first, (k, 3, P + 1, Q + 1): reductions run on the last axis
+            pts = np.ascontiguousarray((nets[..., :3] / nets[..., 3:4]).transpose(0, 3, 1, 2))
+            flat = pts.reshape(k, 3, P1 * Q1)
+            lo, hi = flat.min(axis=2), flat.max(axis=2)
+            cen = 0.5 * (lo + hi)
+            self.pts[sl] = flat
+            self.lo[sl], self.hi[sl], self.cen[sl] = lo, hi, cen
+            self.rad[sl] = 0.5 * np.sqrt(np.einsum("kc,kc->k", hi - lo, hi - lo))  # the box's half-diagonal
+            self.corners[sl] = flat[:, :, [0, (P1 - 1) * Q1, Q1 - 1, P1 * Q1 - 1]].transpose(0, 2, 1)  # (k, 4, 3)
         self.detail[sl] = False
         self.rng[sl] = rng
         self.patch[sl] = patch
@@ -406,6 +425,10 @@ class NodeTree:
             return
         k = todo.size
         P1, Q1 = self.P + 1, self.Q + 1
+        if _compiled.enabled():
+            self.score[todo], self.dirs[todo] = _compiled.kernels().node_details(self.pts, self.corners, todo, P1, Q1, _IN_PLANE, _EXTENT)
+            self.detail[todo] = True
+            return
         flat = self.pts[todo]
         pts = flat.reshape(k, 3, P1, Q1)
         corners = self.corners[todo]
@@ -473,6 +496,9 @@ class NodeTree:
             self.child[todo[stuck], 0] = todo[stuck]
             self.nchild[todo[stuck]] = -1
             code = want_u.astype(int) + 2 * want_v.astype(int)
+            if _compiled.enabled():
+                self._split_compiled(todo, code)
+                return self.child[nodes]
             nets, rngs, pats, deps, owners, counts, whose, states = [], [], [], [], [], [], [], []
             for c in (1, 2, 3):
                 sel = todo[code == c]
@@ -504,6 +530,23 @@ class NodeTree:
                     self.nchild[sel] = cnt
                     pos += cnt * sel.size
         return self.child[nodes]
+
+    def _split_compiled(self, todo: IntArray, code: IntArray) -> None:
+        """The children of ``todo`` split by ``code`` (1 u, 2 v, 3 both; 0 not at all), made by
+        the compiled kernel in the order of the numpy code of :meth:`split`."""
+        code = code.astype(np.intp)
+        if not np.any(code):
+            return
+        nets, rngs, deps, parent, first = _compiled.kernels().halve_nodes(
+            self.net, self.rng, self.depth, todo, code, half_matrices(self.P), half_matrices(self.Q))
+        par = todo[parent]
+        states = np.where(self.state[par] == INSIDE, INSIDE, -1).astype(np.int8) if self.has_trims else INSIDE
+        ids = self._append(nets, rngs, self.patch[par], deps, self.owner[par], states)
+        for cnt, c in ((2, 1), (2, 2), (4, 3)):
+            rows = np.flatnonzero(code == c)
+            if rows.size:
+                self.child[todo[rows], :cnt] = ids[0] + first[rows, None] + np.arange(cnt)
+                self.nchild[todo[rows]] = cnt
 
     def normal_cones(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
         """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
@@ -722,6 +765,11 @@ def polish(
         ``|S_a - S_b|^2 / 2`` at ``x``.
     iterations : int
     """
+    if mode == "min" and _compiled.enabled() and len(x0):
+        return _compiled.kernels().polish_min(
+            pa.pow_nets, pa.ranges, *pa.locate_tables, pa.domain_arr, pa.periodic_arr,
+            pb.pow_nets, pb.ranges, *pb.locate_tables, pb.domain_arr, pb.periodic_arr,
+            np.ascontiguousarray(x0, float), np.ascontiguousarray(ka, np.intp), np.ascontiguousarray(kb, np.intp), int(max_iter), float(step_tol))
     x = _project4(pa, pb, np.asarray(x0, float), ka, kb)
     f, g, H, dsq, _ = pair_derivatives(pa, pb, x, ka, kb)
     m = x.shape[0]

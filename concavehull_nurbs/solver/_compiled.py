@@ -1,0 +1,61 @@
+"""The switch between the compiled inner loops of the minimum-distance solver and the numpy
+reference implementation.
+
+The branch and bound of :mod:`concavehull_nurbs.solver.distance` spends its time in many small
+array operations per subdivision level (children of Bezier nets, control-net bounds, split
+preferences) and in the polish of a few points. :mod:`concavehull_nurbs.solver._kernels` does
+each of these in one compiled loop (numba, compiled once and cached on disk). The numpy code
+stays the reference implementation: the compiled loops compute the same quantities, in the
+same order, up to the rounding of the last bits.
+
+The compiled loops are used unless the environment variable ``CONCAVEHULL_NUMBA`` is ``0``
+(read at import) or :data:`ENABLED` is set to False (:func:`use` switches it for a block);
+numba is imported on the first solve that needs it, not with the package. When numba cannot
+be imported, the numpy path runs.
+
+Nothing here is public.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import ModuleType
+
+__all__ = ["ENABLED", "enabled", "kernels", "use"]
+
+#: whether the compiled loops are used (``CONCAVEHULL_NUMBA=0`` selects the numpy reference)
+ENABLED: bool = os.environ.get("CONCAVEHULL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
+
+_KERNELS: ModuleType | None = None
+_FAILED = False
+
+
+def kernels() -> ModuleType | None:
+    """The compiled kernels module (imported on first use), or None when numba is missing."""
+    global _KERNELS, _FAILED
+    if _KERNELS is None and not _FAILED:
+        try:
+            from . import _kernels
+        except ImportError:  # pragma: no cover - numba is a dependency
+            _FAILED = True
+            return None
+        _KERNELS = _kernels
+    return _KERNELS
+
+
+def enabled() -> bool:
+    """Whether the compiled loops run (switched on, and numba importable)."""
+    return ENABLED and kernels() is not None
+
+
+@contextmanager
+def use(compiled: bool) -> Iterator[None]:
+    """Run a block with the compiled loops switched on or off (the numpy reference)."""
+    global ENABLED
+    old = ENABLED
+    ENABLED = bool(compiled)
+    try:
+        yield
+    finally:
+        ENABLED = old
