@@ -65,49 +65,56 @@ def lower_bounds(lo, hi, cen, rad, pts, corners, ia, ib, e, has_e, refine_below,
     """
     k = ia.size
     out = np.empty(k)
-    c = np.empty(3)
     for r in range(k):
-        a = ia[r]
-        b = ib[r]
-        cn2 = 0.0
-        for q in range(3):
-            na = min(max(cen[b, q], lo[a, q]), hi[a, q])
-            c[q] = min(max(na, lo[b, q]), hi[b, q]) - na
-            cn2 += c[q] * c[q]
-        cn = math.sqrt(cn2)
-        if cn <= 1e-12 * (rad[a] + rad[b]):
-            cn2 = 0.0
-            for q in range(3):
-                c[q] = cen[b, q] - cen[a, q]
-                cn2 += c[q] * c[q]
-            cn = math.sqrt(cn2)
-        s = cn if cn > 0 else 1.0
-        lb = _proj_sep(c[0] / s, c[1] / s, c[2] / s, pts, a, b)
-        if has_e:
-            lb = max(lb, _proj_sep(e[0], e[1], e[2], pts, a, b))
-        g2 = 0.0
-        for q in range(3):
-            g = max(0.0, max(lo[b, q] - hi[a, q], lo[a, q] - hi[b, q]))
-            g2 += g * g
-        lb = max(lb, math.sqrt(g2))
-        if refine and lb < refine_below:
-            pl = 0.0
-            for node in (a, b):
-                d1x = corners[node, 3, 0] - corners[node, 0, 0]
-                d1y = corners[node, 3, 1] - corners[node, 0, 1]
-                d1z = corners[node, 3, 2] - corners[node, 0, 2]
-                d2x = corners[node, 2, 0] - corners[node, 1, 0]
-                d2y = corners[node, 2, 1] - corners[node, 1, 1]
-                d2z = corners[node, 2, 2] - corners[node, 1, 2]
-                n0 = d1y * d2z - d1z * d2y
-                n1 = d1z * d2x - d1x * d2z
-                n2 = d1x * d2y - d1y * d2x
-                nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-                if nn > 0:
-                    pl = max(pl, _proj_sep(n0 / nn, n1 / nn, n2 / nn, pts, a, b))
-            lb = max(lb, pl)
-        out[r] = max(lb, 0.0)
+        out[r] = _lower_bound(lo, hi, cen, rad, pts, corners, ia[r], ib[r], e, has_e, refine_below, refine)
     return out
+
+
+@njit(**_SIG)
+def _lower_bound(lo, hi, cen, rad, pts, corners, a, b, e, has_e, refine_below, refine):
+    """The bound of :func:`lower_bounds` for one pair of nodes."""
+    c0 = c1 = c2 = 0.0
+    cn2 = 0.0
+    for q in range(3):
+        na = min(max(cen[b, q], lo[a, q]), hi[a, q])
+        cq = min(max(na, lo[b, q]), hi[b, q]) - na
+        cn2 += cq * cq
+        if q == 0:
+            c0 = cq
+        elif q == 1:
+            c1 = cq
+        else:
+            c2 = cq
+    cn = math.sqrt(cn2)
+    if cn <= 1e-12 * (rad[a] + rad[b]):
+        c0, c1, c2 = cen[b, 0] - cen[a, 0], cen[b, 1] - cen[a, 1], cen[b, 2] - cen[a, 2]
+        cn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    s = cn if cn > 0 else 1.0
+    lb = _proj_sep(c0 / s, c1 / s, c2 / s, pts, a, b)
+    if has_e:
+        lb = max(lb, _proj_sep(e[0], e[1], e[2], pts, a, b))
+    g2 = 0.0
+    for q in range(3):
+        g = max(0.0, max(lo[b, q] - hi[a, q], lo[a, q] - hi[b, q]))
+        g2 += g * g
+    lb = max(lb, math.sqrt(g2))
+    if refine and lb < refine_below:
+        pl = 0.0
+        for node in (a, b):
+            d1x = corners[node, 3, 0] - corners[node, 0, 0]
+            d1y = corners[node, 3, 1] - corners[node, 0, 1]
+            d1z = corners[node, 3, 2] - corners[node, 0, 2]
+            d2x = corners[node, 2, 0] - corners[node, 1, 0]
+            d2y = corners[node, 2, 1] - corners[node, 1, 1]
+            d2z = corners[node, 2, 2] - corners[node, 1, 2]
+            n0 = d1y * d2z - d1z * d2y
+            n1 = d1z * d2x - d1x * d2z
+            n2 = d1x * d2y - d1y * d2x
+            nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            if nn > 0:
+                pl = max(pl, _proj_sep(n0 / nn, n1 / nn, n2 / nn, pts, a, b))
+        lb = max(lb, pl)
+    return max(lb, 0.0)
 
 
 # --------------------------------------------------------------------------- node tree
@@ -243,26 +250,34 @@ def node_geometry(nets):
     cen = np.empty((k, 3))
     rad = np.empty(k)
     corners = np.empty((k, 4, 3))
-    cidx = (0, (P1 - 1) * Q1, Q1 - 1, m - 1)
     for r in range(k):
-        s2 = 0.0
-        for q in range(3):
-            mn = np.inf
-            mx = -np.inf
-            for i in range(P1):
-                for j in range(Q1):
-                    x = nets[r, i, j, q] / nets[r, i, j, 3]
-                    pts[r, q, i * Q1 + j] = x
-                    mn = min(mn, x)
-                    mx = max(mx, x)
-            lo[r, q] = mn
-            hi[r, q] = mx
-            cen[r, q] = 0.5 * (mn + mx)
-            s2 += (mx - mn) * (mx - mn)
-            for t in range(4):
-                corners[r, t, q] = pts[r, q, cidx[t]]
-        rad[r] = 0.5 * math.sqrt(s2)
+        _geometry_one(nets[r], r, pts, lo, hi, cen, rad, corners)
     return pts, lo, hi, cen, rad, corners
+
+
+@njit(**_SIG)
+def _geometry_one(net, r, pts, lo, hi, cen, rad, corners):
+    """Row ``r`` of the outputs of :func:`node_geometry` from one net."""
+    P1, Q1 = net.shape[0], net.shape[1]
+    m = P1 * Q1
+    cidx = (0, (P1 - 1) * Q1, Q1 - 1, m - 1)
+    s2 = 0.0
+    for q in range(3):
+        mn = np.inf
+        mx = -np.inf
+        for i in range(P1):
+            for j in range(Q1):
+                x = net[i, j, q] / net[i, j, 3]
+                pts[r, q, i * Q1 + j] = x
+                mn = min(mn, x)
+                mx = max(mx, x)
+        lo[r, q] = mn
+        hi[r, q] = mx
+        cen[r, q] = 0.5 * (mn + mx)
+        s2 += (mx - mn) * (mx - mn)
+        for t in range(4):
+            corners[r, t, q] = pts[r, q, cidx[t]]
+    rad[r] = 0.5 * math.sqrt(s2)
 
 
 @njit(**_SIG)
@@ -280,62 +295,66 @@ def node_details(pts, corners, todo, P1, Q1, in_plane, extent):
     score = np.empty(k)
     dirs = np.empty(k, np.intp)
     for r in range(k):
-        node = todo[r]
-        c = corners[node]
-        d1x, d1y, d1z = c[3, 0] - c[0, 0], c[3, 1] - c[0, 1], c[3, 2] - c[0, 2]
-        d2x, d2y, d2z = c[2, 0] - c[1, 0], c[2, 1] - c[1, 1], c[2, 2] - c[1, 2]
-        n0 = d1y * d2z - d1z * d2y
-        n1 = d1z * d2x - d1x * d2z
-        n2 = d1x * d2y - d1y * d2x
-        nn = max(math.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
-        n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-        p = pts[node]
-        # twist
+        score[r], dirs[r] = _details_one(pts, corners, todo[r], P1, Q1, in_plane, extent)
+    return score, dirs
+
+
+@njit(**_SIG)
+def _details_one(pts, corners, node, P1, Q1, in_plane, extent):
+    """``(score, dirs)`` of :func:`node_details` for one node."""
+    c = corners[node]
+    d1x, d1y, d1z = c[3, 0] - c[0, 0], c[3, 1] - c[0, 1], c[3, 2] - c[0, 2]
+    d2x, d2y, d2z = c[2, 0] - c[1, 0], c[2, 1] - c[1, 1], c[2, 2] - c[1, 2]
+    n0 = d1y * d2z - d1z * d2y
+    n1 = d1z * d2x - d1x * d2z
+    n2 = d1x * d2y - d1y * d2x
+    nn = max(math.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
+    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+    p = pts[node]
+    # twist
+    mn = 0.0
+    mf = 0.0
+    for i in range(P1 - 1):
+        for j in range(Q1 - 1):
+            a = i * Q1 + j
+            dx = p[0, a + Q1 + 1] - p[0, a + Q1] - p[0, a + 1] + p[0, a]
+            dy = p[1, a + Q1 + 1] - p[1, a + Q1] - p[1, a + 1] + p[1, a]
+            dz = p[2, a + Q1 + 1] - p[2, a + Q1] - p[2, a + 1] + p[2, a]
+            mn = max(mn, abs(n0 * dx + n1 * dy + n2 * dz))
+            mf = max(mf, dx * dx + dy * dy + dz * dz)
+    tw = mn + in_plane * math.sqrt(mf)
+    du2 = 0.0
+    if P1 >= 3:
         mn = 0.0
         mf = 0.0
-        for i in range(P1 - 1):
-            for j in range(Q1 - 1):
+        for i in range(P1 - 2):
+            for j in range(Q1):
                 a = i * Q1 + j
-                dx = p[0, a + Q1 + 1] - p[0, a + Q1] - p[0, a + 1] + p[0, a]
-                dy = p[1, a + Q1 + 1] - p[1, a + Q1] - p[1, a + 1] + p[1, a]
-                dz = p[2, a + Q1 + 1] - p[2, a + Q1] - p[2, a + 1] + p[2, a]
+                dx = p[0, a + 2 * Q1] - 2 * p[0, a + Q1] + p[0, a]
+                dy = p[1, a + 2 * Q1] - 2 * p[1, a + Q1] + p[1, a]
+                dz = p[2, a + 2 * Q1] - 2 * p[2, a + Q1] + p[2, a]
                 mn = max(mn, abs(n0 * dx + n1 * dy + n2 * dz))
                 mf = max(mf, dx * dx + dy * dy + dz * dz)
-        tw = mn + in_plane * math.sqrt(mf)
-        du2 = 0.0
-        if P1 >= 3:
-            mn = 0.0
-            mf = 0.0
-            for i in range(P1 - 2):
-                for j in range(Q1):
-                    a = i * Q1 + j
-                    dx = p[0, a + 2 * Q1] - 2 * p[0, a + Q1] + p[0, a]
-                    dy = p[1, a + 2 * Q1] - 2 * p[1, a + Q1] + p[1, a]
-                    dz = p[2, a + 2 * Q1] - 2 * p[2, a + Q1] + p[2, a]
-                    mn = max(mn, abs(n0 * dx + n1 * dy + n2 * dz))
-                    mf = max(mf, dx * dx + dy * dy + dz * dz)
-            du2 = mn + in_plane * math.sqrt(mf)
-        dv2 = 0.0
-        if Q1 >= 3:
-            mn = 0.0
-            mf = 0.0
-            for i in range(P1):
-                for j in range(Q1 - 2):
-                    a = i * Q1 + j
-                    dx = p[0, a + 2] - 2 * p[0, a + 1] + p[0, a]
-                    dy = p[1, a + 2] - 2 * p[1, a + 1] + p[1, a]
-                    dz = p[2, a + 2] - 2 * p[2, a + 1] + p[2, a]
-                    mn = max(mn, abs(n0 * dx + n1 * dy + n2 * dz))
-                    mf = max(mf, dx * dx + dy * dy + dz * dz)
-            dv2 = mn + in_plane * math.sqrt(mf)
-        eu = math.sqrt((c[1, 0] - c[0, 0]) ** 2 + (c[1, 1] - c[0, 1]) ** 2 + (c[1, 2] - c[0, 2]) ** 2)
-        ev = math.sqrt((c[2, 0] - c[0, 0]) ** 2 + (c[2, 1] - c[0, 1]) ** 2 + (c[2, 2] - c[0, 2]) ** 2)
-        su = du2 + 0.5 * tw + extent * eu
-        sv = dv2 + 0.5 * tw + extent * ev
-        top = max(su, sv)
-        score[r] = top
-        dirs[r] = (1 if su >= 0.25 * top else 0) + (2 if sv >= 0.25 * top else 0)
-    return score, dirs
+        du2 = mn + in_plane * math.sqrt(mf)
+    dv2 = 0.0
+    if Q1 >= 3:
+        mn = 0.0
+        mf = 0.0
+        for i in range(P1):
+            for j in range(Q1 - 2):
+                a = i * Q1 + j
+                dx = p[0, a + 2] - 2 * p[0, a + 1] + p[0, a]
+                dy = p[1, a + 2] - 2 * p[1, a + 1] + p[1, a]
+                dz = p[2, a + 2] - 2 * p[2, a + 1] + p[2, a]
+                mn = max(mn, abs(n0 * dx + n1 * dy + n2 * dz))
+                mf = max(mf, dx * dx + dy * dy + dz * dz)
+        dv2 = mn + in_plane * math.sqrt(mf)
+    eu = math.sqrt((c[1, 0] - c[0, 0]) ** 2 + (c[1, 1] - c[0, 1]) ** 2 + (c[1, 2] - c[0, 2]) ** 2)
+    ev = math.sqrt((c[2, 0] - c[0, 0]) ** 2 + (c[2, 1] - c[0, 1]) ** 2 + (c[2, 2] - c[0, 2]) ** 2)
+    su = du2 + 0.5 * tw + extent * eu
+    sv = dv2 + 0.5 * tw + extent * ev
+    top = max(su, sv)
+    return top, (1 if su >= 0.25 * top else 0) + (2 if sv >= 0.25 * top else 0)
 
 
 # --------------------------------------------------------------------------- polish
@@ -603,3 +622,175 @@ def polish_min(pw_a, rng_a, bu_a, buo_a, bv_a, bvo_a, grid_a, go_a, dom_a, per_a
             xs[r, i] = x[i]
         fs[r] = f
     return xs, fs, last
+
+
+# --------------------------------------------------------------------------- one level
+@njit(**_SIG)
+def split_level(net, rng, depth, patch, owner, state, child, nchild, dirs, score, detail, pts, lo, hi, cen, rad,
+                corners, cone_cos, enc_done, corner_ok, crease, n, ia, ib, max_depth, Mu, Mv, size_share, split_share,
+                in_plane, extent, e, has_e, refine_below, crowded, inside):
+    """One subdivision level of a tree without trims or creases: the split preferences of the
+    pairs' nodes, the side(s) to split, the missing children (as ``NodeTree.split`` makes
+    them, in its order), the child pairs (as ``pair_children``) and their bounds (as
+    ``pair_lower_bounds``; the corner planes tried below ``refine_below`` when more than
+    ``crowded`` pairs).
+
+    The node arrays are those of the tree, written in place from row ``n``.
+
+    Returns
+    -------
+    n : int
+        The new node count, or ``-(rows needed)`` when the arrays are too short (nothing but
+        split preferences was written then).
+    ca, cb : (m,) int
+    lb : (m,) float
+    stuck : bool
+        Whether some pair could not be split on its chosen sides (depth budget).
+    """
+    k = ia.size
+    P1, Q1 = net.shape[1], net.shape[2]
+    for r in range(k):
+        for node in (ia[r], ib[r]):
+            if not detail[node]:
+                score[node], dirs[node] = _details_one(pts, corners, node, P1, Q1, in_plane, extent)
+                detail[node] = True
+    spa = np.zeros(k, np.bool_)
+    spb = np.zeros(k, np.bool_)
+    mark = np.zeros(n, np.bool_)
+    for r in range(k):
+        sa = score[ia[r]] + size_share * rad[ia[r]]
+        sb = score[ib[r]] + size_share * rad[ib[r]]
+        top = max(sa, sb)
+        spa[r] = sa >= split_share * top
+        spb[r] = sb >= split_share * top
+        if spa[r] and nchild[ia[r]] == 0:
+            mark[ia[r]] = True
+        if spb[r] and nchild[ib[r]] == 0:
+            mark[ib[r]] = True
+    todo = np.flatnonzero(mark)
+    code = np.zeros(todo.size, np.intp)
+    need = 0
+    for t in range(todo.size):
+        node = todo[t]
+        ok_u = depth[node, 0] < max_depth
+        ok_v = depth[node, 1] < max_depth
+        want_u = (dirs[node] & 1) != 0 and ok_u
+        want_v = (dirs[node] & 2) != 0 and ok_v
+        none = not want_u and not want_v
+        want_u = want_u or (none and ok_u)
+        want_v = want_v or (none and not ok_u and ok_v)
+        code[t] = (1 if want_u else 0) + (2 if want_v else 0)
+        need += 4 if code[t] == 3 else (2 if code[t] > 0 else 0)
+    if n + need > net.shape[0]:
+        return -(n + need), np.zeros(0, np.intp), np.zeros(0, np.intp), np.zeros(0), False
+    tmp = np.empty((P1, Q1, 4))
+    pos = n
+    for cc in (1, 2, 3):
+        for t in range(todo.size):
+            if code[t] != cc:
+                continue
+            node = todo[t]
+            cnt = 4 if cc == 3 else 2
+            u0, u1 = rng[node, 0, 0], rng[node, 0, 1]
+            v0, v1 = rng[node, 1, 0], rng[node, 1, 1]
+            um = 0.5 * (u0 + u1)
+            vm = 0.5 * (v0 + v1)
+            for j in range(cnt):
+                rng[pos + j] = rng[node]
+                depth[pos + j, 0] = depth[node, 0]
+                depth[pos + j, 1] = depth[node, 1]
+            if cc == 3:
+                for hu in range(2):
+                    _half(Mu[hu], net[node], tmp, 0)
+                    for hv in range(2):
+                        j = pos + 2 * hu + hv
+                        _half(Mv[hv], tmp, net[j], 1)
+                        rng[j, 0, 0] = u0 if hu == 0 else um
+                        rng[j, 0, 1] = um if hu == 0 else u1
+                        rng[j, 1, 0] = v0 if hv == 0 else vm
+                        rng[j, 1, 1] = vm if hv == 0 else v1
+                        depth[j, 0] += 1
+                        depth[j, 1] += 1
+            else:
+                ax = 0 if cc == 1 else 1
+                M = Mu if cc == 1 else Mv
+                for h in range(2):
+                    _half(M[h], net[node], net[pos + h], ax)
+                    depth[pos + h, ax] += 1
+                mid = um if cc == 1 else vm
+                rng[pos, ax, 1] = mid
+                rng[pos + 1, ax, 0] = mid
+            for j in range(cnt):
+                c = pos + j
+                _geometry_one(net[c], c, pts, lo, hi, cen, rad, corners)
+                patch[c] = patch[node]
+                owner[c] = owner[node]
+                state[c] = inside
+                detail[c] = False
+                for q in range(4):
+                    child[c, q] = -1
+                nchild[c] = 0
+                cone_cos[c] = -2.0
+                enc_done[c] = False
+                for q in range(4):
+                    corner_ok[c, q] = True
+                crease[c] = False
+                child[node, j] = c
+            nchild[node] = cnt
+            pos += cnt
+    for t in range(todo.size):
+        if code[t] == 0:  # stuck: the node is its own only child
+            child[todo[t], 0] = todo[t]
+            nchild[todo[t]] = -1
+    # child pairs
+    m = 0
+    stuck = False
+    for r in range(k):
+        grew = False
+        na = nb = 1
+        if spa[r] and child[ia[r], 0] != ia[r]:
+            grew = True
+            na = max(nchild[ia[r]], 1)
+        if spb[r] and child[ib[r], 0] != ib[r]:
+            grew = True
+            nb = max(nchild[ib[r]], 1)
+        if grew:
+            m += na * nb
+        else:
+            stuck = True
+    ca = np.empty(m, np.intp)
+    cb = np.empty(m, np.intp)
+    pos = 0
+    rowa = np.empty(4, np.intp)
+    rowb = np.empty(4, np.intp)
+    for r in range(k):
+        for q in range(4):
+            rowa[q] = -1
+            rowb[q] = -1
+        rowa[0] = ia[r]
+        rowb[0] = ib[r]
+        grew = False
+        if spa[r] and child[ia[r], 0] != ia[r]:
+            grew = True
+            for q in range(4):
+                rowa[q] = child[ia[r], q]
+        if spb[r] and child[ib[r], 0] != ib[r]:
+            grew = True
+            for q in range(4):
+                rowb[q] = child[ib[r], q]
+        if not grew:
+            continue
+        for i in range(4):
+            if rowa[i] < 0:
+                continue
+            for j in range(4):
+                if rowb[j] < 0:
+                    continue
+                ca[pos] = rowa[i]
+                cb[pos] = rowb[j]
+                pos += 1
+    refine = m > crowded
+    lb = np.empty(m)
+    for r in range(m):
+        lb[r] = _lower_bound(lo, hi, cen, rad, pts, corners, ca[r], cb[r], e, has_e, refine_below, refine)
+    return n + need, ca, cb, lb, stuck

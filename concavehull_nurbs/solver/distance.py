@@ -11,6 +11,7 @@ import numpy as np
 from .._typing import FloatArray, IntArray
 from ..geometry.trim import BOUNDARY
 from ..tolerance import Tolerance
+from . import _compiled
 from .bounds import pair_lower_bounds, screen, second_order_lower_bounds, split_by_extent, valid_points
 from .hierarchy import dual_tree_pairs
 from .poles import refine_near_poles
@@ -248,6 +249,17 @@ class _Search:
         """Subdivide the surviving pairs on the side with the larger need of splitting (both
         when comparable), then screen and bound the children."""
         ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
+        continuum = (self.ring and self.spread is not None) or self.rev is not None
+        if ta is tb and not ta.has_trims and not continuum and _compiled.enabled():
+            # the plain case in one compiled pass, the same steps as below
+            ia, ib, self.lb, stuck = ta.split_level(ia, ib, self.t.max_depth, self.e, self.best.d - self.slack, CROWDED,
+                                                    SIZE_SHARE, SPLIT_SHARE)
+            self.spread = None
+            if stuck:
+                self.certified = False
+            self.clock.tick(ia.size)
+            self.ia, self.ib = ia, ib
+            return
         # a side's need of splitting: its flatness defect, plus a small share of its size so
         # that flat sides (planar faces) are split too and corners reach every point
         ta.details(np.concatenate([ia, ib]))

@@ -548,6 +548,39 @@ class NodeTree:
                 self.child[todo[rows], :cnt] = ids[0] + first[rows, None] + np.arange(cnt)
                 self.nchild[todo[rows]] = cnt
 
+    def split_level(self, ia: IntArray, ib: IntArray, max_depth: int, e: FloatArray | None, refine_below: float,
+                    crowded: int, size_share: float, split_share: float) -> tuple[IntArray, IntArray, FloatArray, bool]:
+        """One level of the branch and bound in one compiled pass (a tree without trims or
+        creases): the side(s) of each pair to split (its need of splitting, :meth:`details`
+        plus ``size_share`` of its radius, at least ``split_share`` of the pair's larger one),
+        the child pairs (:func:`pair_children`) and their control-net bounds
+        (:func:`concavehull_nurbs.solver.bounds.pair_lower_bounds`, the corner planes tried
+        below ``refine_below`` when more than ``crowded`` pairs).
+
+        Returns
+        -------
+        ca, cb : (m,) int
+        lb : (m,) float
+        stuck : bool
+            Whether some pair could not be split on its chosen sides (depth budget).
+        """
+        K = _compiled.kernels()
+        ia = np.ascontiguousarray(ia, np.intp)
+        ib = np.ascontiguousarray(ib, np.intp)
+        ee = np.zeros(3) if e is None else np.ascontiguousarray(e, float)
+        Mu, Mv = half_matrices(self.P), half_matrices(self.Q)
+        for _ in range(2):  # the second pass has the rows it asked for
+            n, ca, cb, lb, stuck = K.split_level(
+                self.net, self.rng, self.depth, self.patch, self.owner, self.state, self.child, self.nchild, self.dirs,
+                self.score, self.detail, self.pts, self.lo, self.hi, self.cen, self.rad, self.corners, self.cone_cos,
+                self.enc_done, self.corner_ok, self.crease, self.n, ia, ib, max_depth, Mu, Mv, size_share, split_share,
+                _IN_PLANE, _EXTENT, ee, e is not None, float(refine_below), crowded, INSIDE)
+            if n >= 0:
+                self.n = n
+                return ca, cb, lb, bool(stuck)
+            self._grow(-n)
+        raise AssertionError("node arrays not grown")  # pragma: no cover
+
     def normal_cones(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
         """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
         nodes = np.asarray(nodes, np.intp)
