@@ -794,3 +794,79 @@ def split_level(net, rng, depth, patch, owner, state, child, nchild, dirs, score
     for r in range(m):
         lb[r] = _lower_bound(lo, hi, cen, rad, pts, corners, ca[r], cb[r], e, has_e, refine_below, refine)
     return n + need, ca, cb, lb, stuck
+
+
+# --------------------------------------------------------------------------- box trees
+@njit(**_SIG)
+def box_tree(lo, hi, points, ok, leaf):
+    """The binary box tree of :class:`concavehull_nurbs.solver.hierarchy.BoxTree` (the same
+    nodes in the same order: depth first, split at the median centre along the widest axis,
+    stable sort).
+
+    Returns
+    -------
+    lo, hi : (m, 3) float
+    child : (m, 2) int
+    start, stop : (m,) int
+    order : (n,) int
+    rep : (m, 3) float
+    """
+    n = lo.shape[0]
+    cen = 0.5 * (lo + hi)
+    order = np.arange(n)
+    cap = 2 * n + 1
+    nlo = np.empty((cap, 3))
+    nhi = np.empty((cap, 3))
+    child = np.full((cap, 2), -1, np.intp)
+    start = np.empty(cap, np.intp)
+    stop = np.empty(cap, np.intp)
+    rep = np.full((cap, 3), np.nan)
+    stack = np.empty((cap, 4), np.intp)
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = 0, n, -1, 0
+    sp = 1
+    k = 0
+    while sp > 0:
+        sp -= 1
+        a, b, parent, which = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
+        for q in range(3):
+            mn = np.inf
+            mx = -np.inf
+            for t in range(a, b):
+                mn = min(mn, lo[order[t], q])
+                mx = max(mx, hi[order[t], q])
+            nlo[k, q] = mn
+            nhi[k, q] = mx
+        start[k] = a
+        stop[k] = b
+        for t in range(a, b):
+            if ok[order[t]]:
+                for q in range(3):
+                    rep[k, q] = points[order[t], q]
+                break
+        if parent >= 0:
+            child[parent, which] = k
+        if b - a > leaf:
+            ax = 0
+            best = -np.inf
+            for q in range(3):
+                mn = np.inf
+                mx = -np.inf
+                for t in range(a, b):
+                    mn = min(mn, cen[order[t], q])
+                    mx = max(mx, cen[order[t], q])
+                if mx - mn > best:
+                    best = mx - mn
+                    ax = q
+            idx = order[a:b].copy()
+            vals = np.empty(b - a)
+            for t in range(b - a):
+                vals[t] = cen[idx[t], ax]
+            perm = np.argsort(vals, kind="mergesort")
+            for t in range(b - a):
+                order[a + t] = idx[perm[t]]
+            mid = (a + b) // 2
+            stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = mid, b, k, 1
+            stack[sp + 1, 0], stack[sp + 1, 1], stack[sp + 1, 2], stack[sp + 1, 3] = a, mid, k, 0
+            sp += 2
+        k += 1
+    return nlo[:k].copy(), nhi[:k].copy(), child[:k].copy(), start[:k].copy(), stop[:k].copy(), order, rep[:k].copy()

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._typing import FloatArray, IntArray
+from . import _compiled
 from .subdivision import Prepared
 
 __all__ = ["BoxTree", "box_tree", "dual_tree_pairs"]
@@ -46,6 +47,12 @@ class BoxTree:
     """
 
     def __init__(self, lo: FloatArray, hi: FloatArray, points: FloatArray, ok: np.ndarray) -> None:
+        if _compiled.enabled():
+            self.lo, self.hi, self.child, self.start, self.stop, self.order, self.rep = _compiled.kernels().box_tree(
+                np.ascontiguousarray(lo, float), np.ascontiguousarray(hi, float), np.ascontiguousarray(points, float),
+                np.ascontiguousarray(ok, np.bool_), LEAF)
+            self.diag = np.linalg.norm(self.hi - self.lo, axis=1)
+            return
         n = lo.shape[0]
         cen = 0.5 * (lo + hi)
         order = np.arange(n)

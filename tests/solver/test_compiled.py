@@ -183,3 +183,22 @@ def test_switch_and_lazy_import():
     # the package does not import numba; the switch selects the numpy path
     assert out["1"] == ["False", "True"]
     assert out["0"] == ["False", "False"]
+
+
+def test_box_tree_kernel_matches_numpy():
+    from concavehull_nurbs.solver.hierarchy import BoxTree, box_tree
+    from concavehull_nurbs.solver.subdivision import prepare
+
+    prep = prepare(_blob_pair(2, n=12)[0])
+    box_tree(prep)  # the cached inputs
+    pts = prep.nets[..., :3] / prep.nets[..., 3:4]
+    flat = pts.reshape(pts.shape[0], -1, 3)
+    ok = np.ones(flat.shape[0], bool)
+    ok[::3] = False
+    trees = []
+    for flag in (False, True):
+        with _compiled.use(flag):
+            trees.append(BoxTree(flat.min(axis=1), flat.max(axis=1), pts[:, 0, 0], ok))
+    ref, fast = trees
+    for name in ("lo", "hi", "child", "start", "stop", "order", "rep", "diag"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
