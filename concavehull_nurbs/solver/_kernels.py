@@ -870,3 +870,66 @@ def box_tree(lo, hi, points, ok, leaf):
             sp += 2
         k += 1
     return nlo[:k].copy(), nhi[:k].copy(), child[:k].copy(), start[:k].copy(), stop[:k].copy(), order, rep[:k].copy()
+
+
+# --------------------------------------------------------------------------- corners, pairs
+@njit(**_SIG)
+def corner_bounds(corners, corner_ok, ia, ib, use_ok):
+    """Smallest corner-to-corner distance of node pairs and which corners (``4 a + b``, the
+    first smallest); corners not ``corner_ok`` are left out when ``use_ok``.
+
+    Returns
+    -------
+    ub : (k,) float
+    which : (k,) int
+    """
+    k = ia.size
+    ub = np.empty(k)
+    which = np.zeros(k, np.intp)
+    for r in range(k):
+        a = ia[r]
+        b = ib[r]
+        best = np.inf
+        arg = 0
+        for i in range(4):
+            for j in range(4):
+                dx = corners[a, i, 0] - corners[b, j, 0]
+                dy = corners[a, i, 1] - corners[b, j, 1]
+                dz = corners[a, i, 2] - corners[b, j, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if use_ok and not (corner_ok[a, i] and corner_ok[b, j]):
+                    d2 = np.inf
+                if d2 < best:
+                    best = d2
+                    arg = 4 * i + j
+        ub[r] = math.sqrt(best)
+        which[r] = arg
+    return ub, which
+
+
+@njit(**_SIG)
+def pair_derivatives(pw_a, rng_a, bu_a, buo_a, bv_a, bvo_a, grid_a, go_a,
+                     pw_b, rng_b, bu_b, buo_b, bv_b, bvo_b, grid_b, go_b, x, ka, kb, order):
+    """``f, g, H, dsq, d`` of ``subdivision.pair_derivatives`` (``order`` 1 leaves out the
+    second-derivative terms of H)."""
+    m = x.shape[0]
+    f = np.empty(m)
+    g = np.empty((m, 4))
+    H = np.empty((m, 4, 4))
+    dsq = np.empty((m, 4))
+    d = np.empty((m, 3))
+    A = np.zeros((6, 3))
+    B = np.zeros((6, 3))
+    tv = np.zeros((4, 3))
+    for r in range(m):
+        _evaluate(pw_a, rng_a, bu_a, buo_a, bv_a, bvo_a, grid_a, go_a, ka[r], x[r, 0], x[r, 1], A)
+        _evaluate(pw_b, rng_b, bu_b, buo_b, bv_b, bvo_b, grid_b, go_b, kb[r], x[r, 2], x[r, 3], B)
+        if order < 2:
+            for i in range(3, 6):
+                for c in range(3):
+                    A[i, c] = 0.0
+                    B[i, c] = 0.0
+        f[r] = _pair(A, B, g[r], H[r], dsq[r], tv)
+        for c in range(3):
+            d[r, c] = A[0, c] - B[0, c]
+    return f, g, H, dsq, d

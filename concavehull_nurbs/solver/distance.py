@@ -44,6 +44,9 @@ def corner_upper_bounds(ta: NodeTree, tb: NodeTree, ia: IntArray, ib: IntArray) 
     which : (k,) int
         ``4 * corner_a + corner_b``.
     """
+    if ta is tb and _compiled.enabled():
+        return _compiled.kernels().corner_bounds(ta.corners, ta.corner_ok, np.ascontiguousarray(ia, np.intp),
+                                                 np.ascontiguousarray(ib, np.intp), ta.has_trims)
     diff = ta.corners[ia][:, :, None, :] - tb.corners[ib][:, None, :, :]
     d2 = np.einsum("kijc,kijc->kij", diff, diff)
     if ta.has_trims or tb.has_trims:  # corners outside a trim are not surface points

@@ -718,6 +718,10 @@ def pair_derivatives(
     d : (m, 3) float
         ``S_a - S_b``.
     """
+    if _compiled.enabled() and len(x):
+        return _compiled.kernels().pair_derivatives(
+            pa.pow_nets, pa.ranges, *pa.locate_tables, pb.pow_nets, pb.ranges, *pb.locate_tables,
+            np.ascontiguousarray(x, float), np.ascontiguousarray(ka, np.intp), np.ascontiguousarray(kb, np.intp), int(order))
     if pa.P == pb.P and pa.Q == pb.Q:  # one batched evaluation of both sides
         m = x.shape[0]
         ia, la = pa.locate(x[:, :2], ka)

@@ -202,3 +202,24 @@ def test_box_tree_kernel_matches_numpy():
     ref, fast = trees
     for name in ("lo", "hi", "child", "start", "stop", "order", "rep", "diag"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+
+
+def test_corner_and_pair_kernels_match_numpy():
+    from concavehull_nurbs.solver.distance import corner_upper_bounds
+    from concavehull_nurbs.solver.subdivision import pair_derivatives
+
+    pa, pb, tree, ia, ib = _tree_and_pairs()
+    out = []
+    for flag in (False, True):
+        with _compiled.use(flag):
+            ub, which = corner_upper_bounds(tree, tree, ia, ib)
+            x = np.concatenate([tree.centre_uv(ia), tree.centre_uv(ib)], axis=1)
+            out.append([(ub, which) + tuple(pair_derivatives(pa, pb, x, tree.patch[ia], tree.patch[ib], order))
+                        for order in (1, 2)])
+    for ref, fast in zip(*out):
+        # the closest corner pair; ties (corners on a pole row) may break either way
+        chosen = np.linalg.norm(tree.corners[ia, fast[1] // 4] - tree.corners[ib, fast[1] % 4], axis=1)
+        np.testing.assert_allclose(chosen, ref[0], rtol=1e-13)
+        assert np.mean(fast[1] == ref[1]) > 0.99
+        for r, f in zip(ref[:1] + ref[2:], fast[:1] + fast[2:]):
+            np.testing.assert_allclose(f, r, rtol=1e-12, atol=1e-13 * pa.scale)
