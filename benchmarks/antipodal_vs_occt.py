@@ -48,8 +48,9 @@ t0 = time.process_time()
 minimum_antipodal_line(a, b)
 t1 = time.process_time()
 a, b = shapes.blob(**pa), shapes.blob(**pb)
+t2 = time.process_time()
 minimum_antipodal_line(a, b)
-print(t1 - t0, time.process_time() - t1)
+print(t1 - t0, time.process_time() - t2)
 """
 
 
