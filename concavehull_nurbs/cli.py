@@ -599,7 +599,12 @@ def _one_line(err: BaseException) -> str:
     return text or type(err).__name__
 
 
+_TERMINATED = False  # a SIGTERM arrived (it may surface as another error, see below)
+
+
 def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler signature
+    global _TERMINATED
+    _TERMINATED = True
     raise Terminated()
 
 
@@ -685,6 +690,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return EXIT_INTERNAL
     except Exception as err:  # every other failure is internal
+        if _TERMINATED:
+            # the signal landed inside the initialisation of a compiled extension (a lazy import
+            # such as numba's), which reports the handler's exception as an ImportError
+            remove_temporaries()
+            print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
+            return EXIT_TERMINATED
         if debug:
             traceback.print_exc()
         print(f"{PROG}: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
