@@ -599,7 +599,21 @@ def _one_line(err: BaseException) -> str:
     return text or type(err).__name__
 
 
-_TERMINATED = False  # a SIGTERM arrived (it may surface as another error, see below)
+_TERMINATED = False  # a SIGTERM arrived (it may surface as another error, see _interruption)
+
+
+def _interruption(err: BaseException) -> BaseException | None:
+    """The Ctrl-C or SIGTERM behind an error, if any. A signal that lands inside the
+    initialisation of an extension module (a lazy import: numba's on the first freeform solve,
+    matplotlib's for pictures) is reported by the module as an ``ImportError`` caused by it."""
+    seen: set[int] = set()
+    e: BaseException | None = err
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, (KeyboardInterrupt, Terminated)):
+            return e
+        e = e.__cause__ or e.__context__
+    return Terminated() if _TERMINATED else None
 
 
 def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler signature
@@ -690,10 +704,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return EXIT_INTERNAL
     except Exception as err:  # every other failure is internal
-        if _TERMINATED:
-            # the signal landed inside the initialisation of a compiled extension (a lazy import
-            # such as numba's), which reports the handler's exception as an ImportError
+        cause = _interruption(err)
+        if cause is not None:
             remove_temporaries()
+            if isinstance(cause, KeyboardInterrupt):
+                print(f"{PROG}: interrupted", file=sys.stderr)
+                return EXIT_INTERRUPTED
             print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
             return EXIT_TERMINATED
         if debug:

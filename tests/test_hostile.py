@@ -451,3 +451,20 @@ def test_empty_hull_every_writer_refuses_alike(tmp_path: Path) -> None:
 def test_tolerance_validates_every_field(field: str, value) -> None:
     with pytest.raises(ValueError, match=field):
         chn.Tolerance(**{field: value})
+
+
+def test_a_signal_reported_as_an_import_error_still_interrupts() -> None:
+    # an extension module whose initialisation a signal interrupts reports an ImportError
+    # caused by the handler's exception (pybind11's "initialization failed")
+    from concavehull_nurbs import cli
+
+    for signal_error in (KeyboardInterrupt(), cli.Terminated()):
+        try:
+            try:
+                raise signal_error
+            except BaseException as inner:
+                raise ImportError("initialization failed") from inner
+        except ImportError as err:
+            assert cli._interruption(err) is signal_error
+    assert cli._interruption(ImportError("initialization failed")) is None
+    assert cli._interruption(ValueError("x")) is None
