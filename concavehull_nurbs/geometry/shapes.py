@@ -31,6 +31,10 @@ _CIRCLE_KNOTS = np.array([0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], f
 _HALF_RZ = np.array([[0, -1], [1, -1], [1, 0], [1, 1], [0, 1]], float)
 _HALF_W = np.array([1, _S, 1, _S, 1])
 _HALF_KNOTS = np.array([0, 0, 0, 0.5, 0.5, 1, 1, 1], float)
+# boundaries of the revolved primitives, known by construction: the circle closes u; a profile
+# from pole to pole collapses both v ends (sphere, ellipsoid, capsule), a closed one meets itself (torus)
+_SEAM_POLES = {"u0": "seam", "u1": "seam", "v0": "pole", "v1": "pole"}
+_SEAMS = {"u0": "seam", "u1": "seam", "v0": "seam", "v1": "seam"}
 
 
 def _vec3(value: ArrayLike, name: str) -> FloatArray:
@@ -107,11 +111,23 @@ def _build(
     spec: dict,
     genus: int = 0,
     name: str | None = None,
+    boundaries: dict | None = None,
+    closed_volume: float = 0.0,
 ) -> ClosedSurface:
+    """The surface of a net built here, moved by ``x -> matrix @ x + translation``.
+
+    ``boundaries`` (the seams and poles of an exact primitive, known by construction) and
+    ``closed_volume`` (its volume in closed form) take the trusted path of
+    :meth:`ClosedSurface._from_exact`; without it (freeform constructors,
+    profiles given by the caller) the net is validated like any input.
+    """
     pts = net[..., :3] / net[..., 3:4]
     w = net[..., 3]
     pts = pts @ matrix.T + translation
     cw = np.concatenate([pts * w[..., None], w[..., None]], axis=2)
+    if boundaries is not None:
+        return ClosedSurface._from_exact(cw, knots_u, knots_v, degree_u, degree_v, boundaries, name=name, kind=kind,
+                                         spec=spec, genus=genus, closed_volume=closed_volume)
     # primitives are closed by construction: snap at the exact level
     return ClosedSurface.from_arrays(
         [(cw, knots_u, knots_v, degree_u, degree_v)], name=name, kind=kind, spec=spec, genus=genus
@@ -198,7 +214,8 @@ def sphere(center: ArrayLike = (0.0, 0.0, 0.0), radius: float = 1.0, *, name: st
     r = _positive(radius, "radius")
     net = _revolve_net(_HALF_RZ * r, _HALF_W)
     spec = {"type": "sphere", "center": c.tolist(), "radius": r}
-    return _build(net, _CIRCLE_KNOTS, _HALF_KNOTS, 2, 2, np.eye(3), c, kind="sphere", spec=spec, name=name)
+    return _build(net, _CIRCLE_KNOTS, _HALF_KNOTS, 2, 2, np.eye(3), c, kind="sphere", spec=spec, name=name,
+                  boundaries=_SEAM_POLES, closed_volume=4 / 3 * np.pi * r**3)
 
 
 def _rotation(rotation: ArrayLike | None) -> FloatArray:
@@ -243,7 +260,8 @@ def ellipsoid(
     spec = {"type": "ellipsoid", "center": c.tolist(), "radii": rad.tolist()}
     if rotation is not None:
         spec["rotation"] = rot.tolist()
-    return _build(net, _CIRCLE_KNOTS, _HALF_KNOTS, 2, 2, rot @ np.diag(rad), c, kind="ellipsoid", spec=spec, name=name)
+    return _build(net, _CIRCLE_KNOTS, _HALF_KNOTS, 2, 2, rot @ np.diag(rad), c, kind="ellipsoid", spec=spec, name=name,
+                  boundaries=_SEAM_POLES, closed_volume=4 / 3 * np.pi * float(np.prod(rad)))
 
 
 def capsule(
@@ -279,7 +297,8 @@ def capsule(
     k2 = (h_arc + length) / total
     knots = np.array([0, 0, 0, k1, k1, k2, k2, 1, 1, 1])
     net = _revolve_net(prof, w)
-    return _build(net, _CIRCLE_KNOTS, knots, 2, 2, frame, a, kind="capsule", spec=spec, name=name)
+    return _build(net, _CIRCLE_KNOTS, knots, 2, 2, frame, a, kind="capsule", spec=spec, name=name,
+                  boundaries=_SEAM_POLES, closed_volume=np.pi * r**2 * (length + 4 / 3 * r))
 
 
 def torus(
@@ -311,7 +330,8 @@ def torus(
     prof = np.column_stack([big + small * _CIRCLE_XY[:, 0], small * _CIRCLE_XY[:, 1]])
     net = _revolve_net(prof, _CIRCLE_W)
     spec = {"type": "torus", "center": c.tolist(), "axis": frame[:, 2].tolist(), "major": big, "minor": small}
-    return _build(net, _CIRCLE_KNOTS, _CIRCLE_KNOTS, 2, 2, frame, c, kind="torus", spec=spec, genus=1, name=name)
+    return _build(net, _CIRCLE_KNOTS, _CIRCLE_KNOTS, 2, 2, frame, c, kind="torus", spec=spec, genus=1, name=name,
+                  boundaries=_SEAMS, closed_volume=2 * np.pi**2 * big * small**2)
 
 
 _POLE_RING = 0.8  # largest ratio of a blob's pole-adjacent ring to the next ring

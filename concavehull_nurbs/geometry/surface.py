@@ -18,7 +18,7 @@ from .bezier import BezierPatch, bezier_decompose
 from .extent import tight_box
 from .bspline import surface_derivatives
 from .closure import first_matches
-from .validation import _check_size, _defect, _patch_from_any, validate_patch_arrays
+from .validation import MAX_COORDINATE, _check_size, _defect, _patch_from_any, validate_patch_arrays
 from ..errors import ConcaveHullError, InvalidInputError
 from ..tolerance import as_tolerance
 from .trim import INSIDE, EdgeCurve, TrimRegion
@@ -30,6 +30,10 @@ __all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
 #: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
 _QUADRATURE_BLOCK = 1 << 16
 BoundaryKind = Literal["seam", "pole", "shared"]
+#: a surface enclosing at most this fraction of its size cubed is flat (refused)
+_FLAT_VOLUME = 1e-12
+#: exact primitives this many times above the flat threshold skip the volume check at construction
+_FLAT_MARGIN = 1e3
 
 
 @dataclass(frozen=True)
@@ -108,9 +112,7 @@ def _close_single_patch(
     Returns the snapped homogeneous net, its exact Cartesian points and the boundary kinds;
     raises when a boundary is open.
     """
-    weights = ctrlw[..., 3].copy()
     pts = ctrlw[..., :3] / ctrlw[..., 3:4]
-    snapped = pts.copy()
     kinds: dict[str, BoundaryKind] = {}
     worst: dict[str, float] = {}
 
@@ -128,22 +130,10 @@ def _close_single_patch(
         ca, cb = collapsed(a), collapsed(b)
         if seam_gap <= gap and weights_match and not (ca <= gap and cb <= gap and seam_gap > 0):
             kinds[lo] = kinds[hi] = "seam"
-            mean = 0.5 * (a + b)
-            if axis == 0:
-                snapped[0] = snapped[-1] = mean
-            else:
-                snapped[:, 0] = snapped[:, -1] = mean
             continue
-        for key, row, cg in ((lo, a, ca), (hi, b, cb)):
+        for key, cg in ((lo, ca), (hi, cb)):
             if cg <= gap:
                 kinds[key] = "pole"
-                # an exact pole stays bit-identical (snapping is idempotent)
-                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
-                idx = 0 if key.endswith("0") else -1
-                if axis == 0:
-                    snapped[idx] = centre
-                else:
-                    snapped[:, idx] = centre
             else:
                 worst[key] = min(seam_gap, cg)
     if worst:
@@ -153,6 +143,54 @@ def _close_single_patch(
             f"the surface is open: its boundary at {param} neither meets the opposite boundary nor "
             f"collapses to a point (gap {worst[key]:.3g}, tolerance {gap:.3g})"
         )
+    ctrlw, snapped = _snap_boundaries(ctrlw, pts, kinds)
+    return ctrlw, snapped, kinds
+
+
+def _snap_boundaries(
+    ctrlw: FloatArray, pts: FloatArray, kinds: dict[str, BoundaryKind]
+) -> tuple[FloatArray, FloatArray]:
+    """Snap the seams and poles of a single patch exactly, given their kinds.
+
+    A seam's two boundaries become their mean, a pole row its mean point (an exact pole stays
+    bit-identical), then the seams are applied again so corners agree.
+
+    Parameters
+    ----------
+    ctrlw : (nu, nv, 4) float
+        Homogeneous net.
+    pts : (nu, nv, 3) float
+        Its Cartesian points ``ctrlw[..., :3] / ctrlw[..., 3:]``.
+    kinds : dict
+        ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
+
+    Returns
+    -------
+    ctrlw : (nu, nv, 4) float
+        The snapped homogeneous net (same weights).
+    snapped : (nu, nv, 3) float
+        Its exact Cartesian points.
+    """
+    weights = ctrlw[..., 3].copy()
+    snapped = pts.copy()
+    for axis, (lo, hi) in enumerate((("u0", "u1"), ("v0", "v1"))):
+        a = pts[0] if axis == 0 else pts[:, 0]
+        b = pts[-1] if axis == 0 else pts[:, -1]
+        if kinds[lo] == "seam":
+            mean = 0.5 * (a + b)
+            if axis == 0:
+                snapped[0] = snapped[-1] = mean
+            else:
+                snapped[:, 0] = snapped[:, -1] = mean
+            continue
+        for key, row in ((lo, a), (hi, b)):
+            if kinds[key] == "pole":
+                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
+                idx = 0 if key.endswith("0") else -1
+                if axis == 0:
+                    snapped[idx] = centre
+                else:
+                    snapped[:, idx] = centre
     # poles were snapped after seams: re-apply seams so corners agree
     for axis, kind_key in ((0, "u0"), (1, "v0")):
         if kinds.get(kind_key) == "seam":
@@ -161,7 +199,7 @@ def _close_single_patch(
             else:
                 snapped[:, -1] = snapped[:, 0]
     ctrlw = np.concatenate([snapped * weights[..., None], weights[..., None]], axis=2)
-    return ctrlw, snapped, kinds
+    return ctrlw, snapped
 
 
 class ClosedSurface:
@@ -249,6 +287,67 @@ class ClosedSurface:
         self._init_from_arrays(cls._validated(patches, homogeneous), name=name, tol=tol, kind=kind, spec=spec, genus=genus)
         return self
 
+    @classmethod
+    def _from_exact(
+        cls,
+        ctrlw: FloatArray,
+        knots_u: FloatArray,
+        knots_v: FloatArray,
+        degree_u: int,
+        degree_v: int,
+        boundaries: dict[str, BoundaryKind],
+        *,
+        name: str | None = None,
+        kind: str,
+        spec: dict | None = None,
+        genus: int = 0,
+        closed_volume: float,
+    ) -> "ClosedSurface":
+        """The trusted construction path of the package's exact primitives (``shapes.sphere``,
+        ``ellipsoid``, ``capsule``, ``torus``), never of user data.
+
+        The constructor built the net itself: clamped knots, positive weights, the boundary
+        kinds and an outward orientation are known by construction, so only the size and the
+        coordinates are checked and the seams and poles snapped (the same arithmetic as the
+        validated path, so the surface is bit-for-bit the one :meth:`from_arrays` builds). The
+        volume is computed on first use. Anything unexpected (huge or non-finite coordinates)
+        goes through the validated path, which names the defect.
+
+        Parameters
+        ----------
+        ctrlw : (nu, nv, 4) float
+            Homogeneous net.
+        knots_u, knots_v : (nu + degree_u + 1,), (nv + degree_v + 1,) float
+            Clamped knot vectors.
+        degree_u, degree_v : int
+        boundaries : dict
+            ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
+        closed_volume : float
+            The primitive's volume in closed form: a nearly flat one (within a thousand times
+            the validated path's threshold) is left to the validated path, which decides.
+        """
+        t = as_tolerance(None)
+        with np.errstate(all="ignore"):
+            pts = ctrlw[..., :3] / ctrlw[..., 3:4]
+            size = float(np.linalg.norm(pts.reshape(-1, 3).max(axis=0) - pts.reshape(-1, 3).min(axis=0)))
+        if not (np.isfinite(size) and np.abs(pts).max() <= MAX_COORDINATE and np.abs(ctrlw).max() <= MAX_COORDINATE
+                and closed_volume > _FLAT_MARGIN * _FLAT_VOLUME * size**3):
+            return cls.from_arrays([(ctrlw, knots_u, knots_v, degree_u, degree_v)], name=name, kind=kind, spec=spec,
+                                   genus=genus)
+        _check_size(size, t)
+        cw, cart = _snap_boundaries(ctrlw, pts, boundaries)
+        self = cls.__new__(cls)
+        self.name = name
+        self.kind = kind
+        self.spec = spec
+        self.tolerance = t
+        self._data = [PatchData(cw, np.array(knots_u, float), np.array(knots_v, float), int(degree_u), int(degree_v),
+                                dict(boundaries), cart)]
+        self.genus = int(genus)
+        self._volume = None  # outward by construction; measured on first use
+        self._patches = None
+        return self
+
     @staticmethod
     def _validated(patches: Iterable[tuple[ArrayLike, ArrayLike, ArrayLike, int, int]], homogeneous: bool) -> list:
         """Validated ``(ctrlw, knots_u, knots_v, degree_u, degree_v)`` per patch."""
@@ -289,7 +388,7 @@ class ClosedSurface:
             genus = 1 if len(patches) == 1 and all(k == "seam" for k in patches[0].boundaries.values()) else 0
         self.genus = int(genus)
         vol = self._signed_volume()
-        if not np.isfinite(vol) or abs(vol) <= 1e-12 * size**3:
+        if not np.isfinite(vol) or abs(vol) <= _FLAT_VOLUME * size**3:
             raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
         if vol < 0:
             self._data = [_reverse_u(p) for p in self._data]
@@ -368,7 +467,7 @@ class ClosedSurface:
         n = len(self._data)
         name = f" {self.name!r}" if self.name else ""
         return (f"<{type(self).__name__}{name} {self.kind}, {n} patch{'es' if n != 1 else ''}, genus {self.genus}, "
-                f"volume {self._volume:.6g}>")
+                f"volume {self.volume:.6g}>")
 
     # ------------------------------------------------------------------ evaluation
     def derivatives(self, uv: ArrayLike, order: int = 1, patch: int = 0) -> FloatArray:
@@ -443,6 +542,11 @@ class ClosedSurface:
     @property
     def volume(self) -> float:
         """Enclosed volume (divergence theorem, Gauss quadrature per Bezier span)."""
+        if self._volume is None:  # an exact primitive, outward by construction
+            vol = self._signed_volume()
+            if not vol > 0:
+                raise ConcaveHullError(f"{self.label}: an exact primitive encloses no positive volume ({vol:g})")
+            self._volume = vol
         return self._volume
 
     def _signed_volume(self) -> float:

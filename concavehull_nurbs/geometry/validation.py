@@ -143,6 +143,14 @@ def validate_patch_arrays(
         degrees.append(d)
     pu, pv = degrees
     rows = control_points
+    if isinstance(rows, np.ndarray) and rows.ndim == 3 and rows.shape[2] == 4 and rows.dtype.kind in "fiu" and rows.size:
+        # a numeric array: rectangular with numbers only, so the element checks below are moot
+        if rows.shape[0] * rows.shape[1] > MAX_CONTROL_POINTS:
+            raise _defect(
+                f"a {rows.shape[0]} x {rows.shape[1]} control net exceeds the limit of {MAX_CONTROL_POINTS} "
+                "control points per patch"
+            )
+        return _validated_net(np.asarray(rows, dtype=float), pu, pv, knots_u, knots_v, homogeneous)
     if not isinstance(rows, (list, tuple, np.ndarray)) or len(rows) == 0:
         raise _defect("control_points must be a non-empty 2-D grid of [x, y, z, w] points")
     lengths = set()
@@ -166,7 +174,13 @@ def validate_patch_arrays(
             for c in pt:
                 if isinstance(c, bool) or not isinstance(c, (int, float, np.floating, np.integer)):
                     raise _defect(f"control point [{i}][{j}] has a non-numeric coordinate {c!r}")
-    net = np.asarray(rows, dtype=float)
+    return _validated_net(np.asarray(rows, dtype=float), pu, pv, knots_u, knots_v, homogeneous)
+
+
+def _validated_net(
+    net: FloatArray, pu: int, pv: int, knots_u: Any, knots_v: Any, homogeneous: bool
+) -> tuple[FloatArray, FloatArray, FloatArray, int, int]:
+    """The checks of :func:`validate_patch_arrays` on a rectangular numeric ``(nu, nv, 4)`` net."""
     nu, nv = net.shape[0], net.shape[1]
     if not np.all(np.isfinite(net)):
         i, j = np.argwhere(~np.all(np.isfinite(net), axis=2))[0]

@@ -115,3 +115,48 @@ def test_blob_is_rebuilt_only_where_its_plain_net_folds(seed, amplitude, n_v):
     assert not _folded(s, centre)
     same = np.array_equal(s.data[0].ctrlw, plain.data[0].ctrlw)
     assert same == (not _folded(plain, centre))
+
+
+def _random_primitives(rng, n):
+    """Each primitive constructor with random parameters, as a function building it."""
+    for _ in range(n):
+        c = rng.uniform(-100, 100, 3)
+        r = float(rng.uniform(0.01, 50))
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        rot = q * np.sign(np.linalg.det(q))
+        radii, end, axis, minor = rng.uniform(0.1, 5, 3), c + rng.normal(size=3), rng.normal(size=3), float(rng.uniform(0.1, 0.9))
+        yield lambda c=c, r=r: shapes.sphere(c, r)
+        yield lambda c=c, radii=radii, rot=rot: shapes.ellipsoid(c, radii, rot)
+        yield lambda c=c, end=end, r=r: shapes.capsule(c, end, r)
+        yield lambda c=c, axis=axis, r=r, minor=minor: shapes.torus(c, axis, 2 * r, r * minor)
+
+
+def test_trusted_primitives_equal_the_validated_path_bit_for_bit(monkeypatch):
+    # the exact primitives skip validation, closure search and the orientation quadrature;
+    # the snapped nets, boundary kinds and (lazy) volumes are those of the validated path
+    from concavehull_nurbs.geometry.surface import ClosedSurface
+
+    def validated(cw, ku, kv, pu, pv, boundaries, *, name, kind, spec, genus, closed_volume):
+        return ClosedSurface.from_arrays([(cw, ku, kv, pu, pv)], name=name, kind=kind, spec=spec, genus=genus)
+
+    for build in _random_primitives(np.random.default_rng(7), 40):
+        s = build()
+        assert s._volume is None  # measured on first use only
+        with monkeypatch.context() as m:
+            m.setattr(ClosedSurface, "_from_exact", staticmethod(validated))
+            v = build()
+        a, b = s.data[0], v.data[0]
+        assert a.boundaries == b.boundaries
+        for x, y in ((a.ctrlw, b.ctrlw), (a.points, b.points), (a.knots_u, b.knots_u), (a.knots_v, b.knots_v)):
+            assert np.array_equal(x, y)
+        assert s.volume == v.volume > 0  # outward: the validated path did not reverse it
+        assert s.genus == v.genus
+
+
+def test_trusted_primitives_still_refuse_bad_sizes():
+    with pytest.raises(InvalidInputError, match="too small"):
+        shapes.sphere((0, 0, 0), 1e-7)
+    with pytest.raises(InvalidInputError, match="coordinate"):
+        shapes.sphere((1e200, 0, 0), 1.0)
+    with pytest.raises(InvalidInputError, match="no volume"):
+        shapes.ellipsoid((0, 0, 0), (1.0, 1.0, 1e-14))
