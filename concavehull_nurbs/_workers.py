@@ -1,18 +1,30 @@
-"""Process pools whose workers never outlive the process that started them.
+"""Process pools whose workers never outlive the process that started them, and scenes
+shared with an executor's workers.
 
 Each worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent alone reports
 it, in one line) and runs a watchdog thread that ends the worker as soon as its parent is gone
 (killed by SIGKILL or the out-of-memory killer, which run no clean-up code).
+
+A :func:`shared` scene travels to each worker once: a Dask cluster gets it scattered to every
+worker, any other executor (process pools) reads it from one temporary file on the worker's
+first task and keeps it; tasks then carry the small :class:`SharedScene` handle and input
+indices, and every worker prepares each surface it touches once.
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import pickle
 import signal
+import tempfile
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+import uuid
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any, Iterator
 
-__all__ = ["process_pool", "cpu_count", "stop_pool"]
+__all__ = ["process_pool", "cpu_count", "stop_pool", "SharedScene", "shared", "resolve", "executor_workers", "is_dask"]
 
 WATCH_SECONDS = 0.5  # how often a worker checks that its parent still runs
 
@@ -59,3 +71,88 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
             proc.join(timeout=5)
         except (OSError, ValueError, AttributeError, AssertionError):
             pass
+
+
+# ---------------------------------------------------------------------------- shared scenes
+#: scenes a worker keeps (the most recent ones; older handles are read again)
+KEPT_SCENES = 2
+_SCENES: dict[str, Any] = {}
+_SCENES_LOCK = threading.Lock()
+
+
+@dataclass(frozen=True)
+class SharedScene:
+    """What a task carries instead of its surfaces: a token and where the scene is.
+
+    Attributes
+    ----------
+    token : str
+        Unique per :func:`shared` call.
+    path : str or None
+        The pickled scene's temporary file (process pools); None when it travels as a Dask
+        future (the task's first argument).
+    """
+
+    token: str
+    path: str | None
+
+
+def is_dask(executor: Executor | None) -> bool:
+    """Whether the executor is a Dask ``distributed`` client's (``client.get_executor()``)."""
+    return executor is not None and type(executor).__module__.startswith("distributed") and hasattr(executor, "_client")
+
+
+def executor_workers(executor: Executor | None) -> int:
+    """Tasks the executor runs at once (1 without one; 2 when it does not say)."""
+    if executor is None:
+        return 1
+    if is_dask(executor):
+        try:
+            info = executor._client.scheduler_info()["workers"]  # type: ignore[attr-defined]
+            return max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
+        except Exception:  # noqa: BLE001 - a scheduler that does not answer: assume two
+            return 2
+    n = getattr(executor, "_max_workers", None)
+    return int(n) if n else 2
+
+
+@contextlib.contextmanager
+def shared(executor: Executor, scene: Any) -> Iterator[tuple[SharedScene, Any]]:
+    """Share ``scene`` with the executor's workers for the duration of the block.
+
+    Yields ``(handle, first)``: submit tasks as ``executor.submit(fn, first, handle, ...)``
+    and call :func:`resolve` ``(first, handle)`` in the task. ``first`` is the Dask future of
+    the scattered scene, else None.
+    """
+    token = uuid.uuid4().hex
+    if is_dask(executor):
+        # a list of one: the scene travels as one piece of data, not one per element
+        future = executor._client.scatter([scene], broadcast=True, hash=False)[0]  # type: ignore[attr-defined]
+        try:
+            yield SharedScene(token, None), future
+        finally:
+            future.release()
+        return
+    fd, path = tempfile.mkstemp(prefix="concavehull-scene-", suffix=".pickle")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(scene, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        yield SharedScene(token, path), None
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+
+
+def resolve(first: Any, handle: SharedScene) -> Any:
+    """The shared scene, in a worker (read once per worker and handle, then kept)."""
+    if handle.path is None:
+        return first  # Dask resolved the future to the scene kept in the worker's memory
+    with _SCENES_LOCK:
+        scene = _SCENES.get(handle.token)
+        if scene is None:
+            with open(handle.path, "rb") as fh:
+                scene = pickle.load(fh)
+            _SCENES[handle.token] = scene
+            while len(_SCENES) > KEPT_SCENES:
+                _SCENES.pop(next(iter(_SCENES)))
+        return scene

@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 from .diagnostics import HullWarning, WarningKind, emit
 from .errors import BudgetExceededError, InvalidInputError
-from .stages.mst import Bridge, minimum_spanning_bridges
+from .stages.mst import Bridge, kd_parts, minimum_spanning_bridges
 from .geometry.surface import ClosedSurface
 from .tolerance import Tolerance, as_tolerance
 from ._report import rounded as _round, rounded_vector as _vec
@@ -30,6 +30,10 @@ __all__ = ["ConcaveHull", "concave_hull"]
 
 REPORT_VERSION = 1
 PARALLEL_FROM = 256  # components from which the embedded default uses a process pool
+PARTITION_FROM = 64  # components from which an executor's workers build partial spanning trees
+PARTS_PER_WORKER = 2  # parts of a partitioned spanning tree per worker (their sizes vary)
+MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
+BATCH_PER_WORKER = 4  # pending pairs solved together per worker in each round of the whole tree
 #: progress bars: stage, share, steps done and elapsed time (rates of unequal steps mislead)
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 
@@ -386,41 +390,111 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
 
 
 def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, deadline, report_progress):
-    """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run."""
-    from .solver.antipodal import distance_lower_bound
-    from .solver.elementary import closed_form
+    """The MST stage: bounding spheres, lazy Kruskal, exact solves where they run.
 
-    centres = np.zeros((len(surfaces), 3))
-    radii = np.zeros(len(surfaces))
-    for i, s in enumerate(surfaces):
-        c, r = s.bounding_sphere
-        centres[i], radii[i] = c, r
+    With an executor the scene is shared with its workers once (:func:`_workers.shared`) and
+    tasks carry input indices. From ``PARTITION_FROM`` components the inputs are split in space
+    (:func:`~concavehull_nurbs.stages.mst.kd_parts`) and each part's own lazy Kruskal runs as one
+    task (its partial tree: the exact solves it needs, its surfaces' tight boxes); the lazy
+    Kruskal of the whole then takes those solves as exact keys and solves only what they leave
+    open, mostly the pairs that cross a boundary between parts, found by their lower bounds.
+    The tree is the serial one: the keys only decide which pairs get solved.
+    """
+    from .geometry.surface import bounding_spheres
+    from .solver.antipodal import distance_lower_bound
+
+    centres, radii = bounding_spheres(surfaces)
+
+    def lower_bound(a: int, b: int) -> float:
+        return distance_lower_bound(surfaces[a], surfaces[b])
+
+    def progress(k: int) -> None:
+        report_progress("bridges", k, max(len(components) - 1, 1))
+
+    if executor is None:
+        def solve_here(pairs: list[tuple[int, int]]) -> list:
+            _check_deadline(deadline, "the spanning tree stage")
+            return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) for a, b in pairs]
+
+        return minimum_spanning_bridges(component_of, len(components), centres=centres, radii=radii,
+                                        lower_bound=lower_bound, solve=solve_here, tol=t.linear, progress=progress)
+    from ._workers import executor_workers, shared
+
+    workers = executor_workers(executor)
+    with shared(executor, surfaces) as (handle, first):
+        known: dict[tuple[int, int], Any] = {}
+        part_solves = 0
+        if len(components) >= PARTITION_FROM and workers > 1:
+            parts = kd_parts(centres, sorted(component_of), _part_count(len(component_of), workers))
+            futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t)
+                       for part in parts]
+            for future in futures:  # in part order: the same cache whatever finishes first
+                lines, boxes, solves = future.result()
+                _check_deadline(deadline, "the spanning tree stage")
+                known.update(lines)
+                part_solves += solves
+                for i, box in boxes.items():
+                    surfaces[i]._adopt_bounding_box(box)
+
+        def solve(pairs: list[tuple[int, int]]) -> list:
+            _check_deadline(deadline, "the spanning tree stage")
+            # closed forms (two exact spheres) cost less here than a trip to a worker
+            here = {k for k, (a, b) in enumerate(pairs) if len(pairs) == 1 or closed_form(surfaces[a], surfaces[b], t)}
+            away = {k: executor.submit(_solve_task, first, handle, a, b, t)
+                    for k, (a, b) in enumerate(pairs) if k not in here}
+            return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) if k in here else away[k].result()
+                    for k, (a, b) in enumerate(pairs)]
+
+        from .solver.elementary import closed_form
+
+        tree = minimum_spanning_bridges(component_of, len(components), centres=centres, radii=radii,
+                                        lower_bound=lower_bound, solve=solve, tol=t.linear,
+                                        batch=BATCH_PER_WORKER * workers, progress=progress, known=known)
+    tree.pair_solves += part_solves
+    return tree
+
+
+def _part_count(n: int, workers: int) -> int:
+    """Parts of a partitioned spanning tree: a few per worker, each of ``MIN_PART`` to ``MAX_PART`` inputs."""
+    return max(1, min(n // MIN_PART, max(PARTS_PER_WORKER * workers, -(-n // MAX_PART))))
+
+
+def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], tol: Tolerance):
+    """One part's lazy Kruskal in a worker: ``(lines, boxes, solves)``.
+
+    ``lines`` maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes``
+    the tight boxes the part measured (for the lower bounds of the whole).
+    """
+    from ._workers import resolve
+    from .solver.antipodal import distance_lower_bound
+
+    surfaces = resolve(first, handle)
+    labels = {c: k for k, c in enumerate(sorted(set(component_of.values())))}
+    local = {i: labels[c] for i, c in component_of.items()}
+    lines: dict[tuple[int, int], Any] = {}
 
     def solve(pairs: list[tuple[int, int]]) -> list:
-        _check_deadline(deadline, "the spanning tree stage")
-        if executor is None or len(pairs) == 1:
-            return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) for a, b in pairs]
-        # closed forms (two exact spheres) cost less here than a trip to a worker
-        here = {k for k, (a, b) in enumerate(pairs) if closed_form(surfaces[a], surfaces[b], t)}
-        away = [p for k, p in enumerate(pairs) if k not in here]
-        # only the two surfaces of a pair travel to the worker
-        remote = executor.map(
-            _solve_pair, [surfaces[a] for a, _ in away], [surfaces[b] for _, b in away], [t] * len(away), away
-        ) if away else iter(())
-        local = {k: _solve_pair(surfaces[a], surfaces[b], t, (a, b)) for k, (a, b) in enumerate(pairs) if k in here}
-        return [local[k] if k in here else next(remote) for k in range(len(pairs))]
+        out = [_solve_pair(surfaces[a], surfaces[b], tol, (a, b)) for a, b in pairs]
+        lines.update(zip(pairs, out))
+        return out
 
-    return minimum_spanning_bridges(
-        component_of,
-        len(components),
-        centres=centres,
-        radii=radii,
-        lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
-        solve=solve,
-        tol=t.linear,
-        batch=_workers(executor),
-        progress=lambda k: report_progress("bridges", k, max(len(components) - 1, 1)),
-    )
+    from .geometry.surface import bounding_spheres
+
+    centres, radii = np.zeros((len(surfaces), 3)), np.zeros(len(surfaces))
+    centres[inputs], radii[inputs] = bounding_spheres([surfaces[i] for i in inputs])
+    tree = minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii,
+                                    lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
+                                    solve=solve, tol=tol.linear)
+    boxes = {i: surfaces[i].__dict__["bounding_box"] for i in inputs if "bounding_box" in surfaces[i].__dict__}
+    return lines, boxes, tree.pair_solves
+
+
+def _solve_task(first, handle, a: int, b: int, tol: Tolerance):
+    """One exact MAL solve of two inputs of a shared scene, as an executor task."""
+    from ._workers import resolve
+
+    surfaces = resolve(first, handle)
+    return _solve_pair(surfaces[a], surfaces[b], tol, (a, b))
 
 
 def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, indices: tuple[int, int] | None = None):
@@ -435,14 +509,6 @@ def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, indices: tup
     except BudgetExceededError as err:
         ia, ib = indices if indices is not None else ("?", "?")
         raise BudgetExceededError(f"inputs {ia} ({a.label}) and {ib} ({b.label}): {err}") from err
-
-
-def _workers(executor: Executor | None) -> int:
-    """Pairs solved per round: a few per worker keeps a parallel executor busy."""
-    if executor is None:
-        return 1
-    n = getattr(executor, "_max_workers", None)
-    return 4 * (int(n) if n else 2)
 
 
 def _check_deadline(deadline: float | None, stage: str) -> None:

@@ -69,10 +69,68 @@ class _RecordingPool(ProcessPoolExecutor):
         self.tasks.append(fn.__name__)
         return super().map(fn, *iterables, **kwargs)
 
+    def submit(self, fn, /, *args, **kwargs):
+        self.tasks.append(getattr(fn, "__name__", type(fn).__name__))
+        return super().submit(fn, *args, **kwargs)
+
 
 def test_unions_and_pair_solves_run_as_executor_tasks(serial_report):
     with _RecordingPool(2) as pool:
         rep = concave_hull(_scene(), executor=pool).report()
-    assert "_fuse_task" in pool.tasks and "_solve_pair" in pool.tasks
+    assert "_fuse_task" in pool.tasks and "_solve_task" in pool.tasks
     assert _stable(rep) == _stable(serial_report)
     assert [c["inputs"] for c in rep["components"]][1] == [1, 9]
+
+
+def _partitioned_scene():
+    """A few hundred spheres and some freeform surfaces (ellipsoids moved by ``transformed``, blobs)."""
+    rng = np.random.default_rng(9)
+    g = np.array(np.unravel_index(np.arange(200), (8, 5, 5))).T
+    centres = g * 3.0 + rng.uniform(-0.5, 0.5, (200, 3))
+    out = []
+    for k, c in enumerate(centres):
+        if k % 40 == 7:
+            q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+            out.append(shapes.ellipsoid((0, 0, 0), (0.9, 0.6, 0.5)).transformed(q * np.sign(np.linalg.det(q)), c))
+        elif k % 40 == 23:
+            out.append(shapes.blob(c, 0.7, amplitude=0.2, seed=k))
+        else:
+            out.append(shapes.sphere(c, float(rng.uniform(0.4, 0.9))))
+    return out
+
+
+def test_dask_partitioned_tree_matches_serial():
+    # from PARTITION_FROM components the workers build the partial trees of a k-d split of
+    # the scene and the whole merges them: the same report as one process
+    distributed = pytest.importorskip("distributed")
+    import concavehull_nurbs.hull as hull_module
+
+    surfaces = _partitioned_scene()
+    assert len(surfaces) >= hull_module.PARTITION_FROM
+    serial = concave_hull(_partitioned_scene(), workers=1).report()
+    assert len(serial["bridges"]) == 199
+    with distributed.Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None) as client:
+        executor = client.get_executor()
+        tasks: list[str] = []
+        submit = executor.submit
+
+        def recording(fn, *args, **kwargs):
+            tasks.append(fn.__name__)
+            return submit(fn, *args, **kwargs)
+
+        executor.submit = recording
+        rep = concave_hull(surfaces, executor=executor).report()
+    assert tasks.count("_part_task") == 4  # two parts per worker
+    assert _stable(rep) == _stable(serial)
+
+
+def test_process_pool_partitioned_tree_matches_serial(monkeypatch):
+    import concavehull_nurbs.hull as hull_module
+
+    monkeypatch.setattr(hull_module, "PARTITION_FROM", 5)
+    monkeypatch.setattr(hull_module, "MIN_PART", 2)
+    serial = concave_hull(_scene(), workers=1).report()
+    with _RecordingPool(2) as pool:
+        rep = concave_hull(_scene(), executor=pool).report()
+    assert pool.tasks.count("_part_task") == 4
+    assert _stable(rep) == _stable(serial)

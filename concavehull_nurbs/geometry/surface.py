@@ -24,7 +24,7 @@ from ..tolerance import as_tolerance
 from .trim import INSIDE, EdgeCurve, TrimRegion
 from .._typing import FloatArray, TolLike
 
-__all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
+__all__ = ["ClosedSurface", "PatchData", "BoundaryKind", "bounding_spheres"]
 
 
 #: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
@@ -523,6 +523,10 @@ class ClosedSurface:
         """
         return tight_box([b.ctrlw for b in self.bezier_patches])
 
+    def _adopt_bounding_box(self, box: FloatArray) -> None:
+        """Keep a :attr:`bounding_box` computed for this surface elsewhere (a worker's copy)."""
+        self.__dict__["bounding_box"] = np.array(box, float).reshape(2, 3)
+
     @cached_property
     def bounding_sphere(self) -> tuple[FloatArray, float]:
         """(centre (3,), radius): a sphere containing the control points (and the surface)."""
@@ -625,6 +629,42 @@ class ClosedSurface:
         out = ClosedSurface.__new__(ClosedSurface)
         out._init_from_arrays(datas, name=self.name, tol=self.tolerance, kind="nurbs", spec=None, genus=self.genus)
         return out
+
+
+def bounding_spheres(surfaces: Sequence[ClosedSurface]) -> tuple[FloatArray, FloatArray]:
+    """The :attr:`~ClosedSurface.bounding_sphere` of many surfaces in one pass per net shape.
+
+    Single-patch surfaces with nets of one shape are measured together (the same arithmetic
+    as the property, so the same numbers); the results fill each surface's cache.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+
+    Returns
+    -------
+    centres : (n, 3) float
+    radii : (n,) float
+    """
+    n = len(surfaces)
+    centres = np.zeros((n, 3))
+    radii = np.zeros(n)
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i, s in enumerate(surfaces):
+        cached = s.__dict__.get("bounding_sphere")
+        if cached is not None or len(s._data) != 1:
+            centres[i], radii[i] = cached if cached is not None else s.bounding_sphere
+            continue
+        groups.setdefault(s._data[0].ctrlw.shape, []).append(i)
+    for shape, members in groups.items():
+        pts = np.stack([surfaces[i]._data[0].points for i in members]).reshape(len(members), -1, 3)
+        lo, hi = pts.min(axis=1), pts.max(axis=1)
+        c = 0.5 * (lo + hi)
+        r = np.max(np.linalg.norm(pts - c[:, None, :], axis=2), axis=1)
+        centres[members], radii[members] = c, r
+        for k, i in enumerate(members):
+            surfaces[i].__dict__["bounding_sphere"] = (c[k].copy(), float(r[k]))
+    return centres, radii
 
 
 def affine_map(matrix: ArrayLike | None, translation: ArrayLike | None) -> tuple[FloatArray, FloatArray]:

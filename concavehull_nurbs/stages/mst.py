@@ -24,7 +24,7 @@ from .._typing import FloatArray
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import ConcaveHullError
 
-__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges"]
+__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges", "kd_parts"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,7 @@ def minimum_spanning_bridges(
     tol: float,
     batch: int = 1,
     progress: Callable[[int], None] | None = None,
+    known: dict[tuple[int, int], object] | None = None,
 ) -> SpanningTree:
     """Exact minimum spanning tree of the components over MAL lengths, solving few pairs.
 
@@ -168,6 +169,11 @@ def minimum_spanning_bridges(
         parallel executors); 1 solves exactly the pairs the tree needs.
     progress : callable, optional
         Called with the number of bridges accepted so far.
+    known : dict (a, b) -> AntipodalLine, optional
+        Exact MALs already solved (``a < b``; the partial trees of a partitioned scene): such a
+        pair enters the heap with its exact key and is not solved again. The tree is the same
+        with or without them (the lazy keys only decide which pairs get solved), and they do
+        not count in ``pair_solves``.
 
     Returns
     -------
@@ -189,6 +195,7 @@ def minimum_spanning_bridges(
         return x
 
     nb = _Neighbours(np.asarray(centres, float), np.asarray(radii, float), active)
+    solved = known or {}
     heap: list[tuple] = []
     seen: set[tuple[int, int]] = set()
 
@@ -206,7 +213,12 @@ def minimum_spanning_bridges(
             pair = (min(i, j), max(i, j))
             if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
                 seen.add(pair)
-                heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
+                line = solved.get(pair)
+                if line is not None:
+                    exact[pair] = line
+                    heapq.heappush(heap, (float(line.distance), 1, pair[0], pair[1], _PAIR))
+                else:
+                    heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
         push_token(i)
 
     for i in active:
@@ -311,6 +323,41 @@ def minimum_spanning_bridges(
     if ties:
         warnings.append(HullWarning(WarningKind.TIE, _tie_summary(ties), inputs=sorted({i for x, y, _, _ in ties for i in (x, y)})))
     return SpanningTree(bridges, solves, warnings, graph)
+
+
+def kd_parts(centres: FloatArray, inputs: Sequence[int], parts: int) -> list[list[int]]:
+    """A k-d split of inputs into at most ``parts`` groups of neighbouring bounding-sphere centres.
+
+    The largest group is halved at the median of its widest coordinate until there are
+    ``parts`` groups (or every group is a single input); deterministic (stable sorts, ties by
+    input index).
+
+    Parameters
+    ----------
+    centres : (n, 3) float
+        Bounding-sphere centres, indexed by input.
+    inputs : sequence of int
+        The inputs to split.
+    parts : int
+
+    Returns
+    -------
+    list of list of int
+        Ascending input indices per group, groups ordered by their smallest input.
+    """
+    centres = np.asarray(centres, float)
+    groups = [np.asarray(sorted(int(i) for i in inputs), dtype=np.intp)]
+    while len(groups) < parts:
+        k = max(range(len(groups)), key=lambda g: (len(groups[g]), -g))
+        group = groups[k]
+        if len(group) < 2:
+            break
+        pts = centres[group]
+        axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
+        order = group[np.lexsort((group, pts[:, axis]))]
+        half = len(order) // 2
+        groups[k:k + 1] = [np.sort(order[:half]), np.sort(order[half:])]
+    return sorted(([int(i) for i in g] for g in groups if len(g)), key=lambda g: g[0])
 
 
 TIES_SHOWN = 3  # tied pairs named in the summary warning (the report stays linear in size)

@@ -152,3 +152,79 @@ def test_scattered_spheres_hull_unchanged_by_the_closed_form(monkeypatch):
         assert np.abs(bf.start - bg.start).max() <= 1e-6 and np.abs(bf.end - bg.end).max() <= 1e-6
     assert abs(fast.volume - general.volume) <= 1e-9 * general.volume
     assert fast.report()["components"] == general.report()["components"]
+
+
+def _partitioned(comp, n_components, centres, radii, lb, solve, tol, parts):
+    """The partitioned spanning tree: each part's lazy Kruskal, then the whole with their solves."""
+    from concavehull_nurbs.stages.mst import kd_parts
+
+    known, solves = {}, 0
+    for part in kd_parts(centres, sorted(comp), parts):
+        labels = {c: k for k, c in enumerate(sorted({comp[i] for i in part}))}
+        local = {i: labels[comp[i]] for i in part}
+
+        def record(pairs):
+            lines = solve(pairs)
+            known.update(zip(pairs, lines))
+            return lines
+
+        solves += minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii, lower_bound=lb,
+                                           solve=record, tol=tol).pair_solves
+    tree = minimum_spanning_bridges(comp, n_components, centres=centres, radii=radii, lower_bound=lb, solve=solve,
+                                    tol=tol, known=known)
+    return tree, solves
+
+
+def _same_tree(a, b):
+    assert [(x.inputs, x.components, x.length) for x in a.bridges] == [(x.inputs, x.components, x.length) for x in b.bridges]
+    assert [w.message for w in a.warnings] == [w.message for w in b.warnings]
+
+
+@pytest.mark.parametrize("parts", [2, 5, 16])
+def test_partial_trees_merge_to_the_serial_tree(parts):
+    centres, radii = _scattered(120, 3)
+    solve, lb, calls = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(len(radii))}
+    serial = minimum_spanning_bridges(comp, len(radii), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-9)
+    calls.clear()
+    merged, part_solves = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-9, parts)
+    _same_tree(merged, serial)
+    # the whole solves what the parts left open (pairs across their boundaries), not the parts' pairs again
+    assert len(calls) == part_solves + merged.pair_solves
+    assert len(set(calls)) == len(calls)
+    assert merged.pair_solves < serial.pair_solves
+
+
+def test_partial_trees_merge_to_the_serial_tree_with_ties_and_components():
+    # a regular lattice of equal spheres: every lattice edge ties with many others, and some
+    # inputs are merged into components of several inputs
+    g = np.array(np.unravel_index(np.arange(60), (5, 4, 3))).T
+    centres = g * 3.0
+    radii = np.ones(60)
+    solve, lb, _ = _sphere_problem(centres, radii)
+    comp_of = {i: i for i in range(60)}
+    for a, b in ((0, 1), (1, 2), (17, 29), (40, 41)):
+        old, new = comp_of[b], comp_of[a]
+        comp_of = {i: (new if c == old else c) for i, c in comp_of.items()}
+    labels = {c: k for k, c in enumerate(sorted(set(comp_of.values())))}
+    comp = {i: labels[c] for i, c in comp_of.items()}
+    serial = minimum_spanning_bridges(comp, len(labels), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-7)
+    assert any("not unique" in w.message for w in serial.warnings)
+    for parts in (2, 3, 7, 12):
+        merged, _ = _partitioned(comp, len(labels), centres, radii, lb, solve, 1e-7, parts)
+        _same_tree(merged, serial)
+
+
+def test_kd_parts_split_space_deterministically():
+    from concavehull_nurbs.stages.mst import kd_parts
+
+    centres, _ = _scattered(100, 5)
+    inputs = list(range(3, 100))
+    parts = kd_parts(centres, inputs, 6)
+    assert len(parts) == 6 and sorted(i for p in parts for i in p) == inputs
+    assert max(map(len, parts)) - min(map(len, parts)) <= 1 + max(map(len, parts)) // 2
+    assert parts == kd_parts(centres, inputs[::-1], 6)
+    assert kd_parts(centres, [7], 4) == [[7]]
+    # a split halves along the widest extent: the two halves of a long row do not interleave
+    row = np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)])
+    assert kd_parts(row, range(10), 2) == [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]]
