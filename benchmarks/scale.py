@@ -1,26 +1,44 @@
 """Scaling of the hull with the number of scattered surfaces.
 
-For each n, a jittered grid of disjoint spheres and blobs (every 5th a blob), hull computed
-in this process (``workers=1``) and with a 2-worker process pool; prints exact pair solves, seconds, seconds per
-surface and the parallel speed-up.
+Three measurements, each a table on stdout:
 
-    python benchmarks/scale.py [--sizes 30 100 300 1000 3000] [--blobs] [--no-parallel]
-    python benchmarks/scale.py --sizes 10000        # on request
+* ``spheres`` (default): for each n, a jittered grid of disjoint spheres (``--blobs``: every
+  5th a freeform blob), the whole hull from fresh surfaces in this process (``workers=1``);
+  with ``--parallel`` also with a 2-worker process pool. Prints pair solves, seconds, seconds
+  per surface, and writes the chart of the time per surface (``--chart``, default
+  ``docs/scale.png``).
+* ``--load N``: ``scene.load`` of a scene file of N spheres (process CPU time and wall).
+* ``--freeform N``: a grid of N freeform surfaces (blobs and ellipsoids moved by
+  ``transformed()``, so every pair goes through the general solver), the hull in this
+  process and with a 2-worker pool (partial spanning trees in the workers); wall times and the
+  CPU time of the main process and of each worker (read from ``/proc``), best of ``--repeat``.
+
+    python benchmarks/scale.py [--sizes 30 100 300 1000 3000 10000] [--blobs] [--parallel]
+    python benchmarks/scale.py --sizes 30 100 300 1000 3000 10000 30000 100000   # ~10 min
+    python benchmarks/scale.py --load 100000
+    python benchmarks/scale.py --freeform 216 --repeat 3
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 
 import concavehull_nurbs as chn
 
+ROOT = Path(__file__).resolve().parent.parent
+
 
 def scene(n: int, *, blobs: bool, seed: int = 0) -> list[chn.ClosedSurface]:
+    """A jittered grid of n disjoint spheres (radii 0.4-0.9, spacing 3); ``blobs``: every 5th a blob."""
     rng = np.random.default_rng(seed)
     g = int(np.ceil(n ** (1 / 3)))
     idx = np.array(np.unravel_index(np.arange(n), (g, g, g))).T
@@ -35,39 +53,165 @@ def scene(n: int, *, blobs: bool, seed: int = 0) -> list[chn.ClosedSurface]:
     return out
 
 
-def run(surfaces, executor=None) -> tuple[float, int]:
-    t0 = time.perf_counter()
+def freeform_scene(n: int, seed: int = 0) -> list[chn.ClosedSurface]:
+    """A jittered grid of n freeform surfaces: 8 blobs and an ellipsoid, rotated, scaled and moved."""
+    rng = np.random.default_rng(seed)
+    g = int(np.ceil(n ** (1 / 3)))
+    idx = np.array(np.unravel_index(np.arange(n), (g, g, g))).T
+    centres = idx * 3.0 + rng.uniform(-0.5, 0.5, (n, 3))
+    base = [chn.shapes.blob((0, 0, 0), 0.7, amplitude=0.2, seed=k) for k in range(8)]
+    base.append(chn.shapes.ellipsoid((0, 0, 0), (0.8, 0.6, 0.45)))
+    out = []
+    for k, c in enumerate(centres):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        m = q * np.sign(np.linalg.det(q)) @ np.diag(rng.uniform(0.6, 1.1, 3))
+        out.append(base[k % len(base)].transformed(m, c))
+    return out
+
+
+def run(surfaces, executor=None) -> tuple[float, float, int]:
+    """(wall seconds, CPU seconds of this process, pair solves) of one hull."""
+    t0, c0 = time.perf_counter(), time.process_time()
     # workers=1: the serial column never uses the embedded process pool
     hull = chn.concave_hull(surfaces, executor=executor, workers=1)
-    return time.perf_counter() - t0, hull.stats["pair_solves"]
+    return time.perf_counter() - t0, time.process_time() - c0, hull.stats["pair_solves"]
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process (Linux ``/proc``)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def header() -> None:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')} {platform.machine()} {os.cpu_count()} cores "
+          f"python {platform.python_version()}, load average {load:.1f}")
+
+
+def spheres(args) -> None:
+    header()
+    print("| n | pair solves | solves / n | seconds | CPU s | CPU / surface | 2 workers: s (solves) | speed-up |")
+    print("|---|---|---|---|---|---|---|---|")
+    # warm-up: the union stage (and OCCT) loads on first use; keep that out of the timings
+    chn.concave_hull([chn.shapes.sphere((0, 0, 0), 1.0), chn.shapes.sphere((0.5, 0, 0), 1.0)], workers=1)
+    rows = []
+    for n in args.sizes:
+        # fresh surfaces for every run: nothing prepared by one run is reused by the next
+        surfaces = scene(n, blobs=args.blobs)
+        secs, cpu, solves = run(surfaces)
+        del surfaces
+        par = speed = ""
+        if args.parallel:
+            with ProcessPoolExecutor(2) as pool:
+                psecs, _, psolves = run(scene(n, blobs=args.blobs), pool)
+            par = f"{psecs:.2f} ({psolves} solves)"
+            speed = f"{secs / psecs:.2f}x"
+        rows.append((n, secs, cpu))
+        print(f"| {n} | {solves} | {solves / n:.2f} | {secs:.2f} | {cpu:.2f} | {cpu / n * 1e3:.2f} ms | {par} | {speed} |",
+              flush=True)
+    if len(rows) > 1:
+        (n0, _, c0), (n1, _, c1) = rows[0], rows[-1]
+        print(f"# CPU({n1}) / CPU({n0}) = {c1 / c0:.1f} (n ratio {n1 / n0:.0f})")
+        if args.chart:
+            chart(rows, Path(args.chart), blobs=args.blobs)
+            print(f"# chart written to {args.chart}")
+
+
+def chart(rows: list[tuple[int, float, float]], path: Path, *, blobs: bool) -> None:
+    """A PNG of the time per surface against n (log-log)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = np.array([r[0] for r in rows], float)
+    wall = np.array([r[1] for r in rows]) / n * 1e3
+    cpu = np.array([r[2] for r in rows]) / n * 1e3
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    ax.plot(n, cpu, "o-", label="CPU time per surface (this process)")
+    ax.plot(n, wall, "s--", alpha=0.6, label="wall time per surface (shared machine)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylim(min(cpu.min(), wall.min()) / 3, max(cpu.max(), wall.max()) * 3)
+    ax.set_xlabel("surfaces n")
+    ax.set_ylabel("milliseconds per surface")
+    what = "spheres, every 5th a blob" if blobs else "spheres"
+    ax.set_title(f"Whole hull of n scattered {what}, one process")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def load(args) -> None:
+    from concavehull_nurbs import scene as scene_io
+
+    header()
+    rng = np.random.default_rng(0)
+    n = args.load
+    g = int(np.ceil(n ** (1 / 3)))
+    idx = np.array(np.unravel_index(np.arange(n), (g, g, g))).T
+    centres = idx * 3.0 + rng.uniform(-0.6, 0.6, (n, 3))
+    doc = {"surfaces": [{"type": "sphere", "center": [float(x) for x in c], "radius": float(rng.uniform(0.4, 0.9))}
+                        for c in centres]}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "spheres.json"
+        path.write_text(json.dumps(doc))
+        print("| spheres | load CPU s | load wall s | CPU per sphere |")
+        print("|---|---|---|---|")
+        best = None
+        for _ in range(args.repeat):
+            t0, c0 = time.perf_counter(), time.process_time()
+            surfaces = scene_io.load(path)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            assert len(surfaces) == n
+            del surfaces
+            best = (cpu, wall) if best is None or cpu < best[0] else best
+        print(f"| {n} | {best[0]:.2f} | {best[1]:.2f} | {best[0] / n * 1e3:.3f} ms |")
+
+
+def freeform(args) -> None:
+    from concavehull_nurbs._workers import process_pool
+
+    header()
+    n = args.freeform
+    chn.concave_hull(freeform_scene(8), workers=1)  # imports and caches before the pool forks
+    print("| n | serial s (CPU s) | solves | 2 workers s | main CPU s | worker CPU s | solves | wall ratio | CPU ratio |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    with process_pool(2) as pool:
+        list(pool.map(abs, range(4)))  # both workers started
+        pids = list(pool._processes)
+        for _ in range(args.repeat):
+            wall1, cpu1, solves1 = run(freeform_scene(n))
+            before = [_cpu_seconds(p) for p in pids]
+            wall2, main2, solves2 = run(freeform_scene(n), pool)
+            work = [_cpu_seconds(p) - b for p, b in zip(pids, before)]
+            # CPU ratio: serial CPU over the busiest worker's CPU plus the main process's
+            ratio = cpu1 / (max(work) + main2)
+            print(f"| {n} | {wall1:.2f} ({cpu1:.2f}) | {solves1} | {wall2:.2f} | {main2:.2f} | "
+                  f"{' + '.join(f'{w:.2f}' for w in work)} | {solves2} | {wall1 / wall2:.2f}x | {ratio:.2f}x |", flush=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[30, 100, 300, 1000, 3000])
     ap.add_argument("--blobs", action="store_true", help="make every 5th surface a freeform blob")
-    ap.add_argument("--no-parallel", action="store_true")
+    ap.add_argument("--parallel", action="store_true", help="also with a 2-worker process pool")
+    ap.add_argument("--chart", default=str(ROOT / "docs" / "scale.png"), help="PNG of the time per surface ('' for none)")
+    ap.add_argument("--load", type=int, metavar="N", help="time scene.load of N spheres instead")
+    ap.add_argument("--freeform", type=int, metavar="N", help="serial vs 2 workers on N freeform surfaces instead")
+    ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
-    print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
-    print("| n | pair solves | solves / n | seconds | s / surface | 2 workers: s (solves) | speed-up |")
-    print("|---|---|---|---|---|---|---|")
-    # warm-up: the union stage (and OCCT) loads on first use; keep that out of the timings
-    chn.concave_hull([chn.shapes.sphere((0, 0, 0), 1.0), chn.shapes.sphere((0.5, 0, 0), 1.0)], workers=1)
-    first = None
-    for n in args.sizes:
-        # fresh surfaces for every run: nothing prepared by one run is reused by the next
-        secs, solves = run(scene(n, blobs=args.blobs))
-        par = ""
-        speed = ""
-        if not args.no_parallel:
-            with ProcessPoolExecutor(2) as pool:
-                psecs, psolves = run(scene(n, blobs=args.blobs), pool)
-            par = f"{psecs:.2f} ({psolves} solves)"
-            speed = f"{secs / psecs:.2f}x"
-        first = first or (n, secs)
-        print(f"| {n} | {solves} | {solves / n:.2f} | {secs:.2f} | {secs / n * 1e3:.1f} ms | {par} | {speed} |", flush=True)
-    if len(args.sizes) > 1:
-        print(f"# time({args.sizes[-1]}) / time({args.sizes[0]}) = {secs / first[1]:.1f} (n ratio {args.sizes[-1] / first[0]:.0f})")
+    if args.load:
+        load(args)
+    elif args.freeform:
+        freeform(args)
+    else:
+        spheres(args)
+    sys.stdout.flush()
 
 
 if __name__ == "__main__":

@@ -89,6 +89,9 @@ class SpanningTree:
 _PAIR, _TOKEN = 0, 1
 
 
+FIRST_NEIGHBOURS = 8  # neighbours per input fetched at once (then twice as many each time)
+
+
 class _Neighbours:
     """Lazy enumeration of each input's neighbours by increasing centre distance."""
 
@@ -100,6 +103,14 @@ class _Neighbours:
         self.tree = cKDTree(self.centres) if len(self.active) else None
         self.k = {int(i): 1 for i in self.active}  # neighbours already handed out (self counts as one)
         self.cache: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
+        if self.tree is not None:
+            # every input's first neighbours in one query (what the first call of next asks)
+            d, j = self.tree.query(self.centres, k=min(len(self.active), FIRST_NEIGHBOURS))
+            d, j = d.reshape(len(self.active), -1), j.reshape(len(self.active), -1)
+            own = np.where(self.active[j] == self.active[:, None], 0, 1)
+            order = np.lexsort((own, d), axis=-1)
+            d, j = np.take_along_axis(d, order, axis=1), np.take_along_axis(j, order, axis=1)
+            self.cache = {int(i): (d[r], j[r]) for r, i in enumerate(self.active)}
 
     def next(self, i: int) -> tuple[float, int] | None:
         """(centre distance, input) of input i's next neighbour, or None when exhausted."""
@@ -109,7 +120,7 @@ class _Neighbours:
             return None
         dist, idx = self.cache.get(i, (np.empty(0), np.empty(0, dtype=np.intp)))
         if len(dist) <= k:
-            want = min(n, max(2 * len(dist), 8, k + 1))
+            want = min(n, max(2 * len(dist), FIRST_NEIGHBOURS, k + 1))
             row = int(np.searchsorted(self.active, i))
             d, j = self.tree.query(self.centres[row], k=want)
             dist, idx = np.atleast_1d(d), np.atleast_1d(j)

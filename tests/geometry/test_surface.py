@@ -182,3 +182,23 @@ def test_transformed_is_exact_similarity():
     assert t.volume == pytest.approx(8.0 * s.volume, rel=1e-10)
     uv = np.random.default_rng(0).random((50, 2))
     assert np.abs(t.evaluate(uv) - (2.0 * s.evaluate(uv) @ r.T + [1, 2, 3])).max() < 1e-12
+
+
+def test_bounding_spheres_of_a_scene_equal_each_surface_property():
+    from concavehull_nurbs import shapes
+    from concavehull_nurbs.geometry.surface import bounding_spheres
+
+    def scene():
+        rng = np.random.default_rng(3)
+        out = [shapes.sphere(rng.uniform(-50, 50, 3), float(rng.uniform(0.1, 3))) for _ in range(40)]
+        out += [shapes.blob(rng.uniform(-50, 50, 3), 1.0, seed=k) for k in range(5)]
+        out += [shapes.torus((1, 2, 3), (0, 1, 1), 2.0, 0.5), shapes.dumbbell((0, 0, 0), (5, 0, 0), 1.0, 0.4)]
+        return out
+
+    together, alone = scene(), scene()
+    centres, radii = bounding_spheres(together)
+    assert centres.shape == (len(alone), 3) and radii.shape == (len(alone),)
+    for k, s in enumerate(alone):
+        c, r = s.bounding_sphere
+        assert np.array_equal(centres[k], c) and radii[k] == r  # bit for bit
+        assert together[k].bounding_sphere[1] == r  # and cached on each surface
