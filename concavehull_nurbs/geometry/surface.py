@@ -396,6 +396,16 @@ class ClosedSurface:
         self._volume = vol
         self._patches = None  # geomdl objects, built on first use (:attr:`patches`)
 
+    #: caches rebuilt cheaply on first use, left out when a surface is pickled (a scene sent to
+    #: workers stays small); the tight box and the bounding sphere travel with it
+    _TRANSIENT = ("control_points", "control_box", "bezier_patches")
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
+        if "_patches" in state:
+            state["_patches"] = None  # geomdl objects, rebuilt from the arrays
+        return state
+
     # ------------------------------------------------------------------ data model
     @property
     def patches(self) -> tuple[NURBS.Surface, ...]:
