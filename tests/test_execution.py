@@ -77,7 +77,7 @@ class _RecordingPool(ProcessPoolExecutor):
 def test_unions_and_pair_solves_run_as_executor_tasks(serial_report):
     with _RecordingPool(2) as pool:
         rep = concave_hull(_scene(), executor=pool).report()
-    assert "_fuse_task" in pool.tasks and "_solve_task" in pool.tasks
+    assert {"_shared_exact_task", "_fuse_task", "_solve_task"} <= set(pool.tasks)
     assert _stable(rep) == _stable(serial_report)
     assert [c["inputs"] for c in rep["components"]][1] == [1, 9]
 

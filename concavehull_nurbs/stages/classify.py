@@ -14,6 +14,7 @@ The pipeline per pair, cheapest first:
 """
 from __future__ import annotations
 
+import contextlib
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from enum import Enum
@@ -24,6 +25,7 @@ from scipy.optimize import linprog
 from scipy.spatial import cKDTree
 
 from .._typing import TolLike
+from .._workers import SharedScene, resolve, shared
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import BudgetExceededError
 from ..solver.antipodal import surfaces_intersect
@@ -237,8 +239,11 @@ def _surfaces_intersect(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, test
     return _occt_surfaces_intersect(a, b, tol), test == IntersectionTest.OCCT
 
 
-def _exact_task(args: tuple[ClosedSurface, ClosedSurface, Tolerance, IntersectionTest]) -> tuple[bool, bool]:
-    return _surfaces_intersect(*args)
+def _shared_exact_task(first, handle: SharedScene, i: int, j: int, tol: Tolerance,
+                       test: IntersectionTest) -> tuple[bool, bool]:
+    """The exact intersection test of inputs i and j of a scene shared with the workers."""
+    surfaces = resolve(first, handle)
+    return _surfaces_intersect(surfaces[i], surfaces[j], tol, test)
 
 
 def _contains_point(solid_of, k: int, point: np.ndarray, tol: Tolerance, surface: ClosedSurface | None = None,
@@ -318,21 +323,24 @@ def classify(
             continue
         exact.append((i, j))
     test = IntersectionTest(test)
-    tasks = [(surfaces[i], surfaces[j], t, test) for i, j in exact]
     report = progress if progress is not None else (lambda done, total: None)
-    steps = max(len(tasks), 1)
+    steps = max(len(exact), 1)
     report(0, steps)
-    if executor is not None and tasks:
-        results = executor.map(_exact_task, tasks)
-    else:
-        results = map(_exact_task, tasks)
     verdicts = []
-    for verdict in results:  # both maps are lazy: one step per finished test
-        verdicts.append(verdict)
-        report(len(verdicts), steps)
-    if not tasks:
+    with contextlib.ExitStack() as stack:
+        if executor is not None and exact:
+            # the scene travels to each worker once; a task carries the indices of its pair
+            handle, first = stack.enter_context(shared(executor, surfaces))
+            futures = [executor.submit(_shared_exact_task, first, handle, i, j, t, test) for i, j in exact]
+            results = (f.result() for f in futures)
+        else:
+            results = (_surfaces_intersect(surfaces[i], surfaces[j], t, test) for i, j in exact)
+        for verdict in results:  # lazy: one step per finished test
+            verdicts.append(verdict)
+            report(len(verdicts), steps)
+    if not exact:
         report(steps, steps)
-    result.exact_tests = len(tasks)
+    result.exact_tests = len(exact)
     for (i, j), (meets, certified) in zip(exact, verdicts):
         if not certified:
             result.warnings.append(HullWarning(
