@@ -17,6 +17,7 @@ Three measurements, each a table on stdout:
     python benchmarks/scale.py --sizes 30 100 300 1000 3000 10000 30000 100000   # ~10 min
     python benchmarks/scale.py --load 100000
     python benchmarks/scale.py --freeform 216 --repeat 3
+    python benchmarks/scale.py --chart-from TABLE.txt   # redraw docs/scale.png from a printed table
 """
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def spheres(args) -> None:
             par = f"{psecs:.2f} ({psolves} solves)"
             speed = f"{secs / psecs:.2f}x"
         rows.append((n, secs, cpu))
-        print(f"| {n} | {solves} | {solves / n:.2f} | {secs:.2f} | {cpu:.2f} | {cpu / n * 1e3:.2f} ms | {par} | {speed} |",
+        print(f"| {n} | {solves} | {solves / n:.2f} | {secs:.2f} | {cpu:.2f} | {cpu / n * 1e3:.3f} ms | {par} | {speed} |",
               flush=True)
     if len(rows) > 1:
         (n0, _, c0), (n1, _, c1) = rows[0], rows[-1]
@@ -121,6 +122,7 @@ def spheres(args) -> None:
 def chart(rows: list[tuple[int, float, float]], path: Path, *, blobs: bool) -> None:
     """A PNG of the time per surface against n (log-log)."""
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -133,6 +135,9 @@ def chart(rows: list[tuple[int, float, float]], path: Path, *, blobs: bool) -> N
     ax.plot(n, wall, "s--", alpha=0.6, label="wall time per surface (shared machine)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    plain = matplotlib.ticker.FuncFormatter(lambda y, _: f"{y:g}")
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(plain)
     ax.set_ylim(min(cpu.min(), wall.min()) / 3, max(cpu.max(), wall.max()) * 3)
     ax.set_xlabel("surfaces n")
     ax.set_ylabel("milliseconds per surface")
@@ -204,7 +209,18 @@ def main() -> None:
     ap.add_argument("--load", type=int, metavar="N", help="time scene.load of N spheres instead")
     ap.add_argument("--freeform", type=int, metavar="N", help="serial vs 2 workers on N freeform surfaces instead")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--chart-from", metavar="TABLE", help="draw the chart from a table this script printed, then stop")
     args = ap.parse_args()
+    if args.chart_from:
+        rows = []
+        for line in Path(args.chart_from).read_text().splitlines():
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) >= 5 and cells[0].isdigit():
+                n = int(cells[0])  # the per-surface column has more digits than the CPU seconds
+                rows.append((n, float(cells[3]), float(cells[5].split()[0]) * n / 1e3))
+        chart(rows, Path(args.chart), blobs=args.blobs)
+        print(f"# chart of {len(rows)} rows written to {args.chart}")
+        return
     if args.load:
         load(args)
     elif args.freeform:
