@@ -34,6 +34,10 @@ BoundaryKind = Literal["seam", "pole", "shared"]
 _FLAT_VOLUME = 1e-12
 #: exact primitives this many times above the flat threshold skip the volume check at construction
 _FLAT_MARGIN = 1e3
+#: ... and those within this many sizes of the origin: farther out, the quadrature of the volume
+#: (about the origin) cancels digits and may even flip its sign, and the validated path decides
+#: the orientation from it as it does for every other surface
+_EXACT_REACH = 1e3
 
 
 @dataclass(frozen=True)
@@ -310,8 +314,9 @@ class ClosedSurface:
         kinds and an outward orientation are known by construction, so only the size and the
         coordinates are checked and the seams and poles snapped (the same arithmetic as the
         validated path, so the surface is bit-for-bit the one :meth:`from_arrays` builds). The
-        volume is computed on first use. Anything unexpected (huge or non-finite coordinates)
-        goes through the validated path, which names the defect.
+        volume is computed on first use. Anything unexpected (huge or non-finite coordinates,
+        a nearly flat primitive, or one more than ``_EXACT_REACH`` sizes from the origin) goes
+        through the validated path, which decides (and names a defect).
 
         Parameters
         ----------
@@ -330,8 +335,9 @@ class ClosedSurface:
         with np.errstate(all="ignore"):
             pts = ctrlw[..., :3] / ctrlw[..., 3:4]
             size = float(np.linalg.norm(pts.reshape(-1, 3).max(axis=0) - pts.reshape(-1, 3).min(axis=0)))
-        if not (np.isfinite(size) and np.abs(pts).max() <= MAX_COORDINATE and np.abs(ctrlw).max() <= MAX_COORDINATE
-                and closed_volume > _FLAT_MARGIN * _FLAT_VOLUME * size**3):
+        reach = np.abs(pts).max()
+        if not (np.isfinite(size) and reach <= MAX_COORDINATE and np.abs(ctrlw).max() <= MAX_COORDINATE
+                and reach <= _EXACT_REACH * size and closed_volume > _FLAT_MARGIN * _FLAT_VOLUME * size**3):
             return cls.from_arrays([(ctrlw, knots_u, knots_v, degree_u, degree_v)], name=name, kind=kind, spec=spec,
                                    genus=genus)
         _check_size(size, t)

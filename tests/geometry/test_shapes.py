@@ -160,3 +160,11 @@ def test_trusted_primitives_still_refuse_bad_sizes():
         shapes.sphere((1e200, 0, 0), 1.0)
     with pytest.raises(InvalidInputError, match="no volume"):
         shapes.ellipsoid((0, 0, 0), (1.0, 1.0, 1e-14))
+
+
+def test_primitives_far_from_the_origin_take_the_validated_path():
+    # there the volume quadrature about the origin cancels digits: orientation and volume are
+    # decided at construction, as for any other surface
+    far = shapes.sphere((1e9, -1e9, 2e9), 1.0)
+    assert far._volume is not None and far.volume > 0
+    assert shapes.sphere((10.0, 0, 0), 1.0)._volume is None
