@@ -31,9 +31,9 @@ __all__ = ["ConcaveHull", "concave_hull"]
 REPORT_VERSION = 1
 PARALLEL_FROM = 256  # components from which the embedded default uses a process pool
 PARTITION_FROM = 64  # components from which an executor's workers build partial spanning trees
-PARTS_PER_WORKER = 2  # parts of a partitioned spanning tree per worker (their sizes vary)
+PARTS_PER_WORKER = 1  # parts of a partitioned spanning tree per worker (more parts: more pairs across them)
 MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
-BATCH_PER_WORKER = 4  # pending pairs solved together per worker in each round of the whole tree
+BATCH_PER_WORKER = 2  # pending pairs solved together per worker in each round of the whole tree
 #: progress bars: stage, share, steps done and elapsed time (rates of unequal steps mislead)
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 
@@ -455,7 +455,7 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
 
 
 def _part_count(n: int, workers: int) -> int:
-    """Parts of a partitioned spanning tree: a few per worker, each of ``MIN_PART`` to ``MAX_PART`` inputs."""
+    """Parts of a partitioned spanning tree: ``PARTS_PER_WORKER`` per worker, each of ``MIN_PART`` to ``MAX_PART`` inputs."""
     return max(1, min(n // MIN_PART, max(PARTS_PER_WORKER * workers, -(-n // MAX_PART))))
 
 

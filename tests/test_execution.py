@@ -120,7 +120,7 @@ def test_dask_partitioned_tree_matches_serial():
 
         executor.submit = recording
         rep = concave_hull(surfaces, executor=executor).report()
-    assert tasks.count("_part_task") == 4  # two parts per worker
+    assert tasks.count("_part_task") == 2  # one part per worker
     assert _stable(rep) == _stable(serial)
 
 
@@ -132,5 +132,5 @@ def test_process_pool_partitioned_tree_matches_serial(monkeypatch):
     serial = concave_hull(_scene(), workers=1).report()
     with _RecordingPool(2) as pool:
         rep = concave_hull(_scene(), executor=pool).report()
-    assert pool.tasks.count("_part_task") == 4
+    assert pool.tasks.count("_part_task") == 2
     assert _stable(rep) == _stable(serial)
