@@ -426,7 +426,8 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
         part_solves = 0
         if len(components) >= PARTITION_FROM and workers > 1:
             parts = kd_parts(centres, sorted(component_of), _part_count(len(component_of), workers))
-            futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t)
+            budget = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
+            futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t, budget)
                        for part in parts]
             for future in futures:  # in part order: the same cache whatever finishes first
                 lines, boxes, solves = future.result()
@@ -436,6 +437,8 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                 for i, box in boxes.items():
                     surfaces[i]._adopt_bounding_box(box)
 
+        from .solver.elementary import closed_form
+
         def solve(pairs: list[tuple[int, int]]) -> list:
             _check_deadline(deadline, "the spanning tree stage")
             # closed forms (two exact spheres) cost less here than a trip to a worker
@@ -444,8 +447,6 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                     for k, (a, b) in enumerate(pairs) if k not in here}
             return [_solve_pair(surfaces[a], surfaces[b], t, (a, b)) if k in here else away[k].result()
                     for k, (a, b) in enumerate(pairs)]
-
-        from .solver.elementary import closed_form
 
         tree = minimum_spanning_bridges(component_of, len(components), centres=centres, radii=radii,
                                         lower_bound=lower_bound, solve=solve, tol=t.linear,
@@ -459,33 +460,35 @@ def _part_count(n: int, workers: int) -> int:
     return max(1, min(n // MIN_PART, max(PARTS_PER_WORKER * workers, -(-n // MAX_PART))))
 
 
-def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], tol: Tolerance):
+def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], tol: Tolerance,
+               budget: float | None = None):
     """One part's lazy Kruskal in a worker: ``(lines, boxes, solves)``.
 
-    ``lines`` maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes``
+    ``budget``: seconds left of the hull's time budget when the task was sent. ``lines`` maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes``
     the tight boxes the part measured (for the lower bounds of the whole).
     """
     from ._workers import resolve
+    from .geometry.surface import bounding_spheres
     from .solver.antipodal import distance_lower_bound
 
+    deadline = None if budget is None else time.perf_counter() + budget
     surfaces = resolve(first, handle)
     labels = {c: k for k, c in enumerate(sorted(set(component_of.values())))}
     local = {i: labels[c] for i, c in component_of.items()}
     lines: dict[tuple[int, int], Any] = {}
 
     def solve(pairs: list[tuple[int, int]]) -> list:
+        _check_deadline(deadline, "the spanning tree stage")
         out = [_solve_pair(surfaces[a], surfaces[b], tol, (a, b)) for a, b in pairs]
         lines.update(zip(pairs, out))
         return out
-
-    from .geometry.surface import bounding_spheres
 
     centres, radii = np.zeros((len(surfaces), 3)), np.zeros(len(surfaces))
     centres[inputs], radii[inputs] = bounding_spheres([surfaces[i] for i in inputs])
     tree = minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii,
                                     lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
                                     solve=solve, tol=tol.linear)
-    boxes = {i: surfaces[i].__dict__["bounding_box"] for i in inputs if "bounding_box" in surfaces[i].__dict__}
+    boxes = {i: box for i in inputs if (box := surfaces[i]._measured_bounding_box()) is not None}
     return lines, boxes, tree.pair_solves
 
 

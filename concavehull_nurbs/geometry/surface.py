@@ -543,6 +543,10 @@ class ClosedSurface:
         """Keep a :attr:`bounding_box` computed for this surface elsewhere (a worker's copy)."""
         self.__dict__["bounding_box"] = np.array(box, float).reshape(2, 3)
 
+    def _measured_bounding_box(self) -> FloatArray | None:
+        """The :attr:`bounding_box` if it was computed already, else None (nothing is computed)."""
+        return self.__dict__.get("bounding_box")
+
     @cached_property
     def bounding_sphere(self) -> tuple[FloatArray, float]:
         """(centre (3,), radius): a sphere containing the control points (and the surface)."""
