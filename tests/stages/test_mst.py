@@ -228,3 +228,20 @@ def test_kd_parts_split_space_deterministically():
     # a split halves along the widest extent: the two halves of a long row do not interleave
     row = np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)])
     assert kd_parts(row, range(10), 2) == [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]]
+
+
+@given(st.integers(min_value=0, max_value=10_000), st.integers(min_value=2, max_value=40),
+       st.integers(min_value=2, max_value=9))
+def test_random_partitions_merge_to_the_serial_tree(seed, n, parts):
+    centres, radii = _scattered(n, seed)
+    # a coarse grid of centres makes many exact ties across the parts' boundaries
+    centres = np.round(centres)
+    radii = np.round(radii, 1)
+    keep = [i for i in range(n) if all(np.linalg.norm(centres[i] - centres[j]) > radii[i] + radii[j] + 0.05
+                                       for j in range(i))]
+    centres, radii = centres[keep], radii[keep]
+    solve, lb, _ = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(len(radii))}
+    serial = minimum_spanning_bridges(comp, len(radii), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-7)
+    merged, _ = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-7, parts)
+    _same_tree(merged, serial)
