@@ -18,18 +18,26 @@ from .bezier import BezierPatch, bezier_decompose
 from .extent import tight_box
 from .bspline import surface_derivatives
 from .closure import first_matches
-from .validation import _check_size, _defect, _patch_from_any, validate_patch_arrays
+from .validation import MAX_COORDINATE, _check_size, _defect, _patch_from_any, validate_patch_arrays
 from ..errors import ConcaveHullError, InvalidInputError
 from ..tolerance import as_tolerance
 from .trim import INSIDE, EdgeCurve, TrimRegion
 from .._typing import FloatArray, TolLike
 
-__all__ = ["ClosedSurface", "PatchData", "BoundaryKind"]
+__all__ = ["ClosedSurface", "PatchData", "BoundaryKind", "bounding_spheres"]
 
 
 #: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
 _QUADRATURE_BLOCK = 1 << 16
 BoundaryKind = Literal["seam", "pole", "shared"]
+#: a surface enclosing at most this fraction of its size cubed is flat (refused)
+_FLAT_VOLUME = 1e-12
+#: exact primitives this many times above the flat threshold skip the volume check at construction
+_FLAT_MARGIN = 1e3
+#: ... and those within this many sizes of the origin: farther out, the quadrature of the volume
+#: (about the origin) cancels digits and may even flip its sign, and the validated path decides
+#: the orientation from it as it does for every other surface
+_EXACT_REACH = 1e3
 
 
 @dataclass(frozen=True)
@@ -108,9 +116,7 @@ def _close_single_patch(
     Returns the snapped homogeneous net, its exact Cartesian points and the boundary kinds;
     raises when a boundary is open.
     """
-    weights = ctrlw[..., 3].copy()
     pts = ctrlw[..., :3] / ctrlw[..., 3:4]
-    snapped = pts.copy()
     kinds: dict[str, BoundaryKind] = {}
     worst: dict[str, float] = {}
 
@@ -128,22 +134,10 @@ def _close_single_patch(
         ca, cb = collapsed(a), collapsed(b)
         if seam_gap <= gap and weights_match and not (ca <= gap and cb <= gap and seam_gap > 0):
             kinds[lo] = kinds[hi] = "seam"
-            mean = 0.5 * (a + b)
-            if axis == 0:
-                snapped[0] = snapped[-1] = mean
-            else:
-                snapped[:, 0] = snapped[:, -1] = mean
             continue
-        for key, row, cg in ((lo, a, ca), (hi, b, cb)):
+        for key, cg in ((lo, ca), (hi, cb)):
             if cg <= gap:
                 kinds[key] = "pole"
-                # an exact pole stays bit-identical (snapping is idempotent)
-                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
-                idx = 0 if key.endswith("0") else -1
-                if axis == 0:
-                    snapped[idx] = centre
-                else:
-                    snapped[:, idx] = centre
             else:
                 worst[key] = min(seam_gap, cg)
     if worst:
@@ -153,6 +147,54 @@ def _close_single_patch(
             f"the surface is open: its boundary at {param} neither meets the opposite boundary nor "
             f"collapses to a point (gap {worst[key]:.3g}, tolerance {gap:.3g})"
         )
+    ctrlw, snapped = _snap_boundaries(ctrlw, pts, kinds)
+    return ctrlw, snapped, kinds
+
+
+def _snap_boundaries(
+    ctrlw: FloatArray, pts: FloatArray, kinds: dict[str, BoundaryKind]
+) -> tuple[FloatArray, FloatArray]:
+    """Snap the seams and poles of a single patch exactly, given their kinds.
+
+    A seam's two boundaries become their mean, a pole row its mean point (an exact pole stays
+    bit-identical), then the seams are applied again so corners agree.
+
+    Parameters
+    ----------
+    ctrlw : (nu, nv, 4) float
+        Homogeneous net.
+    pts : (nu, nv, 3) float
+        Its Cartesian points ``ctrlw[..., :3] / ctrlw[..., 3:]``.
+    kinds : dict
+        ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
+
+    Returns
+    -------
+    ctrlw : (nu, nv, 4) float
+        The snapped homogeneous net (same weights).
+    snapped : (nu, nv, 3) float
+        Its exact Cartesian points.
+    """
+    weights = ctrlw[..., 3].copy()
+    snapped = pts.copy()
+    for axis, (lo, hi) in enumerate((("u0", "u1"), ("v0", "v1"))):
+        a = pts[0] if axis == 0 else pts[:, 0]
+        b = pts[-1] if axis == 0 else pts[:, -1]
+        if kinds[lo] == "seam":
+            mean = 0.5 * (a + b)
+            if axis == 0:
+                snapped[0] = snapped[-1] = mean
+            else:
+                snapped[:, 0] = snapped[:, -1] = mean
+            continue
+        for key, row in ((lo, a), (hi, b)):
+            if kinds[key] == "pole":
+                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
+                idx = 0 if key.endswith("0") else -1
+                if axis == 0:
+                    snapped[idx] = centre
+                else:
+                    snapped[:, idx] = centre
     # poles were snapped after seams: re-apply seams so corners agree
     for axis, kind_key in ((0, "u0"), (1, "v0")):
         if kinds.get(kind_key) == "seam":
@@ -161,7 +203,7 @@ def _close_single_patch(
             else:
                 snapped[:, -1] = snapped[:, 0]
     ctrlw = np.concatenate([snapped * weights[..., None], weights[..., None]], axis=2)
-    return ctrlw, snapped, kinds
+    return ctrlw, snapped
 
 
 class ClosedSurface:
@@ -249,6 +291,69 @@ class ClosedSurface:
         self._init_from_arrays(cls._validated(patches, homogeneous), name=name, tol=tol, kind=kind, spec=spec, genus=genus)
         return self
 
+    @classmethod
+    def _from_exact(
+        cls,
+        ctrlw: FloatArray,
+        knots_u: FloatArray,
+        knots_v: FloatArray,
+        degree_u: int,
+        degree_v: int,
+        boundaries: dict[str, BoundaryKind],
+        *,
+        name: str | None = None,
+        kind: str,
+        spec: dict | None = None,
+        genus: int = 0,
+        closed_volume: float,
+    ) -> "ClosedSurface":
+        """The trusted construction path of the package's exact primitives (``shapes.sphere``,
+        ``ellipsoid``, ``capsule``, ``torus``), never of user data.
+
+        The constructor built the net itself: clamped knots, positive weights, the boundary
+        kinds and an outward orientation are known by construction, so only the size and the
+        coordinates are checked and the seams and poles snapped (the same arithmetic as the
+        validated path, so the surface is bit-for-bit the one :meth:`from_arrays` builds). The
+        volume is computed on first use. Anything unexpected (huge or non-finite coordinates,
+        a nearly flat primitive, or one more than ``_EXACT_REACH`` sizes from the origin) goes
+        through the validated path, which decides (and names a defect).
+
+        Parameters
+        ----------
+        ctrlw : (nu, nv, 4) float
+            Homogeneous net.
+        knots_u, knots_v : (nu + degree_u + 1,), (nv + degree_v + 1,) float
+            Clamped knot vectors.
+        degree_u, degree_v : int
+        boundaries : dict
+            ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
+        closed_volume : float
+            The primitive's volume in closed form: a nearly flat one (within a thousand times
+            the validated path's threshold) is left to the validated path, which decides.
+        """
+        t = as_tolerance(None)
+        with np.errstate(all="ignore"):
+            pts = ctrlw[..., :3] / ctrlw[..., 3:4]
+            size = float(np.linalg.norm(pts.reshape(-1, 3).max(axis=0) - pts.reshape(-1, 3).min(axis=0)))
+        reach = np.abs(pts).max()
+        if not (np.isfinite(size) and reach <= MAX_COORDINATE and np.abs(ctrlw).max() <= MAX_COORDINATE
+                and reach <= _EXACT_REACH * size and closed_volume > _FLAT_MARGIN * _FLAT_VOLUME * size**3):
+            return cls.from_arrays([(ctrlw, knots_u, knots_v, degree_u, degree_v)], name=name, kind=kind, spec=spec,
+                                   genus=genus)
+        _check_size(size, t)
+        cw, cart = _snap_boundaries(ctrlw, pts, boundaries)
+        self = cls.__new__(cls)
+        self.name = name
+        self.kind = kind
+        self.spec = spec
+        self.tolerance = t
+        self._data = [PatchData(cw, np.array(knots_u, float), np.array(knots_v, float), int(degree_u), int(degree_v),
+                                dict(boundaries), cart)]
+        self.genus = int(genus)
+        self._volume = None  # outward by construction; measured on first use
+        self._patches = None
+        return self
+
     @staticmethod
     def _validated(patches: Iterable[tuple[ArrayLike, ArrayLike, ArrayLike, int, int]], homogeneous: bool) -> list:
         """Validated ``(ctrlw, knots_u, knots_v, degree_u, degree_v)`` per patch."""
@@ -289,13 +394,23 @@ class ClosedSurface:
             genus = 1 if len(patches) == 1 and all(k == "seam" for k in patches[0].boundaries.values()) else 0
         self.genus = int(genus)
         vol = self._signed_volume()
-        if not np.isfinite(vol) or abs(vol) <= 1e-12 * size**3:
+        if not np.isfinite(vol) or abs(vol) <= _FLAT_VOLUME * size**3:
             raise _defect("the surface encloses no volume (it is flat or folded onto itself)")
         if vol < 0:
             self._data = [_reverse_u(p) for p in self._data]
             vol = -vol
         self._volume = vol
         self._patches = None  # geomdl objects, built on first use (:attr:`patches`)
+
+    #: caches rebuilt cheaply on first use, left out when a surface is pickled (a scene sent to
+    #: workers stays small); the tight box and the bounding sphere travel with it
+    _TRANSIENT = ("control_points", "control_box", "bezier_patches")
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
+        if "_patches" in state:
+            state["_patches"] = None  # geomdl objects, rebuilt from the arrays
+        return state
 
     # ------------------------------------------------------------------ data model
     @property
@@ -368,7 +483,7 @@ class ClosedSurface:
         n = len(self._data)
         name = f" {self.name!r}" if self.name else ""
         return (f"<{type(self).__name__}{name} {self.kind}, {n} patch{'es' if n != 1 else ''}, genus {self.genus}, "
-                f"volume {self._volume:.6g}>")
+                f"volume {self.volume:.6g}>")
 
     # ------------------------------------------------------------------ evaluation
     def derivatives(self, uv: ArrayLike, order: int = 1, patch: int = 0) -> FloatArray:
@@ -424,6 +539,14 @@ class ClosedSurface:
         """
         return tight_box([b.ctrlw for b in self.bezier_patches])
 
+    def _adopt_bounding_box(self, box: FloatArray) -> None:
+        """Keep a :attr:`bounding_box` computed for this surface elsewhere (a worker's copy)."""
+        self.__dict__["bounding_box"] = np.array(box, float).reshape(2, 3)
+
+    def _measured_bounding_box(self) -> FloatArray | None:
+        """The :attr:`bounding_box` if it was computed already, else None (nothing is computed)."""
+        return self.__dict__.get("bounding_box")
+
     @cached_property
     def bounding_sphere(self) -> tuple[FloatArray, float]:
         """(centre (3,), radius): a sphere containing the control points (and the surface)."""
@@ -443,6 +566,11 @@ class ClosedSurface:
     @property
     def volume(self) -> float:
         """Enclosed volume (divergence theorem, Gauss quadrature per Bezier span)."""
+        if self._volume is None:  # an exact primitive, outward by construction
+            vol = self._signed_volume()
+            if not vol > 0:
+                raise ConcaveHullError(f"{self.label}: an exact primitive encloses no positive volume ({vol:g})")
+            self._volume = vol
         return self._volume
 
     def _signed_volume(self) -> float:
@@ -521,6 +649,42 @@ class ClosedSurface:
         out = ClosedSurface.__new__(ClosedSurface)
         out._init_from_arrays(datas, name=self.name, tol=self.tolerance, kind="nurbs", spec=None, genus=self.genus)
         return out
+
+
+def bounding_spheres(surfaces: Sequence[ClosedSurface]) -> tuple[FloatArray, FloatArray]:
+    """The :attr:`~ClosedSurface.bounding_sphere` of many surfaces in one pass per net shape.
+
+    Single-patch surfaces with nets of one shape are measured together (the same arithmetic
+    as the property, so the same numbers); the results fill each surface's cache.
+
+    Parameters
+    ----------
+    surfaces : sequence of ClosedSurface
+
+    Returns
+    -------
+    centres : (n, 3) float
+    radii : (n,) float
+    """
+    n = len(surfaces)
+    centres = np.zeros((n, 3))
+    radii = np.zeros(n)
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i, s in enumerate(surfaces):
+        cached = s.__dict__.get("bounding_sphere")
+        if cached is not None or len(s._data) != 1:
+            centres[i], radii[i] = cached if cached is not None else s.bounding_sphere
+            continue
+        groups.setdefault(s._data[0].ctrlw.shape, []).append(i)
+    for shape, members in groups.items():
+        pts = np.stack([surfaces[i]._data[0].points for i in members]).reshape(len(members), -1, 3)
+        lo, hi = pts.min(axis=1), pts.max(axis=1)
+        c = 0.5 * (lo + hi)
+        r = np.max(np.linalg.norm(pts - c[:, None, :], axis=2), axis=1)
+        centres[members], radii[members] = c, r
+        for k, i in enumerate(members):
+            surfaces[i].__dict__["bounding_sphere"] = (c[k].copy(), float(r[k]))
+    return centres, radii
 
 
 def affine_map(matrix: ArrayLike | None, translation: ArrayLike | None) -> tuple[FloatArray, FloatArray]:

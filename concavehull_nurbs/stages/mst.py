@@ -24,7 +24,7 @@ from .._typing import FloatArray
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import ConcaveHullError
 
-__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges"]
+__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges", "kd_parts"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,9 @@ class SpanningTree:
 _PAIR, _TOKEN = 0, 1
 
 
+FIRST_NEIGHBOURS = 8  # neighbours per input fetched at once (then twice as many each time)
+
+
 class _Neighbours:
     """Lazy enumeration of each input's neighbours by increasing centre distance."""
 
@@ -100,6 +103,14 @@ class _Neighbours:
         self.tree = cKDTree(self.centres) if len(self.active) else None
         self.k = {int(i): 1 for i in self.active}  # neighbours already handed out (self counts as one)
         self.cache: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
+        if self.tree is not None:
+            # every input's first neighbours in one query (what the first call of next asks)
+            d, j = self.tree.query(self.centres, k=min(len(self.active), FIRST_NEIGHBOURS))
+            d, j = d.reshape(len(self.active), -1), j.reshape(len(self.active), -1)
+            own = np.where(self.active[j] == self.active[:, None], 0, 1)
+            order = np.lexsort((own, d), axis=-1)
+            d, j = np.take_along_axis(d, order, axis=1), np.take_along_axis(j, order, axis=1)
+            self.cache = {int(i): (d[r], j[r]) for r, i in enumerate(self.active)}
 
     def next(self, i: int) -> tuple[float, int] | None:
         """(centre distance, input) of input i's next neighbour, or None when exhausted."""
@@ -109,7 +120,7 @@ class _Neighbours:
             return None
         dist, idx = self.cache.get(i, (np.empty(0), np.empty(0, dtype=np.intp)))
         if len(dist) <= k:
-            want = min(n, max(2 * len(dist), 8, k + 1))
+            want = min(n, max(2 * len(dist), FIRST_NEIGHBOURS, k + 1))
             row = int(np.searchsorted(self.active, i))
             d, j = self.tree.query(self.centres[row], k=want)
             dist, idx = np.atleast_1d(d), np.atleast_1d(j)
@@ -144,6 +155,7 @@ def minimum_spanning_bridges(
     tol: float,
     batch: int = 1,
     progress: Callable[[int], None] | None = None,
+    known: dict[tuple[int, int], object] | None = None,
 ) -> SpanningTree:
     """Exact minimum spanning tree of the components over MAL lengths, solving few pairs.
 
@@ -168,6 +180,11 @@ def minimum_spanning_bridges(
         parallel executors); 1 solves exactly the pairs the tree needs.
     progress : callable, optional
         Called with the number of bridges accepted so far.
+    known : dict (a, b) -> AntipodalLine, optional
+        Exact MALs already solved (``a < b``; the partial trees of a partitioned scene): such a
+        pair enters the heap with its exact key and is not solved again. The tree is the same
+        with or without them (the lazy keys only decide which pairs get solved), and they do
+        not count in ``pair_solves``.
 
     Returns
     -------
@@ -189,6 +206,7 @@ def minimum_spanning_bridges(
         return x
 
     nb = _Neighbours(np.asarray(centres, float), np.asarray(radii, float), active)
+    solved = known or {}
     heap: list[tuple] = []
     seen: set[tuple[int, int]] = set()
 
@@ -206,7 +224,12 @@ def minimum_spanning_bridges(
             pair = (min(i, j), max(i, j))
             if pair not in seen and component_of[pair[0]] != component_of[pair[1]]:
                 seen.add(pair)
-                heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
+                line = solved.get(pair)
+                if line is not None:
+                    exact[pair] = line
+                    heapq.heappush(heap, (float(line.distance), 1, pair[0], pair[1], _PAIR))
+                else:
+                    heapq.heappush(heap, (max(float(lower_bound(*pair)), 0.0), 0, pair[0], pair[1], _PAIR))
         push_token(i)
 
     for i in active:
@@ -311,6 +334,41 @@ def minimum_spanning_bridges(
     if ties:
         warnings.append(HullWarning(WarningKind.TIE, _tie_summary(ties), inputs=sorted({i for x, y, _, _ in ties for i in (x, y)})))
     return SpanningTree(bridges, solves, warnings, graph)
+
+
+def kd_parts(centres: FloatArray, inputs: Sequence[int], parts: int) -> list[list[int]]:
+    """A k-d split of inputs into at most ``parts`` groups of neighbouring bounding-sphere centres.
+
+    The largest group is halved at the median of its widest coordinate until there are
+    ``parts`` groups (or every group is a single input); deterministic (stable sorts, ties by
+    input index).
+
+    Parameters
+    ----------
+    centres : (n, 3) float
+        Bounding-sphere centres, indexed by input.
+    inputs : sequence of int
+        The inputs to split.
+    parts : int
+
+    Returns
+    -------
+    list of list of int
+        Ascending input indices per group, groups ordered by their smallest input.
+    """
+    centres = np.asarray(centres, float)
+    groups = [np.asarray(sorted(int(i) for i in inputs), dtype=np.intp)]
+    while len(groups) < parts:
+        k = max(range(len(groups)), key=lambda g: (len(groups[g]), -g))
+        group = groups[k]
+        if len(group) < 2:
+            break
+        pts = centres[group]
+        axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
+        order = group[np.lexsort((group, pts[:, axis]))]
+        half = len(order) // 2
+        groups[k:k + 1] = [np.sort(order[:half]), np.sort(order[half:])]
+    return sorted(([int(i) for i in g] for g in groups if len(g)), key=lambda g: g[0])
 
 
 TIES_SHOWN = 3  # tied pairs named in the summary warning (the report stays linear in size)
