@@ -29,6 +29,8 @@ __all__ = ["ClosedSurface", "PatchData", "BoundaryKind", "bounding_spheres"]
 
 #: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
 _QUADRATURE_BLOCK = 1 << 16
+#: Gauss nodes per span added for rational patches
+_RATIONAL_EXTRA = 4
 BoundaryKind = Literal["seam", "pole", "shared"]
 #: a surface enclosing at most this fraction of its size cubed is flat (refused)
 _FLAT_VOLUME = 1e-12
@@ -328,8 +330,9 @@ class ClosedSurface:
         boundaries : dict
             ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
         closed_volume : float
-            The primitive's volume in closed form: a nearly flat one (within a thousand times
-            the validated path's threshold) is left to the validated path, which decides.
+            The primitive's volume in closed form, kept as its :attr:`volume` (exact, where the
+            quadrature rounds); a nearly flat one (within a thousand times the validated path's
+            threshold) is left to the validated path, which decides.
         """
         t = as_tolerance(None)
         with np.errstate(all="ignore"):
@@ -350,7 +353,7 @@ class ClosedSurface:
         self._data = [PatchData(cw, np.array(knots_u, float), np.array(knots_v, float), int(degree_u), int(degree_v),
                                 dict(boundaries), cart)]
         self.genus = int(genus)
-        self._volume = None  # outward by construction; measured on first use
+        self._volume = float(closed_volume)  # outward by construction, volume exact in closed form
         self._patches = None
         return self
 
@@ -565,18 +568,19 @@ class ClosedSurface:
 
     @property
     def volume(self) -> float:
-        """Enclosed volume (divergence theorem, Gauss quadrature per Bezier span)."""
-        if self._volume is None:  # an exact primitive, outward by construction
-            vol = self._signed_volume()
-            if not vol > 0:
-                raise ConcaveHullError(f"{self.label}: an exact primitive encloses no positive volume ({vol:g})")
-            self._volume = vol
+        """Enclosed volume (divergence theorem, Gauss quadrature per Bezier span; the exact
+        primitives of :mod:`~concavehull_nurbs.geometry.shapes` in closed form)."""
         return self._volume
 
     def _signed_volume(self) -> float:
+        """``1/3`` of the flux of ``X - c`` through the surface, ``c`` the centre of the nets' box:
+        the same volume as about the origin (the flux of a constant through a closed surface is
+        zero), without the cancellation of digits of a surface far from the origin."""
+        pts = np.concatenate([(p.ctrlw[..., :3] / p.ctrlw[..., 3:4]).reshape(-1, 3) for p in self._data])
+        c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
         total = 0.0
         for p in self._data:
-            total += _quadrature(p, lambda skl: np.einsum("mi,mi->m", skl[:, 0, 0], np.cross(skl[:, 1, 0], skl[:, 0, 1])) / 3.0)
+            total += _quadrature(p, lambda skl: np.einsum("mi,mi->m", skl[:, 0, 0] - c, np.cross(skl[:, 1, 0], skl[:, 0, 1])) / 3.0)
         return float(total)
 
     @cached_property
@@ -759,9 +763,13 @@ def _gauss_legendre(n: int) -> tuple[FloatArray, FloatArray]:
 def _quadrature(p: PatchData, integrand) -> float:
     """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain.
 
-    The points are evaluated in blocks of rows, so memory stays in proportion to the net.
+    The points are evaluated in blocks of rows, so memory stays in proportion to the net. A
+    rational patch's integrands are no polynomials: ``_RATIONAL_EXTRA`` more nodes per span
+    take the volume of the rational sphere from 1.7e-10 to 1e-15 relative.
     """
-    nodes, wts = _gauss_legendre(max(8, 2 * max(p.degree_u, p.degree_v) + 4))
+    w = p.ctrlw[..., 3]
+    extra = _RATIONAL_EXTRA if np.any(w != w.flat[0]) else 0
+    nodes, wts = _gauss_legendre(max(8, 2 * max(p.degree_u, p.degree_v) + 4) + extra)
     bu = np.unique(p.knots_u[p.degree_u : p.ctrlw.shape[0] + 1])
     bv = np.unique(p.knots_v[p.degree_v : p.ctrlw.shape[1] + 1])
     uq = ((bu[:-1, None] + bu[1:, None]) / 2 + (bu[1:, None] - bu[:-1, None]) / 2 * nodes[None, :]).ravel()

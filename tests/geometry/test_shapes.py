@@ -133,7 +133,8 @@ def _random_primitives(rng, n):
 
 def test_trusted_primitives_equal_the_validated_path_bit_for_bit(monkeypatch):
     # the exact primitives skip validation, closure search and the orientation quadrature;
-    # the snapped nets, boundary kinds and (lazy) volumes are those of the validated path
+    # the snapped nets and boundary kinds are those of the validated path, the volume is the
+    # closed form, which the validated path's quadrature matches to its rounding (outward)
     from concavehull_nurbs.geometry.surface import ClosedSurface
 
     def validated(cw, ku, kv, pu, pv, boundaries, *, name, kind, spec, genus, closed_volume):
@@ -141,7 +142,6 @@ def test_trusted_primitives_equal_the_validated_path_bit_for_bit(monkeypatch):
 
     for build in _random_primitives(np.random.default_rng(7), 40):
         s = build()
-        assert s._volume is None  # measured on first use only
         with monkeypatch.context() as m:
             m.setattr(ClosedSurface, "_from_exact", staticmethod(validated))
             v = build()
@@ -149,7 +149,8 @@ def test_trusted_primitives_equal_the_validated_path_bit_for_bit(monkeypatch):
         assert a.boundaries == b.boundaries
         for x, y in ((a.ctrlw, b.ctrlw), (a.points, b.points), (a.knots_u, b.knots_u), (a.knots_v, b.knots_v)):
             assert np.array_equal(x, y)
-        assert s.volume == v.volume > 0  # outward: the validated path did not reverse it
+        assert v.volume > 0  # outward: the validated path did not reverse it
+        assert s.volume == pytest.approx(v.volume, rel=1e-11)
         assert s.genus == v.genus
 
 
@@ -167,4 +168,5 @@ def test_primitives_far_from_the_origin_take_the_validated_path():
     # decided at construction, as for any other surface
     far = shapes.sphere((1e9, -1e9, 2e9), 1.0)
     assert far._volume is not None and far.volume > 0
-    assert shapes.sphere((10.0, 0, 0), 1.0)._volume is None
+    assert far.volume == pytest.approx(4 / 3 * np.pi, rel=1e-6)
+    assert shapes.sphere((10.0, 0, 0), 1.0).volume == 4 / 3 * np.pi  # trusted path: closed form

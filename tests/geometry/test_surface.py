@@ -60,7 +60,8 @@ def test_reversed_input_is_flipped_outward():
     s = shapes.sphere((0, 0, 0), 1.0)
     d = s.data[0]
     flipped = ClosedSurface.from_arrays([(d.ctrlw[:, ::-1], d.knots_u, d.knots_v, 2, 2)])
-    assert flipped.volume == pytest.approx(s.volume, rel=1e-12)
+    assert flipped.volume == pytest.approx(s._signed_volume(), rel=1e-12)  # the same quadrature
+    assert flipped.volume == pytest.approx(s.volume, rel=1e-13)  # the closed form of s.volume
     uv = np.array([[0.3, 0.4]])
     p = flipped.evaluate(uv)[0]
     assert np.dot(flipped.normals(uv)[0], p) > 0
