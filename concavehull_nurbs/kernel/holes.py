@@ -55,6 +55,11 @@ FloatArray = NDArray[np.float64]
 SMOOTH_ANGLE = 1e-3
 #: Depth, relative to the solid's size, of the inward copies used for linking numbers.
 PUSH_DEPTH = 1e-3
+#: Chord deflection, relative to the rim's length, of the polylines of the rims returned (a
+#: DRSP is fitted through them: they stay within this of the solid's edges)
+RIM_DEFLECTION = 1e-6
+#: Most points per edge of a returned rim
+RIM_POINTS = 4096
 
 
 class BrepLoop:
@@ -220,6 +225,22 @@ class _Brep:
                     self.seam[k] = True
             self.boundary.append(vec)
 
+    def fine_points(self, k: int, deflection: float) -> FloatArray:
+        """(n, 3) samples of edge ``k`` with chord deflection ``deflection`` (ends included)."""
+        curve = BRepAdaptor_Curve(self.edges[k])
+        a, b = curve.FirstParameter(), curve.LastParameter()
+        sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
+        if sampler.IsDone() and sampler.NbPoints() >= 2:
+            t = np.array([sampler.Parameter(i + 1) for i in range(sampler.NbPoints())])
+        else:  # pragma: no cover - OCCT samples every curve it can evaluate
+            t = np.linspace(a, b, 257)
+        t = np.unique(np.concatenate([[a], t, [b]]))
+        if len(t) > RIM_POINTS:
+            t = np.linspace(a, b, RIM_POINTS)
+        if len(t) < 9:
+            t = np.linspace(a, b, 9)
+        return np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)])
+
     def normals(self, k: int, face: int, t: FloatArray) -> FloatArray:
         """(len(t), 3) unit outward normals of ``face`` at parameters ``t`` of edge ``k``."""
         edge, f = self.edges[k], self.faces[face]
@@ -283,8 +304,12 @@ def _components(brep: _Brep, vec: int) -> list[frozenset[int]]:
     return [frozenset(s) for s in out.values()]
 
 
-def _ordered(brep: _Brep, edges: frozenset[int]) -> FloatArray:
-    """The polyline of a closed chain, edges in circuit order (Euler circuit)."""
+def _ordered(brep: _Brep, edges: frozenset[int], points: dict[int, FloatArray] | None = None) -> FloatArray:
+    """The polyline of a closed chain, edges in circuit order (Euler circuit).
+
+    ``points`` gives other samples of the edges (edge -> ``(n, 3)`` from its first vertex to
+    its last) than ``brep.points``.
+    """
     import networkx as nx
 
     graph = nx.MultiGraph()
@@ -293,7 +318,7 @@ def _ordered(brep: _Brep, edges: frozenset[int]) -> FloatArray:
     start = brep.ends[min(edges)][0]
     pieces = []
     for u, v, k in nx.eulerian_circuit(graph, source=start, keys=True):
-        pts = brep.points[k]
+        pts = brep.points[k] if points is None else points[k]
         a, b = brep.ends[k]
         pieces.append(pts if (a, b) == (u, v) else pts[::-1])
     out = [pieces[0]] + [p[1:] for p in pieces[1:]]
@@ -432,9 +457,14 @@ def _rims(shape: TopoDS_Shape, genus: int | None) -> list[BrepLoop]:
             # rims that are no face's boundary (a torus split into quarters): cycles of the
             # edge graph
             chosen = _select(brep, faces, faced + _tree_cycles(brep), witnesses, genus)
+        # the rims returned sampled finely (relative to their own length, not the solid's)
+        fine = []
+        for lp in chosen:
+            pts = {k: brep.fine_points(k, RIM_DEFLECTION * lp.length) for k in lp.edges}
+            fine.append(BrepLoop(lp.edges, _ordered(brep, lp.edges, pts)))
     except Standard_Failure as err:
         raise GeometryKernelError(f"OCCT failed while reading the edges of a solid: {err}") from err
-    return chosen
+    return fine
 
 
 def _mask(edges: frozenset[int]) -> int:

@@ -1,89 +1,180 @@
-"""Whether a DRSP crosses an input.
+"""Whether a DRSP crosses an input: exact sections of the patch with the inputs' faces.
 
-Against the members of its own component (whose boundary carries the patch's edges, so an
-OCCT section would always meet them) the patch's interior samples are tested: a sample deeper
-than ``drsp_clearance`` inside a member by the closest-point sign and inside its OCCT solid by
-the classifier. Against every other input whose box meets the patch's box the test is exact:
-the OCCT section of the patch's face with the input's solid has an edge.
+For every kept input whose box meets the box of the patch's control net (which contains the
+patch), the patch's face is cut with the input's faces whose boxes meet it
+(:func:`concavehull_nurbs.kernel.patch_section.section_samples`, OCCT's surface-surface
+section; for the inputs of the patch's own component the patch shrunk by ``EDGE_MARGIN`` in
+its parameters, leaving out the strip along its boundary). A section curve is a crossing when, at one of its points, the patch on one side of
+the curve enters the input's solid (OCCT's classifier of the two patch points a small step
+``CROSS_STEP`` across the curve); a curve the patch only touches (tangent from outside, or lying
+in a face) is not. Section points within a band of width ``drsp_clearance`` (relative to the
+patch's size) of the patch's boundary are ignored for the inputs of its own component: the
+boundary lies on their surfaces by construction, and its B-spline fit may dip into them by the
+fit error. Where no section curve crosses, the patch's interior is on one side of each input's
+surface; three interior points classified against the solid tell which.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..geometry.surface import ClosedSurface
+from ..geometry.bspline import surface_derivatives
+from ..kernel import occ
+from ..kernel.patch_section import FaceIndex, interior_face, section_samples
 from ..tolerance import Tolerance
 from .._typing import FloatArray
 from .sampling import SurfaceSampler
 
+from typing import TYPE_CHECKING
+
 if TYPE_CHECKING:  # pragma: no cover
     from .drsp import DrspPatch
 
-__all__ = ["crossed_inputs"]
+__all__ = ["CrossingTest", "crossed_inputs"]
 
-#: interior samples of a patch in s (along the boundary halves) and t (across)
-SAMPLES_S, SAMPLES_T = 33, 17
+#: step across a section curve, relative to the band width, of the two side points classified
+CROSS_STEP = 0.25
+#: interior parameters ``(s, t)`` classified when no section curve crosses
+PROBES = np.array([[0.5, 0.5], [0.25, 0.5], [0.75, 0.5]])
+#: parameter margin of the patch cut against the inputs carrying its boundary: the strip along
+#: the boundary (1 % of each ruling, and the ends' 1 % of the boundary curves) is left out, so
+#: that OCCT does not intersect curves lying on both surfaces
+EDGE_MARGIN = 1e-2
+#: samples per boundary curve for the distances of section points to the boundary
+BOUNDARY_SAMPLES = 513
 
 
-def _interior(patch: "DrspPatch") -> FloatArray:
-    s = np.linspace(0, 1, SAMPLES_S)[1:-1]
-    tt = np.linspace(0, 1, SAMPLES_T)[1:-1]
-    ss, tg = np.meshgrid(s, tt, indexing="ij")
-    return patch.evaluate(np.column_stack([ss.ravel(), tg.ravel()]))
+def _segment_distance(points: FloatArray, poly: FloatArray) -> FloatArray:
+    """(m,) distances of ``points (m, 3)`` to the polyline ``poly (k, 3)``."""
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    den = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-300)
+    out = np.full(len(points), np.inf)
+    for lo in range(0, len(points), 64):  # bounded memory: (64, k) pairs at a time
+        p = points[lo : lo + 64]
+        w = np.clip(np.einsum("mki,ki->mk", p[:, None] - a[None], ab) / den, 0.0, 1.0)
+        foot = a[None] + w[..., None] * ab[None]
+        out[lo : lo + 64] = np.min(np.linalg.norm(p[:, None] - foot, axis=2), axis=1)
+    return out
 
 
-def _confirmed_inside(surface: ClosedSurface, points: FloatArray, t: Tolerance) -> bool:
-    """Whether OCCT's classifier also puts one of the points inside the input's solid.
+class CrossingTest:
+    """The exact crossing test of DRSPs against the inputs, with per-input face data kept.
 
-    The closest-point sign is unreliable for points in the plane of a face and beside its
-    edge (a DRSP in the plane of a ring's end faces); a crossing counts when both agree.
+    Parameters
+    ----------
+    surfaces : mapping
+        ``input -> ClosedSurface`` of every input a patch may cross (the kept inputs).
+    t : Tolerance
     """
-    from ..kernel import occ
 
-    solid = occ.surface_to_solid(surface, tol=t.linear)
-    return bool(np.any(occ.PointClassifier(solid).inside(points, tol=t.linear)))
+    def __init__(self, surfaces: Mapping[int, "object"], t: Tolerance) -> None:
+        self._surfaces = surfaces
+        self._t = t
+        self._index: dict[int, FaceIndex] = {}
+
+    def faces(self, k: int) -> FaceIndex:
+        """The :class:`FaceIndex` of input ``k``'s solid (built once)."""
+        if k not in self._index:
+            self._index[k] = FaceIndex(occ.solid(self._surfaces[k], tol=self._t.linear))
+        return self._index[k]
+
+    def crossed(self, patch: "DrspPatch", members: Sequence[int]) -> list[int]:
+        """The inputs (ascending) whose solid the patch's interior enters.
+
+        Parameters
+        ----------
+        patch : DrspPatch
+        members : sequence of int
+            The inputs of the patch's component (their surfaces carry its boundary).
+        """
+        t = self._t
+        net = patch.ctrlw[..., :3].reshape(-1, 3)
+        lo, hi = net.min(axis=0), net.max(axis=0)
+        psize = float(np.linalg.norm(hi - lo))
+        band = t.drsp_clearance * psize
+        grow = max(t.linear, 1e-9 * psize)
+        faces: dict[bool, object] = {}  # the patch's face: shrunk (members) or whole (others)
+        boundary = None
+        crossed = []
+        for k in sorted(self._surfaces):
+            box = self._surfaces[k].bounding_box
+            if np.any(box[0] > hi + grow) or np.any(box[1] < lo - grow):
+                continue  # the patch lies in its net's box
+            index = self.faces(k)
+            near = index.near(lo - grow, hi + grow)
+            if not near:
+                continue
+            member = k in members
+            if member not in faces:
+                faces[member] = interior_face(patch.patch_data, EDGE_MARGIN if member else 0.0, tol=t.linear)
+            if boundary is None:
+                s = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
+                boundary = [patch.evaluate(np.column_stack([s, np.full_like(s, v)])) for v in (0.0, 1.0)]
+            samples = section_samples(faces[member], index, near)
+            keep = np.ones(len(samples), dtype=bool)
+            if member and len(samples):
+                dist = np.minimum(*(_segment_distance(samples.points, b) for b in boundary))
+                keep = dist > band
+            if np.any(keep) and self._crosses_at(patch, index, samples.st[keep], samples.tangents[keep], band):
+                crossed.append(k)
+            elif self._interior_inside(patch, index):
+                crossed.append(k)
+        return crossed
+
+    def _interior_inside(self, patch: "DrspPatch", index: FaceIndex) -> bool:
+        """Whether the patch's interior (no section curve crossing it) lies inside the solid:
+        the first of ``PROBES`` not on the solid's boundary decides."""
+        for st in PROBES:
+            state = int(index.states(patch.evaluate(st[None]), tol=self._t.linear)[0])
+            if state:
+                return state > 0
+        return False
+
+    def _crosses_at(self, patch: "DrspPatch", index: FaceIndex, st: FloatArray, tangents: FloatArray, band: float) -> bool:
+        """Whether the patch enters the solid beside one of the section points.
+
+        ``st (m, 2)`` are the points' parameters on the patch, ``tangents (m, 3)`` the section
+        curves' directions; the patch points a step ``CROSS_STEP * band`` to either side of the
+        curve (across it, within the patch) are classified.
+        """
+        st = np.clip(st, 0.0, 1.0)
+        skl = surface_derivatives(patch.ctrlw, patch.knots_u, patch.knots_v, 3, 1, st, 1)
+        jac = np.stack([skl[:, 1, 0], skl[:, 0, 1]], axis=2)  # (m, 3, 2)
+        across3 = np.cross(np.cross(skl[:, 1, 0], skl[:, 0, 1]), tangents)
+        gram = np.einsum("mia,mib->mab", jac, jac)
+        good = np.abs(np.linalg.det(gram)) > 1e-300
+        if not np.any(good):
+            return False
+        st, jac, across3, gram = st[good], jac[good], across3[good], gram[good]
+        across = np.linalg.solve(gram, np.einsum("mia,mi->ma", jac, across3)[..., None])[..., 0]  # (m, 2)
+        speed = np.linalg.norm(np.einsum("mia,ma->mi", jac, across), axis=1)
+        h = CROSS_STEP * band / np.maximum(speed, 1e-300)
+        side = np.vstack([st + h[:, None] * across, st - h[:, None] * across])
+        inside_domain = np.all((side >= 0.0) & (side <= 1.0), axis=1)
+        side = side[inside_domain]
+        if not len(side):
+            return False
+        return bool(np.any(index.inside(patch.evaluate(side), tol=self._t.linear)))
 
 
 def crossed_inputs(
     patch: "DrspPatch", samplers: Mapping[int, SurfaceSampler], members: Sequence[int], size: float, t: Tolerance
 ) -> list[int]:
-    """The inputs (keys of ``samplers``, ascending) the patch crosses.
+    """The inputs (keys of ``samplers``, ascending) the patch crosses (:class:`CrossingTest`).
 
     Parameters
     ----------
     patch : DrspPatch
     samplers : mapping
         ``input -> SurfaceSampler`` of every kept input (``samplers.surface(k)`` gives the
-        input's surface).
+        input's surface without building its sampler).
     members : sequence of int
         The inputs of the patch's component.
     size : float
-        The component's size (the clearance is relative to it).
+        The component's size (unused; the band is relative to the patch's size).
     t : Tolerance
     """
-    from ..kernel import occ
-
-    pts = _interior(patch)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    crossed = []
-    face = None
-    for k in sorted(samplers):
-        surface = samplers.surface(k)  # type: ignore[attr-defined]
-        box = surface.bounding_box
-        if k in members:
-            if np.any(box[0] > hi) or np.any(box[1] < lo):
-                continue  # the member's control-net box misses the interior samples
-            deep = samplers[k].inside(pts, margin=t.drsp_clearance * size)
-            if np.any(deep) and _confirmed_inside(surface, pts[deep], t):
-                crossed.append(k)
-            continue
-        # the patch's control net contains it: a box apart from the net's box cannot meet it
-        net = patch.ctrlw[..., :3].reshape(-1, 3)
-        if np.any(box[0] > net.max(axis=0)) or np.any(box[1] < net.min(axis=0)):
-            continue
-        if face is None:
-            face = patch.to_face(tol=t.linear)
-        if not occ.section_is_empty(face, occ.surface_to_solid(surface, tol=t.linear)):
-            crossed.append(k)
-    return crossed
+    surfaces = {k: samplers.surface(k) for k in samplers}  # type: ignore[attr-defined]
+    return CrossingTest(surfaces, t).crossed(patch, members)

@@ -22,7 +22,7 @@ if there is one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import networkx as nx
 import numpy as np
@@ -31,10 +31,11 @@ from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist, pdist
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
-from .crossing import crossed_inputs
+from .crossing import CrossingTest
 from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
@@ -50,6 +51,10 @@ __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
 CORNER_ANGLE = 0.5
 #: relative difference of areas under which two candidate patches tie
 AREA_TIE = 1e-9
+#: most loops of a handle's cycle of intersection loops enumerated for the cycle basis
+MAX_CYCLE_LOOPS = 12
+#: most cycles enumerated before falling back on a spanning tree's cycles
+CYCLE_LIMIT = 20000
 #: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
 GRID_NEWTON = 0
 
@@ -391,6 +396,76 @@ def _fundamental_cycles(members: Sequence[int], pairs: Sequence[tuple[int, int]]
     return cycles
 
 
+def _centroid(loop: FloatArray) -> FloatArray:
+    """(3,) centroid of a closed polyline ``(n, 3)`` as a curve (weighted by arc length), so it
+    hardly depends on where the curve is sampled."""
+    closed = np.vstack([loop, loop[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    if seg.sum() <= 0:
+        return loop.mean(axis=0)
+    return np.sum(0.5 * (closed[1:] + closed[:-1]) * seg[:, None], axis=0) / seg.sum()
+
+
+def _geometric_cycles(
+    members: Sequence[int], pairs: Sequence[tuple[int, int]], centroids: FloatArray
+) -> list[tuple[list[int], list[int]]] | None:
+    """A cycle basis of the loop multigraph chosen by the geometry alone (not the input order).
+
+    Every simple cycle of at most ``MAX_CYCLE_LOOPS`` loops is enumerated (loops are nodes of
+    the subdivided graph, so two loops of the same two inputs make a cycle); they are ordered
+    by the length of the closed polygon through their loops' centroids ``(n_loops, 3)``, ties
+    by the sorted rounded centroids, and taken greedily while independent over GF(2). Each
+    cycle starts at its loop of smallest centroid and runs towards the smaller of its two
+    neighbours. Returns None when the enumeration exceeds ``CYCLE_LIMIT`` cycles or does not
+    give the whole cycle space (the caller then falls back on a spanning tree's cycles).
+    """
+    graph = nx.Graph()
+    graph.add_nodes_from(("s", i) for i in members)
+    for k, (i, j) in enumerate(pairs):
+        graph.add_edge(("s", i), ("l", k))
+        graph.add_edge(("l", k), ("s", j))
+    rank = len(pairs) - len(members) + nx.number_connected_components(graph)
+    if rank <= 0:
+        return []
+    key = [tuple(np.round(c, 9)) for c in centroids]
+    found = []
+    for count, cyc in enumerate(nx.simple_cycles(graph, length_bound=2 * MAX_CYCLE_LOOPS)):
+        if count >= CYCLE_LIMIT:
+            return None
+        ring = [int(v[1]) for v in cyc if v[0] == "l"]
+        if len(ring) < 2:
+            continue
+        first = cyc.index(("l", ring[0]))
+        cyc = cyc[first:] + cyc[:first]  # starts at a loop: loop, surface, loop, ...
+        loops_c = [int(v[1]) for v in cyc[0::2]]
+        nodes_c = [int(v[1]) for v in cyc[1::2]]
+        # canonical start and direction: the smallest centroid first, then its smaller neighbour
+        m = len(loops_c)
+        j = min(range(m), key=lambda q: key[loops_c[q]])
+        loops_c, nodes_c = loops_c[j:] + loops_c[:j], nodes_c[j:] + nodes_c[:j]
+        if m > 2 and key[loops_c[-1]] < key[loops_c[1]]:
+            loops_c = [loops_c[0]] + loops_c[1:][::-1]
+            nodes_c = nodes_c[::-1]
+        poly = centroids[loops_c]
+        length = float(np.sum(np.linalg.norm(poly - np.roll(poly, -1, axis=0), axis=1)))
+        found.append((round(length, 9), sorted(key[k] for k in loops_c), loops_c, nodes_c))
+    found.sort(key=lambda c: (c[0], c[1]))
+    basis: dict[int, int] = {}
+    out = []
+    for _, _, loops_c, nodes_c in found:
+        vec = 0
+        for k in loops_c:
+            vec ^= 1 << k
+        while vec and (vec.bit_length() - 1) in basis:
+            vec ^= basis[vec.bit_length() - 1]
+        if vec:
+            basis[vec.bit_length() - 1] = vec
+            out.append((loops_c, nodes_c))
+            if len(out) == rank:
+                return out
+    return None
+
+
 def _loop_points(polys: Sequence[FloatArray]) -> list[FloatArray]:
     m = len(polys)
     if m == 2:
@@ -512,7 +587,7 @@ def _join(segments: Sequence[FloatArray]) -> FloatArray:
     return np.vstack(out)
 
 
-def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129) -> list[FloatArray]:
+def _brep_hole_loops(surface: ClosedSurface) -> list[FloatArray]:
     """One rim around each handle of a B-rep input, from the B-rep's topology.
 
     See :mod:`concavehull_nurbs.kernel.holes`: closed chains of edges (any number of them),
@@ -526,6 +601,43 @@ def _brep_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 1
     return rim_points(shape_from_bytes(surface.brep), surface.genus)
 
 
+def _farthest_pair(points: FloatArray, chunk: int = 2048) -> tuple[int, int]:
+    """Indices ``(i, j)`` of the two points of ``points (n, 3)`` farthest apart.
+
+    Pairs within a relative ``1e-9`` of the largest distance tie; of those the pair with the
+    smallest coordinates (rounded to 12 digits, the smaller point first) is taken, so the
+    choice depends only on the point set. Memory is bounded: ``(chunk, n)`` squared distances
+    at a time.
+    """
+    n = len(points)
+    blocks = [(lo, cdist(points[lo : lo + chunk], points, "sqeuclidean")) for lo in range(0, n, chunk)] if n > chunk else None
+    if blocks is None:
+        d = pdist(points, "sqeuclidean")
+        far = float(d.max())
+        k = np.flatnonzero(d >= far * (1 - 1e-9) ** 2)
+        # condensed index k -> (i, j), i < j
+        i = (n - 2 - np.floor(np.sqrt(-8.0 * k + 4.0 * n * (n - 1) - 7) / 2.0 - 0.5)).astype(np.intp)
+        j = (k + i + 1 - n * (n - 1) // 2 + (n - i) * ((n - i) - 1) // 2).astype(np.intp)
+    else:  # pragma: no cover - rims of more than ``chunk`` points
+        far = max(float(blk.max()) for _, blk in blocks)
+        pairs = [np.nonzero(blk >= far * (1 - 1e-9) ** 2) for _, blk in blocks]
+        i = np.concatenate([a + lo for (lo, _), (a, _) in zip(blocks, pairs)])
+        j = np.concatenate([b for a, b in pairs])
+        keep = i < j
+        i, j = i[keep], j[keep]
+    pi, pj = np.round(points[i], 12), np.round(points[j], 12)
+    # the smaller point (lexicographically) first in each pair, then the smallest pair
+    diff = pj - pi
+    lead = diff[np.arange(len(diff)), np.argmax(diff != 0, axis=1)]
+    first_j = lead < 0
+    lo_pts = np.where(first_j[:, None], pj, pi)
+    hi_pts = np.where(first_j[:, None], pi, pj)
+    pick = int(np.lexsort(np.column_stack([lo_pts, hi_pts]).T[::-1])[0])
+    if first_j[pick]:
+        return int(j[pick]), int(i[pick])
+    return int(i[pick]), int(j[pick])
+
+
 def _rim_halves(loop: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """A closed rim cut into two halves at its two farthest apart points.
 
@@ -533,22 +645,21 @@ def _rim_halves(loop: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     which way it runs); ties are broken by the smallest coordinates. Returns ``(half_a,
     half_b, cut points (2, 3))``, both halves from the first cut point to the second.
     """
-    d = np.linalg.norm(loop[:, None] - loop[None], axis=2)
-    far = d.max()
-    ii, jj = np.nonzero(d >= far * (1 - 1e-9))
-    pairs = sorted(((ii[k], jj[k]) for k in range(len(ii)) if ii[k] != jj[k]), key=lambda p: (*np.round(loop[p[0]], 12), *np.round(loop[p[1]], 12)))
-    i, j = (int(v) for v in pairs[0])
+    i, j = _farthest_pair(loop)
     rolled = np.roll(loop, -i, axis=0)
     j = (j - i) % len(loop)
     closed = np.vstack([rolled, rolled[:1]])
     return closed[: j + 1], closed[j:][::-1], np.array([rolled[0], rolled[j]])
 
 
-def _own_hole_loops(surface: ClosedSurface, sampler: SurfaceSampler) -> list[FloatArray]:
-    """Loops around the holes of a genus > 0 input (a torus, or a B-rep with through holes)."""
+def _own_hole_loops(surface: ClosedSurface, sampler: "Callable[[], SurfaceSampler]") -> list[FloatArray]:
+    """Loops around the holes of a genus > 0 input (a torus, or a B-rep with through holes).
+
+    ``sampler`` gives the input's sampler (built only for an input without B-rep edges).
+    """
     if surface.edges:
-        return _brep_hole_loops(surface, sampler)
-    loop = _own_hole_loop(surface, sampler)
+        return _brep_hole_loops(surface)
+    loop = _own_hole_loop(surface, sampler())
     return [] if loop is None else [loop]
 
 
@@ -591,7 +702,8 @@ def span_handles(
     samplers: dict[int, SurfaceSampler],
     *,
     tol: TolLike = None,
-) -> tuple[list[DrspPatch], list[str]]:
+    crossing: CrossingTest | None = None,
+) -> tuple[list[DrspPatch], list[HullWarning]]:
     """DRSPs for the handles of one component.
 
     Parameters
@@ -605,6 +717,10 @@ def span_handles(
         Inputs not removed (a DRSP entering one of them is reported).
     samplers : dict
         ``input -> SurfaceSampler`` for every kept input.
+    tol : float or Tolerance, optional
+    crossing : CrossingTest, optional
+        The crossing test (with its per-input face data) shared by the components; default
+        one for the kept inputs.
 
     Returns
     -------
@@ -614,6 +730,8 @@ def span_handles(
         handles found do not account for the genus.
     """
     t = as_tolerance(tol)
+    if crossing is None:
+        crossing = CrossingTest({k: surfaces[k] for k in kept}, t)
     members = list(component.inputs)
     box = np.array([surfaces[m].bounding_box for m in members])
     size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
@@ -625,7 +743,10 @@ def span_handles(
     if any(not lp.closed for lp in component.loops if lp.outer):
         notes.append(HullWarning(WarningKind.HANDLE_UNSPANNED, f"component {index}: some intersection curves do not close into loops",
                                  component=index, inputs=members))
-    cycles = _fundamental_cycles(members, [lp.inputs for lp in loops])
+    pairs = [lp.inputs for lp in loops]
+    cycles = _geometric_cycles(members, pairs, np.array([_centroid(lp.points) for lp in loops]).reshape(-1, 3))
+    if cycles is None:  # too many cycles to enumerate: the cycles of a spanning tree
+        cycles = _fundamental_cycles(members, pairs)
     handled = 0
     def cycle_patch(loop_ids: list[int], nodes: list[int], pts: Sequence[FloatArray]) -> DrspPatch | None:
         m = len(loop_ids)
@@ -668,8 +789,9 @@ def span_handles(
     for m_ in members:
         if surfaces[m_].genus <= 0:
             continue
-        others = [samplers[o] for o in members if o != m_]
-        loops_m = [lp for lp in _own_hole_loops(surfaces[m_], samplers[m_]) if not any(np.any(o.inside(lp, margin=slack)) for o in others)]
+        others = [samplers[o] for o in members if o != m_]  # built only for several members
+        loops_m = [lp for lp in _own_hole_loops(surfaces[m_], lambda m_=m_: samplers[m_])
+                   if not any(np.any(o.inside(lp, margin=slack)) for o in others)]
         if len(loops_m) < surfaces[m_].genus:
             notes.append(HullWarning(
                 WarningKind.HANDLE_UNSPANNED,
@@ -700,14 +822,14 @@ def span_handles(
             handled = len(patches)
             notes = [n for n in notes if "intersection" not in n.message]
     for j, patch in enumerate(list(patches)):
-        crossed = crossed_inputs(patch, samplers, members, size, t)
+        crossed = crossing.crossed(patch, members)
         if crossed:
             # another spanning surface: other cut points, the geodesics on another side
             # the least-area one that clears: candidates checked in order of area
             others = [p for p in alternatives[j]() if p is not None]
             while others:
                 pick = _least_area(others)
-                if not crossed_inputs(pick, samplers, members, size, t):
+                if not crossing.crossed(pick, members):
                     patches[j] = pick
                     break
                 others = [p for p in others if p is not pick]
@@ -744,9 +866,10 @@ def span_union(union: "UnionResult", surfaces: Sequence[ClosedSurface], *, tol: 
     t = as_tolerance(tol)
     patches: list[DrspPatch] = []
     notes: list[HullWarning] = []
+    crossing = CrossingTest({k: surfaces[k] for k in union.kept}, t)
     for index, comp in enumerate(union.components):
         if comp.genus > 0:
-            found, more = span_handles(comp, index, surfaces, union.kept, union.samplers, tol=t)
+            found, more = span_handles(comp, index, surfaces, union.kept, union.samplers, tol=t, crossing=crossing)
             patches.extend(found)
             notes.extend(more)
     return patches, notes
