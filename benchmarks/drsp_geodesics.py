@@ -7,9 +7,15 @@ scene: handles, best time per handle, the area and the relative change of the ar
 inputs are reversed. The whole ``concavehull hull models/paper_fig9.json`` run is timed as a
 subprocess (best of ``--repeat``, process start included).
 
+``--plates 6 14`` adds one row per plate of n x n filleted through holes (genus n^2, the part
+of ``benchmarks/read_large_parts.py``, written to STEP and read back): the DRSP stage's CPU
+seconds (``time.process_time``, best of ``--repeat``), per handle and in all, the warnings and
+the patches' area against the exact disc area of the n^2 holes (the rims the rim of the bore
+r = 2 or the fillets' outer rims r = 2.4). ``--plates-only`` skips the other scenes.
+
 Usage::
 
-    python benchmarks/drsp_geodesics.py [--repeat 3]
+    python benchmarks/drsp_geodesics.py [--repeat 3] [--plates 6 14] [--plates-only]
 """
 from __future__ import annotations
 
@@ -76,17 +82,51 @@ def hull_seconds(repeat: int) -> float:
     return best
 
 
+def plate_row(n: int, repeat: int) -> tuple[int, int, float, float, int, float]:
+    """(faces, handles, best CPU seconds of the DRSP stage, per handle, warnings, area / n^2)."""
+    import warnings
+
+    import cadquery as cq
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from read_large_parts import holed_plate
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"plate{n}.step"
+        cq.exporters.export(cq.Workplane().add(holed_plate(n)), str(path))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            surfaces = scene.load(str(path))
+    res = unite(surfaces)
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        patches, notes = span_union(res, surfaces)
+        best = min(best, time.process_time() - t0)
+    return len(surfaces[0].data), len(patches), best, best / max(len(patches), 1), len(notes), sum(p.area for p in patches) / n**2
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--plates", type=int, nargs="*", default=[])
+    parser.add_argument("--plates-only", action="store_true")
     args = parser.parse_args()
     print(f"package: {Path(sys.modules['concavehull_nurbs'].__file__).parent}")
-    print("| scene | handles | s per handle | area | reversed: relative change |")
-    print("|---|---|---|---|---|")
-    for name, surfaces in scenes().items():
-        n, t, a, change = drsp_row(surfaces, args.repeat)
-        print(f"| {name} | {n} | {t:.3f} | {a:.10f} | {change:.2e} |")
-    print(f"\n`concavehull hull models/paper_fig9.json`: {hull_seconds(args.repeat):.2f} s (best of {args.repeat})")
+    if not args.plates_only:
+        print("| scene | handles | s per handle | area | reversed: relative change |")
+        print("|---|---|---|---|---|")
+        for name, surfaces in scenes().items():
+            n, t, a, change = drsp_row(surfaces, args.repeat)
+            print(f"| {name} | {n} | {t:.3f} | {a:.10f} | {change:.2e} |")
+        print(f"\n`concavehull hull models/paper_fig9.json`: {hull_seconds(args.repeat):.2f} s (best of {args.repeat})")
+    if args.plates:
+        print("\n| plate | faces | handles | DRSP stage (s CPU) | s per handle | warnings | area per hole | pi 2^2 |")
+        print("|---|---|---|---|---|---|---|---|")
+        for n in args.plates:
+            faces, handles, total, per, warned, area = plate_row(n, args.repeat)
+            print(f"| {n}x{n} holes | {faces} | {handles} | {total:.2f} | {per:.3f} | {warned} | {area:.9f} | {np.pi * 4:.9f} |",
+                  flush=True)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,170 @@
+"""DRSPs against the inputs: the exact crossing test, plates of many holes, order invariance."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+cq = pytest.importorskip("cadquery")
+
+import concavehull_nurbs as chn  # noqa: E402
+from concavehull_nurbs import shapes  # noqa: E402
+from concavehull_nurbs.kernel import occ  # noqa: E402
+from concavehull_nurbs.stages.crossing import CrossingTest  # noqa: E402
+from concavehull_nurbs.stages.drsp import span_union  # noqa: E402
+from concavehull_nurbs.stages.union import unite  # noqa: E402
+from concavehull_nurbs.tolerance import Tolerance  # noqa: E402
+
+
+def _staged(surfaces):
+    res = unite(surfaces)
+    patches, notes = span_union(res, surfaces)
+    return res, patches, [str(w) for w in res.warnings + notes]
+
+
+def _holed_plate(n, fillet=0.4):
+    """The part of ``benchmarks/read_large_parts.py``: n x n holes of diameter 4, rims filleted."""
+    plate = cq.Workplane("XY").box(10 * n + 10, 10 * n + 10, 5)
+    pts = [(10 * (i - (n - 1) / 2), 10 * (j - (n - 1) / 2)) for i in range(n) for j in range(n)]
+    plate = plate.faces(">Z").workplane().pushPoints(pts).hole(4)
+    return plate.faces(">Z or <Z").edges("not %LINE").fillet(fillet).val()
+
+
+def _permuted(solid, order):
+    """The same solid with its faces in another order (a new shell of the same faces)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid
+    from OCP.TopoDS import TopoDS_Shell
+
+    faces = occ.shapes_of(solid.wrapped, occ.TopAbs_FACE)
+    shell = TopoDS_Shell()
+    builder = BRep_Builder()
+    builder.MakeShell(shell)
+    for k in order(len(faces)):
+        builder.Add(shell, faces[k])
+    shell.Closed(True)
+    return cq.Solid(BRepBuilderAPI_MakeSolid(shell).Solid())
+
+
+def _dense_inside(patch, surfaces, n=121):
+    """Interior patch points (a dense grid) strictly inside some input: OCCT's classifier."""
+    s = np.linspace(0, 1, n)[1:-1]
+    ss, tt = np.meshgrid(s, s, indexing="ij")
+    pts = patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()]))
+    out = []
+    for k, surf in enumerate(surfaces):
+        box = surf.bounding_box
+        near = pts[np.all((pts >= box[0]) & (pts <= box[1]), axis=1)]  # only those can be inside
+        if len(near) and np.any(occ.PointClassifier(occ.solid(surf, tol=1e-7)).inside(near, tol=1e-9)):
+            out.append(k)
+    return out
+
+
+def _assert_clear(res, patches, surfaces):
+    """Boundary on the surfaces, interior meeting no input (the exact test and OCCT's classifier)."""
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+
+    test = CrossingTest({k: surfaces[k] for k in res.kept}, Tolerance())
+    samplers = {}
+    for patch in patches:
+        members = list(res.components[patch.component].inputs)
+        assert test.crossed(patch, members) == []
+        assert _dense_inside(patch, surfaces, 17) == []
+        size = float(np.linalg.norm(np.ptp(patch.ctrlw[..., :3].reshape(-1, 3), axis=0)))
+        for k in set(patch.inputs):
+            samplers.setdefault(k, SurfaceSampler(surfaces[k]))
+        for half in patch.boundary:  # on the exact surfaces (closest points)
+            d = np.min([samplers[k].project(half[::4])[3] for k in set(patch.inputs)], axis=0)
+            assert d.max() <= 1e-7 * size
+
+
+def test_plate_of_three_by_three_filleted_holes_gets_nine_discs():
+    (surf,) = chn.from_cadquery(_holed_plate(3))
+    assert surf.genus == 9
+    res, patches, warnings = _staged([surf])
+    assert warnings == []
+    assert len(patches) == 9
+    # each hole is spanned across its bore (r = 2) by a disc: the area is exact
+    assert [p.area for p in patches] == pytest.approx([np.pi * 4.0] * 9, rel=1e-7)
+    centres = sorted((round(float(c[0])), round(float(c[1]))) for c in (np.mean(p.boundary[0], axis=0) for p in patches))
+    assert len(set(centres)) == 9  # one patch per hole
+    _assert_clear(res, patches, [surf])
+
+
+def test_plate_areas_do_not_depend_on_the_face_order():
+    solid = _holed_plate(2)
+    base = sorted(p.area for p in _staged(chn.from_cadquery(solid))[1])
+    for order in (lambda n: range(n)[::-1], lambda n: np.random.default_rng(3).permutation(n)):
+        res, patches, warnings = _staged(chn.from_cadquery(_permuted(solid, order)))
+        assert warnings == []
+        got = sorted(p.area for p in patches)
+        assert len(got) == len(base) == 4
+        assert got == pytest.approx(base, rel=1e-7)
+
+
+GRID = [shapes.sphere((1.5 * i, 1.5 * j, 0.02 * i * j), 1.0 + 0.01 * (i + 2 * j)) for i in range(3) for j in range(2)]
+
+
+@pytest.fixture(scope="module")
+def grid_spanned():
+    return _staged(GRID)
+
+
+def test_two_handles_of_a_grid_of_spheres_are_its_cells(grid_spanned):
+    # six spheres in a 3 x 2 grid: a union of genus 2, whose loop graph has three cycles (the
+    # two cells and the outer ring); the cells are spanned, each bounded by four loops
+    res, patches, warnings = grid_spanned
+    assert [c.genus for c in res.components] == [2] and warnings == []
+    assert [len(p.loop_points) for p in patches] == [4, 4]
+    _assert_clear(res, patches, GRID)
+
+
+@pytest.mark.parametrize("order", [(5, 4, 3, 2, 1, 0), (3, 0, 5, 1, 4, 2)])
+def test_two_handles_of_a_grid_of_spheres_do_not_depend_on_the_input_order(grid_spanned, order):
+    base = sorted(p.area for p in grid_spanned[1])
+    _, patches, warnings = _staged([GRID[k] for k in order])
+    assert warnings == []
+    assert sorted(p.area for p in patches) == pytest.approx(base, rel=1e-7)
+
+
+def test_a_shallow_crossing_is_found_exactly():
+    # a ladder of bars of different heights spanned over its union's rims: the ruled patches
+    # dip into two bars by about 3e-3 (below the sampled test's clearance of 2e-3 of the size
+    # with its coarse samples); the exact test finds both, and OCCT's classifier agrees
+    bars = [
+        cq.Workplane().box(7, 1, 0.6).translate((0, 1.5, 0)), cq.Workplane().box(7, 1, 0.7).translate((0, -1.5, 0.03)),
+        cq.Workplane().box(1, 4, 0.8).translate((-3, 0, 0.01)), cq.Workplane().box(1, 4, 0.9).translate((0.2, 0, -0.02)),
+        cq.Workplane().box(1, 4, 0.75).translate((3, 0, 0.04)),
+    ]
+    surfaces = [s for b in bars for s in chn.from_cadquery(b)]
+    res, patches, warnings = _staged(surfaces)
+    test = CrossingTest({k: surfaces[k] for k in res.kept}, Tolerance())
+    for patch in patches:
+        crossed = test.crossed(patch, list(range(5)))
+        assert crossed and crossed == _dense_inside(patch, surfaces, 101)
+        assert any(f"crosses input(s) {crossed}" in w and "component 0" in w for w in warnings)
+
+
+def test_a_patch_inside_an_input_without_meeting_its_surface_is_a_crossing():
+    # a disc spanning a circle of latitude of a sphere lies inside it and meets its surface
+    # only along its boundary: the interior points classified say so
+    from concavehull_nurbs.stages.drsp import ruled_patch
+
+    ball = shapes.sphere((0, 0, 0), 1.0)
+    a = np.linspace(0, np.pi, 65)
+    rho, z = np.sin(1.0), np.cos(1.0)
+    half_a = np.column_stack([rho * np.cos(a), rho * np.sin(a), np.full_like(a, z)])
+    half_b = np.column_stack([rho * np.cos(a), -rho * np.sin(a), np.full_like(a, z)])
+    patch = ruled_patch(half_a, half_b)
+    outside = ruled_patch(half_a * [1, 1, 0] + [0, 0, 1.5], half_b * [1, 1, 0] + [0, 0, 1.5])
+    test = CrossingTest({0: ball}, Tolerance())
+    assert test.crossed(patch, [0]) == [0]
+    assert test.crossed(outside, [0]) == []
+
+
+@pytest.mark.slow
+def test_plate_of_fourteen_by_fourteen_holes_spanned():
+    (surf,) = chn.from_cadquery(_holed_plate(14))
+    assert surf.genus == 196
+    res, patches, warnings = _staged([surf])
+    assert warnings == [] and len(patches) == 196
+    assert [p.area for p in patches] == pytest.approx([np.pi * 4.0] * 196, rel=1e-7)
