@@ -47,7 +47,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from ..errors import GeometryKernelError
 
-__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number"]
+__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops"]
 
 FloatArray = NDArray[np.float64]
 
@@ -60,6 +60,8 @@ PUSH_DEPTH = 1e-3
 RIM_DEFLECTION = 1e-6
 #: Most points per edge of a returned rim
 RIM_POINTS = 4096
+#: Iso-parameter loops per periodic face and direction, and points per loop (:func:`iso_loops`)
+ISO_LOOPS, ISO_SAMPLES = 65, 257
 
 
 class BrepLoop:
@@ -526,3 +528,63 @@ def rim_points(shape: TopoDS_Shape, genus: int | None = None) -> list[FloatArray
     """The polylines of :func:`hole_rims` (``(n, 3)`` each)."""
     return [lp.points for lp in hole_rims(shape, genus)]
 
+
+
+def iso_loops(shape: TopoDS_Shape, *, n: int = ISO_LOOPS, samples: int = ISO_SAMPLES) -> list[FloatArray]:
+    """Closed iso-parameter curves of the faces of a solid, shortest first.
+
+    A face whose surface is periodic in one parameter and covers the whole period (after
+    ``ShapeUpgrade_UnifySameDomain``: a torus's faces merged into one) carries a closed curve
+    at every value of the other parameter; ``n`` of them per face and direction, those lying on
+    the trimmed face, are returned (ties in length by their centroids). They are the other
+    loops around a handle when the rims (edge chains) give no spanning patch: the parallels of
+    a torus whose only edge chain is its outer equator.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+    n : int
+        Curves per face and periodic direction.
+    samples : int
+        Points per curve.
+
+    Returns
+    -------
+    list of (samples - 1, 3) float
+        Closed polylines (first point not repeated).
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_OUT
+
+    out: list[tuple[float, tuple, FloatArray]] = []
+    try:
+        merged = _unify(shape)
+        exp = TopExp_Explorer(merged, TopAbs_FACE)
+        while exp.More():
+            face = TopoDS.Face_s(exp.Current())
+            exp.Next()
+            surf = BRepAdaptor_Surface(face)
+            u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+            classifier = BRepTopAdaptor_FClass2d(face, 1e-9)
+            for axis, periodic, period in ((0, surf.IsUPeriodic(), surf.UPeriod() if surf.IsUPeriodic() else 0.0),
+                                           (1, surf.IsVPeriodic(), surf.VPeriod() if surf.IsVPeriodic() else 0.0)):
+                lo, hi = (u0, u1) if axis == 0 else (v0, v1)
+                olo, ohi = (v0, v1) if axis == 0 else (u0, u1)
+                if not periodic or hi - lo < period * (1 - 1e-9):
+                    continue
+                run = np.linspace(lo, lo + period, samples)[:-1]
+                for w in np.linspace(olo, ohi, n + 2)[1:-1]:
+                    uv = [(r, w) if axis == 0 else (w, r) for r in run]
+                    if any(classifier.Perform(gp_Pnt2d(float(a), float(b))) == TopAbs_OUT for a, b in uv):
+                        continue
+                    pts = np.array([[p.X(), p.Y(), p.Z()] for p in (surf.Value(float(a), float(b)) for a, b in uv)])
+                    closed = np.vstack([pts, pts[:1]])
+                    length = float(np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)))
+                    out.append((round(length, 9), tuple(np.round(pts.mean(axis=0), 9)), pts))
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed while reading the faces of a solid: {err}") from err
+    out.sort(key=lambda e: (e[0], e[1]))
+    return [e[2] for e in out]

@@ -80,7 +80,7 @@ class CrossingTest:
             self._index[k] = FaceIndex(occ.solid(self._surfaces[k], tol=self._t.linear))
         return self._index[k]
 
-    def crossed(self, patch: "DrspPatch", members: Sequence[int]) -> list[int]:
+    def crossed(self, patch: "DrspPatch", members: Sequence[int], union: FaceIndex | None = None) -> list[int]:
         """The inputs (ascending) whose solid the patch's interior enters.
 
         Parameters
@@ -88,6 +88,10 @@ class CrossingTest:
         patch : DrspPatch
         members : sequence of int
             The inputs of the patch's component (their surfaces carry its boundary).
+        union : FaceIndex, optional
+            The component's union solid, for several members: a patch whose interior lies
+            inside the union though on the boundary of every member (on a face where two
+            members touch) crosses the members it is not outside of.
         """
         t = self._t
         net = patch.ctrlw[..., :3].reshape(-1, 3)
@@ -121,6 +125,10 @@ class CrossingTest:
                 crossed.append(k)
             elif self._interior_inside(patch, index):
                 crossed.append(k)
+        if union is not None and not crossed:
+            probe = patch.evaluate(PROBES[:1])
+            if int(union.states(probe, tol=t.linear)[0]) > 0:
+                crossed = [k for k in sorted(members) if int(self.faces(k).states(probe, tol=t.linear)[0]) >= 0]
         return crossed
 
     def _interior_inside(self, patch: "DrspPatch", index: FaceIndex) -> bool:

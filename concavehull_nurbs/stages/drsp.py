@@ -35,6 +35,7 @@ from scipy.spatial.distance import cdist, pdist
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
+from ..kernel.patch_section import FaceIndex
 from .crossing import CrossingTest
 from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
@@ -687,6 +688,24 @@ def _own_hole_loop(surface: ClosedSurface, sampler: SurfaceSampler, n: int = 129
     return None if best is None else loops[best][:-1]
 
 
+def _iso_patches(component: "Component", index: int, members: Sequence[int]) -> list[DrspPatch]:
+    """Patches over the closed iso-parameter curves of the union's faces (genus 1 only).
+
+    The other loops around the handle when every patch over the union's rim crosses it (a
+    torus whose only edge chain is its outer equator: its parallels on the inner side span the
+    hole); for a union of several handles no iso curve is known to go around the right one.
+    """
+    if component.genus != 1:
+        return []
+    from ..kernel.holes import iso_loops
+
+    out = []
+    for loop in iso_loops(component.solid):
+        a, b, c = _rim_halves(loop)
+        out.append(_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c))
+    return out
+
+
 def _union_rims(component: "Component") -> list[FloatArray]:
     """Rims of the handles of a component's void-filled union, from its B-rep topology."""
     from ..kernel.holes import rim_points
@@ -816,20 +835,21 @@ def span_handles(
             ]
             alternatives = [
                 lambda loop=loop: [_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
-                                   for a, b, c in _rim_other_halves(loop)]
+                                   for a, b, c in _rim_other_halves(loop)] + _iso_patches(component, index, members)
                 for loop in rims
             ]
             handled = len(patches)
             notes = [n for n in notes if "intersection" not in n.message]
+    union = FaceIndex(component.solid) if len(members) > 1 and patches else None
     for j, patch in enumerate(list(patches)):
-        crossed = crossing.crossed(patch, members)
+        crossed = crossing.crossed(patch, members, union)
         if crossed:
             # another spanning surface: other cut points, the geodesics on another side
             # the least-area one that clears: candidates checked in order of area
             others = [p for p in alternatives[j]() if p is not None]
             while others:
                 pick = _least_area(others)
-                if not crossing.crossed(pick, members):
+                if not crossing.crossed(pick, members, union):
                     patches[j] = pick
                     break
                 others = [p for p in others if p is not pick]

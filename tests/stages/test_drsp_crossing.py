@@ -168,3 +168,25 @@ def test_plate_of_fourteen_by_fourteen_holes_spanned():
     res, patches, warnings = _staged([surf])
     assert warnings == [] and len(patches) == 196
     assert [p.area for p in patches] == pytest.approx([np.pi * 4.0] * 196, rel=1e-7)
+
+
+def test_quarter_tori_spanned_across_the_inner_equator():
+    # four quarter tori glued face to face: the union's only edge chain around the hole is the
+    # outer equator, whose disc crosses the tube; the parallels of the union's torus face give
+    # the disc of the inner equator, r = R - r_tube, which clears
+    tor = cq.Workplane().add(cq.Solid.makeTorus(2.0, 0.5))
+    surfaces = []
+    for sx, sy in [(1, 1), (-1, 1), (-1, -1), (1, -1)]:
+        surfaces += chn.from_cadquery(tor.intersect(cq.Workplane().box(3, 3, 2).translate((1.5 * sx, 1.5 * sy, 0))))
+    res, patches, warnings = _staged(surfaces)
+    assert [c.genus for c in res.components] == [1]
+    assert warnings == []
+    (patch,) = patches
+    assert patch.area == pytest.approx(np.pi * 1.5**2, rel=1e-6)
+    test = CrossingTest({k: surfaces[k] for k in res.kept}, Tolerance())
+    assert test.crossed(patch, [0, 1, 2, 3]) == []
+    assert _dense_inside(patch, surfaces, 17) == []
+    union = occ.PointClassifier(res.components[0].solid)
+    s = np.linspace(0, 1, 17)[1:-1]
+    ss, tt = np.meshgrid(s, s, indexing="ij")
+    assert not np.any(union.inside(patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()])), tol=1e-9))
