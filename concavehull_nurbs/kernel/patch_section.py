@@ -28,7 +28,8 @@ from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
 from OCP.BRepClass3d import BRepClass3d_SolidClassifier
 from OCP.BRepTools import BRepTools
-from OCP.Geom import Geom_RectangularTrimmedSurface
+from OCP.Geom import Geom_Plane, Geom_RectangularTrimmedSurface
+from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAPI import GeomAPI_IntSS
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
@@ -49,6 +50,8 @@ LINE_SAMPLES = 33
 #: parametric tolerance of the projections onto a face or the patch, and of the classification
 #: of a point in a face's parameter domain
 PROJECTION_TOL = 1e-9
+#: distance (model units) under which a face's surface counts as planar for the intersection
+PLANAR_TOL = 1e-9
 
 
 def interior_face(patch: PatchData, margin: float, *, tol: float = 1e-7) -> TopoDS_Face:
@@ -99,6 +102,7 @@ class FaceIndex:
         self.boxes = boxes
         self._classifier: BRepClass3d_SolidClassifier | None = None
         self._surfaces: dict[int, object] = {}
+        self._cutting: dict[int, object] = {}
         self._domains: dict[int, tuple[object, BRepTopAdaptor_FClass2d]] = {}
 
     def surface(self, k: int):
@@ -106,6 +110,16 @@ class FaceIndex:
         if k not in self._surfaces:
             self._surfaces[k] = BRep_Tool.Surface_s(self.faces[k])
         return self._surfaces[k]
+
+    def cutting_surface(self, k: int):
+        """The surface face ``k`` is intersected with: its ``Geom_Plane`` when the surface is
+        planar (a box's B-spline faces), which OCCT intersects faster and more robustly, else
+        its own surface. Parameters on the face are always those of :meth:`surface`."""
+        if k not in self._cutting:
+            surf = self.surface(k)
+            planar = GeomLib_IsPlanarSurface(surf, PLANAR_TOL)
+            self._cutting[k] = Geom_Plane(planar.Plan()) if planar.IsPlanar() else surf
+        return self._cutting[k]
 
     def on_face(self, k: int, point: gp_Pnt) -> bool:
         """Whether a point of face ``k``'s surface lies on the trimmed face (or its boundary)."""
@@ -255,7 +269,7 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
         tol = max(BRep_Tool.Tolerance_s(face), 1e-7)
         for j in near:
             other = index.faces[j]
-            inter = GeomAPI_IntSS(trimmed, index.surface(j), tol)
+            inter = GeomAPI_IntSS(trimmed, index.cutting_surface(j), tol)
             if not inter.IsDone():
                 _boolean_section(face, other, out)
                 continue
