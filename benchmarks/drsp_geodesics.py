@@ -9,9 +9,9 @@ subprocess (best of ``--repeat``, process start included).
 
 ``--plates 6 14`` adds one row per plate of n x n filleted through holes (genus n^2, the part
 of ``benchmarks/read_large_parts.py``, written to STEP and read back): the DRSP stage's CPU
-seconds (``time.process_time``, best of ``--repeat``), per handle and in all, the warnings and
-the patches' area against the exact disc area of the n^2 holes (the rims the rim of the bore
-r = 2 or the fillets' outer rims r = 2.4). ``--plates-only`` skips the other scenes.
+seconds (``time.process_time``, best of ``--repeat``), in all and per handle, the warnings and
+the mean patch area against the exact disc area of a hole's bore (r = 2).
+``--plates-only`` skips the other scenes.
 
 Usage::
 
