@@ -112,8 +112,9 @@ class Tolerance:
     geodesic_points : int
         Points of a polished geodesic (DRSP boundary polyline). Default 64.
     drsp_clearance : float
-        Depth, relative to the size, beyond which a DRSP sample counts as inside an input
-        (absorbs the B-spline fit error). Default 2e-3.
+        Width, relative to a DRSP's size, of the band along its boundary in which the exact
+        crossing test ignores section curves with the inputs carrying the boundary (absorbs
+        the B-spline fit error). Default 2e-3.
     sewing : float
         Largest sewing tolerance, relative to the model's size, tried when loose faces of a
         file are sewn into shells (after 1e-7 and 1e-6 of the size; a larger ``linear`` is
