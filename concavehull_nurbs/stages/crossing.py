@@ -15,7 +15,7 @@ surface; three interior points classified against the solid tell which.
 """
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
@@ -25,8 +25,6 @@ from ..kernel.patch_section import FaceIndex, interior_face, section_samples
 from ..tolerance import Tolerance
 from .._typing import FloatArray
 from .sampling import SurfaceSampler
-
-from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover
     from .drsp import DrspPatch
