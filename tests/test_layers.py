@@ -40,3 +40,16 @@ def test_importing_the_package_does_not_import_occt():
     code = "import sys, concavehull_nurbs as c; c.shapes.sphere(); print('OCP' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_hull_of_separate_spheres_loads_neither_occt_nor_numba():
+    # start-up: a scene that never needs a Boolean, a section or the branch and bound pays for
+    # neither import (OCP alone is ~0.7 s)
+    code = (
+        "import sys, concavehull_nurbs as c\n"
+        "h = c.concave_hull([c.shapes.sphere((0, 0, 0), 1.0), c.shapes.sphere((3, 0, 0), 0.5)], workers=1)\n"
+        "assert len(h.bridges) == 1\n"
+        "print('OCP' in sys.modules, 'numba' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False False"

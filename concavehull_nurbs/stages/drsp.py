@@ -35,8 +35,6 @@ from scipy.spatial.distance import cdist, pdist
 
 from ..diagnostics import HullWarning, WarningKind
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
-from ..kernel.patch_section import FaceIndex
-from .crossing import CrossingTest
 from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface, PatchData
@@ -44,6 +42,8 @@ from ..tolerance import as_tolerance
 from .._typing import FloatArray, TolLike
 
 if TYPE_CHECKING:  # pragma: no cover
+    from ..kernel.patch_section import FaceIndex
+    from .crossing import CrossingTest
     from .union import Component, UnionResult
 
 __all__ = ["DrspPatch", "ruled_patch", "geodesic", "span_handles", "span_union"]
@@ -748,6 +748,9 @@ def span_handles(
         One per handle that could not be spanned, per patch crossing an input, and when the
         handles found do not account for the genus.
     """
+    from ..kernel.patch_section import FaceIndex  # OCCT, loaded only when there are handles
+    from .crossing import CrossingTest
+
     t = as_tolerance(tol)
     if crossing is None:
         crossing = CrossingTest({k: surfaces[k] for k in kept}, t)
@@ -886,9 +889,13 @@ def span_union(union: "UnionResult", surfaces: Sequence[ClosedSurface], *, tol: 
     t = as_tolerance(tol)
     patches: list[DrspPatch] = []
     notes: list[HullWarning] = []
-    crossing = CrossingTest({k: surfaces[k] for k in union.kept}, t)
+    crossing = None
     for index, comp in enumerate(union.components):
         if comp.genus > 0:
+            if crossing is None:  # shared by the components (OCCT is loaded only when there are handles)
+                from .crossing import CrossingTest
+
+                crossing = CrossingTest({k: surfaces[k] for k in union.kept}, t)
             found, more = span_handles(comp, index, surfaces, union.kept, union.samplers, tol=t, crossing=crossing)
             patches.extend(found)
             notes.extend(more)
