@@ -17,7 +17,13 @@ kind of pair.
 
 Usage::
 
-    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5] [--spheres 8]
+    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5] [--spheres 8] [--placements 4]
+
+A third table: pairs of OCCT solids without a sphere (two cylinders, a cylinder and a box, a
+cone and a box, a torus and a cylinder, two cadquery parts made of planes and cylinders), the
+second moved and turned by seeded placements; ours on their B-rep faces (``from_cadquery``),
+"prepared" with the sub-patches of both kept from an earlier solve (as in the hull), "cold"
+with both prepared again in the run; OCCT on the same solids.
 """
 from __future__ import annotations
 
@@ -61,6 +67,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=8)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--spheres", type=int, default=8, help="spheres per elementary solid")
+    ap.add_argument("--placements", type=int, default=4, help="placements per pair of solids without a sphere")
     args = ap.parse_args()
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
     print("| pair | ours ms | general solver ms | OCCT ms | ours / OCCT | general / OCCT | ours distance | OCCT distance | ours - OCCT |")
@@ -93,6 +100,7 @@ def main() -> None:
               f"{mal.distance:.12f} | {d_occ:.12f} | {mal.distance - d_occ:.1e} |", flush=True)
     print(f"# two spheres: median ours / OCCT {statistics.median(rows):.2f}")
     elementary_rows(args.spheres, args.repeat, t)
+    pair_rows(args.placements, args.repeat)
 
 
 def _solids():
@@ -168,6 +176,103 @@ def elementary_rows(n: int, repeat: int, t: Tolerance) -> None:
               f"{statistics.median(t_occ) * 1e3:.2f} | {statistics.median(rs):.2f} | {statistics.median(gs):.2f} | "
               f"{max(d_occ_diff):.1e} | {max(d_gen_diff):.1e} |", flush=True)
     print(f"# sphere vs elementary solids: median ours / OCCT {statistics.median(ratios):.2f}")
+
+
+
+
+def _part_pairs():
+    """Pairs of OCCT solids without a sphere: elementary solids and cadquery parts."""
+    import cadquery as cq
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCone, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeTorus
+
+    cyl = BRepPrimAPI_MakeCylinder(0.5, 2.0).Shape()
+    box = BRepPrimAPI_MakeBox(gp_Pnt(-0.5, -1.0, 0.0), 1.0, 2.0, 1.5).Shape()
+    cone = BRepPrimAPI_MakeCone(1.0, 0.3, 1.5).Shape()
+    torus = BRepPrimAPI_MakeTorus(2.0, 0.5).Shape()
+    plate = cq.Workplane().box(2.0, 1.5, 0.4).faces(">Z").workplane().hole(0.6).val().wrapped
+    boss = cq.Workplane().circle(0.8).extrude(0.6).faces(">Z").workplane().rect(0.6, 0.6).extrude(0.5).val().wrapped
+    return [("cylinder / cylinder", cyl, cyl), ("cylinder / box", cyl, box), ("cone / box", cone, box),
+            ("torus / cylinder", torus, cyl), ("plate with hole / boss", plate, boss)]
+
+
+def _placed(shape, rng):
+    """The shape turned about a seeded axis and moved by a seeded offset (a new TopoDS_Shape)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
+    from OCP.gp import gp_Ax1, gp_Dir, gp_Trsf, gp_Vec
+
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    rot = gp_Trsf()
+    rot.SetRotation(gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(*map(float, axis))), float(rng.uniform(0, np.pi)))
+    move = gp_Trsf()
+    move.SetTranslation(gp_Vec(*map(float, rng.uniform(-4.0, 4.0, 3))))
+    return BRepBuilderAPI_Transform(BRepBuilderAPI_Transform(shape, rot, True).Shape(), move, True).Shape()
+
+
+def pair_rows(n: int, repeat: int) -> None:
+    """Pairs of solids without a sphere: ours (prepared and cold) and OCCT, medians per pair."""
+    import cadquery as cq
+
+    from concavehull_nurbs.solver import subdivision
+
+    def brep(shape):
+        return from_cadquery(cq.Workplane().add(cq.Shape.cast(shape)))[0]
+
+    print()
+    print("| pair (no sphere) | placements | prepared ms | cold ms | OCCT ms | prepared / OCCT | cold / OCCT | max ours - OCCT |")
+    print("|---|---|---|---|---|---|---|---|")
+    ratios = []
+    for name, sa, sb in _part_pairs():
+        rng = np.random.default_rng(23)
+        a = brep(sa)
+        t_warm, t_cold, t_occ, diff = [], [], [], []
+        tries = 0
+        while len(t_warm) < n and tries < 20 * n:
+            tries += 1
+            shape_b = _placed(sb, rng)
+            ext = BRepExtrema_DistShapeShape(sa, shape_b)
+            ext.Perform()
+            if ext.Value() < 1e-2:  # crossing or touching: no MAL
+                continue
+            best_occ = float("inf")
+            for _ in range(repeat):
+                t0 = time.process_time()
+                ext = BRepExtrema_DistShapeShape(sa, shape_b)
+                ext.Perform()
+                best_occ = min(best_occ, time.process_time() - t0)
+            b = brep(shape_b)
+            try:
+                mal = minimum_antipodal_line(a, b)  # prepares both
+                antipodal._RESULTS.clear()
+                warm = cold = float("inf")
+                for _ in range(repeat):
+                    t0 = time.process_time()
+                    mal = minimum_antipodal_line(a, b)
+                    warm = min(warm, time.process_time() - t0)
+                    antipodal._RESULTS.clear()
+                for _ in range(repeat):
+                    subdivision._CACHE.pop(a, None)
+                    subdivision._CACHE.pop(b, None)
+                    t0 = time.process_time()
+                    minimum_antipodal_line(a, b)
+                    cold = min(cold, time.process_time() - t0)
+                    antipodal._RESULTS.clear()
+            except Exception:  # noqa: BLE001 - nested placements: not a MAL
+                continue
+            t_warm.append(warm)
+            t_cold.append(cold)
+            t_occ.append(best_occ)
+            diff.append(mal.distance - float(ext.Value()))
+        if not t_warm:
+            continue
+        rw = [x / y for x, y in zip(t_warm, t_occ)]
+        rc = [x / y for x, y in zip(t_cold, t_occ)]
+        ratios.extend(rw)
+        print(f"| {name} | {len(t_warm)} | {statistics.median(t_warm) * 1e3:.2f} | {statistics.median(t_cold) * 1e3:.2f} | "
+              f"{statistics.median(t_occ) * 1e3:.2f} | {statistics.median(rw):.2f} | {statistics.median(rc):.2f} | "
+              f"{max(diff):.1e} |", flush=True)
+    if ratios:
+        print(f"# pairs without a sphere: median prepared / OCCT {statistics.median(ratios):.2f}")
 
 
 if __name__ == "__main__":

@@ -86,6 +86,7 @@ from ..errors import SurfacesIntersectError
 from ..geometry.curve import ClosedCurve
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
+from . import elementary
 from .distance import min_distance
 from .local import local_origin, moved_back, translated
 from .elementary import sphere_line, sphere_lower_bound, spheres_intersect
@@ -155,7 +156,38 @@ def _solve(a: ClosedSurface, b: ClosedSurface, t: Tolerance, *, stop_below: floa
     return res, swapped
 
 
-def _line(res: MinResult, swapped: bool, pa: Prepared, pb: Prepared) -> AntipodalLine:
+class _Faces:
+    """The face parameters of a surface's points without its prepared form (as :meth:`Prepared.face_point`)."""
+
+    def __init__(self, surface: ClosedSurface) -> None:
+        self.surface = surface
+
+    def face_point(self, uv: np.ndarray, patch: int) -> tuple[np.ndarray, int]:
+        """Parameters and patch of a point on a face: edge points move to the edge's first face."""
+        nf = len(self.surface.data)
+        if patch < nf:
+            return np.asarray(uv, float), int(patch)
+        face, fuv = self.surface.edges[patch - nf].face_uv([float(uv[0])])
+        return fuv[0], face
+
+
+def _outward(s: ClosedSurface, uv: np.ndarray, patch: int, point: np.ndarray) -> np.ndarray:
+    """(3,) float: the outward unit normal of a surface at one of its points.
+
+    On an exact sphere (recognised from its net, oriented outward: its volume is the
+    ball's) the direction from the centre, without preparing the surface; else
+    :meth:`Prepared.normal`.
+    """
+    sp = elementary.recognise_sphere(s)  # looked up on the module: one switch for every closed form
+    if sp is not None:
+        v = np.asarray(point, float) - sp.center
+        n = float(np.linalg.norm(v))
+        if n > 0.5 * sp.radius:
+            return v / n
+    return prepare(s).normal(uv, patch)
+
+
+def _line(res: MinResult, swapped: bool, pa: "Prepared | _Faces", pb: "Prepared | _Faces") -> AntipodalLine:
     """The result as an AntipodalLine (points on boundary edges given in a face's parameters)."""
     uv_a, ka = pa.face_point(res.x[:2], res.ka)
     uv_b, kb = pb.face_point(res.x[2:], res.kb)
@@ -299,9 +331,8 @@ def minimum_antipodal_line(a: "ClosedSurface | ClosedCurve", b: "ClosedSurface |
             f"tolerance {t.linear:.3g})"
         )
     p, q = (b, a) if swapped else (a, b)
-    pp, pq = prepare(p), prepare(q)
-    line = _line(res, swapped, pp, pq)
-    n_p, n_q = pp.normal(res.x[:2], res.ka), pq.normal(res.x[2:], res.kb)
+    line = _line(res, swapped, _Faces(p), _Faces(q))
+    n_p, n_q = _outward(p, res.x[:2], res.ka, res.point_a), _outward(q, res.x[2:], res.kb, res.point_b)
     na, nb = (n_q, n_p) if swapped else (n_p, n_q)
     e = (line.point_b - line.point_a) / line.distance
     if not (float(na @ e) > 0 and float(nb @ e) < 0) and _nested(a, b, line, t):

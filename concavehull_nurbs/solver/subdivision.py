@@ -255,6 +255,26 @@ def prepare(surface: ClosedSurface) -> Prepared:
 
 
 # --------------------------------------------------------------------------- node tree
+def _root_cache(prep: Prepared, P: int, Q: int, create: bool = False) -> dict[str, np.ndarray] | None:
+    """The per-surface record of its sub-patches' trim states and normal cones at degree ``(P, Q)``.
+
+    Arrays of one row per sub-patch of ``prep``: ``state`` (int8, -1 unknown), ``corner_ok``
+    (4 bool), ``cone_cos`` (-2 unknown) and ``cone_axis`` (3,). None when not recorded yet
+    (and ``create`` is false) or when ``prep`` keeps no record.
+    """
+    store = getattr(prep, "_roots", None)
+    if store is None:
+        if not create or not isinstance(prep.__dict__, dict) or type(prep) is not Prepared:
+            return None
+        store = prep._roots = {}
+    known = store.get((P, Q))
+    if known is None and create:
+        n = prep.nets.shape[0]
+        known = store[(P, Q)] = {"state": np.full(n, -1, np.int8), "corner_ok": np.zeros((n, 4), bool),
+                                 "cone_cos": np.full(n, -2.0), "cone_axis": np.zeros((n, 3))}
+    return known
+
+
 _IN_PLANE = 1e-3  # weight of in-plane control-net curvature in a node's split preference
 _EXTENT = 1e-4  # weight of a node's extent along a direction in its split preference (long flat sides split too)
 class NodeTree:
@@ -330,6 +350,44 @@ class NodeTree:
         trimmed = np.concatenate([p.trimmed_patch[p.patch] for p in preps])
         self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
                      np.zeros((sum(counts), 2), np.intp), owner, np.where(trimmed, -1, INSIDE).astype(np.int8))
+        # what is known of the roots from earlier trees on the same surfaces (their trim
+        # states and normal cones depend only on the sub-patch and the common degree)
+        self._preps = preps
+        self._starts = [int(a) for a in starts]
+        self._counts = counts
+        self.n_roots = sum(counts)
+        for p, a, c in zip(preps, self._starts, counts):
+            known = _root_cache(p, self.P, self.Q)
+            if known is None:
+                continue
+            sl = slice(a, a + c)
+            st = known["state"]
+            done = st >= 0
+            if np.any(done):
+                self.state[sl][done] = st[done]
+                self.corner_ok[sl][done] = known["corner_ok"][done]
+            cd = known["cone_cos"] >= -1.5
+            if np.any(cd):
+                self.cone_cos[sl][cd] = known["cone_cos"][cd]
+                self.cone_axis[sl][cd] = known["cone_axis"][cd]
+
+    def _remember(self, nodes: IntArray) -> None:
+        """Keep the trim states and normal cones of root nodes on their surfaces' caches."""
+        nodes = nodes[nodes < self.n_roots]
+        if nodes.size == 0:
+            return
+        for p, a, c in zip(self._preps, self._starts, self._counts):
+            mine = nodes[(nodes >= a) & (nodes < a + c)]
+            if mine.size == 0:
+                continue
+            known = _root_cache(p, self.P, self.Q, create=True)
+            if known is None:
+                continue
+            loc = mine - a
+            known["state"][loc] = self.state[mine]
+            known["corner_ok"][loc] = self.corner_ok[mine]
+            known["cone_cos"][loc] = self.cone_cos[mine]
+            known["cone_axis"][loc] = self.cone_axis[mine]
 
     def _grow(self, need: int) -> None:
         cap = self.net.shape[0]
@@ -584,7 +642,7 @@ class NodeTree:
     def normal_cones(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
         """Normal cones (axis (k, 3), cos of half-angle (k,)) of nodes, computed on demand."""
         nodes = np.asarray(nodes, np.intp)
-        todo = np.unique(nodes[self.cone_cos[nodes] < -1.5])
+        todo = todo0 = np.unique(nodes[self.cone_cos[nodes] < -1.5])
         if todo.size:
             plane = np.stack([self._plane_normals[int(o)][int(k)] for o, k in zip(self.owner[todo], self.patch[todo])])
             flat = np.any(plane != 0, axis=1)
@@ -597,6 +655,8 @@ class NodeTree:
             ax, cc = cones(coef)
             self.cone_axis[todo] = ax
             self.cone_cos[todo] = cc
+        if todo0.size:
+            self._remember(todo0)
         return self.cone_axis[nodes], self.cone_cos[nodes]
 
     def enclosures(self, nodes: IntArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
@@ -637,6 +697,7 @@ class NodeTree:
                     self.corner_ok[bnd] = (cs == INSIDE).reshape(-1, 4)
                 self.corner_ok[sel[st == OUTSIDE]] = False
                 self.corner_ok[sel[st == INSIDE]] = True
+            self._remember(todo)
         return self.state[nodes]
 
     def centre_uv(self, nodes: IntArray) -> FloatArray:
