@@ -11,7 +11,8 @@ Nothing here is public; :mod:`concavehull_nurbs.solver.antipodal` is the interfa
 """
 from __future__ import annotations
 
-from functools import cached_property
+from functools import cached_property, lru_cache
+from math import comb
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -255,6 +256,17 @@ def prepare(surface: ClosedSurface) -> Prepared:
 
 
 # --------------------------------------------------------------------------- node tree
+@lru_cache(maxsize=8)
+def _binomials(n: int) -> FloatArray:
+    """(n + 1, n + 1) float: ``[m, i]`` = m choose i (0 above the diagonal), for the compiled cones."""
+    out = np.zeros((n + 1, n + 1))
+    for m in range(n + 1):
+        for i in range(m + 1):
+            out[m, i] = comb(m, i)
+    out.flags.writeable = False
+    return out
+
+
 def _root_cache(prep: Prepared, P: int, Q: int, create: bool = False) -> dict[str, np.ndarray] | None:
     """The per-surface record of its sub-patches' trim states and normal cones at degree ``(P, Q)``.
 
@@ -651,8 +663,11 @@ class NodeTree:
                 self.cone_cos[todo[flat]] = 1.0
                 todo = todo[~flat]
         if todo.size:
-            coef = normal_coefficients(self.net[todo], self.rational)
-            ax, cc = cones(coef)
+            if _compiled.enabled():
+                ax, cc = _compiled.kernels().normal_cones(np.ascontiguousarray(self.net[todo]), self.rational,
+                                                          _binomials(3 * max(self.P, self.Q) + 1))
+            else:
+                ax, cc = cones(normal_coefficients(self.net[todo], self.rational))
             self.cone_axis[todo] = ax
             self.cone_cos[todo] = cc
         if todo0.size:

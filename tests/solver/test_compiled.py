@@ -223,3 +223,55 @@ def test_corner_and_pair_kernels_match_numpy():
         assert np.mean(fast[1] == ref[1]) > 0.99
         for r, f in zip(ref[:1] + ref[2:], fast[:1] + fast[2:]):
             np.testing.assert_allclose(f, r, rtol=1e-12, atol=1e-13 * pa.scale)
+
+
+def _brep_cylinder_tree():
+    import cadquery as cq
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+
+    from concavehull_nurbs import from_cadquery
+    from concavehull_nurbs.solver.subdivision import NodeTree, prepare
+
+    body = from_cadquery(cq.Workplane().add(cq.Shape.cast(BRepPrimAPI_MakeCylinder(0.5, 2.0).Shape())))[0]
+    pa = prepare(body)
+    return NodeTree(pa, prepare(shapes.sphere((3, 0, 0), 0.5)))
+
+
+@pytest.mark.parametrize("which", ["blobs", "rational"])
+def test_normal_cone_kernel_matches_numpy(which):
+    from concavehull_nurbs.geometry.bernstein import cones, normal_coefficients
+    from concavehull_nurbs.solver.subdivision import _binomials
+
+    if which == "blobs":
+        _, _, tree, ia, ib = _tree_and_pairs()
+        nodes = np.unique(np.concatenate([ia, ib]))
+    else:  # OCCT's cylinder faces (rational arcs, planar caps, edges) and a sphere: one rational tree
+        tree = _brep_cylinder_tree()
+        nodes = np.arange(tree.n)
+    nets = np.ascontiguousarray(tree.net[nodes])
+    ax_ref, cos_ref = cones(normal_coefficients(nets, tree.rational))
+    ax, cos = _compiled.kernels().normal_cones(nets, tree.rational, _binomials(3 * max(tree.P, tree.Q) + 1))
+    np.testing.assert_allclose(ax, ax_ref, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(cos, cos_ref, rtol=0, atol=1e-14)
+    assert np.array_equal(cos < -0.5, cos_ref < -0.5)  # the same nodes without a cone
+
+
+def test_cones_and_trim_states_kept_across_trees():
+    """A second tree on the same prepared faces starts with its roots' trim states and cones."""
+    from concavehull_nurbs.solver.subdivision import INSIDE, NodeTree
+
+    first = _brep_cylinder_tree()
+    roots = np.arange(first.n_roots)
+    st = first.trim_states(roots)
+    ax, cos = first.normal_cones(roots)
+    second = NodeTree(*first._preps)
+    assert np.array_equal(second.state[roots], st)
+    assert np.array_equal(second.corner_ok[roots], first.corner_ok[roots])
+    assert np.array_equal(second.cone_cos[roots], cos) and np.array_equal(second.cone_axis[roots], ax)
+    assert np.any(st != INSIDE)  # the cylinder's faces are trimmed: there was something to keep
+    fresh = NodeTree(*first._preps)
+    trimmed = np.array([fresh.trims[int(o)][int(k)] is not None for o, k in zip(fresh.owner[roots], fresh.patch[roots])])
+    fresh.state[roots[trimmed]] = -1
+    fresh.cone_cos[roots] = -2.0
+    assert np.array_equal(fresh.trim_states(roots), st)
+    assert np.array_equal(fresh.normal_cones(roots)[1], cos)
