@@ -41,6 +41,8 @@ Nothing here is public; :mod:`concavehull_nurbs.solver.antipodal` is the interfa
 """
 from __future__ import annotations
 
+from weakref import WeakKeyDictionary
+
 import numpy as np
 
 from .._typing import FloatArray, IntArray
@@ -64,6 +66,9 @@ FOOT_LEVEL = 2  # levels after which the planar faces still surviving are tested
 FOOT_STEP = 1e-12  # step tolerance (relative to the size) of the polish to the foot on a planar face
 FOOT_OFF = 1e-9  # a polish ending farther than this (relative) from the foot: the foot is off the patch
 AXIS_BOXES = 256  # boxes after which the axis of a ring through the centre is looked for
+
+# per prepared surface: the centre-free part of the bounds of its sub-patches (_Turns._shape)
+_ROOT_SHAPES: "WeakKeyDictionary[Prepared, dict]" = WeakKeyDictionary()
 
 
 class _PointData:
@@ -191,9 +196,14 @@ class _Turns:
     (rounding of the net).
     """
 
-    def __init__(self, tree: NodeTree, c: FloatArray, scale: float) -> None:
+    def __init__(self, tree: NodeTree, c: FloatArray, scale: float, prep: Prepared | None = None) -> None:
         self.tree, self.c, self.scale = tree, np.asarray(c, float), float(scale)
         self.lb = np.zeros(0)  # per tree node; nan until computed
+        # the surface's own sub-patches: tree nodes start .. start + count (none without prep)
+        self.prep = prep
+        side = [k for k, p in enumerate(getattr(tree, "_preps", ())) if p is prep] if prep is not None else []
+        self.start = int(tree._starts[side[0]]) if side else 0
+        self.count = int(tree._counts[side[0]]) if side else 0
 
     def bounds(self, nodes: IntArray) -> FloatArray:
         """(k,) float: the bounds of nodes (0 where a node does not turn)."""
@@ -208,15 +218,40 @@ class _Turns:
                 rest = todo[self.lb[todo] == 0.0]
                 if rest.size == 0 or tree.net.shape[1 + ax] != 3:
                     continue
-                net = tree.net[rest]
-                if ax == 1:
-                    net = net.transpose(0, 2, 1, 3)
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # rows that are no arcs: masked
-                    self.lb[rest] = self._bound(net)
+                    # the surface's own sub-patches (the tree's roots): their shapes are kept on it
+                    root = (rest >= self.start) & (rest < self.start + self.count) if self.count else np.zeros(rest.size, bool)
+                    if np.any(root):
+                        shapes = self._root_shapes(ax)
+                        loc = rest[root] - self.start
+                        self.lb[rest[root]] = self._bound(None, {n: v[loc] for n, v in shapes.items()})
+                    rest = rest[~root]
+                    if rest.size:
+                        self.lb[rest] = self._bound(self._rows(tree.net[rest], ax))
         return self.lb[nodes]
 
-    def _bound(self, net: FloatArray) -> FloatArray:
-        """Bounds for nets ``(k, 3, m, 4)`` whose rows ``net[:, :, j]`` may be arcs (0 where not)."""
+    @staticmethod
+    def _rows(net: FloatArray, ax: int) -> FloatArray:
+        """Nets ``(k, 3, m, 4)`` with the arcs along ``ax`` as rows ``net[:, :, j]``."""
+        return net if ax == 0 else net.transpose(0, 2, 1, 3)
+
+    def _root_shapes(self, ax: int) -> dict[str, FloatArray]:
+        """:meth:`_shape` of all the surface's sub-patches as this tree holds them (kept on the surface)."""
+        tree = self.tree
+        key = (tree.P, tree.Q, ax, self.scale)
+        store = _ROOT_SHAPES.setdefault(self.prep, {})
+        got = store.get(key)
+        if got is None:
+            net = tree.net[self.start : self.start + self.count]
+            got = store[key] = self._shape(self._rows(net, ax), self.scale)
+        return got
+
+    @staticmethod
+    def _shape(net: FloatArray, scale: float) -> dict[str, FloatArray]:
+        """What the bounds of nets ``(k, 3, m, 4)`` need that does not depend on the centre: the
+        arc check, each node's axis ``(o, a)``, the radii ``r`` and heights ``h`` of its
+        control points, the end directions ``e0``, ``e2`` of its widest row, ``half`` (the
+        squared cosine of the half angle) and the margin without the centre's rounding."""
         k = net.shape[0]
         kk = np.arange(k)
         w = net[..., 3]
@@ -234,7 +269,7 @@ class _Turns:
         h = np.einsum("kijc,kc->kij", d, a)
         rho = d - h[..., None] * a[:, None, None, :]
         r = np.linalg.norm(rho, axis=-1)  # (k, 3, m)
-        eps = ARC_RESIDUAL * self.scale
+        eps = ARC_RESIDUAL * scale
         rmax = r[kk, 0, j]
         e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
         e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
@@ -251,7 +286,15 @@ class _Turns:
         wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
         ok = arc & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
         ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
-        margin = 2.0 * res + 4.0 * wres * rmax + TURN_ROUNDING * (self.scale + float(np.linalg.norm(self.c)))
+        margin = 2.0 * res + 4.0 * wres * rmax
+        return {"ok": ok, "o": o, "a": a, "r": r, "h": h, "e0": e0, "e2": e2, "half": half, "margin": margin, "w": w}
+
+    def _bound(self, net: FloatArray | None, shape: dict[str, FloatArray] | None = None) -> FloatArray:
+        """Bounds for nets ``(k, 3, m, 4)`` whose rows ``net[:, :, j]`` may be arcs (0 where not);
+        ``shape`` is their :meth:`_shape` when known."""
+        sh = self._shape(net, self.scale) if shape is None else shape  # type: ignore[arg-type]
+        ok, o, a, r, h, e0, e2, half, margin, w = (sh[n] for n in ("ok", "o", "a", "r", "h", "e0", "e2", "half", "margin", "w"))
+        margin = margin + TURN_ROUNDING * (self.scale + float(np.linalg.norm(self.c)))
         # the centre in the node's cylindrical coordinates
         dc = self.c - o
         hc = np.einsum("kc,kc->k", dc, a)
@@ -364,7 +407,7 @@ def _point_search(point: CentrePoint, prep: Prepared, t: Tolerance, stop_below: 
     search.ta.depth[search.ta.roots[0]] = t.max_depth
     search.seed()
     c = point.nets[0, 0, 0, :3]
-    turns = _Turns(search.tb, c, search.scale)
+    turns = _Turns(search.tb, c, search.scale, prep)
     # planar faces whose foot of c is off the face (their minimum is on their edges), each
     # face tested once, when its sub-patches still survive after FOOT_LEVEL levels
     tested: set[int] = set()

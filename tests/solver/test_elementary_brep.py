@@ -143,3 +143,20 @@ def test_sphere_inside_a_cylinder_is_nested():
     body = _brep(_cylinder(1.0, 3.0))
     with pytest.raises(NestedSurfacesError):
         _solve(body, shapes.sphere((0.1, 0.0, 1.5), 0.3), True)
+
+
+def test_kept_turn_shapes_give_the_same_bounds():
+    """The bounds about each sub-patch's own axis: from the shapes kept on the surface, bit for bit."""
+    from concavehull_nurbs.solver.distance import _Search
+    from concavehull_nurbs.solver.sphere_distance import CentrePoint, _Turns
+
+    prep = subdivision.prepare(_brep(_cylinder()))
+    for c in ((2.0, 1.0, 1.2), (0.1, -0.2, 3.0), (-1.5, 1.9, -0.4)):
+        search = _Search(CentrePoint(np.array(c), "ball"), prep, T, None)
+        nodes = np.arange(1, search.tb.n)
+        kept = _Turns(search.tb, np.array(c), search.scale, prep)
+        plain = _Turns(search.tb, np.array(c), search.scale)
+        assert kept.count == nodes.size and plain.count == 0
+        first, again, ref = kept.bounds(nodes), _Turns(search.tb, np.array(c), search.scale, prep).bounds(nodes), plain.bounds(nodes)
+        assert np.array_equal(first, ref) and np.array_equal(again, ref)
+        assert np.count_nonzero(ref > 0) >= 4  # the side's arcs and the caps' rings turn
