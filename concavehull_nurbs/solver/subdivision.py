@@ -59,17 +59,21 @@ class Prepared:
                 bez.append(BezierPatch(piece[:, None, :], (float(a), float(b)), (0.0, 1.0), nf + e))
         P = max(b.ctrlw.shape[0] for b in bez) - 1
         Q = max(b.ctrlw.shape[1] for b in bez) - 1
-        nets = []
-        for b in bez:
-            if b.ctrlw.shape[0] == P + 1 and b.ctrlw.shape[1] == Q + 1:
-                nets.append(b.ctrlw)
-                continue
-            net = b.ctrlw[None]
+        # pieces of lower degree (edges, planar faces) elevated to (P, Q), one batch per shape
+        # (the elevation is elementwise: the same nets as one by one)
+        nets: list[FloatArray | None] = [b.ctrlw if b.ctrlw.shape[:2] == (P + 1, Q + 1) else None for b in bez]
+        groups: dict[tuple[int, ...], list[int]] = {}
+        for i, b in enumerate(bez):
+            if nets[i] is None:
+                groups.setdefault(b.ctrlw.shape, []).append(i)
+        for idx in groups.values():
+            net = np.stack([bez[i].ctrlw for i in idx])
             while net.shape[1] - 1 < P:
                 net = elevate(net, 0)
             while net.shape[2] - 1 < Q:
                 net = elevate(net, 1)
-            nets.append(net[0])
+            for i, n in zip(idx, net):
+                nets[i] = n
         self.surface = surface
         self.P, self.Q = P, Q
         self.nets = np.ascontiguousarray(np.stack(nets))
