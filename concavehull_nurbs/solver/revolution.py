@@ -210,11 +210,13 @@ class RevolutionNodes:
         return np.where(kind == 1, 2, np.where(kind >= 2, 1, 0))
 
 
-def find_axis(tree: NodeTree, nodes: IntArray, scale: float) -> tuple[FloatArray, FloatArray] | None:
+def find_axis(tree: NodeTree, nodes: IntArray, scale: float,
+              through: FloatArray | None = None) -> tuple[FloatArray, FloatArray] | None:
     """An axis about which some of ``nodes`` turn exactly (from their own arc rows).
 
     Tries the rows (along u, then v) with the largest radius of each node in turn and returns
-    the first axis about which that node passes the arc check.
+    the first axis about which that node passes the arc check (and, given ``through``, a (3,)
+    point, that passes through it within ``ARC_RESIDUAL`` of the size).
     """
     for node in nodes:
         for ax in (0, 1):
@@ -226,6 +228,10 @@ def find_axis(tree: NodeTree, nodes: IntArray, scale: float) -> tuple[FloatArray
             axis = arc_axis(net[:, j])
             if axis is None:
                 continue
+            if through is not None:
+                d = through - axis[0]
+                if float(np.linalg.norm(d - float(d @ axis[1]) * axis[1])) > ARC_RESIDUAL * scale:
+                    continue  # the point is off this axis
             rev = RevolutionNodes(tree, axis[0], axis[1], scale)
             if rev.classify(np.array([node]))[0] == ax + 1:
                 return axis

@@ -54,7 +54,7 @@ from . import elementary
 from .distance import _Search
 from .elementary import Sphere, sphere_parameters, usable
 from .results import MinResult
-from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_axis
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, find_axis
 from .subdivision import NodeTree, Prepared, polish, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
@@ -146,33 +146,16 @@ def _axis_through(search: _Search, c: FloatArray, count: int) -> RevolutionNodes
     """Meridian bounds about an axis through ``c`` about which the surface's nearest sub-patches turn.
 
     The axis candidates are the circles of the widest arc row of each of the ``count``
-    lowest-bound sub-patches (:func:`~concavehull_nurbs.solver.revolution.arc_axis`), in both
-    parameter directions; the first one passing through ``c`` about which its sub-patch passes
-    the arc check is taken.
+    lowest-bound sub-patches, in both parameter directions; the first one passing through
+    ``c`` about which its sub-patch passes the arc check is taken
+    (:func:`~concavehull_nurbs.solver.revolution.find_axis`).
     """
-    nodes, tree = search.ib, search.tb
+    nodes = search.ib
     if nodes.size == 0:
         return None
     order = nodes[np.argsort(search.lb, kind="stable")[:count]]
-    eps = ARC_RESIDUAL * search.scale
-    for node in order:
-        for ax in (0, 1):
-            if tree.net.shape[1 + ax] != 3:
-                continue
-            net = tree.net[node] if ax == 0 else tree.net[node].transpose(1, 0, 2)
-            x = net[..., :3] / net[..., 3:4]
-            j = int(np.argmax(np.linalg.norm(x[0] - x[1], axis=1)))
-            axis = arc_axis(net[:, j])
-            if axis is None:
-                continue
-            o, e = axis
-            d = c - o
-            if float(np.linalg.norm(d - float(d @ e) * e)) > eps:
-                continue  # the centre is off this axis: its minimum is no ring about it
-            rev = RevolutionNodes(search.ta, o, e, search.scale)
-            if rev.classify(np.array([node]))[0] == ax + 1:
-                return rev
-    return None
+    axis = find_axis(search.tb, order, search.scale, through=c)
+    return None if axis is None else RevolutionNodes(search.ta, axis[0], axis[1], search.scale)
 
 
 class _Turns:
