@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from .._typing import FloatArray, IntArray
 from .subdivision import NodeTree
 
-__all__ = ["RevolutionNodes", "arc_axis"]
+__all__ = ["RevolutionNodes", "arc_axis", "arc_residuals", "find_axis"]
 
 ARC_RESIDUAL = 1e-11  # largest accepted deviation from the exact arc structure, relative to the size
 WEIGHT_RESIDUAL = 1e-11  # relative deviation of the weight ratios accepted as rounding
@@ -147,22 +147,7 @@ class RevolutionNodes:
         eps = ARC_RESIDUAL * self.scale
         # common end directions (poles, r = 0, have none)
         j = np.argmax(r[:, 0], axis=1)
-        kk = np.arange(net.shape[0])
-        rmax = r[kk, 0, j]
-        e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
-        e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
-        cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
-        res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
-        res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
-        res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
-        res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
-        mid = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]  # the middle control point of a unit arc
-        res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * mid[:, None], axis=-1).max(axis=1))
-        # weights: w1^2 / (w0 w2) = cos^2(theta / 2) and common ratios along the rows
-        q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
-        half = 0.5 * (1.0 + cos)
-        wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
-        wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+        rmax, e0, e2, cos, half, res, wres = arc_residuals(w, h, rho, r, j)
         ok = (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps) & np.all(w > 0, axis=(1, 2))
         ok &= np.all(np.isfinite(x), axis=(1, 2, 3))
         box = np.stack([r[:, 0].min(axis=1), r[:, 0].max(axis=1), h[:, 0].min(axis=1), h[:, 0].max(axis=1)], axis=1)
@@ -209,6 +194,55 @@ class RevolutionNodes:
         kind = self.classify(nodes)
         return np.where(kind == 1, 2, np.where(kind >= 2, 1, 0))
 
+
+
+def arc_residuals(w: FloatArray, h: FloatArray, rho: FloatArray, r: FloatArray,
+                  j: IntArray) -> tuple[FloatArray, ...]:
+    """How far rows of nets are from rational quadratic arcs about an axis.
+
+    Parameters
+    ----------
+    w : (k, 3, m) float
+        Weights of the rows ``0:3`` (the arc direction first) of ``k`` nets.
+    h, r : (k, 3, m) float
+        Heights along the axis and distances from it of their control points.
+    rho : (k, 3, m, 3) float
+        Their offsets from the axis, across it.
+    j : (k,) int
+        The row whose end directions define each net's angle (its widest).
+
+    Returns
+    -------
+    rmax : (k,) float
+        Radius of row ``j``.
+    e0, e2 : (k, 3) float
+        Unit directions of its ends from the axis.
+    cos : (k,) float
+        Cosine of the arc's angle.
+    half : (k,) float
+        ``cos^2`` of the half angle, the exact ``w1^2 / (w0 w2)`` of an arc.
+    res : (k,) float
+        Largest deviation of a control point from the arc structure (lengths).
+    wres : (k,) float
+        Largest relative deviation of the weights from an arc's.
+    """
+    kk = np.arange(w.shape[0])
+    rmax = r[kk, 0, j]
+    e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
+    e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
+    cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
+    res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
+    res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
+    res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
+    res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
+    mid = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]  # the middle control point of a unit arc
+    res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * mid[:, None], axis=-1).max(axis=1))
+    # weights: w1^2 / (w0 w2) = cos^2(theta / 2) and common ratios along the rows
+    q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
+    half = 0.5 * (1.0 + cos)
+    wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
+    wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+    return rmax, e0, e2, cos, half, res, wres
 
 def find_axis(tree: NodeTree, nodes: IntArray, scale: float,
               through: FloatArray | None = None) -> tuple[FloatArray, FloatArray] | None:

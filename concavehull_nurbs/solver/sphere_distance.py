@@ -54,7 +54,7 @@ from . import elementary
 from .distance import _Search
 from .elementary import Sphere, sphere_parameters, usable
 from .results import MinResult
-from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, find_axis
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_residuals, find_axis
 from .subdivision import NodeTree, Prepared, polish, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
@@ -253,20 +253,7 @@ class _Turns:
         rho = d - h[..., None] * a[:, None, None, :]
         r = np.linalg.norm(rho, axis=-1)  # (k, 3, m)
         eps = ARC_RESIDUAL * scale
-        rmax = r[kk, 0, j]
-        e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
-        e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
-        cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
-        res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
-        res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
-        res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
-        res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
-        middle = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]
-        res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * middle[:, None], axis=-1).max(axis=1))
-        q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
-        half = 0.5 * (1.0 + cos)
-        wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
-        wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+        rmax, e0, e2, cos, half, res, wres = arc_residuals(w, h, rho, r, j)
         ok = arc & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
         ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
         margin = 2.0 * res + 4.0 * wres * rmax
