@@ -47,7 +47,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from ..errors import GeometryKernelError
 
-__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops"]
+__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops", "section_loops"]
 
 FloatArray = NDArray[np.float64]
 
@@ -588,3 +588,77 @@ def iso_loops(shape: TopoDS_Shape, *, n: int = ISO_LOOPS, samples: int = ISO_SAM
         raise GeometryKernelError(f"OCCT failed while reading the faces of a solid: {err}") from err
     out.sort(key=lambda e: (e[0], e[1]))
     return [e[2] for e in out]
+
+
+def section_loops(shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *, deflection: float) -> list[FloatArray]:
+    """Closed loops where a plane meets the boundary of a solid.
+
+    The other loops around a handle when no patch over its rim clears the solid: the section of
+    a through hole by a plane across it goes around the hole as its rims do, and its planar
+    disc lies in the hole.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+        A solid.
+    origin, normal : (3,) float
+        A point of the plane and its normal.
+    deflection : float
+        Chord deflection of the polylines.
+
+    Returns
+    -------
+    list of (n, 3) float
+        Closed polylines (first point not repeated), ordered along their wires; open chains
+        (a plane touching the solid) are left out.
+    """
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.gp import gp_Dir, gp_Pln
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopTools import TopTools_HSequenceOfShape
+
+    out: list[FloatArray] = []
+    try:
+        plane = gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal)))
+        section = BRepAlgoAPI_Section(shape, plane, True)
+        if not section.IsDone():
+            return []
+        edges = TopTools_HSequenceOfShape()
+        exp = TopExp_Explorer(section.Shape(), TopAbs_EDGE)
+        while exp.More():
+            edges.Append(exp.Current())
+            exp.Next()
+        if edges.Length() == 0:
+            return []
+        wires = TopTools_HSequenceOfShape()
+        ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges, 1e-7, False, wires)
+        for w in range(1, wires.Length() + 1):
+            wire = TopoDS.Wire_s(wires.Value(w))
+            pieces = []
+            walk = BRepTools_WireExplorer(wire)
+            while walk.More():
+                curve = BRepAdaptor_Curve(walk.Current())
+                a, b = curve.FirstParameter(), curve.LastParameter()
+                sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
+                if sampler.IsDone() and sampler.NbPoints() >= 2:
+                    t = np.array([sampler.Parameter(k + 1) for k in range(sampler.NbPoints())])
+                else:  # pragma: no cover - OCCT samples every curve it can evaluate
+                    t = np.linspace(a, b, 65)
+                t = np.unique(np.concatenate([[a], t, [b]]))
+                if len(t) > RIM_POINTS:
+                    t = np.linspace(a, b, RIM_POINTS)
+                if walk.Orientation() != TopAbs_FORWARD:
+                    t = t[::-1]
+                pieces.append(np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)]))
+                walk.Next()
+            if not pieces:
+                continue
+            poly = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
+            scale = max(float(np.ptp(poly, axis=0).max()), 1e-300)
+            if len(poly) < 4 or np.linalg.norm(poly[0] - poly[-1]) > 1e-6 * scale:
+                continue  # an open chain
+            out.append(poly[:-1])
+    except Standard_Failure as err:
+        raise GeometryKernelError(f"OCCT failed while cutting a solid by a plane: {err}") from err
+    return out

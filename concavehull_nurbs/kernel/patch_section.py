@@ -35,6 +35,7 @@ from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.ShapeAnalysis import ShapeAnalysis_Surface
 from OCP.Standard import Standard_Failure
+from OCP.StdFail import StdFail_UndefinedDerivative
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_OUT
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 
@@ -269,8 +270,11 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
         tol = max(BRep_Tool.Tolerance_s(face), 1e-7)
         for j in near:
             other = index.faces[j]
-            inter = GeomAPI_IntSS(trimmed, index.cutting_surface(j), tol)
-            if not inter.IsDone():
+            try:
+                inter = GeomAPI_IntSS(trimmed, index.cutting_surface(j), tol)
+            except StdFail_UndefinedDerivative:  # no Standard_Failure in Python: a degenerate point
+                inter = None
+            if inter is None or not inter.IsDone():
                 _boolean_section(face, other, out)
                 continue
             for i in range(1, inter.NbLines() + 1):
@@ -285,6 +289,6 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
                     if index.on_face(j, p):
                         out.add(p, d)
                 out.curves += 1
-    except Standard_Failure as err:
+    except (Standard_Failure, StdFail_UndefinedDerivative) as err:
         raise GeometryKernelError(f"OCCT could not intersect a DRSP with an input's faces: {err}") from err
     return out.result()

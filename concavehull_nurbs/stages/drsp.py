@@ -17,7 +17,8 @@ area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
 vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
 loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
 (:mod:`concavehull_nurbs.stages.crossing`) is replaced by one over other cut points that clears,
-if there is one.
+if there is one, else by a planar patch over a section of the union by a plane across the
+handle (any genus: each handle is cut by planes parallel to its crossing patch's loop).
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist, pdist
 
 from ..diagnostics import HullWarning, WarningKind
+from ..errors import GeometryKernelError
 from ..geometry.bspline import basis_derivatives, find_spans, surface_derivatives
 from ..kernel.patch_section import FaceIndex
 from .crossing import CrossingTest
@@ -58,6 +60,9 @@ MAX_CYCLE_LOOPS = 12
 CYCLE_LIMIT = 20000
 #: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
 GRID_NEWTON = 0
+#: planes across a handle cut through the union when no patch over its loops clears
+#: (:func:`_section_patches`), and the fewest points of a section loop's polyline
+SECTION_PLANES, SECTION_POINTS = 16, 256
 
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
@@ -706,6 +711,90 @@ def _iso_patches(component: "Component", index: int, members: Sequence[int]) -> 
     return out
 
 
+def _plane_frame(loop: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``(centre (3,), frame (3, 3))`` of a closed polyline's mean plane; ``frame[2]`` its normal.
+
+    From the covariance of the polyline's segments weighted by their lengths (so it hardly
+    depends on where the curve is sampled or where it starts); each axis's sign is fixed by its
+    largest component being positive.
+    """
+    closed = np.vstack([loop, loop[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    mid = 0.5 * (closed[1:] + closed[:-1]) - _centroid(loop)
+    cov = (mid * seg[:, None]).T @ mid + (np.diff(closed, axis=0) * seg[:, None]).T @ np.diff(closed, axis=0) / 12
+    _, vecs = np.linalg.eigh(cov)
+    frame = vecs[:, ::-1].T.copy()
+    for k in range(3):
+        if frame[k, int(np.argmax(np.abs(np.round(frame[k], 9))))] < 0:
+            frame[k] = -frame[k]
+    return _centroid(loop), frame
+
+
+def _winding(poly2: FloatArray, point: FloatArray) -> float:
+    """Winding number of a closed 2D polyline ``(n, 2)`` around ``point (2,)``."""
+    d = poly2 - point
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.diff(np.concatenate([ang, ang[:1]]))
+    return float(np.sum((turn + np.pi) % (2 * np.pi) - np.pi) / (2 * np.pi))
+
+
+def _densified(loop: FloatArray, n: int = SECTION_POINTS) -> FloatArray:
+    """A closed polyline with points added on its chords (vertices kept), chords at most
+    ``1 / n`` of its length."""
+    closed = np.vstack([loop, loop[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    step = max(float(seg.sum()) / n, 1e-300)
+    out = []
+    for a, b, length in zip(closed[:-1], closed[1:], seg):
+        k = max(1, int(np.ceil(length / step)))
+        out.append(a + np.outer(np.arange(k) / k, b - a))
+    return np.vstack(out)
+
+
+def _section_patches(
+    component: "Component", loop: FloatArray, index: int, members: Sequence[int], snap: Callable[[FloatArray], FloatArray]
+):
+    """Planar patches over sections of the union across the handle of ``loop`` (lazily).
+
+    The union is cut by planes parallel to the mean plane of ``loop`` (the boundary of a patch
+    that crosses an input), at ``SECTION_PLANES`` offsets spread over the union's extent along
+    its normal, the middle of that extent first (the mid-plane of a plate with holes), then
+    outwards. Of each section's closed loops the one going around
+    the handle is the innermost (least enclosed area) whose winding number about the loop's
+    centre is not 0 (in the plane). Its patch, cut at the loop's farthest points, lies in the
+    plane: in the hole where the section is convex. Yields one patch per plane that has such a
+    loop; the caller keeps the first that clears. ``snap`` puts the section's points ``(n, 3)``
+    on the inputs (the union's faces lie within OCCT's tolerance of them).
+    """
+    from ..kernel.holes import section_loops
+    from ..kernel.occ import tight_bounding_box
+
+    solid = component.solid
+    centre, frame = _plane_frame(loop)
+    box = np.asarray(tight_bounding_box(solid), float)
+    corners = np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])  # box (2, 3)
+    along = (corners - centre) @ frame[2]
+    lo, hi = float(along.min()), float(along.max())
+    size = float(np.linalg.norm(box[1] - box[0]))
+    offsets = lo + (np.arange(SECTION_PLANES) + 0.5) * (hi - lo) / SECTION_PLANES
+    mid = 0.5 * (lo + hi)
+    for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
+        origin = centre + d * frame[2]
+        found = []
+        for sec in section_loops(solid, origin, frame[2], deflection=1e-6 * size):
+            flat = (sec - origin) @ frame[:2].T
+            if abs(_winding(flat, np.zeros(2))) < 0.5:
+                continue
+            closed = np.vstack([flat, flat[:1]])
+            area = abs(0.5 * float(np.sum(closed[:-1, 0] * closed[1:, 1] - closed[1:, 0] * closed[:-1, 1])))
+            found.append((round(area / size**2, 12), tuple(np.round(_centroid(sec), 9)), sec))
+        if not found:
+            continue
+        sec = min(found, key=lambda e: (e[0], e[1]))[2]
+        half_a, half_b, cuts = _rim_halves(snap(_densified(sec)))
+        yield _rim_patch(half_a, half_b, component=index, inputs=tuple(members), loop_points=cuts)
+
+
 def _union_rims(component: "Component") -> list[FloatArray]:
     """Rims of the handles of a component's void-filled union, from its B-rep topology."""
     from ..kernel.holes import rim_points
@@ -841,6 +930,19 @@ def span_handles(
             handled = len(patches)
             notes = [n for n in notes if "intersection" not in n.message]
     union = FaceIndex(component.solid) if len(members) > 1 and patches else None
+
+    def clears(candidate: DrspPatch) -> bool:
+        try:
+            return not crossing.crossed(candidate, members, union)
+        except GeometryKernelError:  # OCCT could not cut it: not known to clear
+            return False
+
+    def snap(points: FloatArray) -> FloatArray:
+        """The closest points ``(n, 3)`` on the members' surfaces."""
+        feet = [samplers[m].project(points)[2:] for m in members]
+        near = np.argmin(np.array([d for _, d in feet]), axis=0)
+        return np.array([feet[k][0][i] for i, k in enumerate(near)])
+
     for j, patch in enumerate(list(patches)):
         crossed = crossing.crossed(patch, members, union)
         if crossed:
@@ -849,11 +951,18 @@ def span_handles(
             others = [p for p in alternatives[j]() if p is not None]
             while others:
                 pick = _least_area(others)
-                if not crossing.crossed(pick, members, union):
+                if clears(pick):
                     patches[j] = pick
                     break
                 others = [p for p in others if p is not pick]
             if others:
+                continue
+            # planar sections of the union across the handle: the first that clears
+            loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])
+            pick = next((p for p in _section_patches(component, loop, index, members, snap)
+                         if clears(p)), None)
+            if pick is not None:
+                patches[j] = pick
                 continue
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))

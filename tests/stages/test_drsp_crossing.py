@@ -126,22 +126,60 @@ def test_two_handles_of_a_grid_of_spheres_do_not_depend_on_the_input_order(grid_
     assert sorted(p.area for p in patches) == pytest.approx(base, rel=1e-7)
 
 
+LADDER = [
+    ((7, 1, 0.6), (0, 1.5, 0)), ((7, 1, 0.7), (0, -1.5, 0.03)),
+    ((1, 4, 0.8), (-3, 0, 0.01)), ((1, 4, 0.9), (0.2, 0, -0.02)), ((1, 4, 0.75), (3, 0, 0.04)),
+]
+
+
+def _ladder(order=range(5)):
+    return [s for k in order for s in chn.from_cadquery(cq.Workplane().box(*LADDER[k][0]).translate(LADDER[k][1]))]
+
+
 def test_a_shallow_crossing_is_found_exactly():
     # a ladder of bars of different heights spanned over its union's rims: the ruled patches
     # dip into two bars by about 3e-3 (below the sampled test's clearance of 2e-3 of the size
     # with its coarse samples); the exact test finds both, and OCCT's classifier agrees
-    bars = [
-        cq.Workplane().box(7, 1, 0.6).translate((0, 1.5, 0)), cq.Workplane().box(7, 1, 0.7).translate((0, -1.5, 0.03)),
-        cq.Workplane().box(1, 4, 0.8).translate((-3, 0, 0.01)), cq.Workplane().box(1, 4, 0.9).translate((0.2, 0, -0.02)),
-        cq.Workplane().box(1, 4, 0.75).translate((3, 0, 0.04)),
-    ]
-    surfaces = [s for b in bars for s in chn.from_cadquery(b)]
-    res, patches, warnings = _staged(surfaces)
+    from concavehull_nurbs.stages.drsp import _rim_halves, _rim_patch, _union_rims
+
+    surfaces = _ladder()
+    res = unite(surfaces)
     test = CrossingTest({k: surfaces[k] for k in res.kept}, Tolerance())
-    for patch in patches:
+    rims = _union_rims(res.components[0])
+    assert len(rims) == 2
+    for rim in rims:
+        a, b, c = _rim_halves(rim)
+        patch = _rim_patch(a, b, component=0, inputs=tuple(range(5)), loop_points=c)
         crossed = test.crossed(patch, list(range(5)))
         assert crossed and crossed == _dense_inside(patch, surfaces, 101)
-        assert any(f"crosses input(s) {crossed}" in w and "component 0" in w for w in warnings)
+
+
+@pytest.fixture(scope="module")
+def ladder_spanned():
+    surfaces = _ladder()
+    return surfaces, _staged(surfaces)
+
+
+def test_ladder_of_two_handles_spanned_across_sections_that_clear(ladder_spanned):
+    # no patch over the rims clears: each handle is spanned by the planar section of the union
+    # across it, a rectangle of the hole's cross-section (1.8 x 2 and 2.2 x 2, the plane tilted
+    # by the rims' mean plane by less than 0.02 rad)
+    surfaces, (res, patches, warnings) = ladder_spanned
+    assert [c.genus for c in res.components] == [2]
+    assert warnings == []
+    assert len(patches) == 2
+    assert sorted(p.area for p in patches) == pytest.approx([3.6, 4.4], rel=2e-4)
+    centres = sorted(round(float(np.mean(p.boundary[0], axis=0)[0]), 1) for p in patches)
+    assert centres[0] < -0.3 < 0.7 < centres[1]  # one patch per hole
+    _assert_clear(res, patches, surfaces)
+
+
+@pytest.mark.slow
+def test_ladder_patches_do_not_depend_on_the_input_order(ladder_spanned):
+    base = sorted(p.area for p in ladder_spanned[1][1])
+    _, patches, warnings = _staged(_ladder((3, 1, 4, 2, 0)))
+    assert warnings == []
+    assert sorted(p.area for p in patches) == pytest.approx(base, rel=1e-7)
 
 
 def test_a_patch_inside_an_input_without_meeting_its_surface_is_a_crossing():
