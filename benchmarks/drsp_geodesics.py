@@ -13,9 +13,14 @@ seconds (``time.process_time``, best of ``--repeat``), in all and per handle, th
 the mean patch area against the exact disc area of a hole's bore (r = 2).
 ``--plates-only`` skips the other scenes.
 
+``--ladder`` adds the ladder of five bars of different heights (genus 2, the scene of
+``tests/stages/test_drsp_crossing.py``), whose patches over the union's rims cross two bars:
+the DRSP stage's CPU seconds (best of ``--repeat``), the warnings and the patch areas (the
+holes' cross-sections are 1.8 x 2 and 2.2 x 2).
+
 Usage::
 
-    python benchmarks/drsp_geodesics.py [--repeat 3] [--plates 6 14] [--plates-only]
+    python benchmarks/drsp_geodesics.py [--repeat 3] [--plates 6 14] [--plates-only] [--ladder]
 """
 from __future__ import annotations
 
@@ -106,11 +111,30 @@ def plate_row(n: int, repeat: int) -> tuple[int, int, float, float, int, float]:
     return len(surfaces[0].data), len(patches), best, best / max(len(patches), 1), len(notes), sum(p.area for p in patches) / n**2
 
 
+def ladder_row(repeat: int) -> tuple[float, int, list[float]]:
+    """(best CPU seconds of the DRSP stage, warnings, sorted patch areas) of the ladder."""
+    import cadquery as cq
+
+    from concavehull_nurbs import from_cadquery
+
+    bars = [((7, 1, 0.6), (0, 1.5, 0)), ((7, 1, 0.7), (0, -1.5, 0.03)), ((1, 4, 0.8), (-3, 0, 0.01)),
+            ((1, 4, 0.9), (0.2, 0, -0.02)), ((1, 4, 0.75), (3, 0, 0.04))]
+    surfaces = [s for size, at in bars for s in from_cadquery(cq.Workplane().box(*size).translate(at))]
+    res = unite(surfaces)
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        patches, notes = span_union(res, surfaces)
+        best = min(best, time.process_time() - t0)
+    return best, len(notes), sorted(p.area for p in patches)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--plates", type=int, nargs="*", default=[])
     parser.add_argument("--plates-only", action="store_true")
+    parser.add_argument("--ladder", action="store_true")
     args = parser.parse_args()
     print(f"package: {Path(sys.modules['concavehull_nurbs'].__file__).parent}")
     if not args.plates_only:
@@ -127,6 +151,10 @@ def main() -> None:
             faces, handles, total, per, warned, area = plate_row(n, args.repeat)
             print(f"| {n}x{n} holes | {faces} | {handles} | {total:.2f} | {per:.3f} | {warned} | {area:.9f} | {np.pi * 4:.9f} |",
                   flush=True)
+    if args.ladder:
+        total, warned, areas = ladder_row(args.repeat)
+        print("\n| scene | DRSP stage (s CPU) | warnings | patch areas |\n|---|---|---|---|")
+        print(f"| ladder of 5 bars (genus 2) | {total:.2f} | {warned} | {', '.join(f'{a:.7f}' for a in areas)} |")
 
 
 if __name__ == "__main__":
