@@ -590,7 +590,9 @@ def iso_loops(shape: TopoDS_Shape, *, n: int = ISO_LOOPS, samples: int = ISO_SAM
     return [e[2] for e in out]
 
 
-def section_loops(shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *, deflection: float) -> list[FloatArray]:
+def section_loops(
+    shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *, deflection: float, tol: float
+) -> list[FloatArray]:
     """Closed loops where a plane meets the boundary of a solid.
 
     The other loops around a handle when no patch over its rim clears the solid: the section of
@@ -605,6 +607,8 @@ def section_loops(shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *
         A point of the plane and its normal.
     deflection : float
         Chord deflection of the polylines.
+    tol : float
+        Gap under which the section's edges are joined into wires, and a wire is closed.
 
     Returns
     -------
@@ -632,7 +636,7 @@ def section_loops(shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *
         if edges.Length() == 0:
             return []
         wires = TopTools_HSequenceOfShape()
-        ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges, 1e-7, False, wires)
+        ShapeAnalysis_FreeBounds.ConnectEdgesToWires_s(edges, float(tol), False, wires)
         for w in range(1, wires.Length() + 1):
             wire = TopoDS.Wire_s(wires.Value(w))
             pieces = []
@@ -655,8 +659,7 @@ def section_loops(shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *
             if not pieces:
                 continue
             poly = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
-            scale = max(float(np.ptp(poly, axis=0).max()), 1e-300)
-            if len(poly) < 4 or np.linalg.norm(poly[0] - poly[-1]) > 1e-6 * scale:
+            if len(poly) < 4 or np.linalg.norm(poly[0] - poly[-1]) > tol:
                 continue  # an open chain
             out.append(poly[:-1])
     except Standard_Failure as err:

@@ -23,7 +23,7 @@ handle (any genus: each handle is cut by planes parallel to its crossing patch's
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 import networkx as nx
 import numpy as np
@@ -752,8 +752,9 @@ def _densified(loop: FloatArray, n: int = SECTION_POINTS) -> FloatArray:
 
 
 def _section_patches(
-    component: "Component", loop: FloatArray, index: int, members: Sequence[int], snap: Callable[[FloatArray], FloatArray]
-):
+    component: "Component", loop: FloatArray, index: int, members: Sequence[int],
+    snap: Callable[[FloatArray], FloatArray], closure: float,
+) -> Iterator[DrspPatch]:
     """Planar patches over sections of the union across the handle of ``loop`` (lazily).
 
     The union is cut by planes parallel to the mean plane of ``loop`` (the boundary of a patch
@@ -764,9 +765,10 @@ def _section_patches(
     centre is not 0 (in the plane). Its patch, cut at the loop's farthest points, lies in the
     plane: in the hole where the section is convex. Yields one patch per plane that has such a
     loop; the caller keeps the first that clears. ``snap`` puts the section's points ``(n, 3)``
-    on the inputs (the union's faces lie within OCCT's tolerance of them).
+    on the inputs (the union's faces lie within OCCT's tolerance of them); ``closure`` is the
+    gap allowed in the section's wires, relative to the union's size (``Tolerance.closure``).
     """
-    from ..kernel.holes import section_loops
+    from ..kernel.holes import RIM_DEFLECTION, section_loops
     from ..kernel.occ import tight_bounding_box
 
     solid = component.solid
@@ -781,7 +783,7 @@ def _section_patches(
     for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
         origin = centre + d * frame[2]
         found = []
-        for sec in section_loops(solid, origin, frame[2], deflection=1e-6 * size):
+        for sec in section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size):
             flat = (sec - origin) @ frame[:2].T
             if abs(_winding(flat, np.zeros(2))) < 0.5:
                 continue
@@ -959,7 +961,7 @@ def span_handles(
                 continue
             # planar sections of the union across the handle: the first that clears
             loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])
-            pick = next((p for p in _section_patches(component, loop, index, members, snap)
+            pick = next((p for p in _section_patches(component, loop, index, members, snap, t.closure)
                          if clears(p)), None)
             if pick is not None:
                 patches[j] = pick
