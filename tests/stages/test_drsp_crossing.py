@@ -228,3 +228,21 @@ def test_quarter_tori_spanned_across_the_inner_equator():
     s = np.linspace(0, 1, 17)[1:-1]
     ss, tt = np.meshgrid(s, s, indexing="ij")
     assert not np.any(union.inside(patch.evaluate(np.column_stack([ss.ravel(), tt.ravel()])), tol=1e-9))
+
+
+def test_section_loops_of_a_block_with_a_bore():
+    # a 4 x 4 x 2 block with a bore of radius 1 cut by its mid-plane: the outline (a square of
+    # side 4) and the bore's circle, both closed, on the solid's faces
+    from concavehull_nurbs.kernel.holes import section_loops
+
+    block = cq.Workplane().box(4, 4, 2).faces(">Z").workplane().hole(2).val()
+    loops = section_loops(block.wrapped, np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.0, 1.0]), deflection=1e-6, tol=1e-7)
+    assert len(loops) == 2
+    square, circle = sorted(loops, key=lambda lp: float(np.ptp(lp[:, 0])))[::-1]
+    assert np.allclose(square[:, 2], 0.1) and np.allclose(circle[:, 2], 0.1)
+    assert np.allclose(np.max(np.abs(square[:, :2]), axis=1), 2.0)
+    assert np.allclose(np.linalg.norm(circle[:, :2], axis=1), 1.0, atol=1e-12)
+    closed = np.vstack([circle, circle[:1]])
+    assert np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)) == pytest.approx(2 * np.pi, rel=1e-6)
+    # a plane missing the solid: no loop
+    assert section_loops(block.wrapped, np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, 1.0]), deflection=1e-6, tol=1e-7) == []
