@@ -64,6 +64,25 @@ RIM_POINTS = 4096
 ISO_LOOPS, ISO_SAMPLES = 65, 257
 
 
+
+def _curve_samples(curve: BRepAdaptor_Curve, deflection: float, *, fallback: int, most: int | None = None,
+                   least: int | None = None) -> tuple[FloatArray, FloatArray]:
+    """Parameters ``(n,)`` and points ``(n, 3)`` along an edge's curve, at most ``deflection``
+    from its chords (``GCPnts_QuasiUniformDeflection``, ends included), or ``fallback`` uniform
+    parameters; uniform with ``most`` / ``least`` points when there would be more / fewer."""
+    a, b = curve.FirstParameter(), curve.LastParameter()
+    sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
+    if sampler.IsDone() and sampler.NbPoints() >= 2:
+        t = np.array([sampler.Parameter(i + 1) for i in range(sampler.NbPoints())])
+    else:  # pragma: no cover - OCCT samples every curve it can evaluate
+        t = np.linspace(a, b, fallback)
+    t = np.unique(np.concatenate([[a], t, [b]]))
+    if most is not None and len(t) > most:
+        t = np.linspace(a, b, most)
+    if least is not None and len(t) < least:
+        t = np.linspace(a, b, least)
+    return t, np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(x)) for x in t)])
+
 class BrepLoop:
     """A closed chain of B-rep edges.
 
@@ -194,18 +213,9 @@ class _Brep:
             v0 = vmap.FindIndex(TopExp.FirstVertex_s(edge)) - 1
             v1 = vmap.FindIndex(TopExp.LastVertex_s(edge)) - 1
             self.ends.append((v0, v1))
-            curve = BRepAdaptor_Curve(edge)
-            a, b = curve.FirstParameter(), curve.LastParameter()
-            sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
-            if sampler.IsDone() and sampler.NbPoints() >= 2:
-                t = np.array([sampler.Parameter(k + 1) for k in range(sampler.NbPoints())])
-            else:  # pragma: no cover - OCCT samples every curve it can evaluate
-                t = np.linspace(a, b, 33)
-            t = np.unique(np.concatenate([[a], t, [b]]))
-            if len(t) < 9:
-                t = np.linspace(a, b, 9)
+            t, pts = _curve_samples(BRepAdaptor_Curve(edge), deflection, fallback=33, least=9)
             self.params.append(t)
-            self.points.append(np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)]))
+            self.points.append(pts)
             self.lengths.append(float(np.sum(np.linalg.norm(np.diff(self.points[-1], axis=0), axis=1))))
         # face boundaries mod 2 (seams cancel) and the faces of each edge
         self.boundary: list[int] = []
@@ -229,19 +239,7 @@ class _Brep:
 
     def fine_points(self, k: int, deflection: float) -> FloatArray:
         """(n, 3) samples of edge ``k`` with chord deflection ``deflection`` (ends included)."""
-        curve = BRepAdaptor_Curve(self.edges[k])
-        a, b = curve.FirstParameter(), curve.LastParameter()
-        sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
-        if sampler.IsDone() and sampler.NbPoints() >= 2:
-            t = np.array([sampler.Parameter(i + 1) for i in range(sampler.NbPoints())])
-        else:  # pragma: no cover - OCCT samples every curve it can evaluate
-            t = np.linspace(a, b, 257)
-        t = np.unique(np.concatenate([[a], t, [b]]))
-        if len(t) > RIM_POINTS:
-            t = np.linspace(a, b, RIM_POINTS)
-        if len(t) < 9:
-            t = np.linspace(a, b, 9)
-        return np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)])
+        return _curve_samples(BRepAdaptor_Curve(self.edges[k]), deflection, fallback=257, most=RIM_POINTS, least=9)[1]
 
     def normals(self, k: int, face: int, t: FloatArray) -> FloatArray:
         """(len(t), 3) unit outward normals of ``face`` at parameters ``t`` of edge ``k``."""
@@ -642,19 +640,8 @@ def section_loops(
             pieces = []
             walk = BRepTools_WireExplorer(wire)
             while walk.More():
-                curve = BRepAdaptor_Curve(walk.Current())
-                a, b = curve.FirstParameter(), curve.LastParameter()
-                sampler = GCPnts_QuasiUniformDeflection(curve, deflection, a, b)
-                if sampler.IsDone() and sampler.NbPoints() >= 2:
-                    t = np.array([sampler.Parameter(k + 1) for k in range(sampler.NbPoints())])
-                else:  # pragma: no cover - OCCT samples every curve it can evaluate
-                    t = np.linspace(a, b, 65)
-                t = np.unique(np.concatenate([[a], t, [b]]))
-                if len(t) > RIM_POINTS:
-                    t = np.linspace(a, b, RIM_POINTS)
-                if walk.Orientation() != TopAbs_FORWARD:
-                    t = t[::-1]
-                pieces.append(np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(float(s)) for s in t)]))
+                pts = _curve_samples(BRepAdaptor_Curve(walk.Current()), deflection, fallback=65, most=RIM_POINTS)[1]
+                pieces.append(pts if walk.Orientation() == TopAbs_FORWARD else pts[::-1])
                 walk.Next()
             if not pieces:
                 continue
