@@ -36,9 +36,9 @@ BoundaryKind = Literal["seam", "pole", "shared"]
 _FLAT_VOLUME = 1e-12
 #: exact primitives this many times above the flat threshold skip the volume check at construction
 _FLAT_MARGIN = 1e3
-#: ... and those within this many sizes of the origin: farther out, the quadrature of the volume
-#: (about the origin) cancels digits and may even flip its sign, and the validated path decides
-#: the orientation from it as it does for every other surface
+#: ... and those within this many sizes of the origin: farther out the net's coordinates keep
+#: few digits of the shape, and the validated path decides the orientation from its quadrature
+#: as it does for every other surface
 _EXACT_REACH = 1e3
 
 
@@ -316,7 +316,7 @@ class ClosedSurface:
         kinds and an outward orientation are known by construction, so only the size and the
         coordinates are checked and the seams and poles snapped (the same arithmetic as the
         validated path, so the surface is bit-for-bit the one :meth:`from_arrays` builds). The
-        volume is computed on first use. Anything unexpected (huge or non-finite coordinates,
+        volume is the closed form. Anything unexpected (huge or non-finite coordinates,
         a nearly flat primitive, or one more than ``_EXACT_REACH`` sizes from the origin) goes
         through the validated path, which decides (and names a defect).
 
