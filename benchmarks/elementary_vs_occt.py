@@ -17,13 +17,15 @@ kind of pair.
 
 Usage::
 
-    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5] [--spheres 8] [--placements 4]
+    python benchmarks/elementary_vs_occt.py [--pairs 8] [--repeat 5] [--spheres 8] [--placements 4] [--trim-both]
 
 A third table: pairs of OCCT solids without a sphere (two cylinders, a cylinder and a box, a
 cone and a box, a torus and a cylinder, two cadquery parts made of planes and cylinders), the
 second moved and turned by seeded placements; ours on their B-rep faces (``from_cadquery``),
 "prepared" with the sub-patches of both kept from an earlier solve (as in the hull), "cold"
-with both prepared again in the run; OCCT on the same solids.
+with both prepared again in the run; OCCT on the same solids. ``--trim-both`` prints only
+this table, twice in one run: with the numpy classification of trimmed-face points
+(``TrimRegion.classify_points``), then with its compiled loop.
 """
 from __future__ import annotations
 
@@ -68,7 +70,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--spheres", type=int, default=8, help="spheres per elementary solid")
     ap.add_argument("--placements", type=int, default=4, help="placements per pair of solids without a sphere")
+    ap.add_argument("--trim-both", action="store_true",
+                    help="only the pairs without a sphere, with the numpy and the compiled trim classification")
     args = ap.parse_args()
+    if args.trim_both:
+        trim_rows(args.placements, args.repeat)
+        return
     print(f"# {time.strftime('%Y-%m-%d')} {platform.machine()} {os.cpu_count()} cores python {platform.python_version()}")
     print("| pair | ours ms | general solver ms | OCCT ms | ours / OCCT | general / OCCT | ours distance | OCCT distance | ours - OCCT |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -207,6 +214,20 @@ def _placed(shape, rng):
     move = gp_Trsf()
     move.SetTranslation(gp_Vec(*map(float, rng.uniform(-4.0, 4.0, 3))))
     return BRepBuilderAPI_Transform(BRepBuilderAPI_Transform(shape, rot, True).Shape(), move, True).Shape()
+
+
+def trim_rows(n: int, repeat: int) -> None:
+    """The pairs without a sphere twice in one run: trim classification in numpy, then compiled."""
+    from concavehull_nurbs.geometry import trim
+
+    compiled = trim._kernels
+    for label, fn in (("numpy", lambda: None), ("compiled", compiled)):
+        print(f"\n# trim classification: {label}")
+        trim._kernels = fn
+        try:
+            pair_rows(n, repeat)
+        finally:
+            trim._kernels = compiled
 
 
 def pair_rows(n: int, repeat: int) -> None:

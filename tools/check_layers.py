@@ -4,7 +4,7 @@ Every ``import`` statement of every module counts, including those inside functi
 imports run at runtime too); imports under ``if TYPE_CHECKING:`` do not. The layers, lowest
 first (a module may import from its own layer and the ones below):
 
-    base      errors, tolerance, diagnostics, palette, _typing, _files, _console, _workers, _report
+    base      errors, tolerance, diagnostics, palette, _typing, _files, _console, _workers, _report, _jit
     geometry  geometry/*          (numpy, scipy, geomdl; never OCP)
     kernel    kernel/*            (the only place that imports OCP or cadquery)
     solver    solver/*            (numpy; the kernel only for the rare nesting check)
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1] / "concavehull_nurbs"
 PACKAGE = "concavehull_nurbs"
 OCCT = ("OCP", "cadquery", "OCC")
 LAYERS = ["base", "geometry", "kernel", "solver", "stages", "top"]
-BASE = {"errors", "tolerance", "diagnostics", "palette", "_typing", "_files", "_console", "_workers", "_report"}
+BASE = {"errors", "tolerance", "diagnostics", "palette", "_typing", "_files", "_console", "_workers", "_report", "_jit"}
 #: the documented exceptions: (importing module, imported module) pairs allowed to climb the
 #: layers, each a lazy import inside one function. They are left out of the cycle check too
 #: (a function-level import runs after both modules are initialised).

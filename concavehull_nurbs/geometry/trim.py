@@ -20,11 +20,13 @@ boundary reuse the refinement.
 """
 from __future__ import annotations
 
+from types import ModuleType
 from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import _jit
 from .bernstein import half_matrices
 from .bezier import decompose_axis
 from .._typing import FloatArray, IntArray
@@ -36,6 +38,28 @@ OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
 _MAX_ROUNDS = 64  # halvings of a piece before a query counts as ambiguous
 _CHUNK = 512  # queries classified together (bounds the memory of the query-piece frontier)
 _MAX_PIECES = 200_000  # refined pieces kept between queries (the refinement is a cache)
+
+_KERNELS: ModuleType | None = None
+_FAILED = False
+
+
+def _kernels() -> ModuleType | None:
+    """The compiled classification loop (numba, imported on first use) when switched on, else None.
+
+    The switch is :data:`concavehull_nurbs._jit.ENABLED` (``CONCAVEHULL_NUMBA=0`` selects the
+    numpy reference); when numba cannot be imported the numpy path runs.
+    """
+    global _KERNELS, _FAILED
+    if not _jit.ENABLED:
+        return None
+    if _KERNELS is None and not _FAILED:
+        try:
+            from . import _trim_kernels
+        except ImportError:  # pragma: no cover - numba is a dependency
+            _FAILED = True
+            return None
+        _KERNELS = _trim_kernels
+    return _KERNELS
 
 
 def _segment_meets_rect(a: FloatArray, b: FloatArray, r: FloatArray, eps: float) -> NDArray[np.bool_]:
@@ -198,12 +222,42 @@ class TrimRegion:
             :data:`INSIDE`, :data:`OUTSIDE` or :data:`BOUNDARY` (within ``resolution`` of a
             trimming curve, or undecided).
         """
-        uv = np.asarray(uv, float).reshape(-1, 2)
+        uv = np.ascontiguousarray(np.asarray(uv, float).reshape(-1, 2))
+        K = _kernels()
         out = []
         for k in range(0, len(uv), _CHUNK):
             self._evict()
-            out.append(self._classify_points(uv[k : k + _CHUNK]))
+            if K is not None:
+                out.append(self._classify_points_compiled(uv[k : k + _CHUNK], K))
+            else:
+                out.append(self._classify_points(uv[k : k + _CHUNK]))
         return np.concatenate(out) if out else np.zeros(0, np.int8)
+
+    def _classify_points_compiled(self, uv: FloatArray, K: ModuleType) -> NDArray[np.int8]:
+        """:meth:`_classify_points` with the pair decisions in one compiled loop (same states).
+
+        The loop descends through existing children and hands back the pairs whose piece has
+        none yet; their children are made here (the numpy halving) and the walk resumes. Each
+        pass deepens the handed-back pairs by one halving, so ``_MAX_ROUNDS + 1`` passes end it.
+        """
+        m = uv.shape[0]
+        parity = np.zeros(m, np.intp)
+        ambiguous = np.zeros(m, bool)
+        q = np.repeat(np.arange(m), self.roots.size)
+        pc = np.tile(self.roots, m).astype(np.intp)
+        depth = np.zeros(q.size, np.intp)
+        for _ in range(_MAX_ROUNDS + 1):
+            if q.size == 0:
+                break
+            wq, wp, wd = K.classify_frontier(uv, q, pc, depth, self.lo, self.hi, self.p0, self.p1, self.straight,
+                                             self.child, self.resolution, _MAX_ROUNDS, parity, ambiguous)
+            q = np.repeat(wq, 2)
+            pc = self._children(wp).ravel()
+            depth = np.repeat(wd + 1, 2)
+        ambiguous[q] = True
+        state = np.where(parity % 2 == 1, INSIDE, OUTSIDE).astype(np.int8)
+        state[ambiguous] = BOUNDARY
+        return state
 
     def _classify_points(self, uv: FloatArray) -> NDArray[np.int8]:
         m = uv.shape[0]

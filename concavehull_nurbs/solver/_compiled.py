@@ -9,23 +9,21 @@ stays the reference implementation: the compiled loops compute the same quantiti
 same order, up to the rounding of the last bits.
 
 The compiled loops are used unless the environment variable ``CONCAVEHULL_NUMBA`` is ``0``
-(read at import) or :data:`ENABLED` is set to False (:func:`use` switches it for a block);
-numba is imported on the first solve that needs it, not with the package. When numba cannot
-be imported, the numpy path runs.
+(read at import) or the shared switch :data:`concavehull_nurbs._jit.ENABLED` is off
+(:func:`use` switches it for a block, for the solver and the geometry layer alike); numba is
+imported on the first solve that needs it, not with the package. When numba cannot be
+imported, the numpy path runs.
 
 Nothing here is public.
 """
 from __future__ import annotations
 
-import os
-from collections.abc import Iterator
-from contextlib import contextmanager
 from types import ModuleType
 
-__all__ = ["ENABLED", "enabled", "kernels", "use"]
+from .. import _jit
+from .._jit import use
 
-#: whether the compiled loops are used (``CONCAVEHULL_NUMBA=0`` selects the numpy reference)
-ENABLED: bool = os.environ.get("CONCAVEHULL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
+__all__ = ["enabled", "kernels", "use"]
 
 _KERNELS: ModuleType | None = None
 _FAILED = False
@@ -46,16 +44,4 @@ def kernels() -> ModuleType | None:
 
 def enabled() -> bool:
     """Whether the compiled loops run (switched on, and numba importable)."""
-    return ENABLED and kernels() is not None
-
-
-@contextmanager
-def use(compiled: bool) -> Iterator[None]:
-    """Run a block with the compiled loops switched on or off (the numpy reference)."""
-    global ENABLED
-    old = ENABLED
-    ENABLED = bool(compiled)
-    try:
-        yield
-    finally:
-        ENABLED = old
+    return _jit.ENABLED and kernels() is not None

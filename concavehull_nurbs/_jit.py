@@ -1,0 +1,32 @@
+"""The one switch between the compiled inner loops (numba) and the numpy reference code.
+
+Both the solver (:mod:`concavehull_nurbs.solver._compiled`) and the geometry layer (the point
+classification of :mod:`concavehull_nurbs.geometry.trim`) read it. The compiled loops are used
+unless the environment variable ``CONCAVEHULL_NUMBA`` is ``0`` (read at import) or
+:data:`ENABLED` is set to False (:func:`use` switches it for a block). This module does not
+import numba; each compiled module is imported by its own layer on first use.
+
+Nothing here is public.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["ENABLED", "use"]
+
+#: whether the compiled loops are used (``CONCAVEHULL_NUMBA=0`` selects the numpy reference)
+ENABLED: bool = os.environ.get("CONCAVEHULL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+@contextmanager
+def use(compiled: bool) -> Iterator[None]:
+    """Run a block with the compiled loops switched on or off (the numpy reference)."""
+    global ENABLED
+    old = ENABLED
+    ENABLED = bool(compiled)
+    try:
+        yield
+    finally:
+        ENABLED = old
