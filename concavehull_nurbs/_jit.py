@@ -11,10 +11,11 @@ Nothing here is public.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from types import ModuleType
 
-__all__ = ["ENABLED", "use"]
+__all__ = ["ENABLED", "use", "loader"]
 
 #: whether the compiled loops are used (``CONCAVEHULL_NUMBA=0`` selects the numpy reference)
 ENABLED: bool = os.environ.get("CONCAVEHULL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
@@ -30,3 +31,20 @@ def use(compiled: bool) -> Iterator[None]:
         yield
     finally:
         ENABLED = old
+
+
+def loader(importer: Callable[[], ModuleType]) -> Callable[[], ModuleType | None]:
+    """A function returning the compiled module that ``importer`` imports (on its first call;
+    the import statement stays in the module's own layer), or None, every time, when it cannot
+    be imported."""
+    state: dict[str, ModuleType | None] = {}
+
+    def load() -> ModuleType | None:
+        if "module" not in state:
+            try:
+                state["module"] = importer()
+            except ImportError:  # pragma: no cover - numba is a dependency
+                state["module"] = None
+        return state["module"]
+
+    return load

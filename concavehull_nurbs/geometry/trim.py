@@ -39,8 +39,14 @@ _MAX_ROUNDS = 64  # halvings of a piece before a query counts as ambiguous
 _CHUNK = 512  # queries classified together (bounds the memory of the query-piece frontier)
 _MAX_PIECES = 200_000  # refined pieces kept between queries (the refinement is a cache)
 
-_KERNELS: ModuleType | None = None
-_FAILED = False
+
+def _import_kernels() -> ModuleType:
+    from . import _trim_kernels  # numba
+
+    return _trim_kernels
+
+
+_load_kernels = _jit.loader(_import_kernels)
 
 
 def _kernels() -> ModuleType | None:
@@ -49,17 +55,7 @@ def _kernels() -> ModuleType | None:
     The switch is :data:`concavehull_nurbs._jit.ENABLED` (``CONCAVEHULL_NUMBA=0`` selects the
     numpy reference); when numba cannot be imported the numpy path runs.
     """
-    global _KERNELS, _FAILED
-    if not _jit.ENABLED:
-        return None
-    if _KERNELS is None and not _FAILED:
-        try:
-            from . import _trim_kernels
-        except ImportError:  # pragma: no cover - numba is a dependency
-            _FAILED = True
-            return None
-        _KERNELS = _trim_kernels
-    return _KERNELS
+    return _load_kernels() if _jit.ENABLED else None
 
 
 def _segment_meets_rect(a: FloatArray, b: FloatArray, r: FloatArray, eps: float) -> NDArray[np.bool_]:

@@ -25,21 +25,20 @@ from .._jit import use
 
 __all__ = ["enabled", "kernels", "use"]
 
-_KERNELS: ModuleType | None = None
-_FAILED = False
+
+
+def _import_kernels() -> ModuleType:
+    from . import _kernels  # numba
+
+    return _kernels
+
+
+_load = _jit.loader(_import_kernels)
 
 
 def kernels() -> ModuleType | None:
     """The compiled kernels module (imported on first use), or None when numba is missing."""
-    global _KERNELS, _FAILED
-    if _KERNELS is None and not _FAILED:
-        try:
-            from . import _kernels
-        except ImportError:  # pragma: no cover - numba is a dependency
-            _FAILED = True
-            return None
-        _KERNELS = _kernels
-    return _KERNELS
+    return _load()
 
 
 def enabled() -> bool:
