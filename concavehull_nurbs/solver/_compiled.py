@@ -26,7 +26,6 @@ from .._jit import use
 __all__ = ["enabled", "kernels", "use"]
 
 
-
 def _import_kernels() -> ModuleType:
     from . import _kernels  # numba
 
