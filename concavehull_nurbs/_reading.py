@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ._files import atomic_write_text
 from .errors import InvalidInputError
 
 
@@ -303,3 +304,22 @@ def checked_entry(entry: Any, types: dict[str, tuple[tuple[str, ...], tuple[str,
         if key in entry and not isinstance(entry[key], str):
             raise InvalidInputError(f"{key} must be a string, got {_show(entry[key])}")
     return kind
+
+
+def write_scene(path: Path, key: str, entries: list[dict]) -> Path:
+    """Write ``{"version": SCENE_VERSION, key: entries}`` to ``path`` atomically.
+
+    Raises
+    ------
+    InvalidInputError
+        When ``entries`` is empty or holds a non-finite number (nothing is written).
+    """
+    what = key[:-1]  # "surfaces" -> "surface", "curves" -> "curve"
+    if not entries:
+        raise InvalidInputError(f"save_scene needs at least one {what}")
+    try:
+        text = json.dumps({"version": SCENE_VERSION, key: entries}, indent=1, allow_nan=False)
+    except ValueError as err:
+        raise InvalidInputError(f"a {what} holds a non-finite number ({err})", source=str(path)) from err
+    atomic_write_text(path, text + "\n")
+    return path

@@ -30,7 +30,6 @@ index and the defect, e.g. ``scene.json: surface 3: radius must be positive, got
 """
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, Sequence
@@ -38,7 +37,6 @@ from typing import Any, Sequence
 import numpy as np
 
 from .geometry import shapes
-from ._files import atomic_write_text
 from .errors import InvalidInputError
 from ._reading import (
     checked_entry,
@@ -50,6 +48,7 @@ from ._reading import (
     _check_readable,
     _read_bytes,
     _reference,
+    write_scene,
     _show,
     _number,
     _integer,
@@ -579,14 +578,7 @@ def save_scene(surfaces: Sequence[ClosedSurface], path: str | os.PathLike) -> Pa
                 f"{s.label} has trimmed faces, which scene files cannot hold; write it to STEP instead", surface=i
             )
         entries.append(_entry_of(s))
-    if not entries:
-        raise InvalidInputError("save_scene needs at least one surface")
-    try:
-        text = json.dumps({"version": SCENE_VERSION, "surfaces": entries}, indent=1, allow_nan=False)
-    except ValueError as err:
-        raise InvalidInputError(f"a surface holds a non-finite number ({err})", source=str(p)) from err
-    atomic_write_text(p, text + "\n")
-    return p
+    return write_scene(p, "surfaces", entries)
 
 
 def default_model_path() -> Path:

@@ -183,10 +183,7 @@ def save_curve_scene(curves: Sequence[ClosedCurve], path: str | os.PathLike) -> 
     InvalidInputError
         When the sequence is empty or holds something other than a ClosedCurve.
     """
-    import json
-
-    from .._files import atomic_write_text
-    from .._reading import SCENE_VERSION
+    from .._reading import write_scene
 
     p = Path(path)
     entries = []
@@ -194,14 +191,7 @@ def save_curve_scene(curves: Sequence[ClosedCurve], path: str | os.PathLike) -> 
         if not isinstance(c, ClosedCurve):
             raise InvalidInputError(f"expected a ClosedCurve, got {type(c).__name__}", curve=i)
         entries.append(curve_entry(c))
-    if not entries:
-        raise InvalidInputError("save_scene needs at least one curve")
-    try:
-        text = json.dumps({"version": SCENE_VERSION, "curves": entries}, indent=1, allow_nan=False)
-    except ValueError as err:
-        raise InvalidInputError(f"a curve holds a non-finite number ({err})", source=str(p)) from err
-    atomic_write_text(p, text + "\n")
-    return p
+    return write_scene(p, "curves", entries)
 
 
 # ---------------------------------------------------------------------- DXF
