@@ -27,7 +27,7 @@ from .._typing import FloatArray
 from .sampling import SurfaceSampler
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .drsp import DrspPatch
+    from .ruled import DrspPatch
 
 __all__ = ["CrossingTest", "crossed_inputs"]
 
