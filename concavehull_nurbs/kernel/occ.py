@@ -112,11 +112,51 @@ def patch_to_bspline(patch: PatchData) -> Geom_BSplineSurface:
         raise GeometryKernelError(f"OCCT rejected a NURBS patch: {err}") from err
 
 
-def surface_to_faces(surface: ClosedSurface, *, tol: float = 1e-7) -> list:
-    """One untrimmed ``TopoDS_Face`` per patch."""
+def _moved_seams(geom: Geom_BSplineSurface, origin: tuple[float | None, float | None]) -> Geom_BSplineSurface:
+    """The same surface with the seam of its closed direction(s) moved to the knot ``origin``
+    (``None``: that direction unchanged), in place.
+
+    An exact reparametrisation: the direction is made periodic, cut at the knot and one period
+    taken from there (clamped knots again, the poles relabelled, no point moves), and its
+    knots shifted back onto the original domain (a periodic or shifted face does not survive
+    a STEP round trip: the reader re-trims it).
+    """
+    for axis, value in enumerate(origin):
+        if value is None:
+            continue
+        u0, u1, v0, v1 = geom.Bounds()
+        if axis == 0:
+            geom.SetUPeriodic()
+            geom.Segment(value, value + (u1 - u0), v0, v1)
+            shift, count, knot, setter = u0 - value, geom.NbUKnots(), geom.UKnot, geom.SetUKnots
+        else:
+            geom.SetVPeriodic()
+            geom.Segment(u0, u1, value, value + (v1 - v0))
+            shift, count, knot, setter = v0 - value, geom.NbVKnots(), geom.VKnot, geom.SetVKnots
+        knots = TColStd_Array1OfReal(1, count)
+        for i in range(1, count + 1):
+            knots.SetValue(i, knot(i) + shift)
+        setter(knots)
+    return geom
+
+
+def surface_to_faces(
+    surface: ClosedSurface, *, tol: float = 1e-7, seams: dict[int, tuple[float | None, float | None]] | None = None
+) -> list:
+    """One untrimmed ``TopoDS_Face`` per patch.
+
+    ``seams`` maps a patch index to the knots ``(u, v)`` where the seam of its closed
+    direction(s) goes instead (``None`` for a direction kept as it is; see :func:`surface_to_solid`).
+    """
     faces = []
-    for p in surface.data:
-        maker = BRepBuilderAPI_MakeFace(patch_to_bspline(p), tol)
+    for k, p in enumerate(surface.data):
+        geom = patch_to_bspline(p)
+        if seams and k in seams:
+            try:
+                geom = _moved_seams(geom, seams[k])
+            except Standard_Failure as err:
+                raise GeometryKernelError(f"OCCT could not move the seam of {surface.label}: {err}") from err
+        maker = BRepBuilderAPI_MakeFace(geom, tol)
         if not maker.IsDone():
             raise GeometryKernelError(f"OCCT could not make a face of {surface.label}")
         faces.append(maker.Face())
@@ -168,11 +208,17 @@ def solid(surface: ClosedSurface, *, tol: float) -> TopoDS_Solid:
     return per[tol]
 
 
-def surface_to_solid(surface: ClosedSurface, *, tol: float) -> TopoDS_Solid:
+def surface_to_solid(
+    surface: ClosedSurface, *, tol: float, seams: dict[int, tuple[float | None, float | None]] | None = None
+) -> TopoDS_Solid:
     """A validated OCCT solid bounded by the closed surface.
 
     Faces are sewn into a shell (built explicitly when sewing returns a lone face), made into a
     solid, fixed with ``ShapeFix_Solid`` and checked with ``BRepCheck_Analyzer``.
+
+    ``seams`` moves the seam edge of closed patches to other knots, ``{patch: (u, v)}`` with a
+    knot value, or ``None`` to keep a direction (an exact reparametrisation; OCCT's Booleans are
+    much faster when a seam does not graze another argument's face). Ignored for B-rep inputs.
 
     Raises
     ------
@@ -182,7 +228,7 @@ def surface_to_solid(surface: ClosedSurface, *, tol: float) -> TopoDS_Solid:
     if surface.brep is not None:  # a B-rep input keeps its trimmed faces: its own solid
         return TopoDS.Solid_s(shape_from_bytes(surface.brep))
     try:
-        faces = surface_to_faces(surface, tol=tol)
+        faces = surface_to_faces(surface, tol=tol, seams=seams)
         sewing = BRepBuilderAPI_Sewing(max(tol, 1e-6 * _size(surface)))
         for f in faces:
             sewing.Add(f)

@@ -191,6 +191,56 @@ def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
     return topo.genus, len(shells), topo.manifold and topo.components == 1
 
 
+def _seams_away(
+    members: Sequence[int], surfaces: Sequence[ClosedSurface], samplers: Mapping[int, SurfaceSampler], size: float
+) -> dict[int, dict[int, tuple[float | None, float | None]]]:
+    """Where each member's seams go for the fuse: ``{member: {0: (u, v)}}``.
+
+    A closed single-patch member (no B-rep of its own) may put the seam of each closed
+    direction on any of its knots (an exact reparametrisation). OCCT's edge/face interference
+    of a seam edge that crosses or grazes another member's face is the slowest part of such a
+    fuse, so each seam goes to the knot whose iso curve lies farthest outside the other
+    members (signed distance of 33 samples along it, from the sampled surface and two Newton
+    steps: a choice, not a measure). The first knot, the seam as given, is kept unless another
+    one is more than ``1e-3 * size`` better. Members with no other member near, or whose seam
+    is best where it is, are not listed.
+    """
+    out: dict[int, dict[int, tuple[float | None, float | None]]] = {}
+    boxes = {m: surfaces[m].control_box for m in members}
+    for m in members:
+        s = surfaces[m]
+        if s.brep is not None or len(s.data) != 1:
+            continue
+        lo, hi = boxes[m]
+        near = [o for o in members if o != m and np.all(boxes[o][0] <= hi) and np.all(boxes[o][1] >= lo)]
+        if not near:
+            continue
+        p = s.data[0]
+        origin: list[float | None] = [None, None]
+        for axis, side in ((0, "u0"), (1, "v0")):
+            if p.boundaries.get(side) != "seam":
+                continue
+            d0, d1 = p.domain[axis]
+            knots = np.unique(p.knots_u if axis == 0 else p.knots_v)
+            knots = knots[(knots >= d0) & (knots < d1)]
+            if len(knots) < 2:
+                continue
+            o0, o1 = p.domain[1 - axis]
+            along = np.linspace(o0, o1, 33)
+            uv = np.empty((len(knots), len(along), 2))
+            uv[:, :, axis] = knots[:, None]
+            uv[:, :, 1 - axis] = along[None, :]
+            pts = s.evaluate(uv.reshape(-1, 2), 0)
+            score = np.min([samplers[o].signed_distance(pts, iterations=2) for o in near], axis=0)
+            score = score.reshape(len(knots), len(along)).min(axis=1)
+            best = int(np.flatnonzero(score >= score.max() - 1e-3 * size)[0])
+            if best > 0:
+                origin[axis] = float(knots[best])
+        if origin != [None, None]:
+            out[m] = {0: (origin[0], origin[1])}
+    return out
+
+
 def _fuse_component(
     members: Sequence[int],
     surfaces: Sequence[ClosedSurface],
@@ -202,6 +252,9 @@ def _fuse_component(
 ) -> Component:
     member_surfs = [surfaces[m] for m in members]
     size = _size(member_surfs)
+    seams = _seams_away(members, surfaces, samplers, size)
+    solids = {m: occ.surface_to_solid(surfaces[m], tol=t.linear, seams=seams[m]) if m in seams else solids[m]
+              for m in members}
     outcome = occ.fuse([solids[m] for m in members])
     fused = outcome.shape
     if not occ.is_valid(fused):
@@ -213,7 +266,7 @@ def _fuse_component(
         pieces, fused, outcome = _glued(members, solids, pieces, fused, outcome)
     genus = shells = 0
     manifold = True
-    filled = []
+    filled, volumes = [], []
     outer_edges: dict[int, list] = {}
     for piece in pieces:
         g, n_shells, ok = _piece_topology(piece, size, t)
@@ -221,7 +274,10 @@ def _fuse_component(
         shells += n_shells
         manifold &= ok
         full = occ.fill_voids(piece)
-        if occ.solid_volume(full) <= 0 or not occ.is_valid(full):
+        # the adaptive integration stops early on trimmed B-spline faces at 1e-9 (seen: 5e-6
+        # relative on two bowls); 1e-12 is good to ~1e-9 relative, as for B-rep inputs
+        volumes.append(occ.solid_volume(full, eps=1e-12))
+        if volumes[-1] <= 0 or not occ.is_valid(full):
             raise GeometryKernelError(f"the void-filled union of inputs {list(members)} is invalid")
         filled.append(full)
         for key, edges in _shape_keys(occ.shells_of(full)[0], occ.TopAbs_EDGE).items():
@@ -233,7 +289,7 @@ def _fuse_component(
             "2-manifold; its genus may be wrong", component=index, inputs=members,
         ))
     solid = filled[0] if len(filled) == 1 else occ.compound(filled)
-    volume = float(sum(occ.solid_volume(f) for f in filled))
+    volume = float(sum(volumes))
     polylines = [occ.edge_polyline(e, n=t.curve_samples) for e in outcome.section_edges]
     outer_flags = [any(e.IsSame(o) for o in outer_edges.get(hash(e), [])) for e in outcome.section_edges]
     loops = _loops(members, samplers, polylines, outer_flags, size) if polylines else []

@@ -58,7 +58,11 @@ def test_chain_and_disjoint_components():
     assert {lp.inputs for lp in chain.loops} == {(1, 2), (2, 3)}
     alone = res.components[0]
     assert abs(alone.volume - 4 / 3 * np.pi * 0.125) <= 1e-7
-    assert abs(chain.volume - occ.solid_volume(chain.fused)) <= 1e-9 * chain.volume
+    # 1 and 3 do not meet: two lenses come off the three balls
+    c1, c2, c3 = (np.array(c) for c in ((0, 0, 0), (1.6, 0.1, 0), (3.1, 0.0, 0.2)))
+    exact = (lens_union_volume(1.0, 0.9, float(np.linalg.norm(c2 - c1)))
+             + lens_union_volume(0.9, 0.8, float(np.linalg.norm(c3 - c2))) - 4 / 3 * np.pi * 0.9**3)
+    assert abs(chain.volume - exact) <= 1e-8 * exact
 
 
 def test_nested_and_identical_removed():
@@ -94,14 +98,14 @@ def test_bowls_rim_to_rim_fill_void(shift):
     res, patches, warnings = _unite([a, b])
     comp = res.components[0]
     assert comp.inputs == (0, 1) and comp.shells == 2 and comp.genus == 0
-    fused_vol = occ.solid_volume(comp.fused)
+    fused_vol = occ.solid_volume(comp.fused, eps=1e-12)
     shells = occ.shells_of(comp.fused)
     outer = occ.outer_shell(occ.shapes_of(comp.fused, occ.TopAbs_SOLID)[0])
     inner = [s for s in shells if not s.IsSame(outer)]
     assert len(inner) == 1
-    void = occ.solid_volume(occ.solid_from_shell(inner[0]))
-    assert abs(comp.volume - (fused_vol + void)) <= 1e-6 * comp.volume
-    assert abs(comp.volume - occ.solid_volume(occ.solid_from_shell(outer))) <= 1e-9 * comp.volume
+    void = occ.solid_volume(occ.solid_from_shell(inner[0]), eps=1e-12)
+    assert abs(comp.volume - (fused_vol + void)) <= 1e-8 * comp.volume
+    assert abs(comp.volume - occ.solid_volume(occ.solid_from_shell(outer), eps=1e-12)) <= 1e-9 * comp.volume
     assert len(occ.shells_of(comp.solid)) == 1 and occ.is_valid(comp.solid)
     # outer radius 1.1: between the two hemispheres' volume and that plus the rim band
     assert 4 / 3 * np.pi * 1.1**3 < comp.volume < 4 / 3 * np.pi * 1.1**3 + np.pi * 1.1**2 * 0.2
@@ -170,3 +174,75 @@ def test_unite_progress_with_an_executor_counts_the_same_steps():
     unite(_two_pairs_and_one(), progress=lambda *a: serial.append(a))
     unite(_two_pairs_and_one(), executor=InProcess(), progress=lambda *a: pooled.append(a))
     assert sorted(serial) == sorted(pooled)
+
+
+def _seam_polyline(solid):
+    """Points of the seam edge (closed on its face) of a one-face solid."""
+    from OCP.BRep import BRep_Tool
+
+    face = occ.shapes_of(solid, occ.TopAbs_FACE)[0]
+    seams = [e for e in occ.shapes_of(face, occ.TopAbs_EDGE)
+             if BRep_Tool.IsClosed_s(e, face) and not BRep_Tool.Degenerated_s(e)]
+    assert seams
+    return occ.edge_polyline(seams[0], n=40)
+
+
+def test_fuse_moves_a_grazing_seam_off_the_other_member_exactly():
+    from concavehull_nurbs import load
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+    from concavehull_nurbs.stages.union import _seams_away, _size
+
+    surfs = load("models/paper_fig9.json")[:2]  # the two blobs: A's seam grazes B
+    samplers = {m: SurfaceSampler(surfs[m]) for m in (0, 1)}
+    size = _size(surfs)
+    seams = _seams_away([0, 1], surfs, samplers, size)
+    # the choice is the surface's own, whatever the order of the members
+    assert _seams_away([1, 0], surfs, samplers, size) == seams
+    assert 0 in seams
+    knot = seams[0][0][0]
+    assert knot in np.unique(surfs[0].data[0].knots_u)
+    v = np.linspace(0.0, 1.0, 201)
+    old_iso = surfs[0].evaluate(np.column_stack([np.zeros_like(v), v]), 0)
+    new_iso = surfs[0].evaluate(np.column_stack([np.full_like(v, knot), v]), 0)
+    assert samplers[1].signed_distance(old_iso).min() < 0  # the given seam enters B
+    assert samplers[1].signed_distance(new_iso).min() > 0.01 * size  # the chosen one stays out
+    moved = occ.surface_to_solid(surfs[0], tol=1e-7, seams=seams[0])
+    given = occ.surface_to_solid(surfs[0], tol=1e-7)
+    assert occ.is_valid(moved)
+    # an exact reparametrisation: same volume, and the seam edge is the iso curve at the knot
+    assert occ.solid_volume(moved, eps=1e-12) == pytest.approx(occ.solid_volume(given, eps=1e-12), rel=1e-11)
+    seam = _seam_polyline(moved)[2:-2]  # off the poles, where u is undefined
+    _, uv, _, dist = samplers[0].project(seam)
+    assert dist.max() < 1e-9 * size and np.allclose(uv[:, 0], knot, rtol=0, atol=1e-9)
+    # the union is the same solid (OCCT's own volume of both fuses)
+    other = occ.surface_to_solid(surfs[1], tol=1e-7)
+    a = occ.fuse([given, other]).shape
+    b = occ.fuse([moved, other]).shape
+    assert occ.is_valid(a) and occ.is_valid(b)
+    assert occ.solid_volume(b, eps=1e-12) == pytest.approx(occ.solid_volume(a, eps=1e-12), rel=1e-8)
+
+
+@pytest.mark.parametrize("fmt", ["step", "iges"])
+def test_a_union_with_moved_seams_survives_a_file_round_trip(tmp_path, fmt):
+    from concavehull_nurbs.kernel import exchange
+
+    r1, r2, d = 1.0, 0.8, 1.3
+    surfs = [shapes.sphere((0, 0, 0), r1), shapes.sphere((d, 0.05, 0), r2)]
+    for seam in (0.25, 0.5):  # the knots between the sphere's quarter circles
+        moved = occ.surface_to_solid(surfs[0], tol=1e-7, seams={0: (seam, None)})
+        union = occ.fuse([moved, occ.surface_to_solid(surfs[1], tol=1e-7)]).shape
+        path = tmp_path / f"u{seam}.{fmt}"
+        (exchange.write_step if fmt == "step" else exchange.write_iges)(union, path)
+        (back,) = (exchange.read_step if fmt == "step" else exchange.read_iges)(path)
+        expected = lens_union_volume(r1, r2, float(np.hypot(d, 0.05)))
+        assert occ.solid_volume(union, eps=1e-12) == pytest.approx(expected, rel=1e-8)
+        assert back.volume == pytest.approx(expected, rel=1e-8)
+
+
+def test_seams_stay_where_they_are_without_a_member_near():
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+    from concavehull_nurbs.stages.union import _seams_away
+
+    surfs = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((5.0, 0.3, 0), 1.0)]
+    samplers = {m: SurfaceSampler(surfs[m]) for m in (0, 1)}
+    assert _seams_away([0, 1], surfs, samplers, 7.0) == {}
