@@ -2,14 +2,17 @@
 
 geomdl is the data model of the package; this module is its evaluator: basis functions and
 their derivatives for arrays of parameters (The NURBS Book, A2.2/A2.3), homogeneous surface
-derivatives and the rational quotient rule (A4.4), all in numpy.
+derivatives and the rational quotient rule (A4.4), in numpy; the surface derivatives also
+as a compiled loop (numba, :mod:`concavehull_nurbs.geometry._bspline_kernels`).
 """
 from __future__ import annotations
 
 from math import comb
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
+from .. import _jit
 from .._typing import FloatArray
 
 __all__ = ["find_spans", "basis_derivatives", "surface_derivatives", "insert_knot_curve"]
@@ -134,6 +137,15 @@ def _spans_and_basis(knots: FloatArray, degree: int, n_ctrl: int, t: FloatArray,
     return hit
 
 
+def _import_kernels() -> ModuleType:
+    from . import _bspline_kernels  # numba
+
+    return _bspline_kernels
+
+
+_load_kernels = _jit.loader(_import_kernels)
+
+
 def surface_derivatives(
     ctrlw: FloatArray,
     knots_u: FloatArray,
@@ -159,7 +171,16 @@ def surface_derivatives(
     -------
     skl : (m, order + 1, order + 1, 3) float
         ``skl[:, k, l]`` is d^(k+l) S / du^k dv^l for ``k + l <= order`` (other entries zero).
+
+    Notes
+    -----
+    Runs the compiled loop of :mod:`concavehull_nurbs.geometry._bspline_kernels` when
+    :data:`concavehull_nurbs._jit.ENABLED` (the same algorithm point by point), this numpy
+    code otherwise.
     """
+    kernels = _load_kernels() if _jit.ENABLED else None
+    if kernels is not None:
+        return kernels.surface_derivatives(ctrlw, knots_u, knots_v, degree_u, degree_v, uv, order)
     nu, nv, _ = ctrlw.shape
     u = np.clip(uv[:, 0], knots_u[degree_u], knots_u[nu])
     v = np.clip(uv[:, 1], knots_v[degree_v], knots_v[nv])

@@ -1,0 +1,168 @@
+"""Compiled (numba) rational surface derivatives, point by point.
+
+The same algorithms as the numpy reference in :mod:`concavehull_nurbs.geometry.bspline`
+(The NURBS Book A2.1 span search, A2.3 basis derivatives, A4.4 rational quotient rule), one
+point at a time without temporary arrays: the closest-point Newton steps, geodesics and
+sampling call them with tens of points, where the vectorised reference is all call overhead.
+``tests/geometry/test_bspline_compiled.py`` compares both. Used when :data:`_jit.ENABLED`.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .._typing import FloatArray
+
+__all__ = ["surface_derivatives"]
+
+
+@njit(cache=True, nogil=True)
+def _span(knots, p, n, t):  # pragma: no cover - compiled
+    """``i`` with ``knots[i] <= t < knots[i + 1]`` clipped to ``[p, n - 1]`` (searchsorted right)."""
+    lo, hi = 0, knots.shape[0]
+    while lo < hi:  # first index with knots[index] > t
+        mid = (lo + hi) // 2
+        if knots[mid] <= t:
+            lo = mid + 1
+        else:
+            hi = mid
+    span = lo - 1
+    if span < p:
+        return p
+    if span > n - 1:
+        return n - 1
+    return span
+
+
+@njit(cache=True, nogil=True)
+def _basis(knots, p, span, t, order, ndu, left, right, a, ders):  # pragma: no cover - compiled
+    """Non-zero basis functions and derivatives into ``ders[:order + 1, :p + 1]`` (A2.3)."""
+    ndu[0, 0] = 1.0
+    for j in range(1, p + 1):
+        left[j] = t - knots[span + 1 - j]
+        right[j] = knots[span + j] - t
+        saved = 0.0
+        for r in range(j):
+            denom = right[r + 1] + left[j - r]
+            ndu[j, r] = denom
+            temp = ndu[r, j - 1] / denom if denom != 0.0 else 0.0
+            ndu[r, j] = saved + right[r + 1] * temp
+            saved = left[j - r] * temp
+        ndu[j, j] = saved
+    for k in range(order + 1):
+        for j in range(p + 1):
+            ders[k, j] = 0.0
+    for j in range(p + 1):
+        ders[0, j] = ndu[j, p]
+    top = order if order < p else p
+    for r in range(p + 1):
+        s1, s2 = 0, 1
+        for j in range(p + 1):
+            a[0, j] = 0.0
+            a[1, j] = 0.0
+        a[0, 0] = 1.0
+        for k in range(1, top + 1):
+            d = 0.0
+            rk = r - k
+            pk = p - k
+            if r >= k:
+                a[s2, 0] = a[s1, 0] / ndu[pk + 1, rk] if ndu[pk + 1, rk] != 0 else 0.0
+                d = a[s2, 0] * ndu[rk, pk]
+            j1 = 1 if rk >= -1 else -rk
+            j2 = k - 1 if r - 1 <= pk else p - r
+            for j in range(j1, j2 + 1):
+                den = ndu[pk + 1, rk + j]
+                a[s2, j] = (a[s1, j] - a[s1, j - 1]) / den if den != 0 else 0.0
+                d = d + a[s2, j] * ndu[rk + j, pk]
+            if r <= pk:
+                den = ndu[pk + 1, r]
+                a[s2, k] = -a[s1, k - 1] / den if den != 0 else 0.0
+                d = d + a[s2, k] * ndu[r, pk]
+            ders[k, r] = d
+            s1, s2 = s2, s1
+    factor = float(p)
+    for k in range(1, order + 1):
+        for j in range(p + 1):
+            ders[k, j] *= factor
+        factor *= p - k
+
+
+@njit(cache=True, nogil=True)
+def _binom(n, k):  # pragma: no cover - compiled
+    out = 1.0
+    for i in range(1, k + 1):
+        out = out * (n - k + i) / i
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _derivatives(ctrlw, knots_u, knots_v, pu, pv, uv, order, skl):  # pragma: no cover - compiled
+    nu, nv = ctrlw.shape[0], ctrlw.shape[1]
+    du = order if order < pu else pu
+    dv = order if order < pv else pv
+    qmax = max(pu, pv) + 1
+    ndu = np.zeros((qmax, qmax))
+    left = np.zeros(qmax)
+    right = np.zeros(qmax)
+    a = np.zeros((2, qmax))
+    bu = np.zeros((order + 1, pu + 1))
+    bv = np.zeros((order + 1, pv + 1))
+    tmp = np.zeros((pv + 1, 4))
+    aw = np.zeros((order + 1, order + 1, 4))
+    lo_u, hi_u = knots_u[pu], knots_u[nu]
+    lo_v, hi_v = knots_v[pv], knots_v[nv]
+    for m in range(uv.shape[0]):
+        u = min(max(uv[m, 0], lo_u), hi_u)
+        v = min(max(uv[m, 1], lo_v), hi_v)
+        su = _span(knots_u, pu, nu, u)
+        sv = _span(knots_v, pv, nv, v)
+        _basis(knots_u, pu, su, u, du, ndu, left, right, a, bu)
+        _basis(knots_v, pv, sv, v, dv, ndu, left, right, a, bv)
+        for k in range(order + 1):
+            for l in range(order + 1):
+                for c in range(4):
+                    aw[k, l, c] = 0.0
+        for k in range(du + 1):
+            for b in range(pv + 1):
+                for c in range(4):
+                    acc = 0.0
+                    for i in range(pu + 1):
+                        acc += bu[k, i] * ctrlw[su - pu + i, sv - pv + b, c]
+                    tmp[b, c] = acc
+            top = dv if dv < order - k else order - k
+            for l in range(top + 1):
+                for c in range(4):
+                    acc = 0.0
+                    for b in range(pv + 1):
+                        acc += bv[l, b] * tmp[b, c]
+                    aw[k, l, c] = acc
+        w0 = aw[0, 0, 3]
+        for k in range(order + 1):
+            for l in range(order + 1):
+                for c in range(3):
+                    skl[m, k, l, c] = 0.0
+        for k in range(order + 1):
+            for l in range(order - k + 1):
+                for c in range(3):
+                    val = aw[k, l, c]
+                    for j in range(1, l + 1):
+                        val -= _binom(l, j) * aw[0, j, 3] * skl[m, k, l - j, c]
+                    for i in range(1, k + 1):
+                        val -= _binom(k, i) * aw[i, 0, 3] * skl[m, k - i, l, c]
+                        v2 = 0.0
+                        for j in range(1, l + 1):
+                            v2 += _binom(l, j) * aw[i, j, 3] * skl[m, k - i, l - j, c]
+                        val -= _binom(k, i) * v2
+                    skl[m, k, l, c] = val / w0
+
+
+def surface_derivatives(
+    ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray, degree_u: int, degree_v: int, uv: FloatArray, order: int
+) -> FloatArray:
+    """As :func:`concavehull_nurbs.geometry.bspline.surface_derivatives`: ``(m, order + 1,
+    order + 1, 3)`` point and partial derivatives of ``uv (m, 2)``."""
+    uv = np.ascontiguousarray(uv, dtype=np.float64).reshape(-1, 2)
+    skl = np.empty((uv.shape[0], order + 1, order + 1, 3))
+    _derivatives(np.ascontiguousarray(ctrlw, dtype=np.float64), np.ascontiguousarray(knots_u, dtype=np.float64),
+                 np.ascontiguousarray(knots_v, dtype=np.float64), int(degree_u), int(degree_v), uv, int(order), skl)
+    return skl
