@@ -246,3 +246,24 @@ def test_seams_stay_where_they_are_without_a_member_near():
     surfs = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((5.0, 0.3, 0), 1.0)]
     samplers = {m: SurfaceSampler(surfs[m]) for m in (0, 1)}
     assert _seams_away([0, 1], surfs, samplers, 7.0) == {}
+
+
+@pytest.mark.parametrize("second", ["sphere", "ellipsoid"])
+def test_torus_union_with_seams_moved_is_valid_and_exact(second):
+    # the torus's given seams graze the second input: OCCT's fuse of the given solids is
+    # invalid (sphere) or 9e-7 off (ellipsoid). Oracle: inclusion-exclusion with OCCT's
+    # common of the torus with both seams on other knots than the ones the stage picks (the
+    # common of the given solids is itself 2e-7 off)
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+
+    torus = shapes.torus((0, 0, 0), (0, 0, 1), 1.0, 0.3)
+    other = (shapes.sphere((1.0, 0.02, 0.1), 0.4) if second == "sphere"
+             else shapes.ellipsoid((1.2, 0.0, 0.0), (0.5, 0.3, 0.6)))
+    res = unite([torus, other])
+    (comp,) = res.components
+    assert occ.is_valid(comp.solid) and comp.genus == 1
+    a = occ.surface_to_solid(torus, tol=1e-7, seams={0: (0.25, 0.25)})
+    b = occ.surface_to_solid(other, tol=1e-7)
+    common = BRepAlgoAPI_Common(a, b).Shape()
+    expected = sum(occ.solid_volume(x, eps=1e-12) for x in (a, b)) - occ.solid_volume(common, eps=1e-12)
+    assert comp.volume == pytest.approx(expected, rel=2e-8)
