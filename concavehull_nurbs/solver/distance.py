@@ -14,6 +14,7 @@ from ..tolerance import Tolerance
 from . import _compiled
 from .bounds import pair_lower_bounds, screen, second_order_lower_bounds, split_by_extent, valid_points
 from .hierarchy import dual_tree_pairs
+from .support import attained, slab_floor
 from .poles import refine_near_poles
 from .revolution import RevolutionNodes, find_axis
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
@@ -112,6 +113,8 @@ class _Search:
         self.axis_tried = False
         self.dual = False  # first-level pairs from the box trees (many sub-patches)
         self.spread: FloatArray | None = None  # (k, 4): the second-order bounds' error shares, on a continuum
+        self._floor_of: Incumbent | None = None  # the incumbent the slab floor was evaluated for
+        self.floor: float | None = None  # solver.support: a lower bound of every pair along its direction
 
     # ------------------------------------------------------------------ the incumbent
     def _direction(self) -> FloatArray | None:
@@ -182,6 +185,12 @@ class _Search:
         if not self.ring and self.clock.boxes > t.max_boxes // RING_SHARE and self._on_continuum():
             self.ring = True  # a continuum of minima: second-order bounds from now on
         lb = self.lb
+        if self._floor_of is not self.best:
+            self._floor_of = self.best
+            self.floor = slab_floor(self.pa, self.pb, self.e)
+        if attained(self.floor, ub, self.scale):
+            # the incumbent attains a lower bound of every pair (two convex solids): it is the minimum
+            np.maximum(lb, self.floor, out=lb)
         if not self.axis_tried and (self.ring or self.clock.boxes > t.max_boxes // RING_SHARE):
             self._find_axis()  # a continuum about an axis (also on trim boundaries, where the rank test is blind)
         if self.rev is not None:

@@ -1,0 +1,255 @@
+"""Support functions of prepared surfaces: a slab lower bound of the distance of two solids.
+
+For any unit direction ``e`` and point sets ``A``, ``B``, ``|y - x| >= (y - x) . e``, so
+
+    dist(A, B)  >=  min_B y . e  -  max_A x . e  =  -h_B(-e) - h_A(e),
+
+with ``h`` the support function. For two convex solids and ``e`` the direction of their
+shortest segment this is their distance (the supporting planes at its ends separate them);
+:class:`~concavehull_nurbs.solver.distance._Search` evaluates it along the incumbent's
+direction and, when the incumbent attains it (within ``ATTAINED`` of the size), the incumbent
+is the global minimum: every pair of sub-patches is bounded by it and the search stops.
+Cylinders, cones and boxes of B-rep solids, in any placement, end there.
+
+The bound of ``h`` must be certified, and tight on elementary faces. It is the largest of the
+sub-patches' bounds (:func:`support`), each read from the data:
+
+* a sub-patch whose rows are rational quadratic arcs about an axis of its own (the arc check of
+  :func:`~concavehull_nurbs.solver.revolution.arc_residuals`: OCCT's cylinders, cones, tori,
+  spheres and their circular edges) is ``o + Rot(phi) (r, h)`` with ``phi`` on its arc and
+  ``(r, h)`` in the hull of the profile's control points ``(r_j, h_j)``; with ``e = e_a a +
+  e_perp``, ``(x - o) . e = h e_a + r g(phi)`` where ``g`` is at most ``|e_perp|`` when the
+  direction of ``e_perp`` lies on the arc, else the larger of its ends' values: the bound
+  ``max_j h_j e_a + r_j g_max``, exact for straight profiles (cylinders, cones, flat rings),
+  plus the arc check's margin;
+* any other sub-patch lies in the hull of its control points (positive weights): their
+  largest projection (exact for the rectangles of a box);
+* a planar trimmed face is left out when the surface has B-rep edges: a planar region lies in
+  the convex hull of its boundary, whose edges are sub-patches of their own (the property of
+  B-rep faces the trim screening relies on as well).
+
+Nothing here is public.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from weakref import WeakKeyDictionary
+
+import numpy as np
+
+from .._typing import FloatArray
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, arc_axis, arc_residuals
+from .subdivision import Prepared
+
+__all__ = ["Supports", "supports", "support", "slab_floor", "attained"]
+
+ROUNDING = 1e-13  # rounding of the bound, relative to the size and the distance from the origin
+ATTAINED = 1e-11  # the incumbent attains the floor within this fraction of the size
+
+_WIDTH = {"o": 3, "a": 3, "e0": 3, "e2": 3, "mid": 3, "pc": 2, "pf0": 2, "pf2": 2, "pmid": 2}
+_CACHE: "WeakKeyDictionary[Prepared, Supports]" = WeakKeyDictionary()
+
+
+@dataclass(frozen=True)
+class Supports:
+    """What the support bound of a prepared surface reads, per kind of sub-patch.
+
+    Attributes
+    ----------
+    points : (n, 3) float
+        Control points of the sub-patches bounded by their hull.
+    o, a : (k, 3) float
+        Axis point and unit direction of each arc sub-patch.
+    e0, e2 : (k, 3) float
+        Unit directions of its arc's ends from the axis.
+    mid : (k, 3) float
+        Unit bisector of the arc.
+    half : (k,) float
+        Cosine of the arc's half angle.
+    r, h : (k, m) float
+        Profile control points (radius, height along ``a`` from ``o``).
+    pc, prad, pf0, pf2, pmid, phalf, pmargin
+        The profile as a circular arc in the ``(r, h)`` half-plane, where it is one
+        (``pmargin`` finite): centre, radius, end and bisector directions, half angle's cosine.
+    margin : (k,) float
+        Deviation of the net from the exact arc structure (added to the bound).
+    size : float
+        Size plus distance from the origin (the rounding's scale).
+    """
+
+    points: FloatArray
+    o: FloatArray
+    a: FloatArray
+    e0: FloatArray
+    e2: FloatArray
+    mid: FloatArray
+    half: FloatArray
+    r: FloatArray
+    h: FloatArray
+    margin: FloatArray
+    pc: FloatArray
+    prad: FloatArray
+    pf0: FloatArray
+    pf2: FloatArray
+    pmid: FloatArray
+    phalf: FloatArray
+    pmargin: FloatArray
+    size: float
+
+
+def _own_axes(nets: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """Axis of the widest arc row of each net ``(k, 3, m, 4)`` (rows ``0:3`` along the arc)."""
+    k = nets.shape[0]
+    o, a = np.zeros((k, 3)), np.zeros((k, 3))
+    found = np.zeros(k, bool)
+    x = nets[..., :3] / nets[..., 3:4]
+    wide = np.argmax(np.linalg.norm(x[:, 0] - x[:, 1], axis=-1), axis=1)
+    for i in range(k):
+        axis = arc_axis(nets[i, :, wide[i]])
+        if axis is not None:
+            o[i], a[i] = axis
+            found[i] = True
+    return o, a, found
+
+
+def _arcs(nets: FloatArray, scale: float) -> tuple[np.ndarray, dict[str, FloatArray]]:
+    """Which nets ``(k, 3, m, 4)`` turn about an axis of their own, and their support data."""
+    o, a, found = _own_axes(nets)
+    w = nets[..., 3]
+    x = nets[..., :3] / w[..., None]
+    d = x - o[:, None, None, :]
+    h = np.einsum("kijc,kc->kij", d, a)
+    rho = d - h[..., None] * a[:, None, None, :]
+    r = np.linalg.norm(rho, axis=-1)
+    j = np.argmax(r[:, 0], axis=1)
+    rmax, e0, e2, cos, _, res, wres = arc_residuals(w, h, rho, r, j)
+    eps = ARC_RESIDUAL * scale
+    ok = found & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
+    ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
+    mid = e0 + e2
+    mid = mid / np.maximum(np.linalg.norm(mid, axis=1), 1e-300)[:, None]
+    data = dict(o=o, a=a, e0=e0, e2=e2, mid=mid, half=np.sqrt(0.5 * (1.0 + cos)), r=r[:, 0], h=h[:, 0],
+                margin=2.0 * res + 4.0 * wres * rmax + 1e-14 * scale)
+    data.update(_profile_arcs(r[:, 0], h[:, 0], w[:, 0], scale))
+    return ok, data
+
+
+def _profile_arcs(r: FloatArray, h: FloatArray, w: FloatArray, scale: float) -> dict[str, FloatArray]:
+    """Profiles ``(k, 3)`` that are circular arcs in the meridian half-plane (a torus's tube).
+
+    Returns
+    -------
+    dict
+        ``pc`` (k, 2) centre, ``prad`` (k,) radius, ``pf0``, ``pf2``, ``pmid`` (k, 2) unit end
+        and bisector directions, ``phalf`` (k,) cosine of the half angle, ``pmargin`` (k,)
+        (``inf`` where the profile is not such an arc: its control points bound it then).
+    """
+    k = r.shape[0]
+    out = dict(pc=np.zeros((k, 2)), prad=np.zeros(k), pf0=np.zeros((k, 2)), pf2=np.zeros((k, 2)),
+               pmid=np.zeros((k, 2)), phalf=np.ones(k), pmargin=np.full(k, np.inf))
+    if r.shape[1] != 3:
+        return out
+    for i in range(k):
+        rows = np.array([[r[i, j] * w[i, j], h[i, j] * w[i, j], 0.0, w[i, j]] for j in range(3)])
+        axis = arc_axis(rows)
+        if axis is None:
+            continue
+        c = axis[0]
+        off = rows[:, :3] / rows[:, 3:4] - c  # (3, 3), in the plane z = 0
+        rr = np.linalg.norm(off, axis=1)
+        rmax, f0, f2, cos, _, res, wres = arc_residuals(w[i][:, None][None], np.zeros((1, 3, 1)), off[None, :, None, :],
+                                                         rr[None, :, None], np.zeros(1, np.intp))
+        if not (res[0] <= ARC_RESIDUAL * scale and wres[0] <= WEIGHT_RESIDUAL and cos[0] > np.cos(MAX_ARC) and w[i].min() > 0):
+            continue
+        mid = f0[0, :2] + f2[0, :2]
+        out["pc"][i], out["prad"][i] = c[:2], rmax[0]
+        out["pf0"][i], out["pf2"][i] = f0[0, :2], f2[0, :2]
+        out["pmid"][i] = mid / max(float(np.linalg.norm(mid)), 1e-300)
+        out["phalf"][i] = np.sqrt(0.5 * (1.0 + cos[0]))
+        out["pmargin"][i] = 2.0 * res[0] + 4.0 * wres[0] * rmax[0] + 1e-14 * scale
+    return out
+
+
+def _arc_max(q: FloatArray, f0: FloatArray, f2: FloatArray, mid: FloatArray, half: FloatArray) -> FloatArray:
+    """``max q . u`` over the unit vectors ``u`` of arcs (ends ``f0``, ``f2``, bisector ``mid``, half angle's cosine ``half``)."""
+    n = np.linalg.norm(q, axis=1)
+    on_arc = np.einsum("kc,kc->k", q, mid) >= half * n
+    return np.where(on_arc, n, np.maximum(np.einsum("kc,kc->k", q, f0), np.einsum("kc,kc->k", q, f2)))
+
+
+def supports(p: Prepared) -> Supports:
+    """The support data of a prepared surface (cached per surface)."""
+    try:
+        return _CACHE[p]
+    except KeyError:
+        pass
+    out = _read(p)
+    _CACHE[p] = out
+    return out
+
+
+def _read(p: Prepared) -> Supports:
+    nets = p.nets
+    keep = np.ones(nets.shape[0], bool)
+    if len(p.edges):
+        # planar trimmed faces lie in the hull of their boundary: the edges, bounded themselves
+        nf = p.n_faces
+        planar = p.trimmed_patch[:nf] & np.any(p.plane_normal[:nf] != 0, axis=1)
+        keep &= ~((p.patch < nf) & planar[np.minimum(p.patch, nf - 1)])
+    arc = np.zeros(nets.shape[0], bool)
+    parts: list[dict[str, FloatArray]] = []
+    for ax in (0, 1):
+        if nets.shape[1 + ax] != 3:
+            continue
+        rest = np.flatnonzero(keep & ~arc)
+        if rest.size == 0:
+            break
+        net = nets[rest] if ax == 0 else nets[rest].transpose(0, 2, 1, 3)
+        ok, data = _arcs(net, p.scale)
+        arc[rest[ok]] = True
+        parts.append({k: v[ok] for k, v in data.items()})
+    hull = keep & ~arc
+    pts = (nets[hull, ..., :3] / nets[hull, ..., 3:4]).reshape(-1, 3)
+    m = max((d["r"].shape[1] for d in parts), default=1)
+
+    def cat(key: str, width: int | None = None) -> FloatArray:
+        got = [d[key] for d in parts]
+        if width is not None:  # profiles of both directions padded with their last point
+            got = [np.concatenate([g, np.repeat(g[:, -1:], width - g.shape[1], axis=1)], axis=1) for g in got]
+        if not got:
+            return np.zeros((0, width) if width is not None else (0, _WIDTH.get(key, 0)) if key in _WIDTH else 0)
+        return np.concatenate(got)
+
+    corner = float(np.max(np.abs(p.surface.control_box))) if hasattr(p.surface, "control_box") else 0.0
+    return Supports(pts, cat("o"), cat("a"), cat("e0"), cat("e2"), cat("mid"), cat("half"), cat("r", m), cat("h", m),
+                    cat("margin"), cat("pc"), cat("prad"), cat("pf0"), cat("pf2"), cat("pmid"), cat("phalf"), cat("pmargin"),
+                    float(p.scale + corner))
+
+
+def support(s: Supports, e: FloatArray) -> float:
+    """Certified upper bound of ``max x . e`` over the surface (``e`` a unit ``(3,)``)."""
+    best = float(np.max(s.points @ e)) if s.points.size else -np.inf
+    if s.o.shape[0]:
+        ea = s.a @ e
+        perp = e[None, :] - ea[:, None] * s.a
+        g = _arc_max(perp, s.e0, s.e2, s.mid, s.half)
+        prof = np.max(s.h * ea[:, None] + s.r * g[:, None], axis=1)  # the profile's control points
+        q = np.column_stack([g, ea])  # (r, h) . q over the profile
+        exact = np.einsum("kc,kc->k", q, s.pc) + s.prad * _arc_max(q, s.pf0, s.pf2, s.pmid, s.phalf) + s.pmargin
+        top = s.o @ e + np.minimum(prof, exact) + s.margin
+        best = max(best, float(np.max(top)))
+    return best
+
+
+def slab_floor(pa: Prepared, pb: Prepared, e: FloatArray | None) -> float | None:
+    """The lower bound ``-h_b(-e) - h_a(e)`` of the distance of two surfaces, less the rounding (None without ``e``)."""
+    if e is None:
+        return None
+    sa, sb = supports(pa), supports(pb)
+    e = np.asarray(e, float)
+    return -support(sb, -e) - support(sa, e) - ROUNDING * (sa.size + sb.size)
+
+
+def attained(floor: float | None, d: float, scale: float) -> bool:
+    """Whether the distance ``d`` of a pair of surface points attains the floor (within ``ATTAINED``)."""
+    return floor is not None and d <= floor + ATTAINED * scale
