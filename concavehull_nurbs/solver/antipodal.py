@@ -53,6 +53,13 @@ the same branch and bound with the sphere reduced to one point, whatever its net
 orientation, and the same certificate. Pairs closer than ``tol.linear`` or with the other
 surface inside the ball go to the general solve, which decides them as before.
 
+Every search also has one bound for all its pairs: along the incumbent's direction ``e``,
+``min_b y . e - max_a x . e`` from certified support functions of both surfaces
+(:mod:`concavehull_nurbs.solver.support`: exact on sub-patches of revolution with straight or
+circular profiles - OCCT's cylinders, cones, tori and their circular edges - and on planar
+faces). For two convex solids it equals their distance at the minimum; when the incumbent
+attains it, the incumbent is the global minimum and the search stops there.
+
 Nested surfaces (one strictly inside the other) do not intersect, but no segment between
 them has outward normals pointing at each other: :func:`minimum_antipodal_line` raises
 :class:`NestedSurfacesError` for them (the hull stage removes contained inputs before it asks

@@ -46,7 +46,6 @@ __all__ = ["Supports", "supports", "support", "slab_floor", "attained"]
 ROUNDING = 1e-13  # rounding of the bound, relative to the size and the distance from the origin
 ATTAINED = 1e-11  # the incumbent attains the floor within this fraction of the size
 
-_WIDTH = {"o": 3, "a": 3, "e0": 3, "e2": 3, "mid": 3, "pc": 2, "pf0": 2, "pf2": 2, "pmid": 2}
 _CACHE: "WeakKeyDictionary[Prepared, Supports]" = WeakKeyDictionary()
 
 
@@ -198,32 +197,25 @@ def _read(p: Prepared) -> Supports:
         keep &= ~((p.patch < nf) & planar[np.minimum(p.patch, nf - 1)])
     arc = np.zeros(nets.shape[0], bool)
     parts: list[dict[str, FloatArray]] = []
-    for ax in (0, 1):
-        if nets.shape[1 + ax] != 3:
-            continue
-        rest = np.flatnonzero(keep & ~arc)
-        if rest.size == 0:
-            break
+    m = max(nets.shape[1], nets.shape[2])
+    for ax in (0, 1):  # rows along u, then along v
+        rest = np.flatnonzero(keep & ~arc) if nets.shape[1 + ax] == 3 else np.zeros(0, np.intp)
         net = nets[rest] if ax == 0 else nets[rest].transpose(0, 2, 1, 3)
+        if net.shape[1] != 3:  # no arcs along this direction
+            net = np.zeros((0, 3, m, 4))
         ok, data = _arcs(net, p.scale)
         arc[rest[ok]] = True
-        parts.append({k: v[ok] for k, v in data.items()})
+        data = {k: v[ok] for k, v in data.items()}
+        for key in ("r", "h"):  # profiles of both directions padded to one width with their last point
+            g = data[key]
+            data[key] = np.concatenate([g, np.repeat(g[:, -1:], m - g.shape[1], axis=1)], axis=1) if g.shape[0] else np.zeros((0, m))
+        parts.append(data)
     hull = keep & ~arc
     pts = (nets[hull, ..., :3] / nets[hull, ..., 3:4]).reshape(-1, 3)
-    m = max((d["r"].shape[1] for d in parts), default=1)
-
-    def cat(key: str, width: int | None = None) -> FloatArray:
-        got = [d[key] for d in parts]
-        if width is not None:  # profiles of both directions padded with their last point
-            got = [np.concatenate([g, np.repeat(g[:, -1:], width - g.shape[1], axis=1)], axis=1) for g in got]
-        if not got:
-            return np.zeros((0, width) if width is not None else (0, _WIDTH.get(key, 0)) if key in _WIDTH else 0)
-        return np.concatenate(got)
-
-    corner = float(np.max(np.abs(p.surface.control_box))) if hasattr(p.surface, "control_box") else 0.0
-    return Supports(pts, cat("o"), cat("a"), cat("e0"), cat("e2"), cat("mid"), cat("half"), cat("r", m), cat("h", m),
-                    cat("margin"), cat("pc"), cat("prad"), cat("pf0"), cat("pf2"), cat("pmid"), cat("phalf"), cat("pmargin"),
-                    float(p.scale + corner))
+    both = {k: np.concatenate([d[k] for d in parts]) for k in parts[0]}
+    box = getattr(p.surface, "control_box", None)  # a sphere's centre (solver.sphere_distance) has none
+    corner = float(np.max(np.abs(box))) if box is not None else 0.0
+    return Supports(pts, size=float(p.scale + corner), **both)
 
 
 def support(s: Supports, e: FloatArray) -> float:
