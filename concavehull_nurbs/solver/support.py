@@ -33,12 +33,13 @@ Nothing here is public.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from .._typing import FloatArray
-from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, arc_axis, arc_residuals
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, arc_residuals
 from .subdivision import Prepared
 
 __all__ = ["Supports", "supports", "support", "slab_floor", "attained"]
@@ -96,19 +97,28 @@ class Supports:
     size: float
 
 
+def _arc_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """Centres and unit plane normals of the circles through arc rows ``x`` ``(k, 3, 3)`` (Cartesian).
+
+    The batch form of :func:`~concavehull_nurbs.solver.revolution.arc_axis`: the middle control
+    point is where the end tangents meet. Returns ``(centre, normal, found)``.
+    """
+    x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
+    m = 0.5 * (x0 + x2)
+    n = np.cross(x0 - x1, x2 - x1)
+    nn = np.linalg.norm(n, axis=1)
+    d1 = np.einsum("kc,kc->k", x1 - m, x1 - m)
+    chord = np.einsum("kc,kc->k", x0 - x1, x0 - x1)
+    found = (nn > 1e-12 * np.maximum(chord, 1e-300)) & (d1 > 0)
+    centre = x1 + (m - x1) * (chord / np.where(found, d1, 1.0))[:, None]
+    return np.where(found[:, None], centre, 0.0), n / np.where(found, nn, 1.0)[:, None], found
+
+
 def _own_axes(nets: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
     """Axis of the widest arc row of each net ``(k, 3, m, 4)`` (rows ``0:3`` along the arc)."""
-    k = nets.shape[0]
-    o, a = np.zeros((k, 3)), np.zeros((k, 3))
-    found = np.zeros(k, bool)
     x = nets[..., :3] / nets[..., 3:4]
     wide = np.argmax(np.linalg.norm(x[:, 0] - x[:, 1], axis=-1), axis=1)
-    for i in range(k):
-        axis = arc_axis(nets[i, :, wide[i]])
-        if axis is not None:
-            o[i], a[i] = axis
-            found[i] = True
-    return o, a, found
+    return _arc_axes(x[np.arange(x.shape[0]), :, wide])
 
 
 def _arcs(nets: FloatArray, scale: float) -> tuple[np.ndarray, dict[str, FloatArray]]:
@@ -146,26 +156,20 @@ def _profile_arcs(r: FloatArray, h: FloatArray, w: FloatArray, scale: float) -> 
     k = r.shape[0]
     out = dict(pc=np.zeros((k, 2)), prad=np.zeros(k), pf0=np.zeros((k, 2)), pf2=np.zeros((k, 2)),
                pmid=np.zeros((k, 2)), phalf=np.ones(k), pmargin=np.full(k, np.inf))
-    if r.shape[1] != 3:
+    if r.shape[1] != 3 or k == 0:
         return out
-    for i in range(k):
-        rows = np.array([[r[i, j] * w[i, j], h[i, j] * w[i, j], 0.0, w[i, j]] for j in range(3)])
-        axis = arc_axis(rows)
-        if axis is None:
-            continue
-        c = axis[0]
-        off = rows[:, :3] / rows[:, 3:4] - c  # (3, 3), in the plane z = 0
-        rr = np.linalg.norm(off, axis=1)
-        rmax, f0, f2, cos, _, res, wres = arc_residuals(w[i][:, None][None], np.zeros((1, 3, 1)), off[None, :, None, :],
-                                                         rr[None, :, None], np.zeros(1, np.intp))
-        if not (res[0] <= ARC_RESIDUAL * scale and wres[0] <= WEIGHT_RESIDUAL and cos[0] > np.cos(MAX_ARC) and w[i].min() > 0):
-            continue
-        mid = f0[0, :2] + f2[0, :2]
-        out["pc"][i], out["prad"][i] = c[:2], rmax[0]
-        out["pf0"][i], out["pf2"][i] = f0[0, :2], f2[0, :2]
-        out["pmid"][i] = mid / max(float(np.linalg.norm(mid)), 1e-300)
-        out["phalf"][i] = np.sqrt(0.5 * (1.0 + cos[0]))
-        out["pmargin"][i] = 2.0 * res[0] + 4.0 * wres[0] * rmax[0] + 1e-14 * scale
+    x = np.stack([r, h, np.zeros_like(r)], axis=-1)  # (k, 3, 3): the profile in the plane z = 0
+    c, _, found = _arc_axes(x)
+    off = x - c[:, None, :]
+    rr = np.linalg.norm(off, axis=-1)
+    rmax, f0, f2, cos, _, res, wres = arc_residuals(w[:, :, None], np.zeros((k, 3, 1)), off[:, :, None, :], rr[:, :, None],
+                                                     np.zeros(k, np.intp))
+    ok = found & (res <= ARC_RESIDUAL * scale) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & np.all(w > 0, axis=1)
+    mid = f0[:, :2] + f2[:, :2]
+    mid = mid / np.maximum(np.linalg.norm(mid, axis=1), 1e-300)[:, None]
+    for key, value in (("pc", c[:, :2]), ("prad", rmax), ("pf0", f0[:, :2]), ("pf2", f2[:, :2]), ("pmid", mid),
+                       ("phalf", np.sqrt(0.5 * (1.0 + cos))), ("pmargin", 2.0 * res + 4.0 * wres * rmax + 1e-14 * scale)):
+        out[key][ok] = value[ok]
     return out
 
 
@@ -174,6 +178,12 @@ def _arc_max(q: FloatArray, f0: FloatArray, f2: FloatArray, mid: FloatArray, hal
     n = np.linalg.norm(q, axis=1)
     on_arc = np.einsum("kc,kc->k", q, mid) >= half * n
     return np.where(on_arc, n, np.maximum(np.einsum("kc,kc->k", q, f0), np.einsum("kc,kc->k", q, f2)))
+
+
+@lru_cache(maxsize=8)
+def _no_arcs(m: int) -> dict[str, FloatArray]:
+    """The support data of no arc sub-patch, profiles of width ``m`` (read only)."""
+    return {k: v[:0] for k, v in _arcs(np.zeros((0, 3, m, 4)), 1.0)[1].items()}
 
 
 def supports(p: Prepared) -> Supports:
@@ -201,8 +211,9 @@ def _read(p: Prepared) -> Supports:
     for ax in (0, 1):  # rows along u, then along v
         rest = np.flatnonzero(keep & ~arc) if nets.shape[1 + ax] == 3 else np.zeros(0, np.intp)
         net = nets[rest] if ax == 0 else nets[rest].transpose(0, 2, 1, 3)
-        if net.shape[1] != 3:  # no arcs along this direction
-            net = np.zeros((0, 3, m, 4))
+        if net.shape[0] == 0 or net.shape[1] != 3:  # no arcs along this direction
+            parts.append(_no_arcs(m))
+            continue
         ok, data = _arcs(net, p.scale)
         arc[rest[ok]] = True
         data = {k: v[ok] for k, v in data.items()}
