@@ -113,6 +113,7 @@ class _Search:
         self.axis_tried = False
         self.dual = False  # first-level pairs from the box trees (many sub-patches)
         self.spread: FloatArray | None = None  # (k, 4): the second-order bounds' error shares, on a continuum
+        self.slab = True  # whether the slab bound of solver.support is used
         self._floor_of: Incumbent | None = None  # the incumbent the slab floor was evaluated for
         self.floor: float | None = None  # solver.support: a lower bound of every pair along its direction
 
@@ -185,7 +186,7 @@ class _Search:
         if not self.ring and self.clock.boxes > t.max_boxes // RING_SHARE and self._on_continuum():
             self.ring = True  # a continuum of minima: second-order bounds from now on
         lb = self.lb
-        if self._floor_of is not self.best:
+        if self.slab and self._floor_of is not self.best:
             self._floor_of = self.best
             self.floor = slab_floor(self.pa, self.pb, self.e)
         if attained(self.floor, ub, self.scale):

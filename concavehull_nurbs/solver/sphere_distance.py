@@ -373,6 +373,7 @@ def _point_search(point: CentrePoint, prep: Prepared, t: Tolerance, stop_below: 
     point and the surface's sub-patches, with the bounds and rules of this module added
     after the seed and after every split."""
     search = _Search(point, prep, t, stop_below)
+    search.slab = False  # the bounds about the nodes' own axes (_Turns) are exact already
     # the point's node never splits (at the depth budget, a split returns the node itself)
     search.ta.depth[search.ta.roots[0]] = t.max_depth
     search.seed()

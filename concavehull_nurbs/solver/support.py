@@ -75,6 +75,9 @@ class Supports:
         Deviation of the net from the exact arc structure (added to the bound).
     size : float
         Size plus distance from the origin (the rounding's scale).
+    elementary : bool
+        Whether every face sub-patch is an arc sub-patch or planar (then the bound is tight
+        on the solid's own supporting points; else the slab bound is not tried).
     """
 
     points: FloatArray
@@ -95,6 +98,7 @@ class Supports:
     phalf: FloatArray
     pmargin: FloatArray
     size: float
+    elementary: bool
 
 
 def _arc_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
@@ -199,6 +203,9 @@ def supports(p: Prepared) -> Supports:
 
 def _read(p: Prepared) -> Supports:
     nets = p.nets
+    if p.P != 2 and p.Q != 2 and not np.all(np.any(p.plane_normal[: p.n_faces] != 0, axis=1)):
+        # no arcs (they are quadratic) and a freeform face: not elementary, nothing to read
+        return Supports(np.zeros((0, 3)), size=0.0, elementary=False, **_no_arcs(1))
     keep = np.ones(nets.shape[0], bool)
     if len(p.edges):
         # planar trimmed faces lie in the hull of their boundary: the edges, bounded themselves
@@ -226,7 +233,11 @@ def _read(p: Prepared) -> Supports:
     both = {k: np.concatenate([d[k] for d in parts]) for k in parts[0]}
     box = getattr(p.surface, "control_box", None)  # a sphere's centre (solver.sphere_distance) has none
     corner = float(np.max(np.abs(box))) if box is not None else 0.0
-    return Supports(pts, size=float(p.scale + corner), **both)
+    # elementary: every face sub-patch kept is an arc sub-patch or planar (the bound is tight)
+    face = keep & (p.patch < p.n_faces)
+    planar_face = np.any(p.plane_normal[np.minimum(p.patch, len(p.plane_normal) - 1)] != 0, axis=1)
+    elementary = bool(np.all(arc[face] | planar_face[face]))
+    return Supports(pts, size=float(p.scale + corner), elementary=elementary, **both)
 
 
 def support(s: Supports, e: FloatArray) -> float:
@@ -245,10 +256,20 @@ def support(s: Supports, e: FloatArray) -> float:
 
 
 def slab_floor(pa: Prepared, pb: Prepared, e: FloatArray | None) -> float | None:
-    """The lower bound ``-h_b(-e) - h_a(e)`` of the distance of two surfaces, less the rounding (None without ``e``)."""
+    """The lower bound ``-h_b(-e) - h_a(e)`` of the distance of two surfaces, less the rounding.
+
+    None without ``e`` and unless both surfaces are elementary (:attr:`Supports.elementary`):
+    the control points of freeform sub-patches bound their support too loosely for the bound
+    to be attained, and the search does not pay for it.
+    """
     if e is None:
         return None
-    sa, sb = supports(pa), supports(pb)
+    sa = supports(pa)
+    if not sa.elementary:
+        return None
+    sb = supports(pb)
+    if not sb.elementary:
+        return None
     e = np.asarray(e, float)
     return -support(sb, -e) - support(sa, e) - ROUNDING * (sa.size + sb.size)
 
