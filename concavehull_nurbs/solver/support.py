@@ -21,12 +21,17 @@ sub-patches' bounds (:func:`support`), each read from the data:
   e_perp``, ``(x - o) . e = h e_a + r g(phi)`` where ``g`` is at most ``|e_perp|`` when the
   direction of ``e_perp`` lies on the arc, else the larger of its ends' values: the bound
   ``max_j h_j e_a + r_j g_max``, exact for straight profiles (cylinders, cones, flat rings),
-  plus the arc check's margin;
+  plus the arc check's margin; a profile that is itself a circular arc in the ``(r, h)``
+  half-plane (a torus's tube, checked the same way) gets the arc's exact support instead;
 * any other sub-patch lies in the hull of its control points (positive weights): their
   largest projection (exact for the rectangles of a box);
 * a planar trimmed face is left out when the surface has B-rep edges: a planar region lies in
   the convex hull of its boundary, whose edges are sub-patches of their own (the property of
   B-rep faces the trim screening relies on as well).
+
+The bound is tried only between elementary surfaces, whose every face sub-patch is an arc
+sub-patch or planar (:attr:`Supports.elementary`): on freeform faces the control points bound
+the support too loosely for the incumbent to attain it.
 
 Nothing here is public.
 """
