@@ -13,7 +13,7 @@ import numpy as np
 from .bspline import insert_knot_curve
 from .._typing import FloatArray
 
-__all__ = ["BezierPatch", "bezier_decompose", "split_bezier", "bezier_cartesian"]
+__all__ = ["BezierPatch", "BezierPieces", "bezier_pieces", "bezier_decompose", "split_bezier", "bezier_cartesian"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,34 @@ class BezierPatch:
     def points(self) -> FloatArray:
         """(p + 1, q + 1, 3) float: Cartesian control points."""
         return bezier_cartesian(self.ctrlw)
+
+
+@dataclass(frozen=True)
+class BezierPieces:
+    """The rational Bezier sub-patches of one NURBS patch as arrays (one batch, no object per
+    piece): what the solvers and the tight box work on.
+
+    Attributes
+    ----------
+    nets : (n, p + 1, q + 1, 4) float
+        Homogeneous control nets, row-major over (u span, v span).
+    ranges : (n, 2, 2) float
+        ``[[u0, u1], [v0, v1]]`` of every piece in the patch's parameters.
+    patch : int
+        Index of the patch in its :class:`~concavehull_nurbs.geometry.surface.ClosedSurface`.
+    """
+
+    nets: FloatArray
+    ranges: FloatArray
+    patch: int = 0
+
+    def __len__(self) -> int:
+        return int(self.nets.shape[0])
+
+    def patches(self) -> list[BezierPatch]:
+        """The pieces as :class:`BezierPatch` objects (their nets are views of :attr:`nets`)."""
+        return [BezierPatch(net, (float(r[0, 0]), float(r[0, 1])), (float(r[1, 0]), float(r[1, 1])), self.patch)
+                for net, r in zip(self.nets, self.ranges)]
 
 
 def bezier_cartesian(ctrlw: FloatArray) -> FloatArray:
@@ -75,14 +103,14 @@ def _extraction(knots: FloatArray, degree: int, n: int) -> tuple[FloatArray, Flo
     return hit
 
 
-def bezier_decompose(
+def bezier_pieces(
     ctrlw: FloatArray,
     knots_u: FloatArray,
     knots_v: FloatArray,
     degree_u: int,
     degree_v: int,
     patch: int = 0,
-) -> list[BezierPatch]:
+) -> BezierPieces:
     """Split a clamped NURBS patch into rational Bezier sub-patches by knot insertion.
 
     Parameters
@@ -93,12 +121,21 @@ def bezier_decompose(
         Clamped knot vectors.
     degree_u, degree_v : int
     patch : int
-        Index recorded in the sub-patches.
+        Index recorded with the pieces.
 
     Returns
     -------
-    list of BezierPatch
+    BezierPieces
         Row-major over (u span, v span); empty spans are skipped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> net = np.ones((4, 3, 4))
+    >>> knots = [0, 0, 0, 0.5, 1, 1, 1]
+    >>> pieces = bezier_pieces(net, knots, [0, 0, 0, 1, 1, 1], 2, 2)
+    >>> pieces.nets.shape, pieces.ranges[1].tolist()
+    ((2, 3, 3, 4), [[0.5, 1.0], [0.0, 1.0]])
     """
     ctrlw = np.asarray(ctrlw, float)
     Cu, ku = _extraction(np.asarray(knots_u, float), degree_u, ctrlw.shape[0])
@@ -108,14 +145,43 @@ def bezier_decompose(
     cw = np.matmul(Cv[None], cw).reshape(cw.shape[0], Cv.shape[0], d)
     bu = np.unique(ku)
     bv = np.unique(kv)
-    out: list[BezierPatch] = []
-    for i in range(len(bu) - 1):
-        for j in range(len(bv) - 1):
-            i0 = i * degree_u
-            j0 = j * degree_v
-            net = cw[i0 : i0 + degree_u + 1, j0 : j0 + degree_v + 1].copy()
-            out.append(BezierPatch(net, (float(bu[i]), float(bu[i + 1])), (float(bv[j]), float(bv[j + 1])), patch))
-    return out
+    mu, mv = len(bu) - 1, len(bv) - 1
+    # piece (i, j) is cw[i p : i p + p + 1, j q : j q + q + 1]: one gather of all of them
+    iu = (np.arange(mu) * degree_u)[:, None] + np.arange(degree_u + 1)[None, :]  # (mu, p + 1)
+    iv = (np.arange(mv) * degree_v)[:, None] + np.arange(degree_v + 1)[None, :]  # (mv, q + 1)
+    nets = cw[iu[:, None, :, None], iv[None, :, None, :]]  # (mu, mv, p + 1, q + 1, 4)
+    ranges = np.empty((mu, mv, 2, 2))
+    ranges[:, :, 0, 0], ranges[:, :, 0, 1] = bu[:-1, None], bu[1:, None]
+    ranges[:, :, 1, 0], ranges[:, :, 1, 1] = bv[None, :-1], bv[None, 1:]
+    nets = nets.reshape(mu * mv, degree_u + 1, degree_v + 1, d)
+    ranges = ranges.reshape(mu * mv, 2, 2)
+    nets.flags.writeable = ranges.flags.writeable = False  # shared by the surface's users
+    return BezierPieces(nets, ranges, int(patch))
+
+
+def bezier_decompose(
+    ctrlw: FloatArray,
+    knots_u: FloatArray,
+    knots_v: FloatArray,
+    degree_u: int,
+    degree_v: int,
+    patch: int = 0,
+) -> list[BezierPatch]:
+    """:func:`bezier_pieces` as a list of :class:`BezierPatch` objects (row-major over
+    (u span, v span)).
+
+    Parameters
+    ----------
+    ctrlw : (nu, nv, 4) float
+    knots_u, knots_v : (k,) float
+    degree_u, degree_v : int
+    patch : int
+
+    Returns
+    -------
+    list of BezierPatch
+    """
+    return bezier_pieces(ctrlw, knots_u, knots_v, degree_u, degree_v, patch).patches()
 
 
 def split_bezier(ctrlw: FloatArray, axis: int, t: float = 0.5) -> tuple[FloatArray, FloatArray]:

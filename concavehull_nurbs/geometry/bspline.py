@@ -9,10 +9,11 @@ from __future__ import annotations
 from math import comb
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 from .._typing import FloatArray
 
-__all__ = ["find_spans", "basis_derivatives", "surface_derivatives", "insert_knot_curve"]
+__all__ = ["find_spans", "basis_derivatives", "surface_derivatives", "derivatives_from_basis", "insert_knot_curve"]
 
 
 def find_spans(knots: FloatArray, degree: int, n_ctrl: int, t: FloatArray) -> NDArray[np.intp]:
@@ -163,14 +164,45 @@ def surface_derivatives(
     nu, nv, _ = ctrlw.shape
     u = np.clip(uv[:, 0], knots_u[degree_u], knots_u[nu])
     v = np.clip(uv[:, 1], knots_v[degree_v], knots_v[nv])
+    su, bu = _spans_and_basis(knots_u, degree_u, nu, u, min(order, degree_u))
+    sv, bv = _spans_and_basis(knots_v, degree_v, nv, v, min(order, degree_v))
+    return derivatives_from_basis(ctrlw, degree_u, degree_v, su, bu, sv, bv, order)
+
+
+def derivatives_from_basis(
+    ctrlw: FloatArray,
+    degree_u: int,
+    degree_v: int,
+    su: NDArray[np.intp],
+    bu: FloatArray,
+    sv: NDArray[np.intp],
+    bv: FloatArray,
+    order: int,
+) -> FloatArray:
+    """:func:`surface_derivatives` from the knot spans and basis functions of the points
+    (a tensor grid gathers them from those of its rows and columns; the arithmetic per point
+    is the same, bit for bit).
+
+    Parameters
+    ----------
+    ctrlw : (nu, nv, 4) float
+    degree_u, degree_v : int
+    su, sv : (m,) int
+        Knot spans (:func:`find_spans`).
+    bu, bv : (m, min(order, degree_u) + 1, degree_u + 1), (m, min(order, degree_v) + 1, degree_v + 1) float
+        Basis functions and derivatives (:func:`basis_derivatives`).
+    order : int
+
+    Returns
+    -------
+    skl : (m, order + 1, order + 1, 3) float
+    """
     du = min(order, degree_u)
     dv = min(order, degree_v)
-    su, bu = _spans_and_basis(knots_u, degree_u, nu, u, du)
-    sv, bv = _spans_and_basis(knots_v, degree_v, nv, v, dv)
-    iu = (su - degree_u)[:, None] + np.arange(degree_u + 1)[None, :]
-    iv = (sv - degree_v)[:, None] + np.arange(degree_v + 1)[None, :]
-    local = ctrlw[iu[:, :, None], iv[:, None, :]]  # (m, p+1, q+1, 4)
-    m = uv.shape[0]
+    # the (p + 1, q + 1) block of control points of every point's span, copied as one window
+    windows = sliding_window_view(ctrlw, (degree_u + 1, degree_v + 1), axis=(0, 1))  # (., ., 4, p+1, q+1)
+    local = np.ascontiguousarray(windows[su - degree_u, sv - degree_v].transpose(0, 2, 3, 1))  # (m, p+1, q+1, 4)
+    m = su.shape[0]
     aw = np.zeros((m, order + 1, order + 1, 4))
     for k in range(du + 1):
         tmp = np.einsum("ma,mabc->mbc", bu[:, k], local)

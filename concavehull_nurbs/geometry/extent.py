@@ -58,8 +58,9 @@ def tight_box(nets: Sequence[FloatArray], *, precision: float = BOX_PRECISION) -
 
     Parameters
     ----------
-    nets : sequence of (p + 1, q + 1, 4) float
-        Homogeneous control nets (positive weights); pieces of different degrees are allowed.
+    nets : sequence of (p + 1, q + 1, 4) or (m, p + 1, q + 1, 4) float
+        Homogeneous control nets (positive weights), one by one or in batches; pieces of
+        different degrees are allowed.
     precision : float
         Allowed slack per side, relative to the diagonal of the control points' box.
 
@@ -81,10 +82,12 @@ def tight_box(nets: Sequence[FloatArray], *, precision: float = BOX_PRECISION) -
     groups: dict[tuple[int, int], list[FloatArray]] = {}
     for n in nets:
         n = np.asarray(n, float)
-        groups.setdefault(n.shape[:2], []).append(n)
+        n = n[None] if n.ndim == 3 else n
+        if n.shape[0]:
+            groups.setdefault(n.shape[1:3], []).append(n)
     if not groups:
         raise ValueError("a box needs at least one piece")
-    batches = [np.stack(g) for g in groups.values()]
+    batches = [g[0] if len(g) == 1 else np.concatenate(g) for g in groups.values()]
     pts = np.concatenate([bezier_cartesian(b).reshape(-1, 3) for b in batches])
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
     slack = precision * max(size, 1e-300)

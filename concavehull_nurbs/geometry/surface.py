@@ -7,17 +7,18 @@ arrays (:mod:`concavehull_nurbs.geometry.bspline`), about two orders of magnitud
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
-from typing import Any, Iterable, Literal, Sequence
+from functools import cached_property
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 from geomdl import BSpline, NURBS
 from numpy.typing import ArrayLike, NDArray
 
-from .bezier import BezierPatch, bezier_decompose
+from .bezier import BezierPatch, BezierPieces, bezier_pieces
 from .extent import tight_box
 from .bspline import surface_derivatives
-from .closure import first_matches
+from .closure import BoundaryKind, close_single_patch, first_matches, snap_boundaries
+from .quadrature import signed_volume, surface_area
 from .validation import MAX_COORDINATE, _check_size, _defect, _patch_from_any, validate_patch_arrays
 from ..errors import ConcaveHullError, InvalidInputError
 from ..tolerance import as_tolerance
@@ -27,11 +28,6 @@ from .._typing import FloatArray, TolLike
 __all__ = ["ClosedSurface", "PatchData", "BoundaryKind", "bounding_spheres"]
 
 
-#: evaluation points per block of the quadrature (memory in proportion to the net, not its square)
-_QUADRATURE_BLOCK = 1 << 16
-#: Gauss nodes per span added for rational patches
-_RATIONAL_EXTRA = 4
-BoundaryKind = Literal["seam", "pole", "shared"]
 #: a surface enclosing at most this fraction of its size cubed is flat (refused)
 _FLAT_VOLUME = 1e-12
 #: exact primitives this many times above the flat threshold skip the volume check at construction
@@ -104,108 +100,6 @@ def _to_geomdl(data: PatchData) -> NURBS.Surface:
     s.knotvector_u = data.knots_u.tolist()
     s.knotvector_v = data.knots_v.tolist()
     return s
-
-
-def _boundary_rows(ctrlw: FloatArray) -> dict[str, FloatArray]:
-    return {"u0": ctrlw[0], "u1": ctrlw[-1], "v0": ctrlw[:, 0], "v1": ctrlw[:, -1]}
-
-
-def _close_single_patch(
-    ctrlw: FloatArray, gap: float
-) -> tuple[FloatArray, FloatArray, dict[str, BoundaryKind]]:
-    """Classify and snap the four boundaries of a single closed patch.
-
-    Returns the snapped homogeneous net, its exact Cartesian points and the boundary kinds;
-    raises when a boundary is open.
-    """
-    pts = ctrlw[..., :3] / ctrlw[..., 3:4]
-    kinds: dict[str, BoundaryKind] = {}
-    worst: dict[str, float] = {}
-
-    def collapsed(row: FloatArray) -> float:
-        return float(np.max(np.linalg.norm(row - row.mean(axis=0), axis=1)))
-
-    for axis, (lo, hi) in enumerate((("u0", "u1"), ("v0", "v1"))):
-        a = pts[0] if axis == 0 else pts[:, 0]
-        b = pts[-1] if axis == 0 else pts[:, -1]
-        wa = ctrlw[0, :, 3] if axis == 0 else ctrlw[:, 0, 3]
-        wb = ctrlw[-1, :, 3] if axis == 0 else ctrlw[:, -1, 3]
-        seam_gap = float(np.max(np.linalg.norm(a - b, axis=1)))
-        ratio = wb / wa
-        weights_match = bool(np.all(np.abs(ratio - ratio[0]) <= 1e-9 * max(1.0, abs(ratio[0]))))
-        ca, cb = collapsed(a), collapsed(b)
-        if seam_gap <= gap and weights_match and not (ca <= gap and cb <= gap and seam_gap > 0):
-            kinds[lo] = kinds[hi] = "seam"
-            continue
-        for key, cg in ((lo, ca), (hi, cb)):
-            if cg <= gap:
-                kinds[key] = "pole"
-            else:
-                worst[key] = min(seam_gap, cg)
-    if worst:
-        key = sorted(worst)[0]
-        param = {"u0": "u = start", "u1": "u = end", "v0": "v = start", "v1": "v = end"}[key]
-        raise _defect(
-            f"the surface is open: its boundary at {param} neither meets the opposite boundary nor "
-            f"collapses to a point (gap {worst[key]:.3g}, tolerance {gap:.3g})"
-        )
-    ctrlw, snapped = _snap_boundaries(ctrlw, pts, kinds)
-    return ctrlw, snapped, kinds
-
-
-def _snap_boundaries(
-    ctrlw: FloatArray, pts: FloatArray, kinds: dict[str, BoundaryKind]
-) -> tuple[FloatArray, FloatArray]:
-    """Snap the seams and poles of a single patch exactly, given their kinds.
-
-    A seam's two boundaries become their mean, a pole row its mean point (an exact pole stays
-    bit-identical), then the seams are applied again so corners agree.
-
-    Parameters
-    ----------
-    ctrlw : (nu, nv, 4) float
-        Homogeneous net.
-    pts : (nu, nv, 3) float
-        Its Cartesian points ``ctrlw[..., :3] / ctrlw[..., 3:]``.
-    kinds : dict
-        ``"seam"`` or ``"pole"`` for each of ``"u0", "u1", "v0", "v1"``.
-
-    Returns
-    -------
-    ctrlw : (nu, nv, 4) float
-        The snapped homogeneous net (same weights).
-    snapped : (nu, nv, 3) float
-        Its exact Cartesian points.
-    """
-    weights = ctrlw[..., 3].copy()
-    snapped = pts.copy()
-    for axis, (lo, hi) in enumerate((("u0", "u1"), ("v0", "v1"))):
-        a = pts[0] if axis == 0 else pts[:, 0]
-        b = pts[-1] if axis == 0 else pts[:, -1]
-        if kinds[lo] == "seam":
-            mean = 0.5 * (a + b)
-            if axis == 0:
-                snapped[0] = snapped[-1] = mean
-            else:
-                snapped[:, 0] = snapped[:, -1] = mean
-            continue
-        for key, row in ((lo, a), (hi, b)):
-            if kinds[key] == "pole":
-                centre = row[0] if np.all(row == row[0]) else row.mean(axis=0)
-                idx = 0 if key.endswith("0") else -1
-                if axis == 0:
-                    snapped[idx] = centre
-                else:
-                    snapped[:, idx] = centre
-    # poles were snapped after seams: re-apply seams so corners agree
-    for axis, kind_key in ((0, "u0"), (1, "v0")):
-        if kinds.get(kind_key) == "seam":
-            if axis == 0:
-                snapped[-1] = snapped[0]
-            else:
-                snapped[:, -1] = snapped[:, 0]
-    ctrlw = np.concatenate([snapped * weights[..., None], weights[..., None]], axis=2)
-    return ctrlw, snapped
 
 
 class ClosedSurface:
@@ -344,7 +238,7 @@ class ClosedSurface:
             return cls.from_arrays([(ctrlw, knots_u, knots_v, degree_u, degree_v)], name=name, kind=kind, spec=spec,
                                    genus=genus)
         _check_size(size, t)
-        cw, cart = _snap_boundaries(ctrlw, pts, boundaries)
+        cw, cart = snap_boundaries(ctrlw, pts, boundaries)
         self = cls.__new__(cls)
         self.name = name
         self.kind = kind
@@ -384,7 +278,7 @@ class ClosedSurface:
         patches: list[PatchData] = []
         if len(datas) == 1:
             cw, ku, kv, pu, pv = datas[0]
-            cw, cart, kinds = _close_single_patch(cw, gap)
+            cw, cart, kinds = close_single_patch(cw, gap)
             patches.append(PatchData(cw, ku, kv, pu, pv, kinds, cart))
         else:
             patches = _close_multi_patch(datas, gap)
@@ -407,7 +301,7 @@ class ClosedSurface:
 
     #: caches rebuilt cheaply on first use, left out when a surface is pickled (a scene sent to
     #: workers stays small); the tight box and the bounding sphere travel with it
-    _TRANSIENT = ("control_points", "control_box", "bezier_patches")
+    _TRANSIENT = ("control_points", "control_box", "bezier_pieces", "bezier_patches")
 
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
@@ -540,7 +434,7 @@ class ClosedSurface:
         override it with OCCT's box of the trimmed solid). :attr:`control_box` is the looser
         box of the control net.
         """
-        return tight_box([b.ctrlw for b in self.bezier_patches])
+        return tight_box([pieces.nets for pieces in self.bezier_pieces])
 
     def _adopt_bounding_box(self, box: FloatArray) -> None:
         """Keep a :attr:`bounding_box` computed for this surface elsewhere (a worker's copy)."""
@@ -559,12 +453,16 @@ class ClosedSurface:
         return c, r
 
     @cached_property
+    def bezier_pieces(self) -> tuple[BezierPieces, ...]:
+        """Rational Bezier sub-patches of every patch (knot insertion), with exact nets: one
+        array batch per patch (what the solvers use)."""
+        return tuple(bezier_pieces(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, patch=k)
+                     for k, p in enumerate(self._data))
+
+    @cached_property
     def bezier_patches(self) -> tuple[BezierPatch, ...]:
-        """Rational Bezier sub-patches of every patch (knot insertion), with exact nets."""
-        out: list[BezierPatch] = []
-        for k, p in enumerate(self._data):
-            out.extend(bezier_decompose(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, patch=k))
-        return tuple(out)
+        """The :attr:`bezier_pieces` one object each (their nets are views of the batches)."""
+        return tuple(b for pieces in self.bezier_pieces for b in pieces.patches())
 
     @property
     def volume(self) -> float:
@@ -573,22 +471,14 @@ class ClosedSurface:
         return self._volume
 
     def _signed_volume(self) -> float:
-        """``1/3`` of the flux of ``X - c`` through the surface, ``c`` the centre of the nets' box:
-        the same volume as about the origin (the flux of a constant through a closed surface is
-        zero), without the cancellation of digits of a surface far from the origin."""
-        pts = np.concatenate([(p.ctrlw[..., :3] / p.ctrlw[..., 3:4]).reshape(-1, 3) for p in self._data])
-        c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-        total = 0.0
-        for p in self._data:
-            total += _quadrature(p, lambda skl: np.einsum("mi,mi->m", skl[:, 0, 0] - c, np.cross(skl[:, 1, 0], skl[:, 0, 1])) / 3.0)
-        return float(total)
+        """The volume enclosed, negative when the normals point inward
+        (:func:`~concavehull_nurbs.geometry.quadrature.signed_volume`)."""
+        return signed_volume(self._data)
 
     @cached_property
     def area(self) -> float:
         """Surface area (Gauss quadrature per Bezier span)."""
-        return float(
-            sum(_quadrature(p, lambda skl: np.linalg.norm(np.cross(skl[:, 1, 0], skl[:, 0, 1]), axis=1)) for p in self._data)
-        )
+        return surface_area(self._data)
 
     def sample(self, n: int = 16, *, trimmed: bool = True) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
         """A uniform parameter grid per patch (only the points inside the trims of trimmed faces
@@ -752,39 +642,6 @@ def normals_from_derivatives(skl: FloatArray, uv: FloatArray, domain: FloatArray
         n[bad] = alt
         nn = np.linalg.norm(n, axis=1)
     return n / np.maximum(nn, 1e-300)[:, None]
-
-
-@lru_cache(maxsize=None)
-def _gauss_legendre(n: int) -> tuple[FloatArray, FloatArray]:
-    """Nodes and weights of the ``n``-point Gauss-Legendre rule on [-1, 1] (computed once per ``n``)."""
-    return np.polynomial.legendre.leggauss(n)
-
-
-def _quadrature(p: PatchData, integrand) -> float:
-    """Gauss-Legendre integral of ``integrand(skl)`` over the patch's parameter domain.
-
-    The points are evaluated in blocks of rows, so memory stays in proportion to the net. A
-    rational patch's integrands are no polynomials: ``_RATIONAL_EXTRA`` more nodes per span
-    take the volume of the rational sphere from 1.7e-10 to 1e-15 relative.
-    """
-    w = p.ctrlw[..., 3]
-    extra = _RATIONAL_EXTRA if np.any(w != w.flat[0]) else 0
-    nodes, wts = _gauss_legendre(max(8, 2 * max(p.degree_u, p.degree_v) + 4) + extra)
-    bu = np.unique(p.knots_u[p.degree_u : p.ctrlw.shape[0] + 1])
-    bv = np.unique(p.knots_v[p.degree_v : p.ctrlw.shape[1] + 1])
-    uq = ((bu[:-1, None] + bu[1:, None]) / 2 + (bu[1:, None] - bu[:-1, None]) / 2 * nodes[None, :]).ravel()
-    wu = ((bu[1:, None] - bu[:-1, None]) / 2 * wts[None, :]).ravel()
-    vq = ((bv[:-1, None] + bv[1:, None]) / 2 + (bv[1:, None] - bv[:-1, None]) / 2 * nodes[None, :]).ravel()
-    wv = ((bv[1:, None] - bv[:-1, None]) / 2 * wts[None, :]).ravel()
-    rows = max(1, _QUADRATURE_BLOCK // vq.size)
-    total = 0.0
-    for i in range(0, uq.size, rows):
-        uu, vv = np.meshgrid(uq[i : i + rows], vq, indexing="ij")
-        ww = np.outer(wu[i : i + rows], wv)
-        uv = np.column_stack([uu.ravel(), vv.ravel()])
-        skl = surface_derivatives(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v, uv, 1)
-        total += float(np.sum(integrand(skl) * ww.ravel()))
-    return total
 
 
 def _reverse_u(p: PatchData) -> PatchData:

@@ -188,15 +188,11 @@ def _recognise(s: ClosedSurface) -> Sphere | None:
     w0 = s.data[0].ctrlw[..., 3]
     if np.ptp(w0) == 0.0:  # a polynomial surface is never an exact sphere
         return None
-    pieces = s.bezier_patches
-    shapes = {bp.ctrlw.shape for bp in pieces}
-    if len(shapes) != 1:
-        return None
-    nets = np.stack([bp.ctrlw for bp in pieces])
+    (pieces,) = s.bezier_pieces  # one patch: one batch of one shape
+    nets, ranges = pieces.nets, pieces.ranges
     w = nets[..., 3]
     if not np.all(w > 0):
         return None
-    ranges = np.array([[bp.u_range, bp.v_range] for bp in pieces], float)
 
     def candidates():
         spec = s.spec if s.kind == "sphere" and isinstance(s.spec, dict) else None

@@ -54,3 +54,12 @@ def test_tight_box_of_a_flat_piece_and_no_pieces() -> None:
     np.testing.assert_array_equal(tight_box([net]), [[0, 0, 0], [1, 2, 0]])
     with pytest.raises(ValueError):
         tight_box([])
+
+
+def test_batches_of_pieces_give_the_box_of_the_pieces_one_by_one() -> None:
+    s = chn.shapes.blob((0, 0, 0), 1.0, seed=4)
+    (pieces,) = s.bezier_pieces
+    one_by_one = tight_box(list(pieces.nets))
+    np.testing.assert_array_equal(tight_box([pieces.nets]), one_by_one)
+    np.testing.assert_array_equal(tight_box([pieces.nets[:5], pieces.nets[5:], pieces.nets[:0]]), one_by_one)
+    np.testing.assert_array_equal(s.bounding_box, one_by_one)

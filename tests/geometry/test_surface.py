@@ -203,3 +203,58 @@ def test_bounding_spheres_of_a_scene_equal_each_surface_property():
         c, r = s.bounding_sphere
         assert np.array_equal(centres[k], c) and radii[k] == r  # bit for bit
         assert together[k].bounding_sphere[1] == r  # and cached on each surface
+
+
+@pytest.mark.parametrize("name", ["sphere", "torus", "blob", "bowl"])
+def test_bezier_pieces_are_the_spans_of_the_refined_net(name: str) -> None:
+    """One array batch per patch: piece (i, j) is the (p + 1) x (q + 1) block of the net refined
+    to Bezier form at span (i, j), the same nets as the objects of ``bezier_patches``."""
+    from concavehull_nurbs.geometry.bezier import decompose_axis
+
+    s = CATALOGUE[name]()
+    (pieces,) = s.bezier_pieces
+    d = s.data[0]
+    ref_u, ku = decompose_axis(d.ctrlw, d.knots_u, d.degree_u)
+    ref, kv = decompose_axis(ref_u.transpose(1, 0, 2), d.knots_v, d.degree_v)
+    ref = ref.transpose(1, 0, 2)  # the refined net, (mu p + 1, mv q + 1, 4)
+    bu, bv = np.unique(ku), np.unique(kv)
+    k = 0
+    for i in range(len(bu) - 1):
+        for j in range(len(bv) - 1):
+            block = ref[i * d.degree_u : i * d.degree_u + d.degree_u + 1, j * d.degree_v : j * d.degree_v + d.degree_v + 1]
+            np.testing.assert_allclose(pieces.nets[k], block, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(pieces.ranges[k], [[bu[i], bu[i + 1]], [bv[j], bv[j + 1]]])
+            k += 1
+    assert k == len(pieces) == len(s.bezier_patches)
+    for b, net, r in zip(s.bezier_patches, pieces.nets, pieces.ranges):
+        np.testing.assert_array_equal(b.ctrlw, net)
+        assert (b.u_range, b.v_range) == (tuple(r[0]), tuple(r[1]))
+    with pytest.raises(ValueError):  # shared by the solvers: read-only
+        pieces.nets[0, 0, 0, 0] = 1.0
+
+
+@pytest.mark.parametrize("name", ["sphere", "torus", "blob", "bowl"])
+def test_quadrature_is_the_rule_on_every_point(name: str) -> None:
+    """The volume's quadrature gathers the basis functions of the grid's rows and columns:
+    the same sum as evaluating every Gauss point on its own, bit for bit."""
+    from concavehull_nurbs.geometry import quadrature
+
+    s = CATALOGUE[name]()
+    p = s.data[0]
+    w = p.ctrlw[..., 3]
+    extra = quadrature.RATIONAL_EXTRA if np.any(w != w.flat[0]) else 0
+    nodes, wts = np.polynomial.legendre.leggauss(max(8, 2 * max(p.degree_u, p.degree_v) + 4) + extra)
+    uq, wu = quadrature._rule(p.knots_u, p.degree_u, p.ctrlw.shape[0], nodes, wts)
+    vq, wv = quadrature._rule(p.knots_v, p.degree_v, p.ctrlw.shape[1], nodes, wts)
+    rows = max(1, quadrature.QUADRATURE_BLOCK // vq.size)
+    pts = (p.ctrlw[..., :3] / p.ctrlw[..., 3:4]).reshape(-1, 3)
+    c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    total = 0.0
+    for i in range(0, uq.size, rows):
+        uu, vv = np.meshgrid(uq[i : i + rows], vq, indexing="ij")
+        skl = surface_derivatives(p.ctrlw, p.knots_u, p.knots_v, p.degree_u, p.degree_v,
+                                  np.column_stack([uu.ravel(), vv.ravel()]), 1)
+        f = np.einsum("mi,mi->m", skl[:, 0, 0] - c, np.cross(skl[:, 1, 0], skl[:, 0, 1])) / 3.0
+        total += float(np.sum(f * np.outer(wu[i : i + rows], wv).ravel()))
+    assert quadrature.signed_volume(s.data) == total
+    assert total == pytest.approx(s.volume, rel=1e-9)  # the exact primitives keep their closed form
