@@ -14,7 +14,8 @@ round differently):
 - :func:`corner_bounds` - :func:`concavehull_nurbs.solver.distance.corner_upper_bounds`;
 - :func:`normal_cones` - :func:`concavehull_nurbs.geometry.bernstein.normal_coefficients` and
   :func:`~concavehull_nurbs.geometry.bernstein.cones` of :meth:`NodeTree.normal_cones`;
-- :func:`polish_min` and :func:`pair_derivatives` - from :mod:`._kernels_eval`.
+- :func:`polish_min` and :func:`pair_derivatives` - from :mod:`._kernels_eval`;
+- :func:`overlap_pairs` - from :mod:`._kernels_pairs`.
 
 Imported only through :mod:`concavehull_nurbs.solver._compiled`. Nothing here is public.
 """
@@ -26,9 +27,10 @@ import numpy as np
 from numba import njit
 
 from ._kernels_eval import pair_derivatives, polish_min
+from ._kernels_pairs import overlap_pairs
 
 __all__ = ["box_tree", "corner_bounds", "halve_nodes", "lower_bounds", "node_details", "node_geometry",
-           "normal_cones", "pair_derivatives", "polish_min", "split_level"]
+           "normal_cones", "overlap_pairs", "pair_derivatives", "polish_min", "split_level"]
 
 _SIG = dict(cache=True, nogil=True)
 

@@ -8,6 +8,11 @@ sub-patches' control nets (built once and cached on the :class:`Prepared`), and 
 nodes are expanded only while their box gap can still beat the best distance known: the work
 grows with the sub-patches near the minimum, not with the product.
 
+Within one surface, :func:`overlapping_pairs` finds the pairs of sub-patch boxes that overlap
+by sort and sweep (the boxes sorted along one axis, each compared with those starting before
+it ends), in chunks of a bounded number of candidates: memory stays in proportion to the
+chunk, not to the square of the count (a 300 x 300 bicubic net has 88,209 sub-patches).
+
 The certificate is kept: a pair of tree nodes is dropped only when its box gap (a lower bound
 of the distance of any two of their points, each net containing its sub-patch) exceeds the
 best distance between known surface points by more than ``tol`` - so it can hold neither a
@@ -20,13 +25,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from collections.abc import Iterator
+
 from .._typing import FloatArray, IntArray
 from . import _compiled
 from .subdivision import Prepared
 
-__all__ = ["BoxTree", "box_tree", "dual_tree_pairs"]
+__all__ = ["BoxTree", "box_tree", "dual_tree_pairs", "overlapping_pairs", "SWEEP_CHUNK"]
 
 LEAF = 8  # sub-patches per leaf of a box tree
+#: candidate pairs (boxes overlapping along the sweep axis) tested at once by :func:`overlapping_pairs`
+SWEEP_CHUNK = 1 << 20
 
 
 class BoxTree:
@@ -157,3 +166,76 @@ def dual_tree_pairs(pa: Prepared, pb: Prepared, tol: float) -> tuple[IntArray, I
     ia = A.order[A.start[la][rows] + off // sb[rows]]
     ib = B.order[B.start[lb_][rows] + off % sb[rows]]
     return ia, ib, visited, ub
+
+
+def _sweep_axis(lo: FloatArray, hi: FloatArray) -> tuple[IntArray, IntArray]:
+    """The sweep of :func:`overlapping_pairs`: the box order along the axis with the fewest
+    candidate pairs, and for each sorted position the end of its candidates (exclusive)."""
+    best: tuple[int, IntArray, IntArray] | None = None
+    for ax in range(3):
+        order = np.argsort(lo[:, ax], kind="stable")
+        start = lo[order, ax]
+        end = np.searchsorted(start, hi[order, ax], side="right")
+        end = np.maximum(end, np.arange(1, order.size + 1))  # a box's candidates follow it
+        count = int(np.sum(end - np.arange(1, order.size + 1)))
+        if best is None or count < best[0]:
+            best = (count, order, end)
+    assert best is not None
+    return best[1], best[2]
+
+
+def _overlap_numpy(lo: FloatArray, hi: FloatArray, order: IntArray, end: IntArray, a0: int, a1: int
+                   ) -> tuple[IntArray, IntArray]:
+    """The overlapping pairs among the candidates of sorted positions ``a0 .. a1 - 1``."""
+    first = np.arange(a0, a1) + 1
+    cnt = end[a0:a1] - first
+    a = np.repeat(np.arange(a0, a1), cnt)
+    b = np.arange(a.size) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(first, cnt)
+    i, j = order[a], order[b]
+    meet = np.all((lo[i] <= hi[j]) & (lo[j] <= hi[i]), axis=1)
+    return i[meet], j[meet]
+
+
+def overlapping_pairs(lo: FloatArray, hi: FloatArray, *, chunk: int = SWEEP_CHUNK) -> Iterator[tuple[IntArray, IntArray]]:
+    """The pairs of overlapping closed boxes, by sort and sweep, in chunks.
+
+    Parameters
+    ----------
+    lo, hi : (n, 3) float
+        Box corners.
+    chunk : int
+        Candidate pairs tested at once (at least those of one box).
+
+    Yields
+    ------
+    i, j : (m,) int
+        Box indices, ``i != j``, each unordered pair once over all chunks (in no particular
+        order); boxes touching at a side overlap, boxes with a NaN corner overlap nothing.
+
+    Examples
+    --------
+    >>> lo = np.array([[0.0, 0, 0], [0.5, 0, 0], [2.0, 0, 0]])
+    >>> [sorted(zip(i.tolist(), j.tolist())) for i, j in overlapping_pairs(lo, lo + 1.0)]
+    [[(0, 1)]]
+    """
+    lo = np.ascontiguousarray(lo, float)
+    hi = np.ascontiguousarray(hi, float)
+    n = lo.shape[0]
+    if n < 2:
+        return
+    order, end = _sweep_axis(lo, hi)
+    total = np.concatenate([[0], np.cumsum(end - np.arange(1, n + 1))])  # candidates before each position
+    compiled = _compiled.enabled()
+    a0 = 0
+    while a0 < n:
+        a1 = max(a0 + 1, int(np.searchsorted(total, total[a0] + chunk, side="right")) - 1)
+        a1 = min(a1, n)
+        if total[a1] > total[a0]:
+            if compiled:
+                i, j = _compiled.kernels().overlap_pairs(lo, hi, order.astype(np.intp), end.astype(np.intp), a0, a1,
+                                                         int(total[a1] - total[a0]))
+            else:
+                i, j = _overlap_numpy(lo, hi, order, end, a0, a1)
+            if i.size:
+                yield i, j
+        a0 = a1

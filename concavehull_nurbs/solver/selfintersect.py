@@ -43,6 +43,7 @@ from ..geometry.surface import ClosedSurface
 from ..tolerance import as_tolerance
 from .._typing import FloatArray, IntArray, TolLike
 from .bounds import pair_lower_bounds
+from .hierarchy import overlapping_pairs
 from .subdivision import NodeTree, Prepared, pair_children, prepare
 
 __all__ = ["Verdict", "SelfIntersection", "self_intersection", "EXACT_KINDS", "MAX_LEVEL", "MAX_CELLS", "MAX_PAIRS"]
@@ -69,6 +70,8 @@ _CONE_MARGIN = 1e-6
 _MAX_CAP_ROWS = 6
 #: rim samples per cap cell for the winding number
 _RIM_SAMPLES = 8
+#: cells whose block certificates are computed in one batch (bounded temporaries)
+_CERT_BATCH = 1 << 13
 
 
 class Verdict(str, Enum):
@@ -171,28 +174,33 @@ def _block_certificates(tree: NodeTree, prep: Prepared, grid: _Grid, blocks: Int
     """(n,) bool: the Gale-Nikaido certificate of each cell's 3 x 3 block."""
     cells = grid.cells
     lo, hi, ok = tree.enclosures(cells)
-    uv = tree.centre_uv(cells)
-    der = prep.derivatives(uv, tree.patch[cells], 1)
-    su, sv = der[:, 1], der[:, 2]
-    nu_ = np.linalg.norm(su, axis=1)
-    a = su / np.maximum(nu_, 1e-300)[:, None]
-    b = sv - np.einsum("kc,kc->k", sv, a)[:, None] * a
-    nb = np.linalg.norm(b, axis=1)
-    b = b / np.maximum(nb, 1e-300)[:, None]
-    good_dirs = (nu_ > 0) & (nb > 0)
-    nbr = np.where(blocks >= 0, blocks, 0)  # (n, 9)
-    A = a[:, None, :]
-    B = b[:, None, :]
-    su_lo, su_hi = lo[nbr, 1], hi[nbr, 1]
-    sv_lo, sv_hi = lo[nbr, 2], hi[nbr, 2]
-    j11 = _dot_interval(su_lo, su_hi, A)
-    j12 = _dot_interval(sv_lo, sv_hi, A)
-    j21 = _dot_interval(su_lo, su_hi, B)
-    j22 = _dot_interval(sv_lo, sv_hi, B)
-    off = np.maximum(np.abs(j12[0]), np.abs(j12[1])) * np.maximum(np.abs(j21[0]), np.abs(j21[1]))
-    passed = (j11[0] > 0) & (j22[0] > 0) & (j11[0] * j22[0] > off * (1 + 1e-12)) & ok[nbr]
-    passed |= blocks < 0
-    return passed.all(axis=1) & good_dirs
+    out = np.empty(cells.size, bool)
+    for s in range(0, cells.size, _CERT_BATCH):  # cell by cell: the batches change no bit
+        rows = slice(s, s + _CERT_BATCH)
+        uv = tree.centre_uv(cells[rows])
+        der = prep.derivatives(uv, tree.patch[cells[rows]], 1)
+        su, sv = der[:, 1], der[:, 2]
+        nu_ = np.linalg.norm(su, axis=1)
+        a = su / np.maximum(nu_, 1e-300)[:, None]
+        b = sv - np.einsum("kc,kc->k", sv, a)[:, None] * a
+        nb = np.linalg.norm(b, axis=1)
+        b = b / np.maximum(nb, 1e-300)[:, None]
+        good_dirs = (nu_ > 0) & (nb > 0)
+        block = blocks[rows]
+        nbr = np.where(block >= 0, block, 0)  # (k, 9)
+        A = a[:, None, :]
+        B = b[:, None, :]
+        su_lo, su_hi = lo[nbr, 1], hi[nbr, 1]
+        sv_lo, sv_hi = lo[nbr, 2], hi[nbr, 2]
+        j11 = _dot_interval(su_lo, su_hi, A)
+        j12 = _dot_interval(sv_lo, sv_hi, A)
+        j21 = _dot_interval(su_lo, su_hi, B)
+        j22 = _dot_interval(sv_lo, sv_hi, B)
+        off = np.maximum(np.abs(j12[0]), np.abs(j12[1])) * np.maximum(np.abs(j21[0]), np.abs(j21[1]))
+        passed = (j11[0] > 0) & (j22[0] > 0) & (j11[0] * j22[0] > off * (1 + 1e-12)) & ok[nbr]
+        passed |= block < 0
+        out[rows] = passed.all(axis=1) & good_dirs
+    return out
 
 
 def _caps(tree: NodeTree, prep: Prepared, grid: _Grid, bi: IntArray, bj: IntArray) -> list[IntArray] | None:
@@ -473,28 +481,32 @@ def _separate(prep: Prepared, tree: NodeTree, grid: _Grid, blocks: IntArray, tol
     """The separation phase over cell pairs that do not touch."""
     n = grid.cells.size
     lo, hi = tree.lo[grid.cells] - tol, tree.hi[grid.cells] + tol
-    touching = set(zip(*(a.tolist() for a in _touching_pairs(grid, blocks))))
+    ti, tj = _touching_pairs(grid, blocks)
+    touching = ti * n + tj  # ascending (the pairs are unique and sorted)
     # cells of one pole row touch at the pole
     pole_rows = []
     for k, d in enumerate(prep.surface.data):
         ids = grid.ids[k]
         for key, row in (("u0", ids[0, :]), ("u1", ids[-1, :]), ("v0", ids[:, 0]), ("v1", ids[:, -1])):
             if d.boundaries.get(key) == "pole":
-                pole_rows.append(row[row >= 0])
-    ii, jj = [], []
-    for s in range(0, n, 512):
-        a = np.arange(s, min(n, s + 512))
-        meet = np.all((lo[a, None] <= hi[None]) & (lo[None] <= hi[a, None]), axis=2)
-        meet &= a[:, None] < np.arange(n)[None]
-        x, y = np.nonzero(meet)
-        ii.append(a[x])
-        jj.append(y)
-    i, j = np.concatenate(ii), np.concatenate(jj)
-    keep = np.array([(p, q) not in touching for p, q in zip(i.tolist(), j.tolist())], bool) if i.size else np.zeros(0, bool)
-    for row in pole_rows:
-        keep &= ~(np.isin(i, row) & np.isin(j, row))
-    keep &= ~_exempt(prep, tree, grid, i, j)
-    ia, ib = grid.cells[i[keep]], grid.cells[j[keep]]
+                member = np.zeros(n, bool)
+                member[row[row >= 0]] = True
+                pole_rows.append(member)
+    # the pairs of boxes that meet, in chunks (never all pairs of cells at once), less the
+    # touching ones; in ascending (i, j) order
+    found = []
+    for a, b in overlapping_pairs(lo, hi):
+        i, j = np.minimum(a, b), np.maximum(a, b)
+        key = i * n + j
+        at = np.minimum(np.searchsorted(touching, key), max(touching.size - 1, 0))
+        keep = touching[at] != key if touching.size else np.ones(key.size, bool)
+        for member in pole_rows:
+            keep &= ~(member[i] & member[j])
+        keep &= ~_exempt(prep, tree, grid, i, j)
+        found.append(key[keep])
+    key = np.sort(np.concatenate(found)) if found else np.zeros(0, np.intp)
+    i, j = key // n, key % n
+    ia, ib = grid.cells[i], grid.cells[j]
     pairs = 0
     depth = 0
     while ia.size:

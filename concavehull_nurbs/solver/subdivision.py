@@ -19,7 +19,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry.bernstein import elevate, bezier_evaluate, halve, half_matrices, to_power, cones, normal_coefficients
-from ..geometry.bezier import BezierPatch
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import BOUNDARY, INSIDE, OUTSIDE
 from .._typing import FloatArray, IntArray
@@ -49,37 +48,36 @@ class Prepared:
     """
 
     def __init__(self, surface: ClosedSurface) -> None:
-        bez = list(surface.bezier_patches)
         nf = len(surface.data)
-        # boundary edges of trimmed faces join as degenerate patches (constant along v): the
-        # solvers then treat face-face, edge-face and edge-edge pairs alike
+        # one batch per patch; boundary edges of trimmed faces join as degenerate patches
+        # (constant along v): the solvers then treat face-face, edge-face and edge-edge pairs alike
+        batches = [(b.nets, b.ranges, np.full(len(b), b.patch, np.intp)) for b in surface.bezier_pieces]
         for e, edge in enumerate(surface.edges):
             breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
-            for piece, a, b in zip(edge.pieces(), breaks[:-1], breaks[1:]):
-                bez.append(BezierPatch(piece[:, None, :], (float(a), float(b)), (0.0, 1.0), nf + e))
-        P = max(b.ctrlw.shape[0] for b in bez) - 1
-        Q = max(b.ctrlw.shape[1] for b in bez) - 1
-        # pieces of lower degree (edges, planar faces) elevated to (P, Q), one batch per shape
-        # (the elevation is elementwise: the same nets as one by one)
-        nets: list[FloatArray | None] = [b.ctrlw if b.ctrlw.shape[:2] == (P + 1, Q + 1) else None for b in bez]
-        groups: dict[tuple[int, ...], list[int]] = {}
-        for i, b in enumerate(bez):
-            if nets[i] is None:
-                groups.setdefault(b.ctrlw.shape, []).append(i)
-        for idx in groups.values():
-            net = np.stack([bez[i].ctrlw for i in idx])
+            pieces = edge.pieces()
+            if not pieces:
+                continue
+            ranges = np.array([[(float(a), float(b)), (0.0, 1.0)] for a, b in zip(breaks[:-1], breaks[1:])], float)
+            batches.append((np.stack([piece[:, None, :] for piece in pieces]), ranges.reshape(-1, 2, 2),
+                            np.full(len(pieces), nf + e, np.intp)))
+        P = max(b[0].shape[1] for b in batches) - 1
+        Q = max(b[0].shape[2] for b in batches) - 1
+        # pieces of lower degree (edges, planar faces) elevated to (P, Q), batch by batch (the
+        # elevation is elementwise: the same nets as one by one); a surface of one batch at
+        # one degree shares its pieces' array (no copy)
+        nets: list[FloatArray] = []
+        for net, _, _ in batches:
             while net.shape[1] - 1 < P:
                 net = elevate(net, 0)
             while net.shape[2] - 1 < Q:
                 net = elevate(net, 1)
-            for i, n in zip(idx, net):
-                nets[i] = n
+            nets.append(net)
         self.surface = surface
         self.P, self.Q = P, Q
-        self.nets = np.ascontiguousarray(np.stack(nets))
+        self.nets = np.ascontiguousarray(nets[0] if len(nets) == 1 else np.concatenate(nets))
         self.pow_nets = np.ascontiguousarray(to_power(self.nets))
-        self.ranges = np.array([[b.u_range, b.v_range] for b in bez], float)
-        self.patch = np.array([b.patch for b in bez], np.intp)
+        self.ranges = batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches])
+        self.patch = batches[0][2] if len(batches) == 1 else np.concatenate([b[2] for b in batches])
         w = self.nets[..., 3]
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
         box = surface.control_box  # the scale of step tolerances: the net, cheap and exact
@@ -291,6 +289,12 @@ def _root_cache(prep: Prepared, P: int, Q: int, create: bool = False) -> dict[st
     return known
 
 
+#: nodes a tree reserves beyond its roots, at most (small trees reserve three times their roots;
+#: the arrays grow by doubling when a solve needs more): ~1.5 kB each
+_HEADROOM = 1 << 14
+#: nodes whose derivative enclosures are computed in one batch (the temporaries of
+#: :func:`~concavehull_nurbs.solver.certify.derivative_enclosures` take ~3 kB a node)
+_ENCLOSURE_BATCH = 1 << 13
 _IN_PLANE = 1e-3  # weight of in-plane control-net curvature in a node's split preference
 _EXTENT = 1e-4  # weight of a node's extent along a direction in its split preference (long flat sides split too)
 class NodeTree:
@@ -331,7 +335,8 @@ class NodeTree:
         self._crease_sides = [p.crease_sides for p in preps]
         self._plane_normals = [p.plane_normal for p in preps]
         self._domains = [p.domain_arr for p in preps]
-        cap = max(64, 4 * sum(counts))
+        total = sum(counts)
+        cap = max(64, total + min(3 * total, _HEADROOM))
         P1, Q1 = self.P + 1, self.Q + 1
         self.net = np.empty((cap, P1, Q1, 4))
         self.pts = np.empty((cap, 3, P1 * Q1))  # component-first Cartesian control points
@@ -364,7 +369,7 @@ class NodeTree:
         owner = np.repeat(np.arange(len(preps)), counts)
         patch = np.concatenate([p.patch for p in preps])
         trimmed = np.concatenate([p.trimmed_patch[p.patch] for p in preps])
-        self._append(np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
+        self._append(nets[0] if len(nets) == 1 else np.concatenate(nets), np.concatenate([p.ranges for p in preps]), patch,
                      np.zeros((sum(counts), 2), np.intp), owner, np.where(trimmed, -1, INSIDE).astype(np.int8))
         # what is known of the roots from earlier trees on the same surfaces (their trim
         # states and normal cones depend only on the sub-patch and the common degree)
@@ -686,10 +691,11 @@ class NodeTree:
 
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[~self.enc_done[nodes]])
-        if todo.size:
-            lo, hi, ok = derivative_enclosures(self.net[todo], self.rational)
-            self.enc_lo[todo], self.enc_hi[todo], self.enc_ok[todo] = lo, hi, ok
-            self.enc_done[todo] = True
+        for s in range(0, todo.size, _ENCLOSURE_BATCH):  # node by node: the batches change no bit
+            part = todo[s : s + _ENCLOSURE_BATCH]
+            lo, hi, ok = derivative_enclosures(self.net[part], self.rational)
+            self.enc_lo[part], self.enc_hi[part], self.enc_ok[part] = lo, hi, ok
+            self.enc_done[part] = True
         return self.enc_lo[nodes], self.enc_hi[nodes], self.enc_ok[nodes]
 
     def trim_states(self, nodes: IntArray) -> NDArray[np.int8]:

@@ -204,6 +204,54 @@ def test_box_tree_kernel_matches_numpy():
         np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
 
 
+def _all_overlapping(lo, hi) -> set:
+    """Every pair of overlapping boxes, one by one (the definition)."""
+    meet = np.all((lo[:, None] <= hi[None]) & (lo[None] <= hi[:, None]), axis=2)
+    i, j = np.nonzero(np.triu(meet, 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def _sub_patch_boxes():
+    from concavehull_nurbs.solver.subdivision import prepare
+
+    prep = prepare(_blob_pair(2, n=12)[0])
+    pts = prep.nets[..., :3] / prep.nets[..., 3:4]
+    flat = pts.reshape(pts.shape[0], -1, 3)
+    return flat.min(axis=1), flat.max(axis=1)
+
+
+def _random_boxes():
+    rng = np.random.default_rng(7)
+    lo = rng.random((400, 3))
+    hi = lo + 0.15 * rng.random((400, 3))
+    lo[5], hi[9, 1] = np.nan, np.nan  # a NaN corner overlaps nothing
+    hi[12] = lo[12]  # a point
+    lo[20], hi[20] = lo[21], hi[21]  # equal boxes
+    lo[30, 0], hi[31, 0] = hi[31, 0], hi[31, 0]  # touching at a side
+    return lo, hi
+
+
+@pytest.mark.parametrize("boxes", [_sub_patch_boxes, _random_boxes], ids=["sub-patches", "random"])
+def test_sweep_kernel_matches_numpy_and_the_definition(boxes):
+    from concavehull_nurbs.solver.hierarchy import overlapping_pairs
+
+    lo, hi = boxes()
+    want = _all_overlapping(lo, hi)
+    assert want  # the case has overlaps
+    for chunk in (1, 50, 1 << 20):
+        runs = []
+        for flag in (False, True):
+            with _compiled.use(flag):
+                runs.append([(i.copy(), j.copy()) for i, j in overlapping_pairs(lo, hi, chunk=chunk)])
+        ref, fast = runs
+        assert len(ref) == len(fast)
+        for (ri, rj), (fi, fj) in zip(ref, fast):  # the same pairs in the same order
+            np.testing.assert_array_equal(fi, ri)
+            np.testing.assert_array_equal(fj, rj)
+        got = [(min(a, b), max(a, b)) for i, j in ref for a, b in zip(i.tolist(), j.tolist())]
+        assert len(got) == len(set(got)) and set(got) == want, chunk
+
+
 def test_corner_and_pair_kernels_match_numpy():
     from concavehull_nurbs.solver.distance import corner_upper_bounds
     from concavehull_nurbs.solver.subdivision import pair_derivatives

@@ -14,10 +14,12 @@ import concavehull_nurbs as chn
 from concavehull_nurbs import InvalidInputError, shapes
 from concavehull_nurbs.diagnostics import HullWarning, WarningKind
 from concavehull_nurbs.geometry.surface import ClosedSurface
-from concavehull_nurbs.solver import selfintersect
+from concavehull_nurbs.solver import _compiled, selfintersect, subdivision
 from concavehull_nurbs.solver.selfintersect import Verdict, self_intersection
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "data" / "hostile"))
+import make_hostile as H  # noqa: E402
 
 #: a profile that runs out, back in and out again: its second arc crosses the first
 CROSSED_PROFILE = {
@@ -164,3 +166,65 @@ def test_separation_budget_is_bounded(monkeypatch) -> None:
 def test_bundled_models_load_with_the_check() -> None:
     for path in sorted((ROOT / "models").glob("paper_fig*.json")):
         assert chn.load(path)
+
+
+# ---------------------------------------------------------------------------- large nets
+def _torus_net(n: int, minor: float, major: float = 2.0) -> ClosedSurface:
+    """The bicubic torus-like net of ``make_hostile.make_big_net``, with any radii: a minor
+    radius above the major one makes a spindle torus, whose inner part crosses itself."""
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    u, v = np.meshgrid(t, t, indexing="ij")
+    cp = np.stack([(major + minor * np.cos(v)) * np.cos(u), (major + minor * np.cos(v)) * np.sin(u),
+                   minor * np.sin(v), np.ones_like(u)], axis=-1)
+    cp[-1], cp[:, -1] = cp[0], cp[:, 0]
+    knots = np.r_[[0.0] * 4, np.arange(1, n - 3) / (n - 3), [1.0] * 4]
+    return ClosedSurface.from_arrays([(cp, knots, knots, 3, 3)], homogeneous=False, name="spindle" if minor > major else "ring")
+
+
+def _same_result(a, b) -> None:
+    assert a.verdict is b.verdict and (a.level, a.cells, a.pairs, a.patches, a.reason) == (b.level, b.cells, b.pairs, b.patches, b.reason)
+    for x, y in ((a.point, b.point), (a.uv, b.uv)):
+        assert (x is None) == (y is None)
+        if x is not None:
+            np.testing.assert_array_equal(x, y)
+
+
+def test_a_large_clean_net_is_clear(tmp_path: Path) -> None:
+    """The 60 x 60 net of the hostile corpus (3,249 Bezier pieces): certified at the first
+    level, its close cell pairs (boxes meeting, not touching) settled by the separation phase."""
+    (s,) = chn.load(H.make_big_net(tmp_path, 60))  # the check runs at load
+    res = self_intersection(s)
+    assert res.verdict is Verdict.CLEAR and res.cells == 57 * 57 and res.pairs > 0
+
+
+def test_a_large_self_intersecting_net_is_refused(tmp_path: Path) -> None:
+    s = _torus_net(60, minor=2.4)
+    res = self_intersection(s)
+    assert res.verdict is Verdict.INTERSECTS
+    pa, pb = s.evaluate(res.uv[:1])[0], s.evaluate(res.uv[1:])[0]
+    assert np.linalg.norm(pa - pb) <= 1e-7 and np.linalg.norm(res.uv[0] - res.uv[1]) > 1e-3
+    assert np.hypot(*res.point[:2]) < 2.4 - 2.0 + 1e-6  # on the inner, self-crossing part
+    path = tmp_path / "spindle.json"
+    chn.save_scene([s], path)
+    with pytest.raises(InvalidInputError) as err:
+        chn.load(path)
+    assert err.value.surface == 0 and "'spindle' intersects itself near (" in str(err.value)
+
+
+@pytest.mark.parametrize("make", [lambda: _torus_net(40, minor=0.7), lambda: _torus_net(40, minor=2.4),
+                                  lambda: shapes.blob((0, 0, 0), 1.0, amplitude=0.6, seed=1), figure_eight_tube],
+                         ids=["ring net", "spindle net", "blob wild", "figure eight"])
+def test_compiled_broad_phase_and_batches_change_no_result(make, monkeypatch) -> None:
+    """The numpy reference gives the verdict and the cell pairs of the compiled loops; tiny
+    batches of the certificates and enclosures and a node tree that must grow change nothing
+    (bit for bit)."""
+    s = make()
+    ref = self_intersection(s, exact=False)
+    with _compiled.use(False):
+        numpy_path = self_intersection(make(), exact=False)
+    # the compiled and numpy bounds may differ in the last bits; the verdict and the pairs not
+    assert numpy_path.verdict is ref.verdict and numpy_path.pairs == ref.pairs
+    monkeypatch.setattr(selfintersect, "_CERT_BATCH", 5)
+    monkeypatch.setattr(subdivision, "_ENCLOSURE_BATCH", 7)
+    monkeypatch.setattr(subdivision, "_HEADROOM", 1)
+    _same_result(self_intersection(make(), exact=False), ref)
