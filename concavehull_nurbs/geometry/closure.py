@@ -3,8 +3,9 @@ boundary of a set of patches meets which.
 
 A single patch's boundary is a seam (it meets the opposite one), a pole (it collapses to a
 point) or open (refused); :func:`close_single_patch` classifies the four and
-:func:`snap_boundaries` makes seams and poles exact. Between patches, a boundary is sampled at a few parameters; two boundaries meet when their samples coincide
-(in the same or the reverse order) within a gap. Comparing every boundary with every other
+:func:`snap_boundaries` makes seams and poles exact. Between patches, a boundary is sampled
+at a few parameters; two boundaries meet when their samples coincide (in the same or the
+reverse order) within a gap (:func:`first_matches`). Comparing every boundary with every other
 is quadratic in the number of patches; a k-d tree on the middle samples (the middle sample
 of a boundary maps to the middle sample of its reverse) leaves only the boundaries near each
 one to compare, so a part of a thousand faces is matched in a fraction of a second.

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+__all__ = ["overlap_pairs"]
+
 _SIG = dict(cache=True, nogil=True)
 
 
