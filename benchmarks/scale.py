@@ -10,8 +10,9 @@ Three measurements, each a table on stdout:
 * ``--load N``: ``scene.load`` of a scene file of N spheres (process CPU time and wall).
 * ``--freeform N``: a grid of N freeform surfaces (blobs and ellipsoids moved by
   ``transformed()``, so every pair goes through the general solver), the hull in this
-  process and with a 2-worker pool (partial spanning trees in the workers); wall times and the
-  CPU time of the main process and of each worker (read from ``/proc``), best of ``--repeat``.
+  process (1 worker) and with a 2-worker pool started for each run (its workers' CPU time read
+  from ``/proc``); wall times without and with the pool's start and shutdown, CPU times, the
+  ratios 1 worker wall over 2 workers wall per run and of the medians of ``--repeat`` runs.
 
     python benchmarks/scale.py [--sizes 30 100 300 1000 3000 10000] [--blobs] [--parallel]
     python benchmarks/scale.py --sizes 30 100 300 1000 3000 10000 30000 100000   # ~10 min
@@ -179,25 +180,40 @@ def load(args) -> None:
 
 
 def freeform(args) -> None:
+    import statistics
+
     from concavehull_nurbs._workers import process_pool
 
     header()
     n = args.freeform
     chn.concave_hull(freeform_scene(8), workers=1)  # imports and caches before the pool forks
-    print("| n | serial s (CPU s) | solves | 2 workers s | main CPU s | worker CPU s | solves | wall ratio | CPU ratio |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    with process_pool(2) as pool:
-        list(pool.map(abs, range(4)))  # both workers started
-        pids = list(pool._processes)
-        for _ in range(args.repeat):
-            wall1, cpu1, solves1 = run(freeform_scene(n))
+    print("| n | run | 1 worker wall s (CPU s) | solves | 2 workers wall s | main CPU s | worker CPU s | solves "
+          "| with pool start s | wall ratio | with start ratio | CPU ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    for k in range(args.repeat):
+        wall1, cpu1, solves1 = run(freeform_scene(n))
+        surfaces = freeform_scene(n)
+        # a pool started for the run and shut down after it, as `concavehull hull --workers 2` does
+        t0 = time.perf_counter()
+        with process_pool(2) as pool:
+            pids = list(pool._processes)  # forked workers start with the pool
             before = [_cpu_seconds(p) for p in pids]
-            wall2, main2, solves2 = run(freeform_scene(n), pool)
+            wall2, main2, solves2 = run(surfaces, pool)
             work = [_cpu_seconds(p) - b for p, b in zip(pids, before)]
-            # CPU ratio: serial CPU over the busiest worker's CPU plus the main process's
-            ratio = cpu1 / (max(work) + main2)
-            print(f"| {n} | {wall1:.2f} ({cpu1:.2f}) | {solves1} | {wall2:.2f} | {main2:.2f} | "
-                  f"{' + '.join(f'{w:.2f}' for w in work)} | {solves2} | {wall1 / wall2:.2f}x | {ratio:.2f}x |", flush=True)
+        wall3 = time.perf_counter() - t0
+        # CPU ratio: serial CPU over the busiest worker's CPU plus the main process's
+        ratio = cpu1 / (max(work) + main2)
+        rows.append((wall1, wall2, wall3, ratio))
+        print(f"| {n} | {k + 1} | {wall1:.2f} ({cpu1:.2f}) | {solves1} | {wall2:.2f} | {main2:.2f} | "
+              f"{' + '.join(f'{w:.2f}' for w in work)} | {solves2} | {wall3:.2f} | {wall1 / wall2:.2f}x | "
+              f"{wall1 / wall3:.2f}x | {ratio:.2f}x |", flush=True)
+    w1, w2, w3, cr = (statistics.median(r[i] for r in rows) for i in range(4))
+    print(f"| {n} | median | {w1:.2f} | | {w2:.2f} | | | | {w3:.2f} | {w1 / w2:.2f}x | {w1 / w3:.2f}x | {cr:.2f}x |")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"# 1 worker: this process, no pool; 2 workers: the hull with a 2-process pool started for it "
+          f"(and the time with its start and shutdown); ratios: 1 worker wall over 2 workers wall, "
+          f"medians of {len(rows)} runs; load average now {load:.1f}")
 
 
 def main() -> None:

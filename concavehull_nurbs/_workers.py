@@ -1,7 +1,8 @@
 """Process pools whose workers never outlive the process that started them, and scenes
 shared with an executor's workers.
 
-Each worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent alone reports
+Workers are forked from a single-threaded parent where the platform allows it, so they inherit
+its imports and loaded kernels (:func:`start_method`). Each worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent alone reports
 it, in one line) and runs a watchdog thread that ends the worker as soon as its parent is gone
 (killed by SIGKILL or the out-of-memory killer, which run no clean-up code).
 
@@ -13,6 +14,7 @@ indices, and every worker prepares each surface it touches once.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import pickle
 import signal
@@ -24,7 +26,7 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Iterator
 
-__all__ = ["process_pool", "cpu_count", "stop_pool", "SharedScene", "shared", "resolve", "executor_workers", "is_dask"]
+__all__ = ["process_pool", "start_method", "cpu_count", "stop_pool", "SharedScene", "shared", "resolve", "executor_workers", "is_dask"]
 
 WATCH_SECONDS = 0.5  # how often a worker checks that its parent still runs
 
@@ -37,24 +39,92 @@ def cpu_count() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _watch_parent(parent: int) -> None:
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process of that id: still running
+        return True
+    return True
+
+
+def _watch_parent(parent: int, first: int) -> None:
+    # ``first``: the worker's parent process when it started (``parent`` itself, or the
+    # forkserver, which ends with ``parent``); either one gone ends the worker
     while True:
         time.sleep(WATCH_SECONDS)
-        if os.getppid() != parent:
+        if os.getppid() != first or not _alive(parent):
             os._exit(1)
 
 
-def _worker_init(parent: int) -> None:
+def _worker_init(parent: int, method: str = "fork") -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if os.getppid() != parent:  # the parent died while this worker started
-        os._exit(1)
-    threading.Thread(target=_watch_parent, args=(parent,), name="parent-watchdog", daemon=True).start()
+    first = os.getppid()
+    if (first != parent if method != "forkserver" else first == 1) or not _alive(parent):
+        os._exit(1)  # the parent died while this worker started
+    threading.Thread(target=_watch_parent, args=(parent, first), name="parent-watchdog", daemon=True).start()
 
 
-def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A ``ProcessPoolExecutor`` of ``workers`` processes that end with their parent."""
-    return ProcessPoolExecutor(int(workers), initializer=_worker_init, initargs=(os.getpid(),))
+#: modules a forkserver imports once, before it forks the workers (what their tasks run)
+PRELOAD = ["concavehull_nurbs.hull", "concavehull_nurbs.stages.classify", "concavehull_nurbs.stages.union",
+           "concavehull_nurbs.solver.antipodal", "concavehull_nurbs.solver._compiled"]
+
+
+def _native_threads() -> int | None:
+    """Threads of this process as the OS lists them (Linux ``/proc/self/task``), or None."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return None
+
+
+#: native threads when the package was imported: numpy's BLAS pool (it registers fork handlers)
+_IMPORT_THREADS = _native_threads()
+
+
+def _single_threaded() -> bool:
+    """Whether only this thread runs: no other Python thread, and no native thread beyond the
+    BLAS pool present at import (OCCT's or numba's thread pools, a foreign library's)."""
+    if threading.active_count() != 1:
+        return False
+    now = _native_threads()
+    return now is None or _IMPORT_THREADS is None or now <= _IMPORT_THREADS
+
+
+def start_method() -> str:
+    """How :func:`process_pool` starts its workers.
+
+    ``"fork"`` where the platform has it and this process runs a single thread
+    (:func:`_single_threaded`): the workers inherit what the parent has imported and loaded
+    (numba, the compiled kernels from their cache, OCCT), so none pays that start-up itself.
+    A process with other threads (a progress bar's monitor, Dask, OCCT's or numba's thread
+    pools) is never forked: a lock one of them holds would stay locked in the child. Then
+    ``"forkserver"`` (the workers fork from a clean server that imported :data:`PRELOAD`
+    once), else ``"spawn"``.
+    """
+    methods = multiprocessing.get_all_start_methods()
+    if "fork" in methods and _single_threaded():
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
+def process_pool(workers: int, *, method: str | None = None) -> ProcessPoolExecutor:
+    """A ``ProcessPoolExecutor`` of ``workers`` processes that end with their parent.
+
+    ``method``: the multiprocessing start method (default :func:`start_method`). Forked
+    workers start at once, while this process is known to run a single thread.
+    """
+    method = method or start_method()
+    context = multiprocessing.get_context(method)
+    if method == "forkserver":
+        context.set_forkserver_preload(PRELOAD)
+    pool = ProcessPoolExecutor(int(workers), mp_context=context, initializer=_worker_init,
+                               initargs=(os.getpid(), method))
+    if method == "fork":
+        pool.submit(int)  # the first task forks every worker, before the pool's own thread starts
+    return pool
 
 
 def stop_pool(pool: ProcessPoolExecutor) -> None:

@@ -34,6 +34,9 @@ PARTITION_FROM = 64  # components from which an executor's workers build partial
 PARTS_PER_WORKER = 1  # parts of a partitioned spanning tree per worker (more parts: more pairs across them)
 MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
 BATCH_PER_WORKER = 2  # pending pairs solved together per worker in each round of the whole tree
+BOX_TASKS_FROM = 8  # surfaces needing a tight box from which an executor measures them
+BOX_SHARE = 2  # a tight-box task takes at most 1 / (BOX_SHARE * workers) of the boxes left
+BOX_CHUNK = 16  # surfaces per tight-box task at most
 #: progress bars: stage, share, steps done and elapsed time (rates of unequal steps mislead)
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}]"
 
@@ -424,10 +427,15 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     with shared(executor, surfaces) as (handle, first):
         known: dict[tuple[int, int], Any] = {}
         part_solves = 0
+        if workers > 1:
+            # the tight boxes behind the lower bounds are most of a freeform scene's work: small
+            # chunks of them first, so every worker stays busy to the end of the stage
+            _share_boxes(executor, first, handle, surfaces, sorted(component_of), t, workers, deadline)
         if len(components) >= PARTITION_FROM and workers > 1:
             parts = kd_parts(centres, sorted(component_of), _part_count(len(component_of), workers))
             budget = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
-            futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t, budget)
+            futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t, budget,
+                                       _known_boxes(surfaces, part))
                        for part in parts]
             for future in futures:  # in part order: the same cache whatever finishes first
                 lines, boxes, solves = future.result()
@@ -455,17 +463,63 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     return tree
 
 
+def _needs_box(s: ClosedSurface, t: Tolerance) -> bool:
+    """Whether the lower bounds will measure the surface's tight box (not yet measured, and not
+    an exact sphere: two spheres bound each other in closed form)."""
+    from .solver.elementary import recognise_sphere
+
+    return s._measured_bounding_box() is None and recognise_sphere(s) is None
+
+
+def _share_boxes(executor, first, handle, surfaces, inputs: list[int], t: Tolerance, workers: int,
+                 deadline: float | None) -> None:
+    """Measure the tight boxes the lower bounds need as executor tasks of at most ``BOX_CHUNK``
+    inputs, shrinking towards the end (guided), and keep them on the surfaces.
+
+    Nothing happens for fewer than ``BOX_TASKS_FROM`` such surfaces (they cost less here).
+    """
+    todo = [i for i in inputs if _needs_box(surfaces[i], t)]
+    if len(todo) < BOX_TASKS_FROM:
+        return
+    chunks, k = [], 0
+    while k < len(todo):  # guided: the chunks shrink towards the end, so the workers finish together
+        size = max(1, min(BOX_CHUNK, (len(todo) - k) // (BOX_SHARE * workers)))
+        chunks.append(todo[k:k + size])
+        k += size
+    futures = [executor.submit(_box_task, first, handle, chunk) for chunk in chunks]
+    for chunk, future in zip(chunks, futures):
+        boxes = future.result()
+        _check_deadline(deadline, "the spanning tree stage")
+        for i, box in zip(chunk, boxes):
+            surfaces[i]._adopt_bounding_box(box)
+
+
+def _known_boxes(surfaces, inputs: list[int]) -> dict[int, Any]:
+    """The tight boxes already measured of some inputs (what a part task adopts)."""
+    return {i: box for i in inputs if (box := surfaces[i]._measured_bounding_box()) is not None}
+
+
+def _box_task(first, handle, inputs: list[int]) -> list:
+    """The tight boxes of some inputs of a shared scene, as one executor task."""
+    from ._workers import resolve
+
+    surfaces = resolve(first, handle)
+    return [surfaces[i].bounding_box for i in inputs]
+
+
 def _part_count(n: int, workers: int) -> int:
     """Parts of a partitioned spanning tree: ``PARTS_PER_WORKER`` per worker, each of ``MIN_PART`` to ``MAX_PART`` inputs."""
     return max(1, min(n // MIN_PART, max(PARTS_PER_WORKER * workers, -(-n // MAX_PART))))
 
 
 def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], tol: Tolerance,
-               budget: float | None = None):
+               budget: float | None = None, known_boxes: dict[int, Any] | None = None):
     """One part's lazy Kruskal in a worker: ``(lines, boxes, solves)``.
 
-    ``budget``: seconds left of the hull's time budget when the task was sent. ``lines`` maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes``
-    the tight boxes the part measured (for the lower bounds of the whole).
+    ``budget``: seconds left of the hull's time budget when the task was sent;
+    ``known_boxes``: tight boxes measured already (by other tasks), adopted first. ``lines``
+    maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes`` the
+    tight boxes of the part's inputs (for the lower bounds of the whole).
     """
     from ._workers import resolve
     from .geometry.surface import bounding_spheres
@@ -473,6 +527,8 @@ def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], t
 
     deadline = None if budget is None else time.perf_counter() + budget
     surfaces = resolve(first, handle)
+    for i, box in (known_boxes or {}).items():
+        surfaces[i]._adopt_bounding_box(box)
     labels = {c: k for k, c in enumerate(sorted(set(component_of.values())))}
     local = {i: labels[c] for i, c in component_of.items()}
     lines: dict[tuple[int, int], Any] = {}
@@ -526,12 +582,15 @@ def _progress_callback(progress) -> Callable[[str, int, int], None]:
         return lambda stage, done, total: None
     from tqdm import tqdm
 
+    class Bar(tqdm):
+        monitor_interval = 0  # no monitor thread: a process pool started later may still fork
+
     bars: dict[str, Any] = {}
 
     def update(stage: str, done: int, total: int) -> None:
         bar = bars.get(stage)
         if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=stage, unit="step", leave=False, bar_format=BAR_FORMAT)
+            bar = bars[stage] = Bar(total=total, desc=stage, unit="step", leave=False, bar_format=BAR_FORMAT)
         if bar.total != total:
             bar.total = total
         bar.n = done

@@ -134,3 +134,90 @@ def test_process_pool_partitioned_tree_matches_serial(monkeypatch):
         rep = concave_hull(_scene(), executor=pool).report()
     assert pool.tasks.count("_part_task") == 2
     assert _stable(rep) == _stable(serial)
+
+
+def _recording(executor):
+    """Record the names of the task functions submitted to ``executor`` (a real pool)."""
+    tasks: list[str] = []
+    submit = executor.submit
+
+    def recording(fn, /, *args, **kwargs):
+        tasks.append(getattr(fn, "__name__", type(fn).__name__))
+        return submit(fn, *args, **kwargs)
+
+    executor.submit = recording
+    return tasks
+
+
+@pytest.mark.parametrize("method", ["fork", "forkserver", "spawn"])
+def test_every_start_method_gives_the_serial_report(method, monkeypatch):
+    # tight-box tasks, partial trees and pair solves in workers started each way
+    import multiprocessing
+
+    import concavehull_nurbs.hull as hull_module
+    from concavehull_nurbs._workers import process_pool
+
+    if method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"no {method} start method here")
+    monkeypatch.setattr(hull_module, "PARTITION_FROM", 5)
+    monkeypatch.setattr(hull_module, "MIN_PART", 2)
+    monkeypatch.setattr(hull_module, "BOX_TASKS_FROM", 2)
+    serial = concave_hull(_scene(), workers=1).report()
+    with process_pool(2, method=method) as pool:
+        assert pool._mp_context.get_start_method() == method
+        tasks = _recording(pool)
+        rep = concave_hull(_scene(), executor=pool).report()
+    assert tasks.count("_part_task") == 2
+    assert tasks.count("_box_task") >= 2
+    assert _stable(rep) == _stable(serial)
+
+
+def test_tight_boxes_measured_by_workers_are_the_serial_ones(monkeypatch):
+    import concavehull_nurbs.hull as hull_module
+    from concavehull_nurbs._workers import process_pool
+
+    monkeypatch.setattr(hull_module, "BOX_TASKS_FROM", 2)
+    surfaces = _scene()
+    with process_pool(2) as pool:
+        tasks = _recording(pool)
+        concave_hull(surfaces, executor=pool)
+    assert "_box_task" in tasks
+    freeform = [k for k, s in enumerate(surfaces) if s.kind != "sphere"]
+    assert freeform
+    for k in freeform:
+        measured = surfaces[k]._measured_bounding_box()
+        assert measured is not None  # adopted from a worker
+        assert np.array_equal(measured, _scene()[k].bounding_box)
+
+
+def _start_method_in_a_fresh_process(extra_thread: bool) -> str:
+    import subprocess
+    import sys
+
+    code = (
+        "import threading\n"
+        "from concavehull_nurbs._workers import process_pool, start_method\n"
+        + ("e = threading.Event(); threading.Thread(target=e.wait, daemon=True).start()\n" if extra_thread else "")
+        + "method = start_method()\n"
+        "pool = process_pool(2)\n"
+        "assert pool._mp_context.get_start_method() == method\n"
+        "print(method, sorted(pool.map(abs, [-2, -1])))\n"
+        "pool.shutdown()\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout.strip()
+
+
+def test_a_single_threaded_process_forks_its_workers():
+    import multiprocessing
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork start method here")
+    assert _start_method_in_a_fresh_process(extra_thread=False) == "fork [1, 2]"
+
+
+def test_a_process_with_other_threads_is_never_forked():
+    out = _start_method_in_a_fresh_process(extra_thread=True)
+    assert out.split()[0] in ("forkserver", "spawn")
+    assert out.endswith("[1, 2]")

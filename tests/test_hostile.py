@@ -328,12 +328,18 @@ def test_dask_without_distributed_names_the_install_command(tmp_path: Path) -> N
     assert "pip install distributed" in one_error_line(proc)
 
 
-def test_workers_end_when_their_parent_is_killed() -> None:
+@pytest.mark.parametrize("method", [None, "forkserver", "spawn"])
+def test_workers_end_when_their_parent_is_killed(method) -> None:
+    import multiprocessing
+
+    if method is not None and method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"no {method} start method here")
     code = (
         "import os, sys, time\n"
         "from concavehull_nurbs._workers import process_pool\n"
-        "pool = process_pool(2)\n"
+        f"pool = process_pool(2, method={method!r})\n"
         "futures = [pool.submit(time.sleep, 120) for _ in range(2)]\n"
+        "while len(pool._processes) < 2: time.sleep(0.1)\n"
         "time.sleep(1.0)\n"
         "print(' '.join(str(p) for p in pool._processes), flush=True)\n"
         "time.sleep(120)\n"
