@@ -170,9 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside: bool = False,
-                progress: bool = False, allow_self_intersecting: bool = False) -> list[tuple[str, list[ClosedSurface]]]:
+                progress: bool = False, allow_self_intersecting: bool = False,
+                executor=None) -> list[tuple[str, list[ClosedSurface]]]:
     """Load every input file: ``[(path, surfaces), ...]`` (``progress``: a "loading" bar on
-    stderr, one step per file, shown from the start).
+    stderr, one step per file, shown from the start; ``executor``: runs the self-intersection
+    tests, see :func:`concavehull_nurbs.scene.load`).
 
     Surfaces that intersect themselves are refused unless ``allow_self_intersecting``; one
     whose test ran out of budget is accepted with a "note:" line on stderr.
@@ -187,8 +189,8 @@ def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside
         from .scene import load
 
         with _load_notes():
-            return [(p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self))
-                    for p in paths]
+            return [(p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self,
+                              executor=executor)) for p in paths]
     from tqdm import tqdm
 
     from .hull import BAR_FORMAT
@@ -200,7 +202,8 @@ def load_inputs(paths: Sequence[str], tol: float | None = None, *, allow_outside
         out = []
         with _load_notes():
             for p in paths:
-                out.append((p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self)))
+                out.append((p, load(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self,
+                                    executor=executor)))
                 bar.update(1)
     return out
 
@@ -467,7 +470,7 @@ def _cli_executor(args: argparse.Namespace):
     if workers and workers > 1:
         from ._workers import process_pool
 
-        pool = process_pool(workers)
+        pool = getattr(args, "pool", None) or process_pool(workers)  # the loader's pool, if it started one
         return _pool_guard(pool), pool
     return contextlib.nullcontext(), None
 
@@ -629,9 +632,25 @@ def _hull_args_checked(args: argparse.Namespace) -> None:
     report = Path(args.report) if args.report else (None if kinds else outdir / "report.json")
     check_outputs(args.inputs, outdir, kinds, report)
     _check_dask(args)
+    _cap_workers(args, bool(args.quiet))
+    if args.workers and args.workers > 1 and not args.dask:
+        from ._workers import process_pool
+
+        # started before loading: the self-intersection tests of the inputs run in it too
+        args.pool = process_pool(args.workers)
     args.loaded = load_inputs(args.inputs, args.tol, allow_outside=bool(args.allow_outside_references),
                               allow_self_intersecting=bool(args.allow_self_intersecting),
-                              progress=not args.quiet and sys.stderr.isatty())
+                              progress=not args.quiet and sys.stderr.isatty(), executor=getattr(args, "pool", None))
+
+
+def _release_pool(args: argparse.Namespace) -> None:
+    """End the workers of a pool the hull command started, unless the run shut it down already."""
+    pool = getattr(args, "pool", None)
+    if pool is not None:
+        from ._workers import stop_pool
+
+        stop_pool(pool)
+        args.pool = None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -669,8 +688,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return _cmd_antipodal(args)
             if args.command == "hull":
                 # output paths and every input are checked before any work starts
-                _hull_args_checked(args)
-                return _cmd_hull(args)
+                try:
+                    _hull_args_checked(args)
+                    return _cmd_hull(args)
+                finally:
+                    _release_pool(args)
             return _cmd_demo(args)
     except InvalidInputError as err:
         if debug:

@@ -408,8 +408,11 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
 
     centres, radii = bounding_spheres(surfaces)
 
+    bounds: dict[tuple[int, int], float] = {}  # lower bounds the parts' trees computed already
+
     def lower_bound(a: int, b: int) -> float:
-        return distance_lower_bound(surfaces[a], surfaces[b])
+        known_bound = bounds.get((a, b))
+        return distance_lower_bound(surfaces[a], surfaces[b]) if known_bound is None else known_bound
 
     def progress(k: int) -> None:
         report_progress("bridges", k, max(len(components) - 1, 1))
@@ -438,9 +441,10 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                                        _known_boxes(surfaces, part))
                        for part in parts]
             for future in futures:  # in part order: the same cache whatever finishes first
-                lines, boxes, solves = future.result()
+                lines, boxes, solves, part_bounds = future.result()
                 _check_deadline(deadline, "the spanning tree stage")
                 known.update(lines)
+                bounds.update(part_bounds)
                 part_solves += solves
                 for i, box in boxes.items():
                     surfaces[i]._adopt_bounding_box(box)
@@ -514,12 +518,13 @@ def _part_count(n: int, workers: int) -> int:
 
 def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], tol: Tolerance,
                budget: float | None = None, known_boxes: dict[int, Any] | None = None):
-    """One part's lazy Kruskal in a worker: ``(lines, boxes, solves)``.
+    """One part's lazy Kruskal in a worker: ``(lines, boxes, solves, bounds)``.
 
     ``budget``: seconds left of the hull's time budget when the task was sent;
     ``known_boxes``: tight boxes measured already (by other tasks), adopted first. ``lines``
     maps every pair the part solved, ``(a, b)`` with ``a < b``, to its MAL; ``boxes`` the
-    tight boxes of the part's inputs (for the lower bounds of the whole).
+    tight boxes of the part's inputs and ``bounds`` the pairs' lower bounds the part computed
+    (both for the lower bounds of the whole: the same numbers, not computed twice).
     """
     from ._workers import resolve
     from .geometry.surface import bounding_spheres
@@ -532,6 +537,11 @@ def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], t
     labels = {c: k for k, c in enumerate(sorted(set(component_of.values())))}
     local = {i: labels[c] for i, c in component_of.items()}
     lines: dict[tuple[int, int], Any] = {}
+    bounds: dict[tuple[int, int], float] = {}
+
+    def lower_bound(a: int, b: int) -> float:
+        bounds[(a, b)] = bound = distance_lower_bound(surfaces[a], surfaces[b])
+        return bound
 
     def solve(pairs: list[tuple[int, int]]) -> list:
         _check_deadline(deadline, "the spanning tree stage")
@@ -542,10 +552,10 @@ def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], t
     centres, radii = np.zeros((len(surfaces), 3)), np.zeros(len(surfaces))
     centres[inputs], radii[inputs] = bounding_spheres([surfaces[i] for i in inputs])
     tree = minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii,
-                                    lower_bound=lambda a, b: distance_lower_bound(surfaces[a], surfaces[b]),
+                                    lower_bound=lower_bound,
                                     solve=solve, tol=tol.linear)
     boxes = {i: box for i in inputs if (box := surfaces[i]._measured_bounding_box()) is not None}
-    return lines, boxes, tree.pair_solves
+    return lines, boxes, tree.pair_solves, bounds
 
 
 def _solve_task(first, handle, a: int, b: int, tol: Tolerance):

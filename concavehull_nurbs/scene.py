@@ -31,6 +31,7 @@ index and the defect, e.g. ``scene.json: surface 3: radius must be positive, got
 from __future__ import annotations
 
 import os
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -301,15 +302,16 @@ def scene_entry(
 
 # ---------------------------------------------------------------------------- load
 def load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False,
-               allow_self_intersecting: bool = False) -> list[ClosedSurface]:
+               allow_self_intersecting: bool = False, executor: Executor | None = None) -> list[ClosedSurface]:
     """Load a scene JSON file or a geomdl JSON export (one surface made of all its patches).
 
     ``allow_outside`` lets ``file`` references leave the scene's folder (trusted scenes only);
-    ``allow_self_intersecting`` accepts surfaces that intersect themselves (see :func:`load`).
+    ``allow_self_intersecting`` accepts surfaces that intersect themselves; ``executor`` runs
+    the self-intersection tests (see :func:`load`).
     """
     surfaces = _load_scene(path, tol=tol, allow_outside=allow_outside)
     if not allow_self_intersecting:
-        check_self_intersection(surfaces, tol=tol, source=str(path))
+        check_self_intersection(surfaces, tol=tol, source=str(path), executor=executor)
     return surfaces
 
 
@@ -361,7 +363,7 @@ def _load_scene(path: str | os.PathLike, *, tol: TolLike = None, allow_outside: 
 
 def load(
     path: str | os.PathLike, *, tol: TolLike = None, allow_outside: bool = False, solids_only: bool = False,
-    allow_self_intersecting: bool = False,
+    allow_self_intersecting: bool = False, executor: Executor | None = None,
 ) -> list[ClosedSurface]:
     """Load closed surfaces from a scene JSON, a geomdl JSON export, or a STEP/IGES file.
 
@@ -381,6 +383,10 @@ def load(
     allow_self_intersecting : bool
         Accept surfaces that intersect themselves. By default every loaded surface is tested
         (:func:`check_self_intersection`) and one that crosses itself is refused.
+    executor : concurrent.futures.Executor, optional
+        Runs the self-intersection tests as tasks, one per surface (a process pool, or a Dask
+        ``distributed.Client(...).get_executor()``); ``None``: in this process. The surfaces,
+        errors and warnings are the same either way.
 
     Returns
     -------
@@ -402,7 +408,8 @@ def load(
     source = str(path)
     suffix = p.suffix.lower()
     if suffix == ".json":
-        return load_scene(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self_intersecting)
+        return load_scene(p, tol=tol, allow_outside=allow_outside, allow_self_intersecting=allow_self_intersecting,
+                          executor=executor)
     if suffix == ".dxf":  # planar closed curves
         from .planar.scene import read_dxf
 
@@ -417,7 +424,7 @@ def load(
         except InvalidInputError as err:
             raise err.located(source=source) from err
         if not allow_self_intersecting:
-            check_self_intersection(surfaces, tol=tol, source=source)
+            check_self_intersection(surfaces, tol=tol, source=source, executor=executor)
         return surfaces
     if not p.exists():
         raise InvalidInputError("file not found", source=source)
@@ -431,7 +438,8 @@ def load(
 SELF_INTERSECTING_HINT = "load it with --allow-self-intersecting (allow_self_intersecting=True) to go on"
 
 
-def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike = None, source: str | None = None) -> None:
+def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike = None, source: str | None = None,
+                            executor: Executor | None = None) -> None:
     """Refuse surfaces that intersect themselves.
 
     Each surface goes through
@@ -447,6 +455,9 @@ def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike =
         Points closer than ``tol.linear`` (with parameters apart) count as an intersection.
     source : str, optional
         The file named in errors.
+    executor : concurrent.futures.Executor, optional
+        Runs the tests as tasks, one per surface (``None``: in this process); the verdicts are
+        taken in input order, so the same error or warnings come first either way.
 
     Raises
     ------
@@ -456,27 +467,43 @@ def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike =
     import warnings
 
     from .diagnostics import HullWarning, WarningKind
-    from .solver.selfintersect import Verdict, self_intersection
+    from .solver.selfintersect import EXACT_KINDS, Verdict, self_intersection
 
-    for k, s in enumerate(surfaces):
-        if not isinstance(s, ClosedSurface):  # planar curves
-            continue
-        res = self_intersection(s, tol=tol)
-        named = f" ({_show_name(s)})" if s.name else ""
-        if res.verdict is Verdict.INTERSECTS:
-            x, y, z = (float(c) for c in res.point)
-            label = f"{_show_name(s)!r}" if s.name else "the surface"
-            raise InvalidInputError(
-                f"{label} intersects itself near ({x:.6g}, {y:.6g}, {z:.6g}); {SELF_INTERSECTING_HINT}",
-                surface=k, source=source,
-            )
-        if res.verdict is Verdict.UNDECIDED:
-            where = f"{source}: " if source else ""
-            warnings.warn(HullWarning(
-                WarningKind.SELF_INTERSECTION,
-                f"{where}surface {k}{named}: not proven free of self-intersection ({res.reason}); accepted",
-                inputs=(k,),
-            ), stacklevel=3)
+    tested = [(k, s) for k, s in enumerate(surfaces) if isinstance(s, ClosedSurface)]  # not planar curves
+    futures: dict[int, Any] = {}
+    if executor is not None:
+        # the tests that run (exact primitives and B-rep faces are skipped at once, here)
+        run = [n for n, (_, s) in enumerate(tested) if not (s.kind in EXACT_KINDS or s.trimmed or s.edges)]
+        if len(run) > 1:
+            futures = {n: executor.submit(_self_intersection_task, tested[n][1], tol) for n in run}
+    try:
+        for n, (k, s) in enumerate(tested):
+            res = futures[n].result() if n in futures else self_intersection(s, tol=tol)
+            named = f" ({_show_name(s)})" if s.name else ""
+            if res.verdict is Verdict.INTERSECTS:
+                x, y, z = (float(c) for c in res.point)
+                label = f"{_show_name(s)!r}" if s.name else "the surface"
+                raise InvalidInputError(
+                    f"{label} intersects itself near ({x:.6g}, {y:.6g}, {z:.6g}); {SELF_INTERSECTING_HINT}",
+                    surface=k, source=source,
+                )
+            if res.verdict is Verdict.UNDECIDED:
+                where = f"{source}: " if source else ""
+                warnings.warn(HullWarning(
+                    WarningKind.SELF_INTERSECTION,
+                    f"{where}surface {k}{named}: not proven free of self-intersection ({res.reason}); accepted",
+                    inputs=(k,),
+                ), stacklevel=3)
+    finally:
+        for future in futures.values():
+            future.cancel()  # after an error: the tests not yet started are not run
+
+
+def _self_intersection_task(surface: ClosedSurface, tol: TolLike):
+    """One surface's self-intersection test, as an executor task."""
+    from .solver.selfintersect import self_intersection
+
+    return self_intersection(surface, tol=tol)
 
 
 def _show_name(s: ClosedSurface) -> str:

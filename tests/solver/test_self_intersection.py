@@ -164,3 +164,64 @@ def test_separation_budget_is_bounded(monkeypatch) -> None:
 def test_bundled_models_load_with_the_check() -> None:
     for path in sorted((ROOT / "models").glob("paper_fig*.json")):
         assert chn.load(path)
+
+
+def _mixed_scene() -> list[ClosedSurface]:
+    """Blobs (tested), a sphere (skipped), a crossed revolution (refused) and a figure-eight tube."""
+    return [shapes.blob((0, 0, 0), 1.0, seed=3), shapes.sphere((9, 0, 0), 1.0), shapes.blob((5, 0, 0), 1.0, seed=4),
+            crossed_revolution(), figure_eight_tube()]
+
+
+def _outcome(surfaces, executor=None):
+    """(error message and surface, warnings) of check_self_intersection."""
+    from concavehull_nurbs.scene import check_self_intersection
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            check_self_intersection(surfaces, source="scene.json", executor=executor)
+            error = None
+        except InvalidInputError as err:
+            error = (str(err), err.surface)
+    return error, [str(w.message) for w in caught if isinstance(w.message, HullWarning)]
+
+
+def test_self_intersection_tests_in_a_process_pool_decide_as_in_process(monkeypatch) -> None:
+    from concavehull_nurbs._workers import process_pool
+
+    monkeypatch.setattr(selfintersect, "MAX_LEVEL", 0)  # the blobs run out of budget: warnings
+    with process_pool(2) as pool:
+        # the first crossing input (3) is refused after the warnings of the inputs before it
+        serial, parallel = _outcome(_mixed_scene()), _outcome(_mixed_scene(), pool)
+        assert serial[0] is not None and serial[0][1] == 3 and "'crossed' intersects itself" in serial[0][0]
+        assert len(serial[1]) == 2 and "surface 0" in serial[1][0] and "surface 2" in serial[1][1]
+        assert parallel == serial
+        clear = [shapes.blob((0, 0, 0), 1.0, seed=3), shapes.blob((5, 0, 0), 1.0, seed=4)]
+        assert _outcome(clear, pool) == _outcome(clear)
+
+
+def test_cli_workers_load_and_hull_as_one_process(tmp_path: Path) -> None:
+    # --workers 2: the inputs' self-intersection tests and the hull's tasks run in the pool
+    path = tmp_path / "scene.json"
+    chn.save_scene([shapes.blob((3.0 * k, 0, 0), 1.0, seed=k) for k in range(4)], path)
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
+    reports = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"r{workers}.json"
+        cmd = [sys.executable, "-m", "concavehull_nurbs", "hull", str(path), "--quiet", "--workers", workers,
+               "--report", str(out)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        rep = json.loads(out.read_text())
+        rep.pop("stats")
+        reports.append(rep)
+    assert reports[0] == reports[1]
+    assert len(reports[0]["bridges"]) == 3
+    path.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [9, 0, 0], "radius": 1}, CROSSED_PROFILE,
+                                             {"type": "blob", "center": [0, 0, 0], "radius": 1, "seed": 2}]}))
+    proc = subprocess.run([sys.executable, "-m", "concavehull_nurbs", "hull", str(path), "--quiet", "--workers", "2",
+                           "-o", str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "surface 1" in lines[0] and "intersects itself near (" in lines[0]
+    assert not (tmp_path / "out").exists()
