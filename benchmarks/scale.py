@@ -13,11 +13,14 @@ Three measurements, each a table on stdout:
   process (1 worker) and with a 2-worker pool started for each run (its workers' CPU time read
   from ``/proc``); wall times without and with the pool's start and shutdown, CPU times, the
   ratios 1 worker wall over 2 workers wall per run and of the medians of ``--repeat`` runs.
+  With ``--cli``: the scene written to a file and whole ``concavehull hull --workers 1`` and
+  ``--workers 2`` commands timed (loading and its self-intersection tests included).
 
     python benchmarks/scale.py [--sizes 30 100 300 1000 3000 10000] [--blobs] [--parallel]
     python benchmarks/scale.py --sizes 30 100 300 1000 3000 10000 30000 100000   # ~10 min
     python benchmarks/scale.py --load 100000
     python benchmarks/scale.py --freeform 216 --repeat 3
+    python benchmarks/scale.py --freeform 27 --cli --repeat 3   # whole commands, loading included
     python benchmarks/scale.py --chart-from TABLE.txt   # redraw docs/scale.png from a printed table
 """
 from __future__ import annotations
@@ -197,7 +200,9 @@ def freeform(args) -> None:
         # a pool started for the run and shut down after it, as `concavehull hull --workers 2` does
         t0 = time.perf_counter()
         with process_pool(2) as pool:
-            pids = list(pool._processes)  # forked workers start with the pool
+            if not pool._processes:  # workers started on demand (not forked with the pool)
+                list(pool.map(abs, range(4)))
+            pids = list(pool._processes)
             before = [_cpu_seconds(p) for p in pids]
             wall2, main2, solves2 = run(surfaces, pool)
             work = [_cpu_seconds(p) - b for p, b in zip(pids, before)]
@@ -216,6 +221,45 @@ def freeform(args) -> None:
           f"medians of {len(rows)} runs; load average now {load:.1f}")
 
 
+def freeform_cli(args) -> None:
+    """``concavehull hull SCENE --workers 1`` against ``--workers 2`` on a freeform scene file:
+    whole processes, loading (the self-intersection tests) included."""
+    import statistics
+    import subprocess
+
+    from concavehull_nurbs.scene import save_scene
+
+    header()
+    n = args.freeform
+    print("| n | run | --workers 1 wall s | --workers 2 wall s | wall ratio | --workers 1 CPU s | --workers 2 CPU s |")
+    print("|---|---|---|---|---|---|---|")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "freeform.json"
+        save_scene(freeform_scene(n), path)
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        for k in range(args.repeat):
+            walls, cpus = [], []
+            for workers in (1, 2):
+                cmd = [sys.executable, "-m", "concavehull_nurbs", "hull", str(path), "--quiet", "--workers", str(workers),
+                       "--report", str(Path(tmp) / f"r{workers}.json")]
+                before = os.times()
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                walls.append(time.perf_counter() - t0)
+                after = os.times()  # the children's CPU: the command and its workers
+                cpus.append(after.children_user + after.children_system - before.children_user - before.children_system)
+            same = [json.loads((Path(tmp) / f"r{w}.json").read_text()) for w in (1, 2)]
+            for r in same:
+                r.pop("stats")
+            assert same[0] == same[1], "the reports differ"
+            rows.append(walls)
+            print(f"| {n} | {k + 1} | {walls[0]:.2f} | {walls[1]:.2f} | {walls[0] / walls[1]:.2f}x | {cpus[0]:.2f} | {cpus[1]:.2f} |",
+                  flush=True)
+    w1, w2 = (statistics.median(r[i] for r in rows) for i in range(2))
+    print(f"| {n} | median | {w1:.2f} | {w2:.2f} | {w1 / w2:.2f}x | | |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[30, 100, 300, 1000, 3000])
@@ -224,6 +268,7 @@ def main() -> None:
     ap.add_argument("--chart", default=str(ROOT / "docs" / "scale.png"), help="PNG of the time per surface ('' for none)")
     ap.add_argument("--load", type=int, metavar="N", help="time scene.load of N spheres instead")
     ap.add_argument("--freeform", type=int, metavar="N", help="serial vs 2 workers on N freeform surfaces instead")
+    ap.add_argument("--cli", action="store_true", help="with --freeform: whole `concavehull hull` commands, loading included")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--chart-from", metavar="TABLE", help="draw the chart from a table this script printed, then stop")
     args = ap.parse_args()
@@ -239,6 +284,8 @@ def main() -> None:
         return
     if args.load:
         load(args)
+    elif args.freeform and args.cli:
+        freeform_cli(args)
     elif args.freeform:
         freeform(args)
     else:

@@ -166,10 +166,25 @@ def test_bundled_models_load_with_the_check() -> None:
         assert chn.load(path)
 
 
+def _freeform(n: int = 8) -> list[ClosedSurface]:
+    """Blobs and an ellipsoid rotated, scaled unevenly and moved (as benchmarks/scale.py --freeform)."""
+    rng = np.random.default_rng(0)
+    g = int(np.ceil(n ** (1 / 3)))
+    centres = np.array(np.unravel_index(np.arange(n), (g, g, g))).T * 3.0 + rng.uniform(-0.5, 0.5, (n, 3))
+    base = [shapes.blob((0, 0, 0), 0.7, amplitude=0.2, seed=k) for k in range(8)]
+    out = []
+    for k, c in enumerate(centres):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        m = q * np.sign(np.linalg.det(q)) @ np.diag(rng.uniform(0.6, 1.1, 3))
+        out.append(base[k % len(base)].transformed(m, c))
+    return out
+
+
 def _mixed_scene() -> list[ClosedSurface]:
-    """Blobs (tested), a sphere (skipped), a crossed revolution (refused) and a figure-eight tube."""
-    return [shapes.blob((0, 0, 0), 1.0, seed=3), shapes.sphere((9, 0, 0), 1.0), shapes.blob((5, 0, 0), 1.0, seed=4),
-            crossed_revolution(), figure_eight_tube()]
+    """A clear blob, a sphere (skipped), two undecided freeform surfaces, a crossed revolution
+    (refused) and a figure-eight tube (refused too, but after the first)."""
+    free = _freeform()
+    return [free[0], shapes.sphere((9, 0, 0), 1.0), free[2], free[5], crossed_revolution(), figure_eight_tube()]
 
 
 def _outcome(surfaces, executor=None):
@@ -186,18 +201,18 @@ def _outcome(surfaces, executor=None):
     return error, [str(w.message) for w in caught if isinstance(w.message, HullWarning)]
 
 
-def test_self_intersection_tests_in_a_process_pool_decide_as_in_process(monkeypatch) -> None:
+@pytest.mark.parametrize("method", [None, "spawn"])
+def test_self_intersection_tests_in_a_process_pool_decide_as_in_process(method) -> None:
     from concavehull_nurbs._workers import process_pool
 
-    monkeypatch.setattr(selfintersect, "MAX_LEVEL", 0)  # the blobs run out of budget: warnings
-    with process_pool(2) as pool:
-        # the first crossing input (3) is refused after the warnings of the inputs before it
+    with process_pool(2, method=method) as pool:
+        # the first crossing input (4) is refused after the warnings of the undecided inputs before it
         serial, parallel = _outcome(_mixed_scene()), _outcome(_mixed_scene(), pool)
-        assert serial[0] is not None and serial[0][1] == 3 and "'crossed' intersects itself" in serial[0][0]
-        assert len(serial[1]) == 2 and "surface 0" in serial[1][0] and "surface 2" in serial[1][1]
+        assert serial[0] is not None and serial[0][1] == 4 and "'crossed' intersects itself" in serial[0][0]
+        assert len(serial[1]) == 2 and "surface 2" in serial[1][0] and "surface 3" in serial[1][1]
         assert parallel == serial
         clear = [shapes.blob((0, 0, 0), 1.0, seed=3), shapes.blob((5, 0, 0), 1.0, seed=4)]
-        assert _outcome(clear, pool) == _outcome(clear)
+        assert _outcome(clear, pool) == _outcome(clear) == (None, [])
 
 
 def test_cli_workers_load_and_hull_as_one_process(tmp_path: Path) -> None:
