@@ -237,7 +237,7 @@ def freeform_cli(args) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "freeform.json"
         save_scene(freeform_scene(n), path)
-        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        env = dict(os.environ, PYTHONPATH=str(Path(chn.__file__).resolve().parent.parent))  # the package timed here
         for k in range(args.repeat):
             walls, cpus = [], []
             for workers in (1, 2):
