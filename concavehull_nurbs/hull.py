@@ -433,7 +433,7 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
         if workers > 1:
             # the tight boxes behind the lower bounds are most of a freeform scene's work: small
             # chunks of them first, so every worker stays busy to the end of the stage
-            _share_boxes(executor, first, handle, surfaces, sorted(component_of), t, workers, deadline)
+            _share_boxes(executor, first, handle, surfaces, sorted(component_of), workers, deadline)
         if len(components) >= PARTITION_FROM and workers > 1:
             parts = kd_parts(centres, sorted(component_of), _part_count(len(component_of), workers))
             budget = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
@@ -467,7 +467,7 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     return tree
 
 
-def _needs_box(s: ClosedSurface, t: Tolerance) -> bool:
+def _needs_box(s: ClosedSurface) -> bool:
     """Whether the lower bounds will measure the surface's tight box (not yet measured, and not
     an exact sphere: two spheres bound each other in closed form)."""
     from .solver.elementary import recognise_sphere
@@ -475,14 +475,13 @@ def _needs_box(s: ClosedSurface, t: Tolerance) -> bool:
     return s._measured_bounding_box() is None and recognise_sphere(s) is None
 
 
-def _share_boxes(executor, first, handle, surfaces, inputs: list[int], t: Tolerance, workers: int,
-                 deadline: float | None) -> None:
+def _share_boxes(executor, first, handle, surfaces, inputs: list[int], workers: int, deadline: float | None) -> None:
     """Measure the tight boxes the lower bounds need as executor tasks of at most ``BOX_CHUNK``
     inputs, shrinking towards the end (guided), and keep them on the surfaces.
 
     Nothing happens for fewer than ``BOX_TASKS_FROM`` such surfaces (they cost less here).
     """
-    todo = [i for i in inputs if _needs_box(surfaces[i], t)]
+    todo = [i for i in inputs if _needs_box(surfaces[i])]
     if len(todo) < BOX_TASKS_FROM:
         return
     chunks, k = [], 0
