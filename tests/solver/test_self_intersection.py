@@ -228,3 +228,79 @@ def test_compiled_broad_phase_and_batches_change_no_result(make, monkeypatch) ->
     monkeypatch.setattr(subdivision, "_ENCLOSURE_BATCH", 7)
     monkeypatch.setattr(subdivision, "_HEADROOM", 1)
     _same_result(self_intersection(make(), exact=False), ref)
+
+
+def _freeform(n: int = 8) -> list[ClosedSurface]:
+    """Blobs and an ellipsoid rotated, scaled unevenly and moved (as benchmarks/scale.py --freeform)."""
+    rng = np.random.default_rng(0)
+    g = int(np.ceil(n ** (1 / 3)))
+    centres = np.array(np.unravel_index(np.arange(n), (g, g, g))).T * 3.0 + rng.uniform(-0.5, 0.5, (n, 3))
+    base = [shapes.blob((0, 0, 0), 0.7, amplitude=0.2, seed=k) for k in range(8)]
+    out = []
+    for k, c in enumerate(centres):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        m = q * np.sign(np.linalg.det(q)) @ np.diag(rng.uniform(0.6, 1.1, 3))
+        out.append(base[k % len(base)].transformed(m, c))
+    return out
+
+
+def _mixed_scene() -> list[ClosedSurface]:
+    """A clear blob, a sphere (skipped), two undecided freeform surfaces, a crossed revolution
+    (refused) and a figure-eight tube (refused too, but after the first)."""
+    free = _freeform()
+    return [free[0], shapes.sphere((9, 0, 0), 1.0), free[2], free[5], crossed_revolution(), figure_eight_tube()]
+
+
+def _outcome(surfaces, executor=None):
+    """(error message and surface, warnings) of check_self_intersection."""
+    from concavehull_nurbs.scene import check_self_intersection
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            check_self_intersection(surfaces, source="scene.json", executor=executor)
+            error = None
+        except InvalidInputError as err:
+            error = (str(err), err.surface)
+    return error, [str(w.message) for w in caught if isinstance(w.message, HullWarning)]
+
+
+@pytest.mark.parametrize("method", [None, "spawn"])
+def test_self_intersection_tests_in_a_process_pool_decide_as_in_process(method) -> None:
+    from concavehull_nurbs._workers import process_pool
+
+    with process_pool(2, method=method) as pool:
+        # the first crossing input (4) is refused after the warnings of the undecided inputs before it
+        serial, parallel = _outcome(_mixed_scene()), _outcome(_mixed_scene(), pool)
+        assert serial[0] is not None and serial[0][1] == 4 and "'crossed' intersects itself" in serial[0][0]
+        assert len(serial[1]) == 2 and "surface 2" in serial[1][0] and "surface 3" in serial[1][1]
+        assert parallel == serial
+        clear = [shapes.blob((0, 0, 0), 1.0, seed=3), shapes.blob((5, 0, 0), 1.0, seed=4)]
+        assert _outcome(clear, pool) == _outcome(clear) == (None, [])
+
+
+def test_cli_workers_load_and_hull_as_one_process(tmp_path: Path) -> None:
+    # --workers 2: the inputs' self-intersection tests and the hull's tasks run in the pool
+    path = tmp_path / "scene.json"
+    chn.save_scene([shapes.blob((3.0 * k, 0, 0), 1.0, seed=k) for k in range(4)], path)
+    env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}
+    reports = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"r{workers}.json"
+        cmd = [sys.executable, "-m", "concavehull_nurbs", "hull", str(path), "--quiet", "--workers", workers,
+               "--report", str(out)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        rep = json.loads(out.read_text())
+        rep.pop("stats")
+        reports.append(rep)
+    assert reports[0] == reports[1]
+    assert len(reports[0]["bridges"]) == 3
+    path.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [9, 0, 0], "radius": 1}, CROSSED_PROFILE,
+                                             {"type": "blob", "center": [0, 0, 0], "radius": 1, "seed": 2}]}))
+    proc = subprocess.run([sys.executable, "-m", "concavehull_nurbs", "hull", str(path), "--quiet", "--workers", "2",
+                           "-o", str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "surface 1" in lines[0] and "intersects itself near (" in lines[0]
+    assert not (tmp_path / "out").exists()
