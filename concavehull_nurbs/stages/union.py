@@ -241,6 +241,24 @@ def _seams_away(
     return out
 
 
+def _fuse_seams_away(members, surfaces, solids, samplers, t: Tolerance, size: float):
+    """``(solids, FuseOutcome, valid)``: the fuse of the members with their seams moved off the
+    others (:func:`_seams_away`), or of the solids as given when that fails or is invalid."""
+    seams = _seams_away(members, surfaces, samplers, size)
+    given = {m: solids[m] for m in members}
+    if seams:
+        try:
+            moved = {m: occ.surface_to_solid(surfaces[m], tol=t.linear, seams=seams[m]) if m in seams else given[m]
+                     for m in members}
+            outcome = occ.fuse([moved[m] for m in members])
+            if occ.is_valid(outcome.shape):
+                return moved, outcome, True
+        except GeometryKernelError:
+            pass
+    outcome = occ.fuse([given[m] for m in members])
+    return given, outcome, occ.is_valid(outcome.shape)
+
+
 def _fuse_component(
     members: Sequence[int],
     surfaces: Sequence[ClosedSurface],
@@ -252,12 +270,9 @@ def _fuse_component(
 ) -> Component:
     member_surfs = [surfaces[m] for m in members]
     size = _size(member_surfs)
-    seams = _seams_away(members, surfaces, samplers, size)
-    solids = {m: occ.surface_to_solid(surfaces[m], tol=t.linear, seams=seams[m]) if m in seams else solids[m]
-              for m in members}
-    outcome = occ.fuse([solids[m] for m in members])
+    solids, outcome, valid = _fuse_seams_away(members, surfaces, solids, samplers, t, size)
     fused = outcome.shape
-    if not occ.is_valid(fused):
+    if not valid:
         raise GeometryKernelError(f"OCCT reports the union of inputs {list(members)} as invalid")
     pieces = occ.shapes_of(fused, occ.TopAbs_SOLID)
     if not pieces:

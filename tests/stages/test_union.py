@@ -267,3 +267,26 @@ def test_torus_union_with_seams_moved_is_valid_and_exact(second):
     common = BRepAlgoAPI_Common(a, b).Shape()
     expected = sum(occ.solid_volume(x, eps=1e-12) for x in (a, b)) - occ.solid_volume(common, eps=1e-12)
     assert comp.volume == pytest.approx(expected, rel=2e-8)
+
+
+def test_a_failed_seam_move_falls_back_to_the_given_solids(monkeypatch):
+    from concavehull_nurbs.errors import GeometryKernelError
+    from concavehull_nurbs.kernel import occ as bridge
+
+    surfs = [shapes.sphere((0, 0, 0), 1.0), shapes.sphere((1.3, 0.05, 0), 0.8)]
+    plain = bridge.surface_to_solid
+
+    def refuse_moved(surface, *, tol, seams=None):
+        if seams:
+            raise GeometryKernelError("no seam move here")
+        return plain(surface, tol=tol)
+
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+    from concavehull_nurbs.stages.union import _seams_away, _size
+
+    assert _seams_away([0, 1], surfs, {m: SurfaceSampler(surfs[m]) for m in (0, 1)}, _size(surfs))  # a move is tried
+    monkeypatch.setattr(bridge, "surface_to_solid", refuse_moved)
+    res = unite(surfs)
+    (comp,) = res.components
+    assert occ.is_valid(comp.solid)
+    assert comp.volume == pytest.approx(lens_union_volume(1.0, 0.8, float(np.hypot(1.3, 0.05))), rel=1e-8)
