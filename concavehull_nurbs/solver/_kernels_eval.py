@@ -1,7 +1,7 @@
 """Compiled evaluation of points and derivatives of prepared surfaces, the pair derivatives of
 the squared distance and the polish towards its local minima (numba, cached on disk).
 
-- :func:`pair_derivatives` - :func:`concavehull_nurbs.solver.subdivision.pair_derivatives`;
+- :func:`pair_derivatives` - :func:`concavehull_nurbs.solver.polish.pair_derivatives`;
 - :func:`polish_min` - ``polish(..., mode="min")`` (the bounded Levenberg-Marquardt descent
   of the squared distance), one point at a time.
 
@@ -289,7 +289,7 @@ def polish_min(pw_a, rng_a, bu_a, buo_a, bv_a, bvo_a, grid_a, go_a, dom_a, per_a
 @njit(**_SIG)
 def pair_derivatives(pw_a, rng_a, bu_a, buo_a, bv_a, bvo_a, grid_a, go_a,
                      pw_b, rng_b, bu_b, buo_b, bv_b, bvo_b, grid_b, go_b, x, ka, kb, order):
-    """``f, g, H, dsq, d`` of ``subdivision.pair_derivatives`` (``order`` 1 leaves out the
+    """``f, g, H, dsq, d`` of ``polish.pair_derivatives`` (``order`` 1 leaves out the
     second-derivative terms of H)."""
     m = x.shape[0]
     f = np.empty(m)

@@ -18,7 +18,8 @@ from .support import attained, slab_floor
 from .poles import refine_near_poles
 from .revolution import RevolutionNodes, find_axis
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
-from .subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish
+from .polish import pair_derivatives, polish
+from .subdivision import NodeTree, Prepared, pair_children
 
 __all__ = ["min_distance"]
 

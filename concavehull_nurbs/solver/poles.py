@@ -9,7 +9,8 @@ from dataclasses import replace
 import numpy as np
 
 from .bounds import valid_points
-from .subdivision import Prepared, polish
+from .polish import polish
+from .subdivision import Prepared
 from .._typing import FloatArray
 from ..tolerance import Tolerance
 from .results import Incumbent

@@ -36,7 +36,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .certify import ETA, derivative_enclosures, interval_jacobian, krawczyk
-from .subdivision import NodeTree, Prepared, pair_children, pair_derivatives, polish
+from .polish import pair_derivatives, polish
+from .subdivision import NodeTree, Prepared, pair_children
 from ..tolerance import Tolerance
 from .results import AntipodalLine, Clock, scaled_hessian_rank_deficient
 from .._typing import FloatArray, IntArray

@@ -55,7 +55,8 @@ from .distance import _Search
 from .elementary import Sphere, sphere_parameters, usable
 from .results import MinResult
 from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, RevolutionNodes, arc_residuals, find_axis
-from .subdivision import NodeTree, Prepared, polish, prepare
+from .polish import polish
+from .subdivision import NodeTree, Prepared, prepare
 
 __all__ = ["CentrePoint", "sphere_side", "sphere_min_distance"]
 

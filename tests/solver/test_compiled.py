@@ -155,7 +155,7 @@ def test_children_and_details_match_numpy():
 
 
 def test_polish_kernel_matches_numpy():
-    from concavehull_nurbs.solver.subdivision import polish
+    from concavehull_nurbs.solver.polish import polish
 
     pa, pb, tree, ia, ib = _tree_and_pairs()
     sel = np.arange(0, ia.size, max(1, ia.size // 40))
@@ -254,7 +254,7 @@ def test_sweep_kernel_matches_numpy_and_the_definition(boxes):
 
 def test_corner_and_pair_kernels_match_numpy():
     from concavehull_nurbs.solver.distance import corner_upper_bounds
-    from concavehull_nurbs.solver.subdivision import pair_derivatives
+    from concavehull_nurbs.solver.polish import pair_derivatives
 
     pa, pb, tree, ia, ib = _tree_and_pairs()
     out = []
