@@ -553,8 +553,7 @@ def _part_task(first, handle, inputs: list[int], component_of: dict[int, int], t
     tree = minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii,
                                     lower_bound=lower_bound,
                                     solve=solve, tol=tol.linear)
-    boxes = {i: box for i in inputs if (box := surfaces[i]._measured_bounding_box()) is not None}
-    return lines, boxes, tree.pair_solves, bounds
+    return lines, _known_boxes(surfaces, inputs), tree.pair_solves, bounds
 
 
 def _solve_task(first, handle, a: int, b: int, tol: Tolerance):

@@ -467,13 +467,13 @@ def check_self_intersection(surfaces: Sequence[ClosedSurface], *, tol: TolLike =
     import warnings
 
     from .diagnostics import HullWarning, WarningKind
-    from .solver.selfintersect import EXACT_KINDS, Verdict, self_intersection
+    from .solver.selfintersect import Verdict, self_intersection, skipped
 
     tested = [(k, s) for k, s in enumerate(surfaces) if isinstance(s, ClosedSurface)]  # not planar curves
     futures: dict[int, Any] = {}
     if executor is not None:
         # the tests that run (exact primitives and B-rep faces are skipped at once, here)
-        run = [n for n, (_, s) in enumerate(tested) if not (s.kind in EXACT_KINDS or s.trimmed or s.edges)]
+        run = [n for n, (_, s) in enumerate(tested) if skipped(s) is None]
         if len(run) > 1:
             futures = {n: executor.submit(_self_intersection_task, tested[n][1], tol) for n in run}
     try:

@@ -46,7 +46,7 @@ from .bounds import pair_lower_bounds
 from .hierarchy import overlapping_pairs
 from .subdivision import NodeTree, Prepared, pair_children, prepare
 
-__all__ = ["Verdict", "SelfIntersection", "self_intersection", "EXACT_KINDS", "MAX_LEVEL", "MAX_CELLS", "MAX_PAIRS"]
+__all__ = ["Verdict", "SelfIntersection", "self_intersection", "skipped", "EXACT_KINDS", "MAX_LEVEL", "MAX_CELLS", "MAX_PAIRS"]
 
 #: primitives built exactly by :mod:`concavehull_nurbs.geometry.shapes` whose parameters
 #: already exclude self-intersection (a torus needs minor < major; a dumbbell's profile rises
@@ -353,6 +353,16 @@ def _touching_pairs(grid: _Grid, blocks: IntArray) -> tuple[IntArray, IntArray]:
     return pairs[:, 0], pairs[:, 1]
 
 
+def skipped(surface: ClosedSurface, *, exact: bool = True) -> SelfIntersection | None:
+    """The ``SKIPPED`` result of a surface :func:`self_intersection` does not test (an exact
+    primitive of :data:`EXACT_KINDS` when ``exact``, trimmed B-rep faces), else None."""
+    if exact and surface.kind in EXACT_KINDS:
+        return SelfIntersection(Verdict.SKIPPED, reason=f"an exact {surface.kind}")
+    if surface.trimmed or surface.edges:
+        return SelfIntersection(Verdict.SKIPPED, reason="trimmed B-rep faces are not tested")
+    return None
+
+
 def self_intersection(surface: ClosedSurface, *, tol: TolLike = None, exact: bool = True) -> SelfIntersection:
     """Whether a closed surface intersects itself, decided with a certificate.
 
@@ -378,10 +388,9 @@ def self_intersection(surface: ClosedSurface, *, tol: TolLike = None, exact: boo
     'clear'
     """
     t = as_tolerance(tol)
-    if exact and surface.kind in EXACT_KINDS:
-        return SelfIntersection(Verdict.SKIPPED, reason=f"an exact {surface.kind}")
-    if surface.trimmed or surface.edges:
-        return SelfIntersection(Verdict.SKIPPED, reason="trimmed B-rep faces are not tested")
+    skip = skipped(surface, exact=exact)
+    if skip is not None:
+        return skip
     prep = prepare(surface)
     tree = NodeTree(prep)
     cells = tree.roots[0]
