@@ -7,8 +7,8 @@ length of the closed chain ``P_0 P_1 .. P_{m-1}`` (the closest pair for ``m = 2`
 from the sampled loops. A geodesic joins ``P_k`` to ``P_{k+1}`` on the input carrying both
 loops, restricted to the part of that input on the union's boundary: a shortest path on a
 16-neighbour parameter grid of the input (seams and poles welded, nodes inside another member
-removed) starts :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the
-discrete geodesic to convergence on the exact surface.
+removed) starts the discrete geodesic, solved to convergence on the exact surface
+(:func:`concavehull_nurbs.stages.geodesic.geodesic`).
 
 The closed chain of geodesics is cut at ``P_j`` and ``P_{j + m//2}`` (the ``j`` of least patch
 area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
@@ -26,16 +26,13 @@ from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 import networkx as nx
 import numpy as np
-from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist, pdist
 
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import GeometryKernelError
 from .ruled import DrspPatch, resample, ruled_patch
-from .geodesic import GEODESIC_ITERATIONS, curve_point, refine_cut_points, shortest_path
+from .geodesic import ParameterGrid, curve_point, geodesic, refine_cut_points
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface
 from ..tolerance import as_tolerance
@@ -55,98 +52,9 @@ AREA_TIE = 1e-9
 MAX_CYCLE_LOOPS = 12
 #: most cycles enumerated before falling back on a spanning tree's cycles
 CYCLE_LIMIT = 20000
-#: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
-GRID_NEWTON = 0
 #: planes across a handle cut through the union when no patch over its loops clears
 #: (:func:`_section_patches`), and the fewest points of a section loop's polyline
 SECTION_PLANES, SECTION_POINTS = 16, 256
-
-_OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
-
-
-
-
-# ---------------------------------------------------------------------- discrete geodesics
-class _Grid:
-    """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
-
-    def __init__(self, surface: ClosedSurface, n: int) -> None:
-        pts, uv, patch = surface.sample(n, trimmed=False)
-        self.points = pts
-        # grid nodes outside a trimmed face's trim are no surface points: never on a path
-        self.on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
-        box = surface.bounding_box
-        size = float(np.linalg.norm(box[1] - box[0]))
-        rows, cols = [], []
-        for k in range(len(surface.data)):
-            base = k * n * n
-            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-            for di, dj in _OFFSETS:
-                i2, j2 = ii + di, jj + dj
-                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
-                rows.append(base + (ii * n + jj)[ok])
-                cols.append(base + (i2 * n + j2)[ok])
-        r, c = np.concatenate(rows), np.concatenate(cols)
-        w = np.linalg.norm(pts[r] - pts[c], axis=1)
-        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
-        self.rows = np.concatenate([r, welded[:, 0]])
-        self.cols = np.concatenate([c, welded[:, 1]])
-        self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
-
-    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
-        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
-        allowed = allowed & self.on_surface
-        idx = np.flatnonzero(allowed)
-        if len(idx) < 2:
-            return None
-        tree = cKDTree(self.points[idx])
-        a = int(idx[tree.query(start)[1]])
-        b = int(idx[tree.query(end)[1]])
-        keep = allowed[self.rows] & allowed[self.cols]
-        n = len(self.points)
-        graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
-        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
-        if not np.isfinite(dist[b]):
-            return None
-        chain = [b]
-        while chain[-1] != a:
-            chain.append(int(pred[chain[-1]]))
-        return np.vstack([start, self.points[chain[::-1]], end])
-
-
-def geodesic(
-    surface: SurfaceSampler,
-    start: FloatArray,
-    end: FloatArray,
-    *,
-    grid: _Grid,
-    others: Sequence[SurfaceSampler] = (),
-    n_points: int = 64,
-    iterations: int = GEODESIC_ITERATIONS,
-    slack: float = 0.0,
-    size: float | None = None,
-) -> FloatArray | None:
-    """The discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
-
-    A shortest path on the parameter grid (nodes inside another member removed) is the start of
-    :func:`concavehull_nurbs.stages.geodesic.shortest_path`, which solves the discrete geodesic
-    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps).
-
-    Returns
-    -------
-    points : (n_points, 3) float or None
-        On the exact surface (end points as given); None when the allowed region does not
-        connect the two points.
-    """
-    allowed = np.ones(len(grid.points), dtype=bool)
-    for o in others:
-        # the grid path is only the start of the Newton finish: a coarse inside test does
-        allowed &= ~o.inside(grid.points, margin=slack, iterations=GRID_NEWTON)
-    rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
-    if rough is None:
-        return None
-    x = resample(rough, n_points)
-    return shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
 
 
 # ---------------------------------------------------------------------- handles
@@ -645,7 +553,7 @@ def span_handles(
     box = np.array([surfaces[m].bounding_box for m in members])
     size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
     slack = 1e-6 * size
-    grids: dict[int, _Grid] = {}
+    grids: dict[int, ParameterGrid] = {}
     patches: list[DrspPatch] = []
     notes: list[HullWarning] = []
     loops = [lp for lp in component.loops if lp.outer and lp.closed]
@@ -663,7 +571,7 @@ def span_handles(
         for k in range(m):
             on = nodes[k]
             if on not in grids:
-                grids[on] = _Grid(surfaces[on], t.geodesic_grid)
+                grids[on] = ParameterGrid(surfaces[on], t.geodesic_grid)
             others = [samplers[o] for o in members if o != on]
             seg = geodesic(
                 samplers[on], pts[k], pts[(k + 1) % m], grid=grids[on], others=others,

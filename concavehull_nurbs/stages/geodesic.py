@@ -1,6 +1,8 @@
 """Converged geodesics and cut points on the boundary of a union.
 
-Two solvers on the exact surfaces, both bounded and both with a stopping rule:
+Two solvers on the exact surfaces, both bounded and both with a stopping rule (and
+:func:`geodesic`, the shortest path on a :class:`ParameterGrid` of an input that starts
+:func:`shortest_path`):
 
 * :func:`shortest_path` - the discrete geodesic between two points of one input, restricted to
   the part of it outside the other members of a component: the polyline ``x_0 .. x_{n-1}``
@@ -28,12 +30,23 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.linalg import solveh_banded
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
 from .._typing import FloatArray
+from ..geometry.surface import ClosedSurface
+from .ruled import resample
 from .sampling import SurfaceSampler
 
-__all__ = ["GeodesicPath", "shortest_path", "curve_point", "refine_cut_points", "GEODESIC_ITERATIONS"]
+__all__ = ["GeodesicPath", "ParameterGrid", "geodesic", "shortest_path", "curve_point", "refine_cut_points",
+           "GEODESIC_ITERATIONS"]
+
+#: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
+GRID_NEWTON = 0
+_OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
 #: Newton iterations bound of one discrete geodesic (quadratic convergence: ~5-15 are used)
 GEODESIC_ITERATIONS = 60
@@ -560,3 +573,86 @@ def refine_cut_points(
         if np.max(np.abs(sigma)) <= 1e-13 * size:
             break
     return p
+
+
+# ---------------------------------------------------------------------- discrete geodesics
+class ParameterGrid:
+    """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
+
+    def __init__(self, surface: ClosedSurface, n: int) -> None:
+        pts, uv, patch = surface.sample(n, trimmed=False)
+        self.points = pts
+        # grid nodes outside a trimmed face's trim are no surface points: never on a path
+        self.on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
+        box = surface.bounding_box
+        size = float(np.linalg.norm(box[1] - box[0]))
+        rows, cols = [], []
+        for k in range(len(surface.data)):
+            base = k * n * n
+            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+            for di, dj in _OFFSETS:
+                i2, j2 = ii + di, jj + dj
+                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
+                rows.append(base + (ii * n + jj)[ok])
+                cols.append(base + (i2 * n + j2)[ok])
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        w = np.linalg.norm(pts[r] - pts[c], axis=1)
+        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
+        self.rows = np.concatenate([r, welded[:, 0]])
+        self.cols = np.concatenate([c, welded[:, 1]])
+        self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
+
+    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
+        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
+        allowed = allowed & self.on_surface
+        idx = np.flatnonzero(allowed)
+        if len(idx) < 2:
+            return None
+        tree = cKDTree(self.points[idx])
+        a = int(idx[tree.query(start)[1]])
+        b = int(idx[tree.query(end)[1]])
+        keep = allowed[self.rows] & allowed[self.cols]
+        n = len(self.points)
+        graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
+        if not np.isfinite(dist[b]):
+            return None
+        chain = [b]
+        while chain[-1] != a:
+            chain.append(int(pred[chain[-1]]))
+        return np.vstack([start, self.points[chain[::-1]], end])
+
+
+def geodesic(
+    surface: SurfaceSampler,
+    start: FloatArray,
+    end: FloatArray,
+    *,
+    grid: ParameterGrid,
+    others: Sequence[SurfaceSampler] = (),
+    n_points: int = 64,
+    iterations: int = GEODESIC_ITERATIONS,
+    slack: float = 0.0,
+    size: float | None = None,
+) -> FloatArray | None:
+    """The discrete geodesic on one surface outside the ``others``, from ``start`` to ``end``.
+
+    A shortest path on the parameter grid (nodes inside another member removed) is the start of
+    :func:`shortest_path`, which solves the discrete geodesic
+    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps).
+
+    Returns
+    -------
+    points : (n_points, 3) float or None
+        On the exact surface (end points as given); None when the allowed region does not
+        connect the two points.
+    """
+    allowed = np.ones(len(grid.points), dtype=bool)
+    for o in others:
+        # the grid path is only the start of the Newton finish: a coarse inside test does
+        allowed &= ~o.inside(grid.points, margin=slack, iterations=GRID_NEWTON)
+    rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
+    if rough is None:
+        return None
+    x = resample(rough, n_points)
+    return shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
