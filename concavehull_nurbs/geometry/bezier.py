@@ -54,11 +54,15 @@ class BezierPieces:
         ``[[u0, u1], [v0, v1]]`` of every piece in the patch's parameters.
     patch : int
         Index of the patch in its :class:`~concavehull_nurbs.geometry.surface.ClosedSurface`.
+    breaks : (bu, bv) or None
+        The distinct knots along u and v, ``(mu + 1,)`` and ``(mv + 1,)`` float: piece
+        ``i * mv + j`` spans ``[bu[i], bu[i + 1]] x [bv[j], bv[j + 1]]`` (None when not known).
     """
 
     nets: FloatArray
     ranges: FloatArray
     patch: int = 0
+    breaks: tuple[FloatArray, FloatArray] | None = None
 
     def __len__(self) -> int:
         return int(self.nets.shape[0])
@@ -155,8 +159,8 @@ def bezier_pieces(
     ranges[:, :, 1, 0], ranges[:, :, 1, 1] = bv[None, :-1], bv[None, 1:]
     nets = nets.reshape(mu * mv, degree_u + 1, degree_v + 1, d)
     ranges = ranges.reshape(mu * mv, 2, 2)
-    nets.flags.writeable = ranges.flags.writeable = False  # shared by the surface's users
-    return BezierPieces(nets, ranges, int(patch))
+    nets.flags.writeable = ranges.flags.writeable = bu.flags.writeable = bv.flags.writeable = False  # shared by the surface's users
+    return BezierPieces(nets, ranges, int(patch), (bu, bv))
 
 
 def bezier_decompose(

@@ -21,9 +21,10 @@ from numpy.typing import NDArray
 
 from ..geometry.bernstein import elevate, bezier_evaluate, halve, half_matrices, to_power, cones, normal_coefficients
 from ..geometry.surface import ClosedSurface
-from ..geometry.trim import BOUNDARY, INSIDE, OUTSIDE
+from ..geometry.trim import BOUNDARY, INSIDE
 from .._typing import FloatArray, IntArray
 from . import _compiled
+from .preparation import common_degree, edge_batches, patch_grids, plane_normals
 
 __all__ = ["Prepared", "NodeTree", "pair_children", "prepare"]
 
@@ -49,82 +50,55 @@ class Prepared:
     """
 
     def __init__(self, surface: ClosedSurface) -> None:
-        nf = len(surface.data)
+        data = surface.data
+        nf = len(data)
         # one batch per patch; boundary edges of trimmed faces join as degenerate patches
-        # (constant along v): the solvers then treat face-face, edge-face and edge-edge pairs alike
-        batches = [(b.nets, b.ranges, np.full(len(b), b.patch, np.intp)) for b in surface.bezier_pieces]
-        for e, edge in enumerate(surface.edges):
-            breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
-            pieces = edge.pieces()
-            if not pieces:
-                continue
-            ranges = np.array([[(float(a), float(b)), (0.0, 1.0)] for a, b in zip(breaks[:-1], breaks[1:])], float)
-            batches.append((np.stack([piece[:, None, :] for piece in pieces]), ranges.reshape(-1, 2, 2),
-                            np.full(len(pieces), nf + e, np.intp)))
+        # (constant along v): the solvers then treat face-face, edge-face and edge-edge pairs
+        # alike. The arrays are built batch-wise (solver.preparation): the same arrays as
+        # patch by patch
+        batches = [(b.nets, b.ranges, b.patch, b.breaks) for b in surface.bezier_pieces]
+        batches += edge_batches(surface.edges, nf)
         P = max(b[0].shape[1] for b in batches) - 1
         Q = max(b[0].shape[2] for b in batches) - 1
-        # pieces of lower degree (edges, planar faces) elevated to (P, Q), batch by batch (the
-        # elevation is elementwise: the same nets as one by one); a surface of one batch at
-        # one degree shares its pieces' array (no copy)
-        nets: list[FloatArray] = []
-        for net, _, _ in batches:
-            while net.shape[1] - 1 < P:
-                net = elevate(net, 0)
-            while net.shape[2] - 1 < Q:
-                net = elevate(net, 1)
-            nets.append(net)
+        # pieces of lower degree (edges, planar faces) elevated to (P, Q) once per net shape
+        # (the elevation is elementwise: the same nets as one by one); a surface of one batch
+        # at one degree shares its pieces' array (no copy)
         self.surface = surface
         self.P, self.Q = P, Q
-        self.nets = np.ascontiguousarray(nets[0] if len(nets) == 1 else np.concatenate(nets))
+        self.nets = common_degree([b[0] for b in batches], P, Q)
         self.pow_nets = np.ascontiguousarray(to_power(self.nets))
+        counts = [b[0].shape[0] for b in batches]
         self.ranges = batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches])
-        self.patch = batches[0][2] if len(batches) == 1 else np.concatenate([b[2] for b in batches])
+        self.patch = np.repeat(np.array([b[2] for b in batches], np.intp), counts)
         w = self.nets[..., 3]
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
         box = surface.control_box  # the scale of step tolerances: the net, cheap and exact
         self.scale = float(np.linalg.norm(box[1] - box[0]))
         self.n_faces = nf
         self.edges = surface.edges
-        self.trims = [d.trim for d in surface.data] + [None] * len(surface.edges)
+        self.trims = [d.trim for d in data] + [None] * len(surface.edges)
         self.has_trims = any(tr is not None for tr in self.trims)
         self.trimmed_patch = np.array([tr is not None for tr in self.trims], bool)
         self.domains = []
         self.periodic = []
-        self.breaks = []
-        self.grids = []
-        for d in surface.data:
+        for d in data:
             self.domains.append(d.domain)
             self.periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
         for edge in surface.edges:
             self.domains.append(np.array([edge.domain, (0.0, 1.0)]))
             self.periodic.append((False, False))
-        for k in range(len(self.domains)):
-            idx = np.flatnonzero(self.patch == k)
-            bu = np.unique(self.ranges[idx, 0].ravel())
-            bv = np.unique(self.ranges[idx, 1].ravel())
-            grid = np.full((len(bu) - 1, len(bv) - 1), -1, np.intp)
-            grid[np.searchsorted(bu, self.ranges[idx, 0, 0]), np.searchsorted(bv, self.ranges[idx, 1, 0])] = idx
-            self.breaks.append((bu, bv))
-            self.grids.append(grid)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
+        self.breaks, self.grids = patch_grids(self.ranges, self.patch, [(int(a), c, b[2], b[3]) for a, c, b in zip(starts, counts, batches)],
+                                              len(self.domains))
         self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
         # planar faces (the caps of a cylinder, a box's sides): their normal cone is one exact
         # direction, S_u x S_v at the centre (zeros when not planar)
-        self.plane_normal = np.zeros((len(self.domains), 3))
-        for k, d in enumerate(surface.data):
-            pts = d.points.reshape(-1, 3)
-            c = pts.mean(axis=0)
-            _, sv, vt = np.linalg.svd(pts - c, full_matrices=False)
-            if sv[-1] <= 1e-13 * max(self.scale, 1e-300):
-                uv = d.domain.mean(axis=1)[None]
-                der = self.derivatives(uv, np.array([k]), 1)[0]
-                n = np.cross(der[1], der[2])
-                if np.linalg.norm(n) > 0:
-                    self.plane_normal[k] = n / np.linalg.norm(n)
+        self.plane_normal = plane_normals(self, data)
         # sides of a face's rectangle that are edges of the B-rep (solved as edge patches):
         # (npatch, 2, 2) bool, [direction, low/high]
         self.crease_sides = np.zeros((len(self.domains), 2, 2), bool)
         if surface.edges:
-            for k, d in enumerate(surface.data):
+            for k, d in enumerate(data):
                 for ax, name in enumerate("uv"):
                     for side in (0, 1):
                         self.crease_sides[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
@@ -712,23 +686,47 @@ class NodeTree:
             for key in np.unique(keys):
                 sel = todo[keys == key]
                 trim = self.trims[int(self.owner[sel[0]])][int(self.patch[sel[0]])]
-                st = trim.classify_rects(self.rng[sel])
-                self.state[sel] = st
-                bnd = sel[st == BOUNDARY]
-                if bnd.size:
-                    r = self.rng[bnd]
-                    cu = np.stack([r[:, 0, 0], r[:, 0, 1], r[:, 0, 0], r[:, 0, 1]], axis=1)
-                    cv = np.stack([r[:, 1, 0], r[:, 1, 0], r[:, 1, 1], r[:, 1, 1]], axis=1)
-                    cs = trim.classify_points(np.column_stack([cu.ravel(), cv.ravel()]))
-                    self.corner_ok[bnd] = (cs == INSIDE).reshape(-1, 4)
-                self.corner_ok[sel[st == OUTSIDE]] = False
-                self.corner_ok[sel[st == INSIDE]] = True
+                self.state[sel], self.corner_ok[sel] = _rect_states(trim, self.rng[sel])
             self._remember(todo)
         return self.state[nodes]
 
     def centre_uv(self, nodes: IntArray) -> FloatArray:
         """(k, 2) float: parameter centres of nodes."""
         return self.rng[nodes].mean(axis=2)
+
+
+def _corner_points(r: FloatArray) -> FloatArray:
+    """(4 k, 2) float: the corners of parameter rectangles ``(k, 2, 2)``, four per rectangle
+    (``(u0, v0), (u1, v0), (u0, v1), (u1, v1)``)."""
+    cu = np.stack([r[:, 0, 0], r[:, 0, 1], r[:, 0, 0], r[:, 0, 1]], axis=1)
+    cv = np.stack([r[:, 1, 0], r[:, 1, 0], r[:, 1, 1], r[:, 1, 1]], axis=1)
+    return np.column_stack([cu.ravel(), cv.ravel()])
+
+
+def _rect_states(trim, r: FloatArray) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
+    """Trim states of rectangles ``r (k, 2, 2)`` of one face and which of their corners lie
+    inside it: :meth:`~concavehull_nurbs.geometry.trim.TrimRegion.classify_rects` (a
+    rectangle no trimming curve meets has its centre's state), with the corners of the
+    rectangles that one meets classified in the same batch as the centres.
+
+    Returns
+    -------
+    state : (k,) int8
+    corner_ok : (k, 4) bool
+        All true inside, all false outside, the corners' own states on the boundary.
+    """
+    touched = trim.touches(r)
+    free, hit = np.flatnonzero(~touched), np.flatnonzero(touched)
+    cs = trim.classify_points(np.concatenate([r[free].mean(axis=2), _corner_points(r[hit])]))
+    state = np.full(r.shape[0], BOUNDARY, np.int8)
+    state[free] = cs[: free.size]
+    ok = np.zeros((r.shape[0], 4), bool)
+    ok[hit] = (cs[free.size :] == INSIDE).reshape(-1, 4)
+    late = free[state[free] == BOUNDARY]  # undecided centres: boundary rectangles too
+    if late.size:
+        ok[late] = (trim.classify_points(_corner_points(r[late])) == INSIDE).reshape(-1, 4)
+    ok[state == INSIDE] = True
+    return state, ok
 
 
 def pair_children(

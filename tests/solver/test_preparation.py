@@ -1,0 +1,189 @@
+"""The batched construction of prepared surfaces (solver.preparation) against the patch-by-patch one.
+
+The reference below builds every array of a :class:`Prepared` one face and one edge at a time
+(the construction the batched one replaced); both must agree bit for bit on B-rep parts (real
+STEP / IGES files, cadquery parts, OCCT's analytic solids) and on NURBS surfaces, so that the
+solver's results do not change.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from concavehull_nurbs import shapes
+from concavehull_nurbs.geometry.bernstein import elevate, to_power
+from concavehull_nurbs.solver.subdivision import Prepared
+
+CAD = Path(__file__).resolve().parents[1] / "data" / "cad"
+
+
+def _reference(surface) -> dict:
+    """The arrays of a prepared surface, built patch by patch."""
+    nf = len(surface.data)
+    batches = [(b.nets, b.ranges, np.full(len(b), b.patch, np.intp)) for b in surface.bezier_pieces]
+    for e, edge in enumerate(surface.edges):
+        breaks = np.unique(edge.knots[edge.degree : len(edge.knots) - edge.degree])
+        pieces = edge.pieces()
+        if not pieces:
+            continue
+        ranges = np.array([[(float(a), float(b)), (0.0, 1.0)] for a, b in zip(breaks[:-1], breaks[1:])], float)
+        batches.append((np.stack([piece[:, None, :] for piece in pieces]), ranges.reshape(-1, 2, 2),
+                        np.full(len(pieces), nf + e, np.intp)))
+    P = max(b[0].shape[1] for b in batches) - 1
+    Q = max(b[0].shape[2] for b in batches) - 1
+    nets = []
+    for net, _, _ in batches:
+        while net.shape[1] - 1 < P:
+            net = elevate(net, 0)
+        while net.shape[2] - 1 < Q:
+            net = elevate(net, 1)
+        nets.append(net)
+    out = {"nets": np.ascontiguousarray(nets[0] if len(nets) == 1 else np.concatenate(nets))}
+    out["pow_nets"] = np.ascontiguousarray(to_power(out["nets"]))
+    out["ranges"] = batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches])
+    out["patch"] = batches[0][2] if len(batches) == 1 else np.concatenate([b[2] for b in batches])
+    npatch = nf + len(surface.edges)
+    breaks, grids = [], []
+    for k in range(npatch):
+        idx = np.flatnonzero(out["patch"] == k)
+        bu = np.unique(out["ranges"][idx, 0].ravel())
+        bv = np.unique(out["ranges"][idx, 1].ravel())
+        grid = np.full((len(bu) - 1, len(bv) - 1), -1, np.intp)
+        grid[np.searchsorted(bu, out["ranges"][idx, 0, 0]), np.searchsorted(bv, out["ranges"][idx, 1, 0])] = idx
+        breaks.append((bu, bv))
+        grids.append(grid)
+    out["breaks"], out["grids"] = breaks, grids
+    box = surface.control_box
+    scale = float(np.linalg.norm(box[1] - box[0]))
+    normal = np.zeros((npatch, 3))
+    prep = Prepared(surface)  # its evaluator, to evaluate the reference's centres as before
+    for k, d in enumerate(surface.data):
+        pts = d.points.reshape(-1, 3)
+        c = pts.mean(axis=0)
+        _, sv, _ = np.linalg.svd(pts - c, full_matrices=False)
+        if sv[-1] <= 1e-13 * max(scale, 1e-300):
+            uv = d.domain.mean(axis=1)[None]
+            der = prep.derivatives(uv, np.array([k]), 1)[0]
+            n = np.cross(der[1], der[2])
+            if np.linalg.norm(n) > 0:
+                normal[k] = n / np.linalg.norm(n)
+    out["plane_normal"] = normal
+    return out
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal shapes, dtypes and bits."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def assert_prepared_as_reference(surface) -> Prepared:
+    prep = Prepared(surface)
+    ref = _reference(surface)
+    for key in ("nets", "pow_nets", "ranges", "patch", "plane_normal"):
+        assert _same(getattr(prep, key), ref[key]), key
+    assert len(prep.grids) == len(ref["grids"]) == len(prep.domains)
+    for (bu, bv), (ru, rv) in zip(prep.breaks, ref["breaks"]):
+        assert _same(bu, ru) and _same(bv, rv)
+    for g, r in zip(prep.grids, ref["grids"]):
+        assert _same(g, r)
+    assert prep.nets.flags.c_contiguous and prep.pow_nets.flags.c_contiguous
+    return prep
+
+
+def _cq_parts():
+    cq = pytest.importorskip("cadquery")
+    plate = cq.Workplane().box(2.0, 1.5, 0.4).faces(">Z").workplane().hole(0.6)
+    boss = cq.Workplane().circle(0.8).extrude(0.6).faces(">Z").workplane().rect(0.6, 0.6).extrude(0.5)
+    bracket = (cq.Workplane().box(3.0, 1.0, 0.3).faces(">Z").workplane().pushPoints([(-1, 0), (1, 0)]).hole(0.4)
+               .edges("|Z").fillet(0.1))
+    return {"plate": plate, "boss": boss, "bracket": bracket}
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("name", ["plate", "boss", "bracket"])
+def test_cadquery_parts_prepare_as_patch_by_patch(name):
+    from concavehull_nurbs import from_cadquery
+
+    (surface,) = from_cadquery(_cq_parts()[name])
+    prep = assert_prepared_as_reference(surface)
+    assert prep.has_trims and len(prep.edges) > 0
+    # every edge became sub-patches of its own, planar faces got a normal
+    assert set(np.unique(prep.patch)) == set(range(len(prep.domains)))
+    assert np.count_nonzero(np.any(prep.plane_normal != 0, axis=1)) >= 2
+
+
+@pytest.mark.occt
+def test_analytic_solids_prepare_as_patch_by_patch():
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCone, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeTorus
+    from OCP.gp import gp_Pnt
+
+    cq = pytest.importorskip("cadquery")
+    from concavehull_nurbs import from_cadquery
+
+    for shape in (BRepPrimAPI_MakeCylinder(0.5, 2.0).Shape(), BRepPrimAPI_MakeCone(1.0, 0.3, 1.5).Shape(),
+                  BRepPrimAPI_MakeTorus(2.0, 0.5).Shape(), BRepPrimAPI_MakeBox(gp_Pnt(-0.5, -1.0, 0.0), 1.0, 2.0, 1.5).Shape()):
+        (surface,) = from_cadquery(cq.Workplane().add(cq.Shape.cast(shape)))
+        assert_prepared_as_reference(surface)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("name", ["face_recognition_sample_part.stp", "screw.step", "tet.step", "UKI60998.igs",
+                                  "OCC8842_cone_CATIA.igs"])
+def test_cad_files_prepare_as_patch_by_patch(name):
+    from concavehull_nurbs.kernel.exchange import read_cad_file
+
+    for surface in read_cad_file(CAD / name):
+        assert_prepared_as_reference(surface)
+
+
+def test_nurbs_surfaces_prepare_as_patch_by_patch():
+    for s in (shapes.sphere((0, 0, 0), 1.0), shapes.torus((0, 0, 0), (0, 0, 1), 2.0, 0.5),
+              shapes.blob((0, 0, 0), 1.0, seed=3), shapes.blob((0, 0, 0), 1.0, n_u=12, n_v=12, seed=4)):
+        assert_prepared_as_reference(s)
+
+
+def _reference_states(trim, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """classify_rects, then the corners of the boundary rectangles in a call of their own."""
+    from concavehull_nurbs.geometry.trim import BOUNDARY, INSIDE, OUTSIDE
+
+    st = trim.classify_rects(r)
+    ok = np.zeros((r.shape[0], 4), bool)
+    bnd = np.flatnonzero(st == BOUNDARY)
+    if bnd.size:
+        b = r[bnd]
+        cu = np.stack([b[:, 0, 0], b[:, 0, 1], b[:, 0, 0], b[:, 0, 1]], axis=1)
+        cv = np.stack([b[:, 1, 0], b[:, 1, 0], b[:, 1, 1], b[:, 1, 1]], axis=1)
+        ok[bnd] = (trim.classify_points(np.column_stack([cu.ravel(), cv.ravel()])) == INSIDE).reshape(-1, 4)
+    ok[st == OUTSIDE] = False
+    ok[st == INSIDE] = True
+    return st, ok
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("name", ["plate", "bracket", "face_recognition_sample_part.stp"])
+def test_trim_states_in_one_batch_as_rectangles_then_corners(name):
+    from concavehull_nurbs import from_cadquery
+    from concavehull_nurbs.geometry.trim import BOUNDARY, INSIDE, OUTSIDE
+    from concavehull_nurbs.kernel.exchange import read_cad_file
+    from concavehull_nurbs.solver.subdivision import _rect_states
+
+    (surface,) = read_cad_file(CAD / name) if name.endswith(".stp") else from_cadquery(_cq_parts()[name])
+    prep = Prepared(surface)
+    rng = np.random.default_rng(5)
+    seen = set()
+    for k, trim in enumerate(prep.trims[: prep.n_faces]):
+        if trim is None:
+            continue
+        dom = prep.domain_arr[k]
+        # the face's sub-patches, and random rectangles of every size inside its domain
+        a = rng.uniform(dom[:, 0], dom[:, 1], (200, 2))
+        b = a + 10.0 ** rng.uniform(-4.0, 0.0, (200, 2)) * (dom[:, 1] - a)
+        r = np.concatenate([prep.ranges[prep.patch == k], np.stack([a, b], axis=2)])
+        st, ok = _rect_states(trim, r)
+        ref_st, ref_ok = _reference_states(trim, r)
+        assert np.array_equal(st, ref_st) and np.array_equal(ok, ref_ok)
+        seen.update(np.unique(st).tolist())
+    assert {INSIDE, BOUNDARY, OUTSIDE} <= seen
