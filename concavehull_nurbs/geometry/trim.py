@@ -308,11 +308,20 @@ class TrimRegion:
             True also when undecided within ``resolution`` (conservative).
         """
         rects = np.asarray(rects, float).reshape(-1, 2, 2)
+        # a rectangle holding an end point of a root piece meets the curves (the first test
+        # of the descent, decided here without it: a face's whole rectangle holds its loops)
+        ends = self.p0[self.roots]  # (n, 2): the loops' vertices (each piece starts at one)
+        lo, hi = rects[:, None, :, 0], rects[:, None, :, 1]
+        whole = np.any(np.all((ends[None] >= lo) & (ends[None] <= hi), axis=2), axis=1)
+        if np.all(whole):
+            return whole
+        rest = np.flatnonzero(~whole)
         out = []
-        for k in range(0, len(rects), _CHUNK):
+        for k in range(0, rest.size, _CHUNK):
             self._evict()
-            out.append(self._touches(rects[k : k + _CHUNK]))
-        return np.concatenate(out) if out else np.zeros(0, bool)
+            out.append(self._touches(rects[rest[k : k + _CHUNK]]))
+        whole[rest] = np.concatenate(out)
+        return whole
 
     def _touches(self, rects: FloatArray) -> NDArray[np.bool_]:
         m = rects.shape[0]

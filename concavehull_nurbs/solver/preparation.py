@@ -27,26 +27,49 @@ from typing import Sequence
 import numpy as np
 
 from .._typing import FloatArray, IntArray
-from ..geometry.bernstein import bezier_evaluate, elevate
+from ..geometry.bernstein import bezier_evaluate
 from ..geometry.bezier import decompose_axis
 
 __all__ = ["edge_batches", "common_degree", "patch_grids", "plane_normals"]
 
 
 def _edge_segments(ctrlw: FloatArray, knots: FloatArray, degree: int) -> FloatArray:
-    """(k, degree + 1, 4) float: the rational Bezier segments of an edge's 3D curve, as
-    :meth:`~concavehull_nurbs.geometry.trim.EdgeCurve.pieces` (knot insertion where an
-    interior knot's multiplicity is below the degree; else slices of the control points)."""
-    inner = np.unique(knots[degree + 1 : len(knots) - degree - 1])
-    if inner.size:
-        mult = np.searchsorted(knots, inner, side="right") - np.searchsorted(knots, inner, side="left")
-        if np.any(mult < degree):
-            ctrlw, knots = decompose_axis(ctrlw, knots, degree)
+    """(k, degree + 1, 4) float: the rational Bezier segments of an edge's 3D curve by knot
+    insertion, as :meth:`~concavehull_nurbs.geometry.trim.EdgeCurve.pieces`."""
+    ctrlw, knots = decompose_axis(ctrlw, knots, degree)
     n = len(np.unique(knots)) - 1
-    if n < 1:
-        return np.zeros((0, degree + 1, ctrlw.shape[1]))
     idx = (np.arange(n) * degree)[:, None] + np.arange(degree + 1)[None, :]
     return ctrlw[idx]
+
+
+def _layout(knots: FloatArray, degree: int) -> tuple[IntArray | None, FloatArray | None, FloatArray | None]:
+    """How an edge's knot vector cuts its control points into Bezier segments.
+
+    Returns
+    -------
+    rows : (k, degree + 1) int or None
+        The control points of each segment, or None when knots must be inserted (an interior
+        knot of multiplicity below the degree).
+    breaks : (k + 1,) float or None
+        The segments' parameter breaks (None: no segment).
+    ranges : (k, 2, 2) float or None
+        Their rectangles ``[[t0, t1], [0, 1]]``.
+    """
+    p = degree
+    if len(knots) == 2 * p + 2 and knots[0] == knots[p] < knots[p + 1] == knots[-1]:
+        rows, breaks = np.arange(p + 1)[None, :], knots[p : p + 2].copy()  # one span (a line)
+    else:
+        n = len(np.unique(knots)) - 1
+        if n < 1:
+            return None, None, None
+        inner = np.unique(knots[p + 1 : len(knots) - p - 1])
+        mult = np.searchsorted(knots, inner, side="right") - np.searchsorted(knots, inner, side="left")
+        rows = None if np.any(mult < p) else (np.arange(n) * p)[:, None] + np.arange(p + 1)[None, :]
+        breaks = np.unique(knots[p : len(knots) - p])
+    ranges = np.empty((len(breaks) - 1, 2, 2))
+    ranges[:, 0, 0], ranges[:, 0, 1] = breaks[:-1], breaks[1:]
+    ranges[:, 1, 0], ranges[:, 1, 1] = 0.0, 1.0
+    return rows, breaks, ranges
 
 
 _UNIT = np.array([0.0, 1.0])
@@ -66,22 +89,38 @@ def edge_batches(edges: Sequence, first: int) -> list[tuple[FloatArray, FloatArr
     -------
     list of (nets (k, p + 1, 1, 4), ranges (k, 2, 2), patch, (bu (k + 1,), bv (2,)))
         One entry per edge with segments, in the order of the edges; ``bu`` the segments'
-        parameter breaks, ``bv = [0, 1]``.
+        parameter breaks, ``bv = [0, 1]``. Edges of one knot vector (a B-rep's circles and
+        lines of one length) share ``ranges`` and ``bu`` (read only).
     """
     out = []
+    layouts: dict[tuple[int, bytes], tuple] = {}
     for e, edge in enumerate(edges):
-        kv, p, cw = edge.knots, edge.degree, edge.ctrlw
-        if len(kv) == 2 * p + 2 and kv[0] == kv[p] < kv[p + 1] == kv[-1]:
-            segs, breaks = cw[None], kv[p : p + 2].copy()  # one span (a line): the control points
-        else:
-            segs = _edge_segments(cw, kv, p)
-            if segs.shape[0] == 0:
-                continue
-            breaks = np.unique(kv[p : len(kv) - p])
-        ranges = np.empty((len(breaks) - 1, 2, 2))
-        ranges[:, 0, 0], ranges[:, 0, 1] = breaks[:-1], breaks[1:]
-        ranges[:, 1, 0], ranges[:, 1, 1] = 0.0, 1.0
+        kv, p = edge.knots, edge.degree
+        key = (p, kv.tobytes())
+        lay = layouts.get(key)
+        if lay is None:
+            lay = layouts[key] = _layout(kv, p)
+        rows, breaks, ranges = lay
+        if breaks is None:
+            continue
+        segs = _edge_segments(edge.ctrlw, kv, p) if rows is None else edge.ctrlw[rows]
         out.append((segs[:, :, None, :], ranges, first + e, (breaks, _UNIT)))
+    return out
+
+
+def _elevate(net: FloatArray, axis: int) -> FloatArray:
+    """:func:`~concavehull_nurbs.geometry.bernstein.elevate` (the same arithmetic per control
+    point) on slices along ``axis`` (0: u, 1: v) of a batch ``(k, p + 1, q + 1, c)``."""
+    n = net.shape[axis + 1] - 1
+    shape = list(net.shape)
+    shape[axis + 1] = n + 2
+    out = np.empty(shape)
+    lead = (slice(None),) * (axis + 1)
+    out[lead + (0,)] = net[lead + (0,)]
+    out[lead + (n + 1,)] = net[lead + (n,)]
+    if n >= 1:
+        a = (np.arange(1, n + 1) / (n + 1)).reshape((n,) + (1,) * (net.ndim - axis - 2))
+        out[lead + (slice(1, n + 1),)] = a * net[lead + (slice(0, n),)] + (1.0 - a) * net[lead + (slice(1, n + 1),)]
     return out
 
 
@@ -100,9 +139,9 @@ def common_degree(nets: Sequence[FloatArray], P: int, Q: int) -> FloatArray:
     for shape, members in groups.items():
         net = nets[members[0]] if len(members) == 1 else np.concatenate([nets[i] for i in members])
         while net.shape[1] - 1 < P:
-            net = elevate(net, 0)
+            net = _elevate(net, 0)
         while net.shape[2] - 1 < Q:
-            net = elevate(net, 1)
+            net = _elevate(net, 1)
         pos = 0
         for i in members:
             out[offsets[i] : offsets[i + 1]] = net[pos : pos + counts[i]]
@@ -196,7 +235,9 @@ def plane_normals(prep, data: Sequence) -> FloatArray:
     r = prep.ranges[idx]
     local = (uv - r[:, :, 0]) / (r[:, :, 1] - r[:, :, 0])
     der = bezier_evaluate(prep.pow_nets[idx], r, local, prep.P, prep.Q, 1)
-    n = np.cross(der[:, 1], der[:, 2])
+    a, b = der[:, 1], der[:, 2]  # their cross product (numpy.cross's arithmetic)
+    n = np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                  a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
     for row, k in enumerate(faces):
         nn = np.linalg.norm(n[row])
         if nn > 0:

@@ -50,14 +50,14 @@ class Prepared:
     """
 
     def __init__(self, surface: ClosedSurface) -> None:
-        data = surface.data
+        data, edges = surface.data, surface.edges
         nf = len(data)
         # one batch per patch; boundary edges of trimmed faces join as degenerate patches
         # (constant along v): the solvers then treat face-face, edge-face and edge-edge pairs
         # alike. The arrays are built batch-wise (solver.preparation): the same arrays as
         # patch by patch
         batches = [(b.nets, b.ranges, b.patch, b.breaks) for b in surface.bezier_pieces]
-        batches += edge_batches(surface.edges, nf)
+        batches += edge_batches(edges, nf)
         P = max(b[0].shape[1] for b in batches) - 1
         Q = max(b[0].shape[2] for b in batches) - 1
         # pieces of lower degree (edges, planar faces) elevated to (P, Q) once per net shape
@@ -75,21 +75,18 @@ class Prepared:
         box = surface.control_box  # the scale of step tolerances: the net, cheap and exact
         self.scale = float(np.linalg.norm(box[1] - box[0]))
         self.n_faces = nf
-        self.edges = surface.edges
-        self.trims = [d.trim for d in data] + [None] * len(surface.edges)
+        self.edges = edges
+        self.trims = [d.trim for d in data] + [None] * len(edges)
         self.has_trims = any(tr is not None for tr in self.trims)
         self.trimmed_patch = np.array([tr is not None for tr in self.trims], bool)
-        self.domains = []
-        self.periodic = []
-        for d in data:
-            self.domains.append(d.domain)
-            self.periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
-        for edge in surface.edges:
-            self.domains.append(np.array([edge.domain, (0.0, 1.0)]))
-            self.periodic.append((False, False))
+        self.domains = [d.domain for d in data]
+        if edges:
+            self.domains += list(np.array([(edge.domain, (0.0, 1.0)) for edge in edges], float))
+        self.periodic = [(d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam") for d in data]
+        self.periodic += [(False, False)] * len(edges)
         starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
-        self.breaks, self.grids = patch_grids(self.ranges, self.patch, [(int(a), c, b[2], b[3]) for a, c, b in zip(starts, counts, batches)],
-                                              len(self.domains))
+        self.breaks, self.grids = patch_grids(self.ranges, self.patch,
+                                              [(int(a), c, b[2], b[3]) for a, c, b in zip(starts, counts, batches)], len(self.domains))
         self.domain_arr = np.array(self.domains)  # (npatch, 2, 2)
         # planar faces (the caps of a cylinder, a box's sides): their normal cone is one exact
         # direction, S_u x S_v at the centre (zeros when not planar)
@@ -97,11 +94,9 @@ class Prepared:
         # sides of a face's rectangle that are edges of the B-rep (solved as edge patches):
         # (npatch, 2, 2) bool, [direction, low/high]
         self.crease_sides = np.zeros((len(self.domains), 2, 2), bool)
-        if surface.edges:
-            for k, d in enumerate(data):
-                for ax, name in enumerate("uv"):
-                    for side in (0, 1):
-                        self.crease_sides[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
+        if edges:
+            self.crease_sides[:nf] = [[[d.boundaries.get(f"{name}{side}") == "shared" for side in (0, 1)] for name in "uv"]
+                                      for d in data]
         self.periodic_arr = np.array(self.periodic, bool)  # (npatch, 2)
 
 
@@ -698,9 +693,7 @@ class NodeTree:
 def _corner_points(r: FloatArray) -> FloatArray:
     """(4 k, 2) float: the corners of parameter rectangles ``(k, 2, 2)``, four per rectangle
     (``(u0, v0), (u1, v0), (u0, v1), (u1, v1)``)."""
-    cu = np.stack([r[:, 0, 0], r[:, 0, 1], r[:, 0, 0], r[:, 0, 1]], axis=1)
-    cv = np.stack([r[:, 1, 0], r[:, 1, 0], r[:, 1, 1], r[:, 1, 1]], axis=1)
-    return np.column_stack([cu.ravel(), cv.ravel()])
+    return np.stack([r[:, 0, [0, 1, 0, 1]], r[:, 1, [0, 0, 1, 1]]], axis=2).reshape(-1, 2)
 
 
 def _rect_states(trim, r: FloatArray) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
@@ -716,6 +709,8 @@ def _rect_states(trim, r: FloatArray) -> tuple[NDArray[np.int8], NDArray[np.bool
         All true inside, all false outside, the corners' own states on the boundary.
     """
     touched = trim.touches(r)
+    if np.all(touched):  # every rectangle on the boundary (a face's own): only corners
+        return np.full(r.shape[0], BOUNDARY, np.int8), (trim.classify_points(_corner_points(r)) == INSIDE).reshape(-1, 4)
     free, hit = np.flatnonzero(~touched), np.flatnonzero(touched)
     cs = trim.classify_points(np.concatenate([r[free].mean(axis=2), _corner_points(r[hit])]))
     state = np.full(r.shape[0], BOUNDARY, np.int8)

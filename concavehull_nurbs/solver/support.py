@@ -228,14 +228,17 @@ def _read(p: Prepared) -> Supports:
             continue
         ok, data = _arcs(net, p.scale)
         arc[rest[ok]] = True
-        data = {k: v[ok] for k, v in data.items()}
+        if not np.all(ok):
+            data = {k: v[ok] for k, v in data.items()}
         for key in ("r", "h"):  # profiles of both directions padded to one width with their last point
             g = data[key]
             data[key] = np.concatenate([g, np.repeat(g[:, -1:], m - g.shape[1], axis=1)], axis=1) if g.shape[0] else np.zeros((0, m))
         parts.append(data)
     hull = keep & ~arc
     pts = (nets[hull, ..., :3] / nets[hull, ..., 3:4]).reshape(-1, 3)
-    both = {k: np.concatenate([d[k] for d in parts]) for k in parts[0]}
+    full = [d for d in parts if d["o"].shape[0]]
+    # the arcs of both directions (of the one that has any: the same arrays)
+    both = full[0] if len(full) == 1 else {k: np.concatenate([d[k] for d in parts]) for k in parts[0]}
     box = getattr(p.surface, "control_box", None)  # a sphere's centre (solver.sphere_distance) has none
     corner = float(np.max(np.abs(box))) if box is not None else 0.0
     # elementary: every face sub-patch kept is an arc sub-patch or planar (the bound is tight)

@@ -70,6 +70,21 @@ def _reference(surface) -> dict:
             if np.linalg.norm(n) > 0:
                 normal[k] = n / np.linalg.norm(n)
     out["plane_normal"] = normal
+    domains, periodic = [], []
+    for d in surface.data:
+        domains.append(d.domain)
+        periodic.append((d.boundaries.get("u0") == "seam", d.boundaries.get("v0") == "seam"))
+    for edge in surface.edges:
+        domains.append(np.array([edge.domain, (0.0, 1.0)]))
+        periodic.append((False, False))
+    out["domain_arr"], out["periodic_arr"] = np.array(domains), np.array(periodic, bool)
+    crease = np.zeros((npatch, 2, 2), bool)
+    if surface.edges:
+        for k, d in enumerate(surface.data):
+            for ax, name in enumerate("uv"):
+                for side in (0, 1):
+                    crease[k, ax, side] = d.boundaries.get(f"{name}{side}") == "shared"
+    out["crease_sides"] = crease
     return out
 
 
@@ -82,13 +97,16 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
 def assert_prepared_as_reference(surface) -> Prepared:
     prep = Prepared(surface)
     ref = _reference(surface)
-    for key in ("nets", "pow_nets", "ranges", "patch", "plane_normal"):
+    for key in ("nets", "pow_nets", "ranges", "patch", "plane_normal", "domain_arr", "periodic_arr", "crease_sides"):
         assert _same(getattr(prep, key), ref[key]), key
     assert len(prep.grids) == len(ref["grids"]) == len(prep.domains)
     for (bu, bv), (ru, rv) in zip(prep.breaks, ref["breaks"]):
         assert _same(bu, ru) and _same(bv, rv)
     for g, r in zip(prep.grids, ref["grids"]):
         assert _same(g, r)
+    for d, r in zip(prep.domains, ref["domain_arr"]):
+        assert _same(d, r)
+    assert prep.periodic == [tuple(p) for p in ref["periodic_arr"].tolist()]
     assert prep.nets.flags.c_contiguous and prep.pow_nets.flags.c_contiguous
     return prep
 
@@ -182,8 +200,39 @@ def test_trim_states_in_one_batch_as_rectangles_then_corners(name):
         a = rng.uniform(dom[:, 0], dom[:, 1], (200, 2))
         b = a + 10.0 ** rng.uniform(-4.0, 0.0, (200, 2)) * (dom[:, 1] - a)
         r = np.concatenate([prep.ranges[prep.patch == k], np.stack([a, b], axis=2)])
+        r = np.concatenate([r, dom[None] + [[-0.5, 0.5], [-0.5, 0.5]]])  # the whole trim inside the rectangle
+        touched = trim.touches(r)
+        assert np.array_equal(touched, trim._touches(r))  # the shortcut for rectangles holding the curves
+        assert touched[-1] and touched[: prep.ranges[prep.patch == k].shape[0]].any()
         st, ok = _rect_states(trim, r)
         ref_st, ref_ok = _reference_states(trim, r)
         assert np.array_equal(st, ref_st) and np.array_equal(ok, ref_ok)
         seen.update(np.unique(st).tolist())
     assert {INSIDE, BOUNDARY, OUTSIDE} <= seen
+
+
+@pytest.mark.parametrize("degree, knots", [
+    (1, [0.0, 0.0, 2.5, 2.5]),  # a line: one span
+    (2, [0, 0, 0, 1, 1, 2, 2, 3, 3, 3]),  # a circle's arcs: no insertion
+    (3, [0, 0, 0, 0, 0.3, 0.7, 0.7, 1, 1, 1, 1]),  # insertion at 0.3 and 0.7
+    (2, [1, 1, 1, 1.5, 2, 2, 2]),  # one simple interior knot
+])
+def test_edge_segments_as_the_edges_pieces(degree, knots):
+    from concavehull_nurbs.geometry.trim import EdgeCurve
+    from concavehull_nurbs.solver.preparation import edge_batches
+
+    knots = np.asarray(knots, float)
+    rng = np.random.default_rng(degree)
+    n = len(knots) - degree - 1
+    edges = []
+    for _ in range(3):  # three edges of one knot vector: one layout, each its own points
+        cw = rng.normal(size=(n, 4))
+        cw[:, 3] = rng.uniform(0.5, 2.0, n)
+        edges.append(EdgeCurve(cw, knots, degree, []))
+    out = edge_batches(edges, 7)
+    assert [b[2] for b in out] == [7, 8, 9]
+    breaks = np.unique(knots[degree : len(knots) - degree])
+    for edge, (nets, ranges, _, (bu, bv)) in zip(edges, out):
+        assert _same(nets, np.stack([p[:, None, :] for p in edge.pieces()]))
+        assert _same(bu, breaks) and bv.tolist() == [0.0, 1.0]
+        assert _same(ranges, np.array([[(a, b), (0.0, 1.0)] for a, b in zip(breaks[:-1], breaks[1:])]))
