@@ -184,6 +184,8 @@ class TrimRegion:
 
     def _children(self, ids: IntArray) -> IntArray:
         """(k, 2) int: the two halves of pieces (created when missing)."""
+        if ids.size == 0:
+            return np.zeros((0, 2), np.intp)
         todo = np.unique(ids[self.child[ids, 0] < 0])
         if todo.size:
             M = half_matrices(self.degree)  # (2, p + 1, p + 1)
@@ -240,7 +242,7 @@ class TrimRegion:
         parity = np.zeros(m, np.intp)
         ambiguous = np.zeros(m, bool)
         q = np.repeat(np.arange(m), self.roots.size)
-        pc = np.tile(self.roots, m).astype(np.intp)
+        pc = np.broadcast_to(self.roots.astype(np.intp), (m, self.roots.size)).ravel()  # the roots for every point
         depth = np.zeros(q.size, np.intp)
         for _ in range(_MAX_ROUNDS + 1):
             if q.size == 0:

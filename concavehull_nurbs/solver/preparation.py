@@ -22,6 +22,7 @@ Nothing here is public.
 from __future__ import annotations
 
 from bisect import bisect_right
+from math import sqrt
 from typing import Sequence
 
 import numpy as np
@@ -239,7 +240,7 @@ def plane_normals(prep, data: Sequence) -> FloatArray:
     n = np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
                   a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
     for row, k in enumerate(faces):
-        nn = np.linalg.norm(n[row])
+        nn = sqrt(n[row].dot(n[row]))  # numpy.linalg.norm of a vector: the root of its dot product
         if nn > 0:
             out[k] = n[row] / nn
     return out

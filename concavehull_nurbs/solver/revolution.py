@@ -196,6 +196,11 @@ class RevolutionNodes:
 
 
 
+def _norm(x: FloatArray, axis: int) -> FloatArray:
+    """``numpy.linalg.norm(x, axis=axis)`` of a real array (its arithmetic, without its checks)."""
+    return np.sqrt(np.add.reduce(x * x, axis=axis))
+
+
 def arc_residuals(w: FloatArray, h: FloatArray, rho: FloatArray, r: FloatArray,
                   j: IntArray) -> tuple[FloatArray, ...]:
     """How far rows of nets are from rational quadratic arcs about an axis.
@@ -233,10 +238,10 @@ def arc_residuals(w: FloatArray, h: FloatArray, rho: FloatArray, r: FloatArray,
     cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
     res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
     res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
-    res = np.maximum(res, np.linalg.norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], axis=-1).max(axis=1))
-    res = np.maximum(res, np.linalg.norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], axis=-1).max(axis=1))
+    res = np.maximum(res, _norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], -1).max(axis=1))
+    res = np.maximum(res, _norm(rho[:, 2] - r[:, 0, :, None] * e2[:, None], -1).max(axis=1))
     mid = (e0 + e2) / np.maximum(1.0 + cos, 1e-300)[:, None]  # the middle control point of a unit arc
-    res = np.maximum(res, np.linalg.norm(rho[:, 1] - r[:, 0, :, None] * mid[:, None], axis=-1).max(axis=1))
+    res = np.maximum(res, _norm(rho[:, 1] - r[:, 0, :, None] * mid[:, None], -1).max(axis=1))
     # weights: w1^2 / (w0 w2) = cos^2(theta / 2) and common ratios along the rows
     q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
     half = 0.5 * (1.0 + cos)

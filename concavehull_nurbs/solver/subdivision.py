@@ -12,6 +12,7 @@ Nothing here is public; :mod:`concavehull_nurbs.solver.antipodal` is the interfa
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from functools import cached_property, lru_cache
 from math import comb
 from weakref import WeakKeyDictionary
@@ -134,6 +135,13 @@ class Prepared:
         index : (m,) int
         local : (m, 2) float
         """
+        if uv.shape[0] == 1:  # one point (an incumbent's ends, a normal): the same lookup, in Python
+            k = 0 if len(self.grids) == 1 else int(patch[0])
+            bu, bv = self.breaks[k]
+            iu = min(max(bisect_right(bu, uv[0, 0]) - 1, 0), len(bu) - 2)
+            iv = min(max(bisect_right(bv, uv[0, 1]) - 1, 0), len(bv) - 2)
+            r = self.ranges[self.grids[k][iu, iv]][None]
+            return np.array([self.grids[k][iu, iv]], np.intp), (uv - r[:, :, 0]) / (r[:, :, 1] - r[:, :, 0])
         idx = np.empty(uv.shape[0], np.intp)
         for k in (range(1) if len(self.grids) == 1 else np.unique(patch)):
             sel = slice(None) if len(self.grids) == 1 else patch == k
@@ -635,7 +643,11 @@ class NodeTree:
         nodes = np.asarray(nodes, np.intp)
         todo = todo0 = np.unique(nodes[self.cone_cos[nodes] < -1.5])
         if todo.size:
-            plane = np.stack([self._plane_normals[int(o)][int(k)] for o, k in zip(self.owner[todo], self.patch[todo])])
+            owner, patch = self.owner[todo], self.patch[todo]
+            plane = np.empty((todo.size, 3))
+            for o, normals in enumerate(self._plane_normals):  # the planar faces' exact normals
+                sel = owner == o
+                plane[sel] = normals[patch[sel]]
             flat = np.any(plane != 0, axis=1)
             if np.any(flat):
                 self.cone_axis[todo[flat]] = plane[flat]

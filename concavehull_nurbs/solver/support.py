@@ -44,7 +44,7 @@ from weakref import WeakKeyDictionary
 import numpy as np
 
 from .._typing import FloatArray
-from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, arc_residuals
+from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, _norm, arc_residuals
 from .subdivision import Prepared
 
 __all__ = ["Supports", "supports", "support", "slab_floor", "attained"]
@@ -114,8 +114,8 @@ def _arc_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
     """
     x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
     m = 0.5 * (x0 + x2)
-    n = np.cross(x0 - x1, x2 - x1)
-    nn = np.linalg.norm(n, axis=1)
+    n = _cross(x0 - x1, x2 - x1)
+    nn = _norm(n, 1)
     d1 = np.einsum("kc,kc->k", x1 - m, x1 - m)
     chord = np.einsum("kc,kc->k", x0 - x1, x0 - x1)
     found = (nn > 1e-12 * np.maximum(chord, 1e-300)) & (d1 > 0)
@@ -123,36 +123,43 @@ def _arc_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
     return np.where(found[:, None], centre, 0.0), n / np.where(found, nn, 1.0)[:, None], found
 
 
-def _own_axes(nets: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
-    """Axis of the widest arc row of each net ``(k, 3, m, 4)`` (rows ``0:3`` along the arc)."""
-    x = nets[..., :3] / nets[..., 3:4]
-    wide = np.argmax(np.linalg.norm(x[:, 0] - x[:, 1], axis=-1), axis=1)
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``numpy.cross`` of ``(k, 3)`` arrays (its arithmetic: two products, one difference)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def _own_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """Axis of the widest arc row of each net's Cartesian points ``(k, 3, m, 3)`` (rows ``0:3``
+    along the arc)."""
+    wide = np.argmax(_norm(x[:, 0] - x[:, 1], -1), axis=1)
     return _arc_axes(x[np.arange(x.shape[0]), :, wide])
 
 
-def _arcs(nets: FloatArray, scale: float) -> tuple[np.ndarray, dict[str, FloatArray]]:
-    """Which nets ``(k, 3, m, 4)`` turn about an axis of their own, and their support data."""
-    o, a, found = _own_axes(nets)
+def _arcs(nets: FloatArray, scale: float | FloatArray) -> tuple[np.ndarray, dict[str, FloatArray]]:
+    """Which nets ``(k, 3, m, 4)`` turn about an axis of their own, and their support data
+    (``scale`` the size of each net's surface, one or ``(k,)``)."""
     w = nets[..., 3]
     x = nets[..., :3] / w[..., None]
+    o, a, found = _own_axes(x)
     d = x - o[:, None, None, :]
     h = np.einsum("kijc,kc->kij", d, a)
     rho = d - h[..., None] * a[:, None, None, :]
-    r = np.linalg.norm(rho, axis=-1)
+    r = _norm(rho, -1)
     j = np.argmax(r[:, 0], axis=1)
     rmax, e0, e2, cos, _, res, wres = arc_residuals(w, h, rho, r, j)
     eps = ARC_RESIDUAL * scale
     ok = found & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
     ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
     mid = e0 + e2
-    mid = mid / np.maximum(np.linalg.norm(mid, axis=1), 1e-300)[:, None]
+    mid = mid / np.maximum(_norm(mid, 1), 1e-300)[:, None]
     data = dict(o=o, a=a, e0=e0, e2=e2, mid=mid, half=np.sqrt(0.5 * (1.0 + cos)), r=r[:, 0], h=h[:, 0],
                 margin=2.0 * res + 4.0 * wres * rmax + 1e-14 * scale)
     data.update(_profile_arcs(r[:, 0], h[:, 0], w[:, 0], scale))
     return ok, data
 
 
-def _profile_arcs(r: FloatArray, h: FloatArray, w: FloatArray, scale: float) -> dict[str, FloatArray]:
+def _profile_arcs(r: FloatArray, h: FloatArray, w: FloatArray, scale: float | FloatArray) -> dict[str, FloatArray]:
     """Profiles ``(k, 3)`` that are circular arcs in the meridian half-plane (a torus's tube).
 
     Returns
@@ -201,39 +208,82 @@ def supports(p: Prepared) -> Supports:
         return _CACHE[p]
     except KeyError:
         pass
-    out = _read(p)
+    out = _read([p])[0]
     _CACHE[p] = out
     return out
 
 
-def _read(p: Prepared) -> Supports:
-    nets = p.nets
+def _supports_of(pa: Prepared, pb: Prepared) -> None:
+    """Read the support data of two surfaces in one batch when neither has it yet (the same
+    data as one by one: every step is per sub-patch)."""
+    if pa is not pb and pa not in _CACHE and pb not in _CACHE:
+        _CACHE[pa], _CACHE[pb] = _read([pa, pb])
+
+
+def _keep(p: Prepared) -> np.ndarray | None:
+    """(n,) bool: the sub-patches whose support bound counts, or None when ``p`` has no arcs
+    (not quadratic) and a freeform face (not elementary, nothing to read)."""
     if p.P != 2 and p.Q != 2 and not np.all(np.any(p.plane_normal[: p.n_faces] != 0, axis=1)):
-        # no arcs (they are quadratic) and a freeform face: not elementary, nothing to read
-        return Supports(np.zeros((0, 3)), size=0.0, elementary=False, **_no_arcs(1))
-    keep = np.ones(nets.shape[0], bool)
+        return None
+    keep = np.ones(p.nets.shape[0], bool)
     if len(p.edges):
         # planar trimmed faces lie in the hull of their boundary: the edges, bounded themselves
         nf = p.n_faces
         planar = p.trimmed_patch[:nf] & np.any(p.plane_normal[:nf] != 0, axis=1)
         keep &= ~((p.patch < nf) & planar[np.minimum(p.patch, nf - 1)])
-    arc = np.zeros(nets.shape[0], bool)
-    parts: list[dict[str, FloatArray]] = []
-    m = max(nets.shape[1], nets.shape[2])
+    return keep
+
+
+def _read(ps: list[Prepared]) -> list[Supports]:
+    """The support data of surfaces, their arc checks in one batch per net shape."""
+    keeps = [_keep(p) for p in ps]
+    live = [i for i, k in enumerate(keeps) if k is not None]
+    arcs = {i: np.zeros(ps[i].nets.shape[0], bool) for i in live}
+    parts: dict[int, list[dict[str, FloatArray]]] = {i: [] for i in live}
     for ax in (0, 1):  # rows along u, then along v
-        rest = np.flatnonzero(keep & ~arc) if nets.shape[1 + ax] == 3 else np.zeros(0, np.intp)
-        net = nets[rest] if ax == 0 else nets[rest].transpose(0, 2, 1, 3)
-        if net.shape[0] == 0 or net.shape[1] != 3:  # no arcs along this direction
-            parts.append(_no_arcs(m))
+        todo, nets = [], []
+        for i in live:
+            p = ps[i]
+            m = max(p.nets.shape[1], p.nets.shape[2])
+            rest = np.flatnonzero(keeps[i] & ~arcs[i]) if p.nets.shape[1 + ax] == 3 else np.zeros(0, np.intp)
+            net = p.nets[rest] if ax == 0 else p.nets[rest].transpose(0, 2, 1, 3)
+            if net.shape[0] == 0 or net.shape[1] != 3:  # no arcs along this direction
+                parts[i].append(_no_arcs(m))
+                continue
+            todo.append((i, rest))
+            nets.append(net)
+        groups: dict[tuple[int, ...], list[int]] = {}
+        for j, net in enumerate(nets):
+            groups.setdefault(net.shape[1:], []).append(j)
+        for members in groups.values():
+            net = nets[members[0]] if len(members) == 1 else np.concatenate([nets[j] for j in members])
+            scale = np.concatenate([np.full(nets[j].shape[0], ps[todo[j][0]].scale) for j in members])
+            ok, data = _arcs(net, scale)
+            pos = 0
+            for j in members:
+                i, rest = todo[j]
+                sl = slice(pos, pos + rest.size)
+                pos += rest.size
+                oki = ok[sl]
+                arcs[i][rest[oki]] = True
+                mine = {k: v[sl][oki] for k, v in data.items()}
+                m = max(ps[i].nets.shape[1], ps[i].nets.shape[2])
+                for key in ("r", "h"):  # profiles of both directions padded to one width with their last point
+                    g = mine[key]
+                    mine[key] = np.concatenate([g, np.repeat(g[:, -1:], m - g.shape[1], axis=1)], axis=1) if g.shape[0] else np.zeros((0, m))
+                parts[i].append(mine)
+    out = []
+    for i, p in enumerate(ps):
+        if keeps[i] is None:
+            out.append(Supports(np.zeros((0, 3)), size=0.0, elementary=False, **_no_arcs(1)))
             continue
-        ok, data = _arcs(net, p.scale)
-        arc[rest[ok]] = True
-        if not np.all(ok):
-            data = {k: v[ok] for k, v in data.items()}
-        for key in ("r", "h"):  # profiles of both directions padded to one width with their last point
-            g = data[key]
-            data[key] = np.concatenate([g, np.repeat(g[:, -1:], m - g.shape[1], axis=1)], axis=1) if g.shape[0] else np.zeros((0, m))
-        parts.append(data)
+        out.append(_assemble(p, keeps[i], arcs[i], parts[i]))
+    return out
+
+
+def _assemble(p: Prepared, keep: np.ndarray, arc: np.ndarray, parts: list[dict[str, FloatArray]]) -> Supports:
+    """The :class:`Supports` of a surface from its arc sub-patches of both directions."""
+    nets = p.nets
     hull = keep & ~arc
     pts = (nets[hull, ..., :3] / nets[hull, ..., 3:4]).reshape(-1, 3)
     full = [d for d in parts if d["o"].shape[0]]
@@ -272,6 +322,7 @@ def slab_floor(pa: Prepared, pb: Prepared, e: FloatArray | None) -> float | None
     """
     if e is None:
         return None
+    _supports_of(pa, pb)
     sa = supports(pa)
     if not sa.elementary:
         return None

@@ -236,3 +236,63 @@ def test_edge_segments_as_the_edges_pieces(degree, knots):
         assert _same(nets, np.stack([p[:, None, :] for p in edge.pieces()]))
         assert _same(bu, breaks) and bv.tolist() == [0.0, 1.0]
         assert _same(ranges, np.array([[(a, b), (0.0, 1.0)] for a, b in zip(breaks[:-1], breaks[1:])]))
+
+
+@pytest.mark.occt
+def test_one_point_lookup_as_the_batch_lookup():
+    from concavehull_nurbs import from_cadquery
+
+    (surface,) = from_cadquery(_cq_parts()["boss"])
+    prep = Prepared(surface)
+    rng = np.random.default_rng(2)
+    for k in range(len(prep.domains)):
+        dom = prep.domain_arr[k]
+        uv = rng.uniform(dom[:, 0] - 0.1 * (dom[:, 1] - dom[:, 0]), dom[:, 1] + 0.1 * (dom[:, 1] - dom[:, 0]), (30, 2))
+        uv = np.concatenate([uv, prep.ranges[prep.patch == k][:, :, 0]])  # sub-patch corners: on the breaks
+        patch = np.full(len(uv), k)
+        idx, loc = prep.locate(uv, patch)
+        for j in range(len(uv)):
+            i1, l1 = prep.locate(uv[j : j + 1], patch[j : j + 1])
+            assert i1.tolist() == [idx[j]] and _same(l1, loc[j : j + 1])
+
+
+def test_norm_and_cross_shortcuts_as_numpy():
+    from concavehull_nurbs.solver.revolution import _norm
+    from concavehull_nurbs.solver.support import _cross
+
+    rng = np.random.default_rng(9)
+    x = rng.normal(size=(50, 3, 4, 3)) * 10.0 ** rng.uniform(-8, 8, (50, 3, 4, 1))
+    for axis in (-1, 1):
+        assert _same(_norm(x, axis), np.linalg.norm(x, axis=axis))
+    a, b = x[:, 0, 0], x[:, 1, 2]
+    assert _same(_cross(a, b), np.cross(a, b))
+
+
+@pytest.mark.occt
+def test_support_data_of_two_surfaces_in_one_batch_as_one_by_one():
+    from dataclasses import fields
+
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeTorus
+    from OCP.gp import gp_Pnt
+
+    cq = pytest.importorskip("cadquery")
+    from concavehull_nurbs import from_cadquery
+    from concavehull_nurbs.solver import support
+
+    def brep(shape):
+        return from_cadquery(cq.Workplane().add(cq.Shape.cast(shape)))[0]
+
+    parts = _cq_parts()
+    plate, boss = from_cadquery(parts["plate"])[0], from_cadquery(parts["boss"])[0]
+    cyl = brep(BRepPrimAPI_MakeCylinder(0.5, 2.0).Shape())
+    torus = brep(BRepPrimAPI_MakeTorus(2.0, 0.5).Shape())
+    box = brep(BRepPrimAPI_MakeBox(gp_Pnt(-0.5, -1.0, 0.0), 1.0, 2.0, 1.5).Shape())
+    for a, b in ((plate, boss), (cyl, torus), (cyl, box), (box, shapes.blob((0, 0, 0), 1.0, seed=1)), (boss, plate)):
+        pa, pb = Prepared(a), Prepared(b)
+        joint = support._read([pa, pb])
+        for p, s in zip((pa, pb), joint):
+            (one,) = support._read([p])
+            assert s.elementary == one.elementary and s.size == one.size
+            for f in fields(s):
+                assert _same(getattr(s, f.name), getattr(one, f.name)), f.name
+    assert joint[0].o.shape[0] > 0 and joint[1].o.shape[0] > 0  # arcs on both sides
