@@ -20,6 +20,8 @@ boundary reuse the refinement.
 """
 from __future__ import annotations
 
+from bisect import bisect_right
+
 from types import ModuleType
 from typing import Sequence
 
@@ -435,9 +437,38 @@ def _curve_points(ctrlw: FloatArray, knots: FloatArray, degree: int, t: ArrayLik
 
     t = np.atleast_1d(np.asarray(t, float))
     n = ctrlw.shape[0]
-    t = np.clip(t, knots[degree], knots[n])
-    spans = find_spans(knots, degree, n, t)
-    N = basis_derivatives(knots, degree, spans, t, 0)[:, 0]  # (m, degree + 1)
+    if t.shape[0] == 1:  # one parameter (an edge point's face parameters): the basis in Python
+        spans, N = _one_basis(knots, degree, n, float(t[0]))
+    else:
+        t = np.clip(t, knots[degree], knots[n])
+        spans = find_spans(knots, degree, n, t)
+        N = basis_derivatives(knots, degree, spans, t, 0)[:, 0]  # (m, degree + 1)
     idx = spans[:, None] - degree + np.arange(degree + 1)[None, :]
     h = np.einsum("mi,mic->mc", N, ctrlw[idx])
     return h[:, :-1] / h[:, -1:]
+
+
+def _one_basis(knots: FloatArray, degree: int, n: int, t: float) -> tuple[NDArray[np.intp], FloatArray]:
+    """The span ``(1,)`` and the non-zero basis functions ``(1, degree + 1)`` at one parameter:
+    :func:`~concavehull_nurbs.geometry.bspline.find_spans` and
+    :func:`~concavehull_nurbs.geometry.bspline.basis_derivatives` (order 0, the same
+    arithmetic) without their array set-up."""
+    kv = knots.tolist()
+    p = degree
+    x = min(max(t, kv[p]), kv[n])
+    span = min(max(bisect_right(kv, x) - 1, p), n - 1)
+    ndu = [[0.0] * (p + 1) for _ in range(p + 1)]
+    ndu[0][0] = 1.0
+    left, right = [0.0] * (p + 1), [0.0] * (p + 1)
+    for j in range(1, p + 1):
+        left[j] = x - kv[span + 1 - j]
+        right[j] = kv[span + j] - x
+        saved = 0.0
+        for r in range(j):
+            denom = right[r + 1] + left[j - r]
+            ndu[j][r] = denom
+            temp = ndu[r][j - 1] / denom if denom != 0.0 else 0.0
+            ndu[r][j] = saved + right[r + 1] * temp
+            saved = left[j - r] * temp
+        ndu[j][j] = saved
+    return np.array([span], np.intp), np.array([[ndu[i][p] for i in range(p + 1)]])

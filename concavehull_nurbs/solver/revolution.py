@@ -235,7 +235,7 @@ def arc_residuals(w: FloatArray, h: FloatArray, rho: FloatArray, r: FloatArray,
     rmax = r[kk, 0, j]
     e0 = rho[kk, 0, j] / np.maximum(rmax, 1e-300)[:, None]
     e2 = rho[kk, 2, j] / np.maximum(r[kk, 2, j], 1e-300)[:, None]
-    cos = np.clip(np.einsum("kc,kc->k", e0, e2), -1.0, 1.0)
+    cos = np.minimum(np.maximum(np.einsum("kc,kc->k", e0, e2), -1.0), 1.0)  # numpy.clip
     res = np.maximum(np.abs(h[:, 1] - h[:, 0]).max(axis=1), np.abs(h[:, 2] - h[:, 0]).max(axis=1))
     res = np.maximum(res, np.abs(r[:, 2] - r[:, 0]).max(axis=1))
     res = np.maximum(res, _norm(rho[:, 0] - r[:, 0, :, None] * e0[:, None], -1).max(axis=1))
@@ -245,8 +245,8 @@ def arc_residuals(w: FloatArray, h: FloatArray, rho: FloatArray, r: FloatArray,
     # weights: w1^2 / (w0 w2) = cos^2(theta / 2) and common ratios along the rows
     q1, q2 = w[:, 1] / w[:, 0], w[:, 2] / w[:, 0]
     half = 0.5 * (1.0 + cos)
-    wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), np.ptp(q1, axis=1) / np.abs(q1).max(axis=1))
-    wres = np.maximum(wres, np.ptp(q2, axis=1) / np.abs(q2).max(axis=1))
+    wres = np.maximum(np.abs(q1 ** 2 / q2 - half[:, None]).max(axis=1), (q1.max(axis=1) - q1.min(axis=1)) / np.abs(q1).max(axis=1))
+    wres = np.maximum(wres, (q2.max(axis=1) - q2.min(axis=1)) / np.abs(q2).max(axis=1))  # numpy.ptp
     return rmax, e0, e2, cos, half, res, wres
 
 def find_axis(tree: NodeTree, nodes: IntArray, scale: float,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from functools import cached_property, lru_cache
-from math import comb
+from math import comb, sqrt
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -203,11 +203,12 @@ class Prepared:
             for which in range(len(edge.faces)):
                 face, fuv = edge.face_uv([float(uv[0])], which)
                 n += self.normal(fuv[0], face)
-            return n / max(float(np.linalg.norm(n)), 1e-300)
+            return n / max(sqrt(n.dot(n)), 1e-300)
         d = self.derivatives(np.asarray(uv, float).reshape(1, 2), np.array([patch]), 1)[0]
-        n = np.cross(d[1], d[2])
-        nn = float(np.linalg.norm(n))
-        if nn > 1e-10 * max(float(np.linalg.norm(d[1])), float(np.linalg.norm(d[2]))) ** 2:
+        a, b = d[1], d[2]  # numpy.cross and numpy.linalg.norm, the same arithmetic
+        n = np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+        nn = sqrt(n.dot(n))
+        if nn > 1e-10 * max(sqrt(a.dot(a)), sqrt(b.dot(b))) ** 2:
             return n / nn
         return self.surface.normals(np.asarray(uv, float).reshape(1, 2), patch)[0]
 

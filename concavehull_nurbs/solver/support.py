@@ -53,6 +53,7 @@ ROUNDING = 1e-13  # rounding of the bound, relative to the size and the distance
 ATTAINED = 1e-11  # the incumbent attains the floor within this fraction of the size
 
 _CACHE: "WeakKeyDictionary[Prepared, Supports]" = WeakKeyDictionary()
+_COS_MAX_ARC = np.cos(MAX_ARC)
 
 
 @dataclass(frozen=True)
@@ -149,8 +150,8 @@ def _arcs(nets: FloatArray, scale: float | FloatArray) -> tuple[np.ndarray, dict
     j = np.argmax(r[:, 0], axis=1)
     rmax, e0, e2, cos, _, res, wres = arc_residuals(w, h, rho, r, j)
     eps = ARC_RESIDUAL * scale
-    ok = found & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps)
-    ok &= np.all(w > 0, axis=(1, 2)) & np.all(np.isfinite(x), axis=(1, 2, 3))
+    ok = found & (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > _COS_MAX_ARC) & (rmax > eps)
+    ok &= (w > 0).all(axis=(1, 2)) & np.isfinite(x).all(axis=(1, 2, 3))
     mid = e0 + e2
     mid = mid / np.maximum(_norm(mid, 1), 1e-300)[:, None]
     data = dict(o=o, a=a, e0=e0, e2=e2, mid=mid, half=np.sqrt(0.5 * (1.0 + cos)), r=r[:, 0], h=h[:, 0],
@@ -180,7 +181,7 @@ def _profile_arcs(r: FloatArray, h: FloatArray, w: FloatArray, scale: float | Fl
     rr = np.linalg.norm(off, axis=-1)
     rmax, f0, f2, cos, _, res, wres = arc_residuals(w[:, :, None], np.zeros((k, 3, 1)), off[:, :, None, :], rr[:, :, None],
                                                      np.zeros(k, np.intp))
-    ok = found & (res <= ARC_RESIDUAL * scale) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & np.all(w > 0, axis=1)
+    ok = found & (res <= ARC_RESIDUAL * scale) & (wres <= WEIGHT_RESIDUAL) & (cos > _COS_MAX_ARC) & (w > 0).all(axis=1)
     mid = f0[:, :2] + f2[:, :2]
     mid = mid / np.maximum(np.linalg.norm(mid, axis=1), 1e-300)[:, None]
     for key, value in (("pc", c[:, :2]), ("prad", rmax), ("pf0", f0[:, :2]), ("pf2", f2[:, :2]), ("pmid", mid),

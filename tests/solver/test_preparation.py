@@ -266,6 +266,14 @@ def test_norm_and_cross_shortcuts_as_numpy():
         assert _same(_norm(x, axis), np.linalg.norm(x, axis=axis))
     a, b = x[:, 0, 0], x[:, 1, 2]
     assert _same(_cross(a, b), np.cross(a, b))
+    from math import sqrt
+
+    c = rng.normal(size=(50, 7)) * 2.0
+    assert _same(np.minimum(np.maximum(c, -1.0), 1.0), np.clip(c, -1.0, 1.0))
+    assert _same(c.max(axis=1) - c.min(axis=1), np.ptp(c, axis=1))
+    for u, v in zip(a, b):  # one vector (Prepared.normal)
+        assert sqrt(u.dot(u)) == np.linalg.norm(u)
+        assert _same(np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]), np.cross(u, v))
 
 
 @pytest.mark.occt
@@ -296,3 +304,35 @@ def test_support_data_of_two_surfaces_in_one_batch_as_one_by_one():
             for f in fields(s):
                 assert _same(getattr(s, f.name), getattr(one, f.name)), f.name
     assert joint[0].o.shape[0] > 0 and joint[1].o.shape[0] > 0  # arcs on both sides
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 5])
+def test_one_parameter_curve_points_as_the_batch(degree):
+    from concavehull_nurbs.geometry.trim import _curve_points
+
+    rng = np.random.default_rng(degree)
+    n = degree + 4
+    inner = np.sort(rng.uniform(0.0, 3.0, n - degree - 1))
+    inner[1] = inner[0]  # a double knot
+    knots = np.concatenate([[0.0] * (degree + 1), inner, [3.0] * (degree + 1)])
+    cw = rng.normal(size=(n, 3))
+    cw[:, 2] = rng.uniform(0.5, 2.0, n)
+    t = np.concatenate([rng.uniform(-0.5, 3.5, 40), knots, [0.0, 3.0]])  # outside, on every knot, the ends
+    batch = _curve_points(cw, knots, degree, t)
+    for j, tj in enumerate(t):
+        assert _same(_curve_points(cw, knots, degree, [tj]), batch[j : j + 1])
+
+
+@pytest.mark.occt
+def test_normals_at_face_and_edge_points_are_unit_and_outward():
+    from concavehull_nurbs import from_cadquery
+
+    (surface,) = from_cadquery(_cq_parts()["boss"])
+    prep = Prepared(surface)
+    centre = np.array([0.0, 0.0, 0.55])  # on the axis of the boss, half way up (it spans z 0 .. 1.1)
+    for k in range(len(prep.domains)):
+        uv = prep.domain_arr[k].mean(axis=1)
+        n = prep.normal(uv, k)
+        x = prep.derivatives(uv[None], np.array([k]), 1)[0, 0]
+        assert abs(np.linalg.norm(n) - 1.0) < 1e-12
+        assert np.dot(n, x - centre) > 0  # a convex boss: outward from its centre
