@@ -15,7 +15,8 @@ round differently):
 - :func:`normal_cones` - :func:`concavehull_nurbs.geometry.bernstein.normal_coefficients` and
   :func:`~concavehull_nurbs.geometry.bernstein.cones` of :meth:`NodeTree.normal_cones`;
 - :func:`polish_min` and :func:`pair_derivatives` - from :mod:`._kernels_eval`;
-- :func:`overlap_pairs` - from :mod:`._kernels_pairs`.
+- :func:`overlap_pairs` - from :mod:`._kernels_pairs`;
+- :func:`arc_data` - from :mod:`._kernels_support`.
 
 Imported only through :mod:`concavehull_nurbs.solver._compiled`. Nothing here is public.
 """
@@ -28,8 +29,9 @@ from numba import njit
 
 from ._kernels_eval import pair_derivatives, polish_min
 from ._kernels_pairs import overlap_pairs
+from ._kernels_support import arc_data
 
-__all__ = ["box_tree", "corner_bounds", "halve_nodes", "lower_bounds", "node_details", "node_geometry",
+__all__ = ["arc_data", "box_tree", "corner_bounds", "halve_nodes", "lower_bounds", "node_details", "node_geometry",
            "normal_cones", "overlap_pairs", "pair_derivatives", "polish_min", "split_level"]
 
 _SIG = dict(cache=True, nogil=True)

@@ -44,6 +44,7 @@ from weakref import WeakKeyDictionary
 import numpy as np
 
 from .._typing import FloatArray
+from . import _compiled
 from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, _norm, arc_residuals
 from .subdivision import Prepared
 
@@ -139,7 +140,17 @@ def _own_axes(x: FloatArray) -> tuple[FloatArray, FloatArray, np.ndarray]:
 
 def _arcs(nets: FloatArray, scale: float | FloatArray) -> tuple[np.ndarray, dict[str, FloatArray]]:
     """Which nets ``(k, 3, m, 4)`` turn about an axis of their own, and their support data
-    (``scale`` the size of each net's surface, one or ``(k,)``)."""
+    (``scale`` the size of each net's surface, one or ``(k,)``). The compiled loop
+    (:func:`~concavehull_nurbs.solver._kernels_support.arc_data`) gives the same data as the
+    numpy code here."""
+    if _compiled.enabled() and nets.shape[0]:
+        K = _compiled.kernels()
+        sc = np.ascontiguousarray(np.broadcast_to(np.asarray(scale, float), (nets.shape[0],)))
+        ok, o, a, e0, e2, mid, half, r, h, margin = K.arc_data(np.ascontiguousarray(nets, float), sc, ARC_RESIDUAL,
+                                                                WEIGHT_RESIDUAL, _COS_MAX_ARC)
+        data = dict(o=o, a=a, e0=e0, e2=e2, mid=mid, half=half, r=r, h=h, margin=margin)
+        data.update(_profile_arcs(r, h, nets[:, 0, :, 3], scale))
+        return ok, data
     w = nets[..., 3]
     x = nets[..., :3] / w[..., None]
     o, a, found = _own_axes(x)

@@ -336,3 +336,31 @@ def test_normals_at_face_and_edge_points_are_unit_and_outward():
         x = prep.derivatives(uv[None], np.array([k]), 1)[0, 0]
         assert abs(np.linalg.norm(n) - 1.0) < 1e-12
         assert np.dot(n, x - centre) > 0  # a convex boss: outward from its centre
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("name", ["plate", "boss", "face_recognition_sample_part.stp", "OCC8842_cone_CATIA.igs", "torus"])
+def test_compiled_arc_check_gives_the_numpy_support_data(name):
+    from dataclasses import fields
+
+    from concavehull_nurbs import _jit, from_cadquery
+    from concavehull_nurbs.kernel.exchange import read_cad_file
+    from concavehull_nurbs.solver import _compiled, support
+
+    if _compiled.kernels() is None:
+        pytest.skip("numba not importable")
+    if name == "torus":
+        surfaces = [shapes.torus((0, 0, 0), (0, 0, 1), 2.0, 0.5)]
+    elif "." in name:
+        surfaces = read_cad_file(CAD / name)
+    else:
+        surfaces = from_cadquery(_cq_parts()[name])
+    for surface in surfaces:
+        p = Prepared(surface)
+        with _jit.use(True):
+            (compiled,) = support._read([p])
+        with _jit.use(False):
+            (reference,) = support._read([p])
+        assert compiled.o.shape[0] > 0  # arcs found
+        for f in fields(compiled):
+            assert _same(getattr(compiled, f.name), getattr(reference, f.name)), f.name
