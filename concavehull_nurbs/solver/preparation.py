@@ -10,7 +10,8 @@ every step runs once per kind of patch instead:
   the knots need no insertion (B-rep lines and circles);
 * the degree elevation to the common degree (:func:`common_degree`) runs once per net shape,
   not once per patch (it is elementwise: the same nets as one by one);
-* the lookup grids of the edges (:func:`patch_grids`) follow from their segments' breaks;
+* the lookup grids (:func:`patch_grids`) follow from the breaks the decomposition found (a
+  face's distinct knots, an edge's segment breaks), without sorting the rectangles again;
 * the planarity test and the normals of planar faces (:func:`plane_normals`) are one batched
   SVD per control-net size and one evaluation of all planar faces' centres.
 
