@@ -3,6 +3,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TESTSTAMP := $(VENV)/.installed-test
+# test processes (pytest-xdist); each test file runs in one of them, so its fixtures are built once
+TEST_WORKERS ?= 2
 
 .PHONY: demo test test-slow layers install bench clean
 
@@ -24,10 +26,10 @@ demo: $(STAMP)
 	$(BIN)/concavehull demo -o out/
 
 test: $(TESTSTAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-slow: $(TESTSTAMP)
-	$(BIN)/python -m pytest -q -m slow
+	$(BIN)/python -m pytest -q -m slow -n $(TEST_WORKERS) --dist loadfile
 
 layers: $(STAMP)
 	$(BIN)/python tools/check_layers.py

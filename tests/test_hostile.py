@@ -407,7 +407,8 @@ def test_coordinates_near_the_float_limit_give_one_clear_line(tmp_path: Path) ->
     assert proc.returncode == 2
     line = one_error_line(proc)  # and no numpy RuntimeWarning lines before it
     assert "coordinate of magnitude" in line and "surface 0" in line
-    assert "open" not in line and "encloses no volume" not in line
+    defect = line.split(": surface 0: ", 1)[1]  # the message after the file's path
+    assert "open" not in defect and "encloses no volume" not in defect
 
 
 def test_radius_below_what_occt_can_build_is_refused_at_load(tmp_path: Path) -> None:
