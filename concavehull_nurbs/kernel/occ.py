@@ -508,7 +508,9 @@ def solid_from_shell(shell: TopoDS_Shell, *, label: str = "a shell") -> TopoDS_S
     GeometryKernelError
         When OCCT cannot make exactly one valid solid of non-zero volume.
     """
-    return solid_with_volume(shell, label=label)[0]
+    # the volume only orients the solid and rejects an empty one: integrated coarsely (its sign
+    # and size do not depend on the last digits)
+    return solid_with_volume(shell, label=label, eps=1e-3)[0]
 
 
 def solid_with_volume(shell: TopoDS_Shell, *, label: str = "a shell", eps: float = 1e-9) -> tuple[TopoDS_Solid, float]:
@@ -579,17 +581,14 @@ def triangulate(
             tri = BRep_Tool.Triangulation_s(face, loc)
             if tri is None:
                 raise GeometryKernelError(f"BRepMesh left face {k} without a triangulation")
-            trsf = loc.Transformation()
-            n = tri.NbNodes()
-            pts = np.empty((n, 3))
-            for i in range(n):
-                p = tri.Node(i + 1).Transformed(trsf)
-                pts[i] = (p.X(), p.Y(), p.Z())
-            m = tri.NbTriangles()
-            t = np.empty((m, 3), dtype=np.intp)
-            for i in range(m):
-                t[i] = tri.Triangle(i + 1).Get()
-            t -= 1
+            n, m = tri.NbNodes(), tri.NbTriangles()
+            pts = np.array([tri.Node(i).Coord() for i in range(1, n + 1)], dtype=float).reshape(n, 3)
+            if not loc.IsIdentity():
+                trsf = loc.Transformation()
+                rot = np.array([[trsf.Value(r, c) for c in (1, 2, 3)] for r in (1, 2, 3)])
+                shift = np.array([trsf.Value(r, 4) for r in (1, 2, 3)])
+                pts = pts @ rot.T + shift
+            t = np.array([tri.Triangle(i).Get() for i in range(1, m + 1)], dtype=np.intp).reshape(m, 3) - 1
             if face.Orientation() == TopAbs_REVERSED:
                 t = t[:, ::-1]
             verts.append(pts)

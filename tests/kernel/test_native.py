@@ -118,3 +118,29 @@ def test_step_is_one_assembly_that_cadquery_reads_whole(named_hull, tmp_path) ->
     assy = cq.Assembly.importStep(str(path))
     assert assy.name == "concave_hull"
     assert [c.name for c in assy.children] == ["left+middle", "right", "component_2", "bridge_0", "bridge_1"]
+
+
+def test_triangulation_of_a_moved_and_scaled_solid_matches_cadquery() -> None:
+    # the nodes come out of BRepMesh in the faces' own frames: a moved, turned and scaled part
+    # must come back where cadquery's own tessellation puts it, outward and closed
+    from OCP.gp import gp_Trsf
+
+    from concavehull_nurbs.kernel import occ
+    from concavehull_nurbs.stages.components import mesh_topology
+
+    part = cq.Workplane().box(2, 3, 4).faces(">Z").hole(0.8).val()
+    trsf = gp_Trsf()
+    trsf.SetScaleFactor(1.5)
+    part = part.transformShape(cq.Matrix(trsf)).moved(cq.Location(cq.Vector(1, 2, 3), cq.Vector(1, 1, 0), 30))
+    verts, tris, owner = occ.triangulate(part.wrapped, deflection=1e-3)
+    ref, _ = part.tessellate(1e-3)
+    ref = np.array([v.toTuple() for v in ref])
+    np.testing.assert_allclose(verts.min(axis=0), ref.min(axis=0), atol=1e-12)
+    np.testing.assert_allclose(verts.max(axis=0), ref.max(axis=0), atol=1e-12)
+    assert set(owner) == set(range(len(part.Faces())))
+    # outward: the signed volume of the mesh is the solid's, within the mesh's chordal error
+    a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
+    mesh_volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6
+    assert mesh_volume == pytest.approx(_volume(part), rel=1e-3)
+    topo = mesh_topology(verts, tris, weld=1e-9)
+    assert topo.genus == 1 and topo.manifold
