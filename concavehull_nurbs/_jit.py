@@ -15,7 +15,10 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import ModuleType
 
-__all__ = ["ENABLED", "use", "loader"]
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ENABLED", "use", "loader", "frozen"]
 
 #: whether the compiled loops are used (``CONCAVEHULL_NUMBA=0`` selects the numpy reference)
 ENABLED: bool = os.environ.get("CONCAVEHULL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
@@ -48,3 +51,16 @@ def loader(importer: Callable[[], ModuleType]) -> Callable[[], ModuleType | None
         return state["module"]
 
     return load
+
+
+def frozen(a: NDArray, dtype: type = float) -> NDArray:
+    """``a`` as a C-contiguous read-only array of ``dtype`` (a view when it already is one).
+
+    A compiled loop is compiled (and cached) once per layout and write flag of its arguments;
+    the inputs it only reads are passed in this one form, so each loop has one signature
+    whether its data came from a shared surface (read-only) or a fresh array."""
+    out = np.ascontiguousarray(a, dtype)
+    if out.flags.writeable:
+        out = out.view()
+        out.flags.writeable = False
+    return out

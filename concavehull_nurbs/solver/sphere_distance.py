@@ -45,6 +45,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
+from .. import _jit
 from .._typing import FloatArray, IntArray
 from ..geometry.bernstein import to_power
 from ..geometry.surface import ClosedSurface
@@ -107,8 +108,8 @@ class CentrePoint(Prepared):
         self.surface = _PointSurface(label)  # type: ignore[assignment]
         self.P = self.Q = 1
         self.nets = net
-        self.pow_nets = to_power(net)
-        self.ranges = np.array([[[0.0, 1.0], [0.0, 1.0]]])
+        self.pow_nets = np.ascontiguousarray(to_power(net))  # the layouts of Prepared's (one compiled signature)
+        self.ranges = _jit.frozen(np.array([[[0.0, 1.0], [0.0, 1.0]]]))
         self.patch = np.zeros(1, np.intp)
         self.rational = False
         self.scale = 0.0

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from ..geometry.bernstein import elevate, bezier_evaluate, halve, half_matrices, to_power, cones, normal_coefficients
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import BOUNDARY, INSIDE, OUTSIDE
+from .. import _jit
 from .._typing import FloatArray, IntArray
 from . import _compiled
 
@@ -77,7 +78,7 @@ class Prepared:
         self.P, self.Q = P, Q
         self.nets = np.ascontiguousarray(nets[0] if len(nets) == 1 else np.concatenate(nets))
         self.pow_nets = np.ascontiguousarray(to_power(self.nets))
-        self.ranges = batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches])
+        self.ranges = _jit.frozen(batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches]))
         self.patch = batches[0][2] if len(batches) == 1 else np.concatenate([b[2] for b in batches])
         w = self.nets[..., 3]
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
@@ -430,7 +431,7 @@ class NodeTree:
         P1, Q1 = nets.shape[1], nets.shape[2]
         self.net[sl] = nets
         if _compiled.enabled():
-            flat, lo, hi, cen, rad, corners = _compiled.kernels().node_geometry(np.ascontiguousarray(nets, float))
+            flat, lo, hi, cen, rad, corners = _compiled.kernels().node_geometry(_jit.frozen(nets))
             self.pts[sl] = flat
             self.lo[sl], self.hi[sl], self.cen[sl], self.rad[sl], self.corners[sl] = lo, hi, cen, rad, corners
         else:

@@ -185,6 +185,32 @@ def test_switch_and_lazy_import():
     assert out["0"] == ["False", "False"]
 
 
+
+def test_each_compiled_loop_has_one_signature_over_the_bundled_models():
+    # a loop is compiled and loaded from the cache once per layout and write flag of its
+    # arguments: shared read-only surface data and fresh arrays, a sphere's centre and a
+    # surface, one batch of pieces or several must all reach the loops in one form
+    code = """
+import glob, sys, warnings
+import concavehull_nurbs as chn
+warnings.simplefilter("ignore")
+for f in sorted(glob.glob("models/*.json")) + ["models/cad_parts.step"]:
+    s = chn.load(f)
+    if s and isinstance(s[0], chn.ClosedSurface):
+        chn.concave_hull(s)
+for mod in list(sys.modules.values()):
+    name = getattr(mod, "__name__", "")
+    for k, v in vars(mod).items() if name.startswith("concavehull_nurbs") else ():
+        if hasattr(v, "signatures") and getattr(v, "py_func", None) is not None and v.py_func.__module__ == name:
+            print(name, k, len(v.signatures))
+"""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    res = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
+    counts = {" ".join(line.split()[:2]): int(line.split()[2]) for line in res.stdout.splitlines()}
+    used = {k: n for k, n in counts.items() if n}
+    assert {"concavehull_nurbs.solver._kernels_eval polish_min", "concavehull_nurbs.solver._kernels node_geometry"} <= set(used)
+    assert {k: n for k, n in used.items() if n > 1} == {}
+
 def test_box_tree_kernel_matches_numpy():
     from concavehull_nurbs.solver.hierarchy import BoxTree, box_tree
     from concavehull_nurbs.solver.subdivision import prepare
