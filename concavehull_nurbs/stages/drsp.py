@@ -540,8 +540,11 @@ def span_handles(
     -------
     patches : list of DrspPatch
     warnings : list of HullWarning
-        One per handle that could not be spanned, per patch crossing an input, and when the
-        handles found do not account for the genus.
+        One per patch crossing an input, and when the handles spanned do not account for
+        the genus: then also one per way of finding handles that failed (an intersection
+        cycle without a geodesic, a hole of an input without a free rim, open intersection
+        curves). Such a failure is not reported when the handles are spanned all the same
+        (by another input's rim, or the union's own rims).
     """
     from ..kernel.patch_section import FaceIndex  # OCCT, loaded only when there are handles
     from .crossing import CrossingTest
@@ -556,9 +559,12 @@ def span_handles(
     grids: dict[int, ParameterGrid] = {}
     patches: list[DrspPatch] = []
     notes: list[HullWarning] = []
+    # what one way of finding handles could not do: reported only when the handles spanned in
+    # the end do not account for the genus (another way, or the union's own rims, may span them)
+    pending: list[HullWarning] = []
     loops = [lp for lp in component.loops if lp.outer and lp.closed]
     if any(not lp.closed for lp in component.loops if lp.outer):
-        notes.append(HullWarning(WarningKind.HANDLE_UNSPANNED, f"component {index}: some intersection curves do not close into loops",
+        pending.append(HullWarning(WarningKind.HANDLE_UNSPANNED, f"component {index}: some intersection curves do not close into loops",
                                  component=index, inputs=members))
     pairs = [lp.inputs for lp in loops]
     cycles = _geometric_cycles(members, pairs, np.array([_centroid(lp.points) for lp in loops]).reshape(-1, 3))
@@ -590,7 +596,7 @@ def span_handles(
         patch = cycle_patch(loop_ids, nodes, pts)
         if patch is None:
             around = sorted({i for k in loop_ids for i in loops[k].inputs})
-            notes.append(HullWarning(
+            pending.append(HullWarning(
                 WarningKind.HANDLE_UNSPANNED,
                 f"component {index}: a handle bounded by intersection loops of inputs {around} could not be spanned "
                 "(no geodesic on the union's boundary)", component=index, inputs=around,
@@ -610,7 +616,7 @@ def span_handles(
         loops_m = [lp for lp in _own_hole_loops(surfaces[m_], lambda m_=m_: samplers[m_])
                    if not any(np.any(o.inside(lp, margin=slack)) for o in others)]
         if len(loops_m) < surfaces[m_].genus:
-            notes.append(HullWarning(
+            pending.append(HullWarning(
                 WarningKind.HANDLE_UNSPANNED,
                 f"component {index}: {surfaces[m_].genus - len(loops_m)} hole(s) of genus-{surfaces[m_].genus} "
                 f"input {m_} could not be spanned (no free loop around it)", component=index, inputs=(m_,),
@@ -637,7 +643,6 @@ def span_handles(
                 for loop in rims
             ]
             handled = len(patches)
-            notes = [n for n in notes if "intersection" not in n.message]
     union = FaceIndex(component.solid) if len(members) > 1 and patches else None
 
     def clears(candidate: DrspPatch) -> bool:
@@ -676,6 +681,7 @@ def span_handles(
             notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
                                      component=index, inputs=crossed))
     if handled != component.genus:
+        notes = pending + notes
         notes.append(HullWarning(
             WarningKind.HANDLE_UNSPANNED,
             f"component {index}: genus {component.genus} but {handled} handle(s) spanned"

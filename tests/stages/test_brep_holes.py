@@ -235,3 +235,50 @@ def test_touching_spheres_are_reported_as_contact():
     (comp,) = res.components
     assert comp.shells == 2 and comp.genus == 0
     assert any("only touch" in w for w in res.warnings)
+
+
+def _pinned_plate(shank_radii):
+    """A plate with three bores of radius 0.5 at x = -3, 0, 3; a headed pin through the first
+    bores, of the given shank radii (0.5: the bore's own cylinder, larger: a press fit)."""
+    parts = [cq.Workplane().box(9, 3, 1).faces(">Z").workplane().pushPoints([(-3, 0), (0, 0), (3, 0)]).hole(1.0)]
+    for x, r in zip((-3.0, 0.0), shank_radii):
+        head = cq.Workplane().center(x, 0).circle(0.8).extrude(0.3).translate((0, 0, 0.5))
+        parts.append(head.union(cq.Workplane().center(x, 0).circle(r).extrude(2.0).translate((0, 0, -1.5))))
+    return [s for p in parts for s in chn.from_cadquery(p)]
+
+
+def test_pins_in_a_plate_leave_the_free_bore_spanned_without_warnings():
+    # a pin of the bore's own radius (its shank and the bore share their cylinder, so the
+    # bore's rim lies on the pin, not inside it) and a press-fitted pin: the rims do not tell
+    # which bores are plugged, the union's own rim spans the one handle left
+    surfaces = _pinned_plate([0.5, 0.55])
+    res = _Staged(surfaces)
+    (comp,) = res.components
+    assert comp.inputs == (0, 1, 2) and comp.genus == 1
+    assert not res.warnings  # every handle is spanned: nothing "could not be spanned"
+    (patch,) = res.patches
+    assert patch.area == pytest.approx(np.pi * 0.5**2, rel=1e-4)  # the free bore's disc
+    assert float(np.mean(patch.boundary[0][:, 0])) == pytest.approx(3.0, abs=0.05)
+    _check_patches(res, surfaces)
+
+
+def test_crossing_bored_blocks_are_spanned_without_warnings():
+    # two bored blocks, the second turned and raised so that the bores cross in a lens: the
+    # intersection loops give no spanning geodesic and the second block's rims lie inside the
+    # first, the first block's lower rim spans the one handle
+    import math
+
+    def block():
+        return cq.Workplane().rect(20, 15).extrude(3).faces(">Z").workplane().hole(10)
+
+    second = block().rotate((0, 0, 0), (0, 0, 1), math.degrees(0.7)).translate((3, 1, 1))
+    surfaces = chn.from_cadquery(block()) + chn.from_cadquery(second)
+    res = _Staged(surfaces)
+    (comp,) = res.components
+    assert comp.genus == 1
+    assert not res.warnings
+    (patch,) = res.patches
+    d = math.hypot(3.0, 1.0)  # the bores' axes apart; the lens is the passage left
+    lens = 2 * 25 * math.acos(d / 10) - 0.5 * d * math.sqrt(100 - d * d)
+    assert lens <= patch.area <= np.pi * 25 * (1 + 1e-6)
+    _check_patches(res, surfaces)
