@@ -1,8 +1,9 @@
 """Closest points, signed distances and inside tests against a closed NURBS surface.
 
 A :class:`SurfaceSampler` keeps a dense parameter grid of a :class:`ClosedSurface` in a KD-tree;
-queries start from the nearest sample and are polished by Gauss-Newton in parameter space, so
-the returned feet lie on the exact surface.
+queries start from the nearest sample (and, on a surface of several patches, from the nearest
+sample of another patch as well) and are polished by Gauss-Newton in parameter space, so the
+returned feet lie on the exact surface.
 """
 from __future__ import annotations
 
@@ -14,6 +15,10 @@ from ..geometry.surface import ClosedSurface
 from .._typing import FloatArray
 
 __all__ = ["SurfaceSampler"]
+
+#: Samples looked up around a query point of a several-patch surface: the nearest of them on
+#: another patch than the nearest one starts a second descent.
+NEAREST_SAMPLES = 8
 
 
 class SurfaceSampler:
@@ -76,24 +81,51 @@ class SurfaceSampler:
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         if start is None:
-            _, idx = self._tree.query(x)
-            patch = self._patch[idx].copy()
-            uv = self._uv[idx].copy()
-            foot = self._pts[idx].copy()
-        else:
-            patch = np.asarray(start[0], dtype=np.intp).copy()
-            uv = np.array(start[1], dtype=float, ndmin=2)
-            foot = np.zeros_like(x)
-            for k in np.unique(patch):
-                sel = np.flatnonzero(patch == k)
-                foot[sel] = self.surface.evaluate(uv[sel], int(k))
+            several = len(self._domains) > 1
+            _, idx = self._tree.query(x, k=NEAREST_SAMPLES if several else 1)
+            idx = np.asarray(idx).reshape(len(x), -1)
+            patch = self._patch[idx[:, 0]].copy()
+            uv = self._uv[idx[:, 0]].copy()
+            foot = self._pts[idx[:, 0]].copy()
+            patch, uv, foot = self._descend(x, patch, uv, foot, iterations)
+            dist = np.linalg.norm(x - foot, axis=1)
+            if several:
+                # the nearest sample of another patch too: a foot on the far side of a patch's
+                # edge (a face split along a seam, a trimmed face's boundary) is out of reach of
+                # the descent on the patch of the nearest sample, which stops at its edge
+                other = self._patch[idx] != patch[:, None]
+                alt = np.flatnonzero(other.any(axis=1))
+                if len(alt):
+                    pick = idx[alt, np.argmax(other[alt], axis=1)]
+                    p2, uv2, f2 = self._descend(x[alt], self._patch[pick].copy(), self._uv[pick].copy(),
+                                                self._pts[pick].copy(), iterations)
+                    d2 = np.linalg.norm(x[alt] - f2, axis=1)
+                    better = d2 < dist[alt]
+                    rows = alt[better]
+                    patch[rows], uv[rows], foot[rows], dist[rows] = p2[better], uv2[better], f2[better], d2[better]
+            return patch, uv, foot, dist
+        patch = np.asarray(start[0], dtype=np.intp).copy()
+        uv = np.array(start[1], dtype=float, ndmin=2)
+        foot = np.zeros_like(x)
+        for k in np.unique(patch):
+            sel = np.flatnonzero(patch == k)
+            foot[sel] = self.surface.evaluate(uv[sel], int(k))
+        patch, uv, foot = self._descend(x, patch, uv, foot, iterations)
+        return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
+
+    def _descend(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
+                 iterations: int) -> tuple[NDArray[np.intp], FloatArray, FloatArray]:
+        """Newton descent of the feet ``(m, 3)`` of ``x`` on their patches (updated in place).
+
+        A foot that leaves its trimmed face falls back to its initial guess.
+        """
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
             u = self.polish(x[sel], int(k), uv[sel], iterations=iterations)
             on = self.surface.inside_trim(u, int(k))  # a foot that left its trimmed face
             uv[sel[on]] = u[on]  # falls back to the initial guess
             foot[sel[on]] = self.surface.evaluate(u[on], int(k))
-        return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
+        return patch, uv, foot
 
     def polish(self, points: FloatArray, k: int, uv: FloatArray, *, iterations: int = 12) -> FloatArray:
         """Newton steps towards the closest points of ``points (m, 3)`` on patch ``k``.
