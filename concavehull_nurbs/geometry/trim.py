@@ -244,7 +244,7 @@ class TrimRegion:
         parity = np.zeros(m, np.intp)
         ambiguous = np.zeros(m, bool)
         q = np.repeat(np.arange(m), self.roots.size)
-        pc = np.broadcast_to(self.roots.astype(np.intp), (m, self.roots.size)).ravel()  # the roots for every point
+        pc = np.tile(self.roots, m).astype(np.intp)
         depth = np.zeros(q.size, np.intp)
         for _ in range(_MAX_ROUNDS + 1):
             if q.size == 0:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from ..geometry.bernstein import elevate, bezier_evaluate, halve, half_matrices, to_power, cones, normal_coefficients
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import BOUNDARY, INSIDE
+from .. import _jit
 from .._typing import FloatArray, IntArray
 from . import _compiled
 from .preparation import common_degree, edge_batches, patch_grids, plane_normals
@@ -69,7 +70,7 @@ class Prepared:
         self.nets = common_degree([b[0] for b in batches], P, Q)
         self.pow_nets = np.ascontiguousarray(to_power(self.nets))
         counts = [b[0].shape[0] for b in batches]
-        self.ranges = batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches])
+        self.ranges = _jit.frozen(batches[0][1] if len(batches) == 1 else np.concatenate([b[1] for b in batches]))
         self.patch = np.repeat(np.array([b[2] for b in batches], np.intp), counts)
         w = self.nets[..., 3]
         self.rational = bool(np.ptp(w) > 1e-14 * np.max(np.abs(w)))
@@ -408,7 +409,7 @@ class NodeTree:
         P1, Q1 = nets.shape[1], nets.shape[2]
         self.net[sl] = nets
         if _compiled.enabled():
-            flat, lo, hi, cen, rad, corners = _compiled.kernels().node_geometry(np.ascontiguousarray(nets, float))
+            flat, lo, hi, cen, rad, corners = _compiled.kernels().node_geometry(_jit.frozen(nets))
             self.pts[sl] = flat
             self.lo[sl], self.hi[sl], self.cen[sl], self.rad[sl], self.corners[sl] = lo, hi, cen, rad, corners
         else:

@@ -43,6 +43,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
+from .. import _jit
 from .._typing import FloatArray
 from . import _compiled
 from .revolution import ARC_RESIDUAL, MAX_ARC, WEIGHT_RESIDUAL, _norm, arc_residuals
@@ -145,9 +146,9 @@ def _arcs(nets: FloatArray, scale: float | FloatArray) -> tuple[np.ndarray, dict
     numpy code here."""
     if _compiled.enabled() and nets.shape[0]:
         K = _compiled.kernels()
-        sc = np.ascontiguousarray(np.broadcast_to(np.asarray(scale, float), (nets.shape[0],)))
-        ok, o, a, e0, e2, mid, half, r, h, margin = K.arc_data(np.ascontiguousarray(nets, float), sc, ARC_RESIDUAL,
-                                                                WEIGHT_RESIDUAL, _COS_MAX_ARC)
+        sc = _jit.frozen(np.broadcast_to(np.asarray(scale, float), (nets.shape[0],)))
+        ok, o, a, e0, e2, mid, half, r, h, margin = K.arc_data(_jit.frozen(nets), sc, ARC_RESIDUAL, WEIGHT_RESIDUAL,
+                                                                _COS_MAX_ARC)
         data = dict(o=o, a=a, e0=e0, e2=e2, mid=mid, half=half, r=r, h=h, margin=margin)
         data.update(_profile_arcs(r, h, nets[:, 0, :, 3], scale))
         return ok, data
