@@ -4,8 +4,8 @@
   with numpy (the axis of its widest arc row, the arc check of
   :func:`concavehull_nurbs.solver.revolution.arc_residuals` and the support data), one net
   after the other with the same floating-point operations in the same order (sums over the
-  three coordinates left to right, as numpy's reductions of three terms), so the data are
-  the same.
+  three coordinates in numpy's order), so the data are the same to the last bits (a numpy
+  built for another SIMD width may add three products in another order: a few ulps).
 
 Imported through :mod:`concavehull_nurbs.solver._kernels`. Nothing here is public.
 """

@@ -363,4 +363,13 @@ def test_compiled_arc_check_gives_the_numpy_support_data(name):
             (reference,) = support._read([p])
         assert compiled.o.shape[0] > 0  # arcs found
         for f in fields(compiled):
-            assert _same(getattr(compiled, f.name), getattr(reference, f.name)), f.name
+            # the same operations in the same order; numpy's own order of a sum of three
+            # products (einsum) may change with its SIMD width, so floats agree to rounding
+            c, r = np.asarray(getattr(compiled, f.name)), np.asarray(getattr(reference, f.name))
+            assert c.shape == r.shape and c.dtype == r.dtype, f.name
+            if c.dtype.kind == "f":
+                finite = np.isfinite(r)
+                assert np.array_equal(np.isfinite(c), finite) and np.array_equal(c[~finite], r[~finite]), f.name
+                np.testing.assert_allclose(c[finite], r[finite], rtol=1e-13, atol=1e-13 * max(reference.size, 1.0))
+            else:
+                assert _same(c, r), f.name
