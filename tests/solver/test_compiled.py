@@ -207,7 +207,9 @@ for mod in list(sys.modules.values()):
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     res = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
     counts = {" ".join(line.split()[:2]): int(line.split()[2]) for line in res.stdout.splitlines()}
-    used = {k: n for k, n in counts.items() if n}
+    # private helpers (``_half``) are compiled into the loops that call them, once per call
+    # site's types, and never loaded on their own
+    used = {k: n for k, n in counts.items() if n and not k.split()[1].startswith("_")}
     assert {"concavehull_nurbs.solver._kernels_eval polish_min", "concavehull_nurbs.solver._kernels node_geometry"} <= set(used)
     assert {k: n for k, n in used.items() if n > 1} == {}
 
