@@ -743,6 +743,44 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def run() -> int:
+    """The ``concavehull`` program: :func:`main` on ``sys.argv``, then a quick exit.
+
+    A finished command leaves the interpreter's teardown nothing to do but free memory, and
+    that alone takes OCCT 0.3 s and numba's compiler 0.5 s. So once the exit handlers have
+    run (:mod:`atexit`: temporary files, logging) and the output streams are flushed, and
+    when no other thread or child process is alive, the process ends at once
+    (``os._exit``) with the command's status. Otherwise it returns the status, for the
+    usual exit.
+
+    Returns
+    -------
+    int
+        The exit status of :func:`main` (only when the quick exit does not apply).
+    """
+    code = main()
+    _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    """End the process with ``code`` after the exit handlers, when nothing else is running."""
+    import atexit
+    import multiprocessing
+    import threading
+
+    run_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_handlers is None or threading.active_count() > 1 or multiprocessing.active_children():
+        return
+    run_handlers()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed or broken stream: the usual exit reports it
+        return
+    os._exit(code)
+
+
 def _is_main_thread() -> bool:
     """Signal handlers can only be installed from the main thread."""
     import threading
@@ -751,4 +789,4 @@ def _is_main_thread() -> bool:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(run())

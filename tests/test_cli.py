@@ -155,7 +155,7 @@ def test_console_script_entry_point() -> None:
     from importlib.metadata import entry_points
 
     (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "concavehull"]
-    assert ep.value == "concavehull_nurbs.cli:main"
+    assert ep.value == "concavehull_nurbs.cli:run"
 
 
 def test_png_section_and_view_write_both_pictures(tmp_path: Path, capsys) -> None:
@@ -181,3 +181,46 @@ def test_bad_view_is_exit_2_before_any_work(tmp_path: Path, view: str) -> None:
 def test_section_and_view_are_refused_for_planar_scenes(tmp_path: Path) -> None:
     proc = run("hull", str(MODELS_DIR / "profiles_2d.json"), "-o", str(tmp_path / "o"), "--png-section")
     assert proc.returncode == 2 and "--png-section" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_program_exits_after_its_exit_handlers_with_the_command_status(tmp_path: Path) -> None:
+    # the program ends without the interpreter's teardown, but only after the exit handlers,
+    # with every line of output flushed and the command's own status
+    scene = tmp_path / "two.json"
+    scene.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [0, 0, 0], "radius": 1.0},
+                                              {"type": "sphere", "center": [3, 0, 0], "radius": 0.5}]}))
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"surfaces": [{"type": "sphere", "center": [0, 0, 0], "radius": -1.0}]}')
+    code = ("import atexit, sys\n"
+            "atexit.register(lambda: print('exit handler ran'))\n"
+            "from concavehull_nurbs.cli import run\n"
+            "sys.argv = ['concavehull'] + sys.argv[1:]\n"
+            "sys.exit(run())\n")
+    ok = subprocess.run([sys.executable, "-c", code, "hull", str(scene), "-o", str(tmp_path / "o"), "--report",
+                         str(tmp_path / "r.json")], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert ok.stdout.splitlines()[0].endswith("1 bridges, 0 DRSPs, volume 4.71238898")
+    assert ok.stdout.splitlines()[-1] == "exit handler ran"
+    assert json.loads((tmp_path / "r.json").read_text())["bridges"][0]["length"] == pytest.approx(1.5, abs=1e-12)
+    refused = subprocess.run([sys.executable, "-c", code, "info", str(bad)], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1
+    assert refused.stdout.strip().splitlines()[-1] == "exit handler ran"
+
+
+def test_program_with_another_thread_alive_returns_its_status(tmp_path: Path, monkeypatch) -> None:
+    # a thread still running (an embedding application's): no quick exit, the status is returned
+    import threading
+
+    from concavehull_nurbs.cli import run as program
+
+    scene = tmp_path / "one.json"
+    scene.write_text(json.dumps({"surfaces": [{"type": "sphere", "center": [0, 0, 0], "radius": 1.0}]}))
+    release = threading.Event()
+    other = threading.Thread(target=release.wait, args=(60,))
+    other.start()
+    try:
+        monkeypatch.setattr(sys, "argv", ["concavehull", "info", str(scene)])
+        assert program() == 0
+    finally:
+        release.set()
+        other.join()
