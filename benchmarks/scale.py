@@ -13,13 +13,16 @@ Three measurements, each a table on stdout:
   process (1 worker) and with a 2-worker pool started for each run (its workers' CPU time read
   from ``/proc``); wall times without and with the pool's start and shutdown, CPU times, the
   ratios 1 worker wall over 2 workers wall per run and of the medians of ``--repeat`` runs.
+  With ``--idle`` (forked workers only): also the workers' idle share of the 2-worker run
+  (1 - the time the two workers spent inside the hull's tasks over twice its wall time) and
+  the wall time from the end of the last part task to the end of the hull.
   With ``--cli``: the scene written to a file and whole ``concavehull hull --workers 1`` and
   ``--workers 2`` commands timed (loading and its self-intersection tests included).
 
     python benchmarks/scale.py [--sizes 30 100 300 1000 3000 10000] [--blobs] [--parallel]
     python benchmarks/scale.py --sizes 30 100 300 1000 3000 10000 30000 100000   # ~10 min
     python benchmarks/scale.py --load 100000
-    python benchmarks/scale.py --freeform 216 --repeat 3
+    python benchmarks/scale.py --freeform 216 --repeat 3 [--idle]
     python benchmarks/scale.py --freeform 27 --cli --repeat 3   # whole commands, loading included
     python benchmarks/scale.py --chart-from TABLE.txt   # redraw docs/scale.png from a printed table
 """
@@ -86,6 +89,47 @@ def _cpu_seconds(pid: int) -> float:
     """User + system CPU seconds of a process (Linux ``/proc``)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class TaskLog:
+    """Start and end times of the hull's executor tasks, appended by forked workers to a file.
+
+    Wraps the task functions of ``concavehull_nurbs.hull`` (by name, so they still pickle);
+    install before the pool forks its workers.
+    """
+
+    TASKS = ("_part_task", "_solve_task", "_box_task")
+
+    def __init__(self) -> None:
+        import functools
+
+        from concavehull_nurbs import hull as hull_module
+
+        fd, self.path = tempfile.mkstemp(prefix="scale_tasks_", suffix=".log")
+        os.close(fd)
+        path = self.path
+        for name in self.TASKS:
+            fn = getattr(hull_module, name)
+
+            def timed(*args, _fn=fn, _name=name, **kwargs):
+                t0 = time.perf_counter()  # CLOCK_MONOTONIC: the same clock in every process
+                try:
+                    return _fn(*args, **kwargs)
+                finally:
+                    with open(path, "a") as f:
+                        f.write(f"{_name} {os.getpid()} {t0!r} {time.perf_counter()!r}\n")
+
+            setattr(hull_module, name, functools.wraps(fn)(timed))
+
+    def clear(self) -> None:
+        Path(self.path).write_text("")
+
+    def summary(self, t0: float, t1: float, workers: int) -> tuple[float, float]:
+        """(idle share of the workers within [t0, t1], seconds from the last part's end to t1)."""
+        rows = [line.split() for line in Path(self.path).read_text().splitlines()]
+        busy = sum(min(float(b), t1) - max(float(a), t0) for _, _, a, b in rows)
+        parts = [float(b) for name, _, _, b in rows if name == "_part_task"]
+        return 1.0 - busy / (workers * (t1 - t0)), (t1 - max(parts)) if parts else float("nan")
 
 
 def header() -> None:
@@ -187,12 +231,16 @@ def freeform(args) -> None:
 
     from concavehull_nurbs._workers import process_pool
 
+    from concavehull_nurbs._workers import start_method
+
     header()
     n = args.freeform
     chn.concave_hull(freeform_scene(8), workers=1)  # imports and caches before the pool forks
+    log = TaskLog() if args.idle and start_method() == "fork" else None
+    idle_cols = " idle | after parts s |" if log else ""
     print("| n | run | 1 worker wall s (CPU s) | solves | 2 workers wall s | main CPU s | worker CPU s | solves "
-          "| with pool start s | wall ratio | with start ratio | CPU ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| with pool start s | wall ratio | with start ratio | CPU ratio |" + idle_cols)
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if log else ""))
     rows = []
     for k in range(args.repeat):
         wall1, cpu1, solves1 = run(freeform_scene(n))
@@ -204,17 +252,26 @@ def freeform(args) -> None:
                 list(pool.map(abs, range(4)))
             pids = list(pool._processes)
             before = [_cpu_seconds(p) for p in pids]
+            if log:
+                log.clear()
+            start = time.perf_counter()
             wall2, main2, solves2 = run(surfaces, pool)
             work = [_cpu_seconds(p) - b for p, b in zip(pids, before)]
         wall3 = time.perf_counter() - t0
         # CPU ratio: serial CPU over the busiest worker's CPU plus the main process's
         ratio = cpu1 / (max(work) + main2)
-        rows.append((wall1, wall2, wall3, ratio))
+        idle, tail = log.summary(start, start + wall2, 2) if log else (float("nan"), float("nan"))
+        rows.append((wall1, wall2, wall3, ratio, idle, tail))
+        extra = f" {idle:.1%} | {tail:.3f} |" if log else ""
         print(f"| {n} | {k + 1} | {wall1:.2f} ({cpu1:.2f}) | {solves1} | {wall2:.2f} | {main2:.2f} | "
               f"{' + '.join(f'{w:.2f}' for w in work)} | {solves2} | {wall3:.2f} | {wall1 / wall2:.2f}x | "
-              f"{wall1 / wall3:.2f}x | {ratio:.2f}x |", flush=True)
-    w1, w2, w3, cr = (statistics.median(r[i] for r in rows) for i in range(4))
-    print(f"| {n} | median | {w1:.2f} | | {w2:.2f} | | | | {w3:.2f} | {w1 / w2:.2f}x | {w1 / w3:.2f}x | {cr:.2f}x |")
+              f"{wall1 / wall3:.2f}x | {ratio:.2f}x |" + extra, flush=True)
+    w1, w2, w3, cr, idle, tail = (statistics.median(r[i] for r in rows) for i in range(6))
+    extra = f" {idle:.1%} | {tail:.3f} |" if log else ""
+    print(f"| {n} | median | {w1:.2f} | | {w2:.2f} | | | | {w3:.2f} | {w1 / w2:.2f}x | {w1 / w3:.2f}x | {cr:.2f}x |"
+          + extra)
+    if log:
+        os.unlink(log.path)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"# 1 worker: this process, no pool; 2 workers: the hull with a 2-process pool started for it "
           f"(and the time with its start and shutdown); ratios: 1 worker wall over 2 workers wall, "
@@ -270,6 +327,7 @@ def main() -> None:
     ap.add_argument("--freeform", type=int, metavar="N", help="serial vs 2 workers on N freeform surfaces instead")
     ap.add_argument("--cli", action="store_true", help="with --freeform: whole `concavehull hull` commands, loading included")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--idle", action="store_true", help="with --freeform: the workers' idle share (forked workers)")
     ap.add_argument("--chart-from", metavar="TABLE", help="draw the chart from a table this script printed, then stop")
     args = ap.parse_args()
     if args.chart_from:

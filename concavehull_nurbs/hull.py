@@ -34,6 +34,7 @@ PARTITION_FROM = 64  # components from which an executor's workers build partial
 PARTS_PER_WORKER = 1  # parts of a partitioned spanning tree per worker (more parts: more pairs across them)
 MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
 BATCH_PER_WORKER = 2  # pending pairs solved together per worker in each round of the whole tree
+SOLVE_AHEAD = True  # send the pairs across part boundaries the whole will probably solve while the parts run
 BOX_TASKS_FROM = 8  # surfaces needing a tight box from which an executor measures them
 BOX_SHARE = 2  # a tight-box task takes at most 1 / (BOX_SHARE * workers) of the boxes left
 BOX_CHUNK = 16  # surfaces per tight-box task at most
@@ -440,6 +441,11 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
             futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t, budget,
                                        _known_boxes(surfaces, part))
                        for part in parts]
+            # while the parts run: the pairs across their boundaries the whole will probably
+            # solve, queued behind the parts (a worker done with its part takes them)
+            ahead = _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
+                                 bounds, t) if SOLVE_AHEAD else []
+            _check_deadline(deadline, "the spanning tree stage")
             for future in futures:  # in part order: the same cache whatever finishes first
                 lines, boxes, solves, part_bounds = future.result()
                 _check_deadline(deadline, "the spanning tree stage")
@@ -448,6 +454,14 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                 part_solves += solves
                 for i, box in boxes.items():
                     surfaces[i]._adopt_bounding_box(box)
+            for pair, future in ahead:  # every one, in the order sent: the same cache and count
+                try:
+                    known[pair] = future.result()
+                except Exception:  # noqa: BLE001 - the whole solves the pair again if it needs it (and fails then)
+                    continue
+                finally:
+                    _check_deadline(deadline, "the spanning tree stage")
+                part_solves += 1
 
         from .solver.elementary import closed_form
 
@@ -465,6 +479,31 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                                         batch=BATCH_PER_WORKER * workers, progress=progress, known=known)
     tree.pair_solves += part_solves
     return tree
+
+
+def _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
+                 bounds: dict[tuple[int, int], float], t: Tolerance) -> list[tuple[tuple[int, int], Any]]:
+    """Send the exact solves of the pairs across part boundaries that the lazy Kruskal of the
+    whole will probably need (:func:`~concavehull_nurbs.stages.mst.likely_crossing_pairs`):
+    ``[(pair, future), ...]``.
+
+    Pairs of two exact spheres are left to the whole (their closed form costs less than the
+    trip). The lower bounds computed for the prediction are kept in ``bounds``, for the whole.
+    """
+    from .solver.antipodal import distance_lower_bound
+    from .solver.elementary import closed_form
+    from .stages.mst import likely_crossing_pairs
+
+    def lower_bound(a: int, b: int) -> float:
+        bound = bounds.get((a, b))
+        if bound is None:
+            bounds[(a, b)] = bound = distance_lower_bound(surfaces[a], surfaces[b])
+        return bound
+
+    pairs = likely_crossing_pairs(component_of, parts, centres=centres, radii=radii, lower_bound=lower_bound,
+                                  tol=t.linear)
+    return [((a, b), executor.submit(_solve_task, first, handle, a, b, t))
+            for a, b in pairs if not closed_form(surfaces[a], surfaces[b], t)]
 
 
 def _needs_box(s: ClosedSurface) -> bool:

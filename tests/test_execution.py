@@ -190,6 +190,98 @@ def test_tight_boxes_measured_by_workers_are_the_serial_ones(monkeypatch):
         assert np.array_equal(measured, _scene()[k].bounding_box)
 
 
+def _freeform_grid(n: int = 64, seed: int = 3):
+    """A jittered 4 x 4 x 4 grid of blobs and rotated ellipsoids: general-solver pairs only."""
+    rng = np.random.default_rng(seed)
+    g = np.array(np.unravel_index(np.arange(n), (4, 4, -(-n // 16)))).T
+    centres = g * 3.0 + rng.uniform(-0.5, 0.5, (n, 3))
+    base = [shapes.blob((0, 0, 0), 0.7, amplitude=0.2, seed=k) for k in range(3)]
+    base.append(shapes.ellipsoid((0, 0, 0), (0.8, 0.6, 0.45)))
+    out = []
+    for k, c in enumerate(centres):
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        out.append(base[k % len(base)].transformed(q * np.sign(np.linalg.det(q)), c))
+    return out
+
+
+@pytest.fixture(scope="module")
+def freeform_serial():
+    return concave_hull(_freeform_grid(), workers=1).report()
+
+
+def _recording_ahead(monkeypatch, hull_module):
+    """Record the pairs ``_solve_ahead`` sends (a list filled during the hull)."""
+    sent: list[tuple[int, int]] = []
+    solve_ahead = hull_module._solve_ahead
+
+    def recording(*args, **kwargs):
+        out = solve_ahead(*args, **kwargs)
+        sent.extend(pair for pair, _ in out)
+        return out
+
+    monkeypatch.setattr(hull_module, "_solve_ahead", recording)
+    return sent
+
+
+@pytest.mark.parametrize("ahead", [True, False])
+def test_pairs_across_the_parts_solved_ahead_give_the_serial_report(ahead, freeform_serial, monkeypatch):
+    # while the parts run, the workers solve the pairs across their boundary the whole will
+    # probably need; the report is the serial one with and without them
+    import concavehull_nurbs.hull as hull_module
+    from concavehull_nurbs._workers import process_pool
+
+    monkeypatch.setattr(hull_module, "SOLVE_AHEAD", ahead)
+    sent = _recording_ahead(monkeypatch, hull_module)
+    surfaces = _freeform_grid()
+    assert len(surfaces) >= hull_module.PARTITION_FROM
+    with process_pool(2) as pool:
+        tasks = _recording(pool)
+        rep = concave_hull(surfaces, executor=pool).report()
+    assert tasks.count("_part_task") == 2
+    assert bool(sent) == ahead
+    assert tasks.count("_solve_task") >= len(sent)
+    assert _stable(rep) == _stable(freeform_serial)
+    assert rep["stats"]["pair_solves"] >= freeform_serial["stats"]["pair_solves"]
+
+
+def test_failed_solves_ahead_leave_the_pairs_to_the_whole(freeform_serial, monkeypatch):
+    # a solve ahead that fails is dropped: the whole solves the pair again if it needs it
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    import concavehull_nurbs.hull as hull_module
+    from concavehull_nurbs.errors import BudgetExceededError
+
+    solve_ahead = hull_module._solve_ahead
+    failed: list[tuple[int, int]] = []
+
+    def failing(*args, **kwargs):
+        out = []
+        for pair, future in solve_ahead(*args, **kwargs):
+            future.result()
+            broken: Future = Future()
+            broken.set_exception(BudgetExceededError(f"inputs {pair[0]} and {pair[1]}: no budget left"))
+            out.append((pair, broken))
+            failed.append(pair)
+        return out
+
+    monkeypatch.setattr(hull_module, "_solve_ahead", failing)
+    with ThreadPoolExecutor(2) as pool:
+        solved_by_the_whole: list[tuple[int, int]] = []
+        submit = pool.submit
+
+        def recording(fn, /, *args, **kwargs):
+            if fn.__name__ == "_solve_task" and failed:
+                solved_by_the_whole.append((args[2], args[3]))
+            return submit(fn, *args, **kwargs)
+
+        pool.submit = recording
+        rep = concave_hull(_freeform_grid(), executor=pool).report()
+    assert failed
+    # the whole needed some of them (bridges across the parts) and solved them itself
+    assert set(failed) & set(solved_by_the_whole)
+    assert _stable(rep) == _stable(freeform_serial)
+
+
 def _start_method_in_a_fresh_process(extra_thread: bool) -> str:
     import subprocess
     import sys

@@ -24,7 +24,7 @@ from .._typing import FloatArray
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import ConcaveHullError
 
-__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges", "kd_parts"]
+__all__ = ["Bridge", "SpanningTree", "minimum_spanning_bridges", "kd_parts", "likely_crossing_pairs"]
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,11 @@ FIRST_NEIGHBOURS = 8  # neighbours per input fetched at once (then twice as many
 
 
 class _Neighbours:
-    """Lazy enumeration of each input's neighbours by increasing centre distance."""
+    """Lazy enumeration of each input's neighbours by increasing centre distance.
+
+    Each input's neighbours fetched so far are kept as plain lists (centre distances and
+    input indices, the input itself first), so handing out the next one is a list lookup.
+    """
 
     def __init__(self, centres: FloatArray, radii: FloatArray, active: Sequence[int]):
         self.active = np.asarray(sorted(active), dtype=int)
@@ -101,8 +105,9 @@ class _Neighbours:
         self.radii = radii
         self.r_max = float(radii[self.active].max()) if len(self.active) else 0.0
         self.tree = cKDTree(self.centres) if len(self.active) else None
+        self.n = len(self.active)
         self.k = {int(i): 1 for i in self.active}  # neighbours already handed out (self counts as one)
-        self.cache: dict[int, tuple[FloatArray, NDArray[np.intp]]] = {}
+        self.cache: dict[int, tuple[list[float], list[int]]] = {}
         if self.tree is not None:
             # every input's first neighbours in one query (what the first call of next asks)
             d, j = self.tree.query(self.centres, k=min(len(self.active), FIRST_NEIGHBOURS))
@@ -110,38 +115,39 @@ class _Neighbours:
             own = np.where(self.active[j] == self.active[:, None], 0, 1)
             order = np.lexsort((own, d), axis=-1)
             d, j = np.take_along_axis(d, order, axis=1), np.take_along_axis(j, order, axis=1)
-            self.cache = {int(i): (d[r], j[r]) for r, i in enumerate(self.active)}
+            self.cache = dict(zip(self.active.tolist(), zip(d.tolist(), self.active[j].tolist())))
+
+    def _fetch(self, i: int, k: int) -> tuple[list[float], list[int]]:
+        """Input i's neighbours, at least k + 1 of them (all when there are fewer)."""
+        dist = self.cache.get(i, ((), ()))[0]
+        want = min(self.n, max(2 * len(dist), FIRST_NEIGHBOURS, k + 1))
+        row = int(np.searchsorted(self.active, i))
+        d, j = self.tree.query(self.centres[row], k=want)
+        d, j = np.atleast_1d(d), np.atleast_1d(j)
+        # keep i itself first whatever the tie order
+        order = np.lexsort((np.where(self.active[j] == i, 0, 1), d))
+        got = self.cache[i] = (d[order].tolist(), self.active[j[order]].tolist())
+        return got
 
     def next(self, i: int) -> tuple[float, int] | None:
         """(centre distance, input) of input i's next neighbour, or None when exhausted."""
-        n = len(self.active)
         k = self.k[i]
-        if k >= n:
+        if k >= self.n:
             return None
-        dist, idx = self.cache.get(i, (np.empty(0), np.empty(0, dtype=np.intp)))
-        if len(dist) <= k:
-            want = min(n, max(2 * len(dist), FIRST_NEIGHBOURS, k + 1))
-            row = int(np.searchsorted(self.active, i))
-            d, j = self.tree.query(self.centres[row], k=want)
-            dist, idx = np.atleast_1d(d), np.atleast_1d(j)
-            # keep i itself first whatever the tie order
-            order = np.lexsort((np.where(self.active[idx] == i, 0, 1), dist))
-            dist, idx = dist[order], idx[order]
-            self.cache[i] = (dist, idx)
+        got = self.cache.get(i)
+        if got is None or len(got[0]) <= k:
+            got = self._fetch(i, k)
         self.k[i] = k + 1
-        return float(dist[k]), int(self.active[idx[k]])
+        return got[0][k], got[1][k]
 
     def peek_distance(self, i: int) -> float | None:
-        n = len(self.active)
-        if self.k[i] >= n:
+        k = self.k[i]
+        if k >= self.n:
             return None
-        dist, _ = self.cache.get(i, (np.empty(0), None))
-        if len(dist) > self.k[i]:
-            return float(dist[self.k[i]])
-        saved = self.k[i]
-        got = self.next(i)
-        self.k[i] = saved
-        return None if got is None else got[0]
+        got = self.cache.get(i)
+        if got is None or len(got[0]) <= k:
+            got = self._fetch(i, k)
+        return got[0][k]
 
 
 def minimum_spanning_bridges(
@@ -369,6 +375,78 @@ def kd_parts(centres: FloatArray, inputs: Sequence[int], parts: int) -> list[lis
         half = len(order) // 2
         groups[k:k + 1] = [np.sort(order[:half]), np.sort(order[half:])]
     return sorted(([int(i) for i in g] for g in groups if len(g)), key=lambda g: g[0])
+
+
+
+@dataclass(frozen=True)
+class _BoundLine:
+    """A lower bound standing in for an exact MAL (what :func:`likely_crossing_pairs` ranks by)."""
+
+    distance: float
+    point_a: FloatArray = field(default_factory=lambda: np.zeros(3))
+    point_b: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+
+def likely_crossing_pairs(
+    component_of: dict[int, int],
+    parts: Sequence[Sequence[int]],
+    *,
+    centres: FloatArray,
+    radii: FloatArray,
+    lower_bound: Callable[[int, int], float],
+    tol: float,
+) -> list[tuple[int, int]]:
+    """Pairs across part boundaries that the lazy Kruskal of the whole will probably solve.
+
+    The lazy Kruskal of the inputs near a boundary (those with an input of another part among
+    their ``FIRST_NEIGHBOURS`` nearest bounding-sphere centres) runs with the lower bounds as
+    lengths; the pairs across parts it would solve are the prediction. It leaves out the
+    inputs inside the parts, so it tends to name more pairs than the whole needs (their paths
+    through a part's interior are not there). A prediction only: the whole solves any pair it
+    needs and this one missed, and a pair solved for nothing changes no bridge.
+
+    Parameters
+    ----------
+    component_of : dict int -> int
+        Component index of every surviving input.
+    parts : sequence of sequence of int
+        The inputs of each part (:func:`kd_parts`).
+    centres : (n, 3) float
+        Bounding-sphere centres, indexed by input.
+    radii : (n,) float
+        Bounding-sphere radii.
+    lower_bound : callable (a, b) -> float
+        Valid lower bound of the distance between inputs a and b.
+    tol : float
+        Lengths within ``tol`` are ties.
+
+    Returns
+    -------
+    list of (int, int)
+        Pairs ``(a, b)``, ``a < b``, of inputs in different parts and components, in the
+        order the lazy Kruskal of the boundary reached them (about increasing bound).
+    """
+    part_of = {int(i): k for k, part in enumerate(parts) for i in part}
+    active = np.asarray(sorted(part_of), dtype=np.intp)
+    if len(parts) < 2 or len(active) < 2:
+        return []
+    centres = np.asarray(centres, float)
+    _, near = cKDTree(centres[active]).query(centres[active], k=min(len(active), FIRST_NEIGHBOURS + 1))
+    owner = np.array([part_of[int(i)] for i in active])
+    boundary = active[(owner[near.reshape(len(active), -1)] != owner[:, None]).any(axis=1)]
+    labels = {c: k for k, c in enumerate(sorted({component_of[int(i)] for i in boundary}))}
+    if len(labels) < 2:
+        return []
+    local = {int(i): labels[component_of[int(i)]] for i in boundary}
+    reached: list[tuple[int, int]] = []
+
+    def bounds_as_lengths(pairs: list[tuple[int, int]]) -> list[_BoundLine]:
+        reached.extend(pairs)
+        return [_BoundLine(max(float(lower_bound(a, b)), 0.0)) for a, b in pairs]
+
+    minimum_spanning_bridges(local, len(labels), centres=centres, radii=radii, lower_bound=lower_bound,
+                             solve=bounds_as_lengths, tol=tol)
+    return [(a, b) for a, b in reached if part_of[a] != part_of[b]]
 
 
 TIES_SHOWN = 3  # tied pairs named in the summary warning (the report stays linear in size)

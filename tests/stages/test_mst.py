@@ -154,12 +154,18 @@ def test_scattered_spheres_hull_unchanged_by_the_closed_form(monkeypatch):
     assert fast.report()["components"] == general.report()["components"]
 
 
-def _partitioned(comp, n_components, centres, radii, lb, solve, tol, parts):
-    """The partitioned spanning tree: each part's lazy Kruskal, then the whole with their solves."""
-    from concavehull_nurbs.stages.mst import kd_parts
+def _partitioned(comp, n_components, centres, radii, lb, solve, tol, parts, ahead=False):
+    """The partitioned spanning tree: each part's lazy Kruskal, then the whole with their solves
+    (``ahead``: and with the solves of the likely pairs across the parts)."""
+    from concavehull_nurbs.stages.mst import kd_parts, likely_crossing_pairs
 
     known, solves = {}, 0
-    for part in kd_parts(centres, sorted(comp), parts):
+    split = kd_parts(centres, sorted(comp), parts)
+    if ahead:
+        pairs = likely_crossing_pairs(comp, split, centres=centres, radii=radii, lower_bound=lb, tol=tol)
+        known.update(zip(pairs, solve(pairs)))
+        solves += len(pairs)
+    for part in split:
         labels = {c: k for k, c in enumerate(sorted({comp[i] for i in part}))}
         local = {i: labels[comp[i]] for i in part}
 
@@ -195,6 +201,51 @@ def test_partial_trees_merge_to_the_serial_tree(parts):
     assert merged.pair_solves < serial.pair_solves
 
 
+@pytest.mark.parametrize("parts", [2, 5])
+def test_pairs_solved_ahead_across_the_parts_leave_the_tree_serial(parts):
+    from concavehull_nurbs.stages.mst import kd_parts, likely_crossing_pairs
+
+    centres, radii = _scattered(150, 7)
+    solve, lb, calls = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(len(radii))}
+    serial = minimum_spanning_bridges(comp, len(radii), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-9)
+    split = kd_parts(centres, sorted(comp), parts)
+    part_of = {i: k for k, part in enumerate(split) for i in part}
+    likely = likely_crossing_pairs(comp, split, centres=centres, radii=radii, lower_bound=lb, tol=1e-9)
+    assert likely == likely_crossing_pairs(comp, split, centres=centres, radii=radii, lower_bound=lb, tol=1e-9)
+    assert likely and len(set(likely)) == len(likely)
+    assert all(a < b and part_of[a] != part_of[b] for a, b in likely)
+    # the prediction names most of the serial tree's bridges across the parts
+    crossing = {tuple(sorted(b.inputs)) for b in serial.bridges if part_of[b.inputs[0]] != part_of[b.inputs[1]]}
+    assert len(crossing & set(likely)) >= 0.75 * len(crossing)
+    calls.clear()
+    without, _ = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-9, parts)
+    calls.clear()
+    with_ahead, _ = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-9, parts, ahead=True)
+    assert len(set(calls)) == len(calls)  # nothing solved twice
+    _same_tree(with_ahead, serial)
+    _same_tree(without, serial)
+    # what the whole still solves after them: fewer pairs than without
+    assert with_ahead.pair_solves < without.pair_solves
+
+
+def test_no_pairs_ahead_within_one_part_or_one_component():
+    from concavehull_nurbs.stages.mst import kd_parts, likely_crossing_pairs
+
+    centres, radii = _scattered(30, 2)
+    _, lb, _ = _sphere_problem(centres, radii)
+    comp = {i: i for i in range(30)}
+    assert likely_crossing_pairs(comp, [list(range(30))], centres=centres, radii=radii, lower_bound=lb, tol=1e-9) == []
+    halves = [list(range(15)), list(range(15, 30))]
+    one = {i: 0 for i in range(30)}
+    assert likely_crossing_pairs(one, halves, centres=centres, radii=radii, lower_bound=lb, tol=1e-9) == []
+    # components of several inputs, spread over both parts: the pairs ahead join different ones only
+    several = {i: i % 15 for i in range(30)}
+    split = kd_parts(centres, range(30), 2)
+    pairs = likely_crossing_pairs(several, split, centres=centres, radii=radii, lower_bound=lb, tol=1e-9)
+    assert pairs and all(several[a] != several[b] and (a in split[0]) != (b in split[0]) for a, b in pairs)
+
+
 def test_partial_trees_merge_to_the_serial_tree_with_ties_and_components():
     # a regular lattice of equal spheres: every lattice edge ties with many others, and some
     # inputs are merged into components of several inputs
@@ -211,8 +262,9 @@ def test_partial_trees_merge_to_the_serial_tree_with_ties_and_components():
     serial = minimum_spanning_bridges(comp, len(labels), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-7)
     assert any("not unique" in w.message for w in serial.warnings)
     for parts in (2, 3, 7, 12):
-        merged, _ = _partitioned(comp, len(labels), centres, radii, lb, solve, 1e-7, parts)
-        _same_tree(merged, serial)
+        for ahead in (False, True):
+            merged, _ = _partitioned(comp, len(labels), centres, radii, lb, solve, 1e-7, parts, ahead=ahead)
+            _same_tree(merged, serial)
 
 
 def test_kd_parts_split_space_deterministically():
@@ -243,5 +295,6 @@ def test_random_partitions_merge_to_the_serial_tree(seed, n, parts):
     solve, lb, _ = _sphere_problem(centres, radii)
     comp = {i: i for i in range(len(radii))}
     serial = minimum_spanning_bridges(comp, len(radii), centres=centres, radii=radii, lower_bound=lb, solve=solve, tol=1e-7)
-    merged, _ = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-7, parts)
-    _same_tree(merged, serial)
+    for ahead in (False, True):
+        merged, _ = _partitioned(comp, len(radii), centres, radii, lb, solve, 1e-7, parts, ahead=ahead)
+        _same_tree(merged, serial)
