@@ -402,6 +402,8 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     task (its partial tree: the exact solves it needs, its surfaces' tight boxes); the lazy
     Kruskal of the whole then takes those solves as exact keys and solves only what they leave
     open, mostly the pairs that cross a boundary between parts, found by their lower bounds.
+    Those it will probably need are solved while the parts run (:func:`_solve_ahead`, queued
+    behind the part tasks), so a worker done with its part does not wait for the other parts.
     The tree is the serial one: the keys only decide which pairs get solved.
     """
     from .geometry.surface import bounding_spheres
@@ -488,11 +490,15 @@ def _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres
     ``[(pair, future), ...]``.
 
     Pairs of two exact spheres are left to the whole (their closed form costs less than the
-    trip). The lower bounds computed for the prediction are kept in ``bounds``, for the whole.
+    trip), and nothing is predicted when every input is one. The lower bounds computed for the
+    prediction are kept in ``bounds``, for the whole.
     """
     from .solver.antipodal import distance_lower_bound
-    from .solver.elementary import closed_form
+    from .solver.elementary import closed_form, recognise_sphere
     from .stages.mst import likely_crossing_pairs
+
+    if all(recognise_sphere(surfaces[i]) is not None for i in component_of):
+        return []
 
     def lower_bound(a: int, b: int) -> float:
         bound = bounds.get((a, b))

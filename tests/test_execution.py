@@ -244,6 +244,29 @@ def test_pairs_across_the_parts_solved_ahead_give_the_serial_report(ahead, freef
     assert rep["stats"]["pair_solves"] >= freeform_serial["stats"]["pair_solves"]
 
 
+def test_no_solves_ahead_among_exact_spheres(monkeypatch):
+    # every pair of exact spheres has its closed form: nothing is predicted or sent ahead
+    import concavehull_nurbs.hull as hull_module
+    from concavehull_nurbs._workers import process_pool
+
+    rng = np.random.default_rng(5)
+    g = np.array(np.unravel_index(np.arange(80), (5, 4, 4))).T
+    spheres = [shapes.sphere(c, float(rng.uniform(0.4, 0.9))) for c in g * 3.0 + rng.uniform(-0.5, 0.5, (80, 3))]
+    serial = concave_hull(spheres, workers=1).report()
+    sent = _recording_ahead(monkeypatch, hull_module)
+    import concavehull_nurbs.stages.mst as mst_module
+
+    calls: list[int] = []
+    predict = mst_module.likely_crossing_pairs
+    monkeypatch.setattr(mst_module, "likely_crossing_pairs", lambda *a, **k: calls.append(1) or predict(*a, **k))
+    with process_pool(2) as pool:
+        tasks = _recording(pool)
+        rep = concave_hull(spheres, executor=pool).report()
+    assert tasks.count("_part_task") == 2
+    assert sent == [] and calls == []
+    assert _stable(rep) == _stable(serial)
+
+
 def test_failed_solves_ahead_leave_the_pairs_to_the_whole(freeform_serial, monkeypatch):
     # a solve ahead that fails is dropped: the whole solves the pair again if it needs it
     from concurrent.futures import Future, ThreadPoolExecutor
