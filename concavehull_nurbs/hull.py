@@ -35,6 +35,7 @@ PARTS_PER_WORKER = 1  # parts of a partitioned spanning tree per worker (more pa
 MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
 BATCH_PER_WORKER = 2  # pending pairs solved together per worker in each round of the whole tree
 SOLVE_AHEAD = True  # send the pairs across part boundaries the whole will probably solve while the parts run
+AHEAD_CHUNK = 4  # pairs solved ahead per task at most
 BOX_TASKS_FROM = 8  # surfaces needing a tight box from which an executor measures them
 BOX_SHARE = 2  # a tight-box task takes at most 1 / (BOX_SHARE * workers) of the boxes left
 BOX_CHUNK = 16  # surfaces per tight-box task at most
@@ -446,7 +447,7 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
             # while the parts run: the pairs across their boundaries the whole will probably
             # solve, queued behind the parts (a worker done with its part takes them)
             ahead = _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
-                                 bounds, t) if SOLVE_AHEAD else []
+                                 bounds, t, workers) if SOLVE_AHEAD else []
             _check_deadline(deadline, "the spanning tree stage")
             for future in futures:  # in part order: the same cache whatever finishes first
                 lines, boxes, solves, part_bounds = future.result()
@@ -456,14 +457,16 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                 part_solves += solves
                 for i, box in boxes.items():
                     surfaces[i]._adopt_bounding_box(box)
-            for pair, future in ahead:  # every one, in the order sent: the same cache and count
+            for pairs, future in ahead:  # every one, in the order sent: the same cache and count
                 try:
-                    known[pair] = future.result()
-                except Exception:  # noqa: BLE001 - the whole solves the pair again if it needs it (and fails then)
-                    continue
-                finally:
-                    _check_deadline(deadline, "the spanning tree stage")
-                part_solves += 1
+                    lines = future.result()
+                except Exception:  # noqa: BLE001 - the whole solves the pairs again if it needs them
+                    lines = []
+                _check_deadline(deadline, "the spanning tree stage")
+                for pair, line in zip(pairs, lines):
+                    if not isinstance(line, Exception):  # a failed one is left to the whole (which fails then)
+                        known[pair] = line
+                        part_solves += 1
 
         from .solver.elementary import closed_form
 
@@ -484,10 +487,12 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
 
 
 def _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
-                 bounds: dict[tuple[int, int], float], t: Tolerance) -> list[tuple[tuple[int, int], Any]]:
+                 bounds: dict[tuple[int, int], float], t: Tolerance,
+                 workers: int = 2) -> list[tuple[list[tuple[int, int]], Any]]:
     """Send the exact solves of the pairs across part boundaries that the lazy Kruskal of the
     whole will probably need (:func:`~concavehull_nurbs.stages.mst.likely_crossing_pairs`):
-    ``[(pair, future), ...]``.
+    ``[(pairs, future), ...]``, tasks of at most ``AHEAD_CHUNK`` pairs that shrink towards the
+    end (each at most 1 / (2 * workers) of the pairs left), so the workers finish together.
 
     Pairs of two exact spheres are left to the whole (their closed form costs less than the
     trip), and nothing is predicted when every input is one. The lower bounds computed for the
@@ -506,10 +511,15 @@ def _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres
             bounds[(a, b)] = bound = distance_lower_bound(surfaces[a], surfaces[b])
         return bound
 
-    pairs = likely_crossing_pairs(component_of, parts, centres=centres, radii=radii, lower_bound=lower_bound,
-                                  tol=t.linear)
-    return [((a, b), executor.submit(_solve_task, first, handle, a, b, t))
-            for a, b in pairs if not closed_form(surfaces[a], surfaces[b], t)]
+    pairs = [(a, b) for a, b in likely_crossing_pairs(component_of, parts, centres=centres, radii=radii,
+                                                      lower_bound=lower_bound, tol=t.linear)
+             if not closed_form(surfaces[a], surfaces[b], t)]
+    chunks, k = [], 0
+    while k < len(pairs):
+        size = max(1, min(AHEAD_CHUNK, (len(pairs) - k) // (2 * workers)))
+        chunks.append(pairs[k:k + size])
+        k += size
+    return [(chunk, executor.submit(_solve_pairs_task, first, handle, chunk, t)) for chunk in chunks]
 
 
 def _needs_box(s: ClosedSurface) -> bool:
@@ -607,6 +617,21 @@ def _solve_task(first, handle, a: int, b: int, tol: Tolerance):
 
     surfaces = resolve(first, handle)
     return _solve_pair(surfaces[a], surfaces[b], tol, (a, b))
+
+
+def _solve_pairs_task(first, handle, pairs: list[tuple[int, int]], tol: Tolerance) -> list:
+    """Exact MAL solves of some input pairs of a shared scene, as one executor task: each
+    pair's line, or the exception its solve raised (the others still solved)."""
+    from ._workers import resolve
+
+    surfaces = resolve(first, handle)
+    out: list = []
+    for a, b in pairs:
+        try:
+            out.append(_solve_pair(surfaces[a], surfaces[b], tol, (a, b)))
+        except Exception as err:  # noqa: BLE001 - handed back: the caller decides
+            out.append(err)
+    return out
 
 
 def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, indices: tuple[int, int] | None = None):

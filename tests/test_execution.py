@@ -216,7 +216,7 @@ def _recording_ahead(monkeypatch, hull_module):
 
     def recording(*args, **kwargs):
         out = solve_ahead(*args, **kwargs)
-        sent.extend(pair for pair, _ in out)
+        sent.extend(pair for pairs, _ in out for pair in pairs)
         return out
 
     monkeypatch.setattr(hull_module, "_solve_ahead", recording)
@@ -239,7 +239,7 @@ def test_pairs_across_the_parts_solved_ahead_give_the_serial_report(ahead, freef
         rep = concave_hull(surfaces, executor=pool).report()
     assert tasks.count("_part_task") == 2
     assert bool(sent) == ahead
-    assert tasks.count("_solve_task") >= len(sent)
+    assert (tasks.count("_solve_pairs_task") > 0) == ahead
     assert _stable(rep) == _stable(freeform_serial)
     assert rep["stats"]["pair_solves"] >= freeform_serial["stats"]["pair_solves"]
 
@@ -278,13 +278,18 @@ def test_failed_solves_ahead_leave_the_pairs_to_the_whole(freeform_serial, monke
     failed: list[tuple[int, int]] = []
 
     def failing(*args, **kwargs):
+        # the first task's solves fail one by one, the others' tasks as a whole
         out = []
-        for pair, future in solve_ahead(*args, **kwargs):
+        for k, (pairs, future) in enumerate(solve_ahead(*args, **kwargs)):
             future.result()
             broken: Future = Future()
-            broken.set_exception(BudgetExceededError(f"inputs {pair[0]} and {pair[1]}: no budget left"))
-            out.append((pair, broken))
-            failed.append(pair)
+            error = BudgetExceededError(f"inputs {pairs[0]}: no budget left")
+            if k == 0:
+                broken.set_result([error] * len(pairs))
+            else:
+                broken.set_exception(error)
+            out.append((pairs, broken))
+            failed.extend(pairs)
         return out
 
     monkeypatch.setattr(hull_module, "_solve_ahead", failing)
