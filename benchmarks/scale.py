@@ -98,8 +98,6 @@ class TaskLog:
     install before the pool forks its workers.
     """
 
-    TASKS = ("_part_task", "_solve_task", "_box_task")
-
     def __init__(self) -> None:
         import functools
 
@@ -108,7 +106,8 @@ class TaskLog:
         fd, self.path = tempfile.mkstemp(prefix="scale_tasks_", suffix=".log")
         os.close(fd)
         path = self.path
-        for name in self.TASKS:
+        # every task function of the spanning tree stage (_box_task, _part_task, _solve_task, ...)
+        for name in [n for n in vars(hull_module) if n.startswith("_") and n.endswith("_task")]:
             fn = getattr(hull_module, name)
 
             def timed(*args, _fn=fn, _name=name, **kwargs):
