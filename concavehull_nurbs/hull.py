@@ -34,6 +34,8 @@ PARTITION_FROM = 64  # components from which an executor's workers build partial
 PARTS_PER_WORKER = 1  # parts of a partitioned spanning tree per worker (more parts: more pairs across them)
 MIN_PART, MAX_PART = 32, 4096  # inputs per part (fewer parts below, more parts above)
 BATCH_PER_WORKER = 2  # pending pairs solved together per worker in each round of the whole tree
+SOLVE_AHEAD = True  # send the pairs across part boundaries the whole will probably solve while the parts run
+AHEAD_CHUNK = 4  # pairs solved ahead per task at most
 BOX_TASKS_FROM = 8  # surfaces needing a tight box from which an executor measures them
 BOX_SHARE = 2  # a tight-box task takes at most 1 / (BOX_SHARE * workers) of the boxes left
 BOX_CHUNK = 16  # surfaces per tight-box task at most
@@ -401,6 +403,8 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
     task (its partial tree: the exact solves it needs, its surfaces' tight boxes); the lazy
     Kruskal of the whole then takes those solves as exact keys and solves only what they leave
     open, mostly the pairs that cross a boundary between parts, found by their lower bounds.
+    Those it will probably need are solved while the parts run (:func:`_solve_ahead`, queued
+    behind the part tasks), so a worker done with its part does not wait for the other parts.
     The tree is the serial one: the keys only decide which pairs get solved.
     """
     from .geometry.surface import bounding_spheres
@@ -440,6 +444,11 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
             futures = [executor.submit(_part_task, first, handle, part, {i: component_of[i] for i in part}, t, budget,
                                        _known_boxes(surfaces, part))
                        for part in parts]
+            # while the parts run: the pairs across their boundaries the whole will probably
+            # solve, queued behind the parts (a worker done with its part takes them)
+            ahead = _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
+                                 bounds, t, workers) if SOLVE_AHEAD else []
+            _check_deadline(deadline, "the spanning tree stage")
             for future in futures:  # in part order: the same cache whatever finishes first
                 lines, boxes, solves, part_bounds = future.result()
                 _check_deadline(deadline, "the spanning tree stage")
@@ -448,6 +457,16 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                 part_solves += solves
                 for i, box in boxes.items():
                     surfaces[i]._adopt_bounding_box(box)
+            for pairs, future in ahead:  # every one, in the order sent: the same cache and count
+                try:
+                    lines = future.result()
+                except Exception:  # noqa: BLE001 - the whole solves the pairs again if it needs them
+                    lines = []
+                _check_deadline(deadline, "the spanning tree stage")
+                for pair, line in zip(pairs, lines):
+                    if not isinstance(line, Exception):  # a failed one is left to the whole (which fails then)
+                        known[pair] = line
+                        part_solves += 1
 
         from .solver.elementary import closed_form
 
@@ -465,6 +484,42 @@ def _spanning_tree(surfaces, components, component_of, t: Tolerance, executor, d
                                         batch=BATCH_PER_WORKER * workers, progress=progress, known=known)
     tree.pair_solves += part_solves
     return tree
+
+
+def _solve_ahead(executor, first, handle, surfaces, component_of, parts, centres, radii,
+                 bounds: dict[tuple[int, int], float], t: Tolerance,
+                 workers: int = 2) -> list[tuple[list[tuple[int, int]], Any]]:
+    """Send the exact solves of the pairs across part boundaries that the lazy Kruskal of the
+    whole will probably need (:func:`~concavehull_nurbs.stages.mst.likely_crossing_pairs`):
+    ``[(pairs, future), ...]``, tasks of at most ``AHEAD_CHUNK`` pairs that shrink towards the
+    end (each at most 1 / (2 * workers) of the pairs left), so the workers finish together.
+
+    Pairs of two exact spheres are left to the whole (their closed form costs less than the
+    trip), and nothing is predicted when every input is one. The lower bounds computed for the
+    prediction are kept in ``bounds``, for the whole.
+    """
+    from .solver.antipodal import distance_lower_bound
+    from .solver.elementary import closed_form, recognise_sphere
+    from .stages.mst import likely_crossing_pairs
+
+    if all(recognise_sphere(surfaces[i]) is not None for i in component_of):
+        return []
+
+    def lower_bound(a: int, b: int) -> float:
+        bound = bounds.get((a, b))
+        if bound is None:
+            bounds[(a, b)] = bound = distance_lower_bound(surfaces[a], surfaces[b])
+        return bound
+
+    pairs = [(a, b) for a, b in likely_crossing_pairs(component_of, parts, centres=centres, radii=radii,
+                                                      lower_bound=lower_bound, tol=t.linear)
+             if not closed_form(surfaces[a], surfaces[b], t)]
+    chunks, k = [], 0
+    while k < len(pairs):
+        size = max(1, min(AHEAD_CHUNK, (len(pairs) - k) // (2 * workers)))
+        chunks.append(pairs[k:k + size])
+        k += size
+    return [(chunk, executor.submit(_solve_pairs_task, first, handle, chunk, t)) for chunk in chunks]
 
 
 def _needs_box(s: ClosedSurface) -> bool:
@@ -562,6 +617,21 @@ def _solve_task(first, handle, a: int, b: int, tol: Tolerance):
 
     surfaces = resolve(first, handle)
     return _solve_pair(surfaces[a], surfaces[b], tol, (a, b))
+
+
+def _solve_pairs_task(first, handle, pairs: list[tuple[int, int]], tol: Tolerance) -> list:
+    """Exact MAL solves of some input pairs of a shared scene, as one executor task: each
+    pair's line, or the exception its solve raised (the others still solved)."""
+    from ._workers import resolve
+
+    surfaces = resolve(first, handle)
+    out: list = []
+    for a, b in pairs:
+        try:
+            out.append(_solve_pair(surfaces[a], surfaces[b], tol, (a, b)))
+        except Exception as err:  # noqa: BLE001 - handed back: the caller decides
+            out.append(err)
+    return out
 
 
 def _solve_pair(a: ClosedSurface, b: ClosedSurface, tol: Tolerance, indices: tuple[int, int] | None = None):
