@@ -749,9 +749,9 @@ def run() -> int:
     A finished command leaves the interpreter's teardown nothing to do but free memory, and
     that alone takes OCCT 0.3 s and numba's compiler 0.5 s. So once the exit handlers have
     run (:mod:`atexit`: temporary files, logging) and the output streams are flushed, and
-    when no other thread or child process is alive, the process ends at once
-    (``os._exit``) with the command's status. Otherwise it returns the status, for the
-    usual exit.
+    when no other thread or child process is alive and no profiler or tracer is set, the
+    process ends at once (``os._exit``) with the command's status. Otherwise it returns the
+    status, for the usual exit.
 
     Returns
     -------
@@ -771,6 +771,8 @@ def _exit_now(code: int) -> None:
 
     run_handlers = getattr(atexit, "_run_exitfuncs", None)
     if run_handlers is None or threading.active_count() > 1 or multiprocessing.active_children():
+        return
+    if sys.getprofile() is not None or sys.gettrace() is not None:  # a profiler or coverage writes at exit
         return
     run_handlers()
     try:

@@ -224,3 +224,14 @@ def test_program_with_another_thread_alive_returns_its_status(tmp_path: Path, mo
     finally:
         release.set()
         other.join()
+
+
+def test_program_under_a_profiler_exits_the_usual_way(tmp_path: Path) -> None:
+    # a profiler writes its statistics at the usual exit: the quick exit must not lose them
+    stats = tmp_path / "run.prof"
+    proc = subprocess.run([sys.executable, "-m", "cProfile", "-o", str(stats), "-m", "concavehull_nurbs", "--version"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and proc.stdout.startswith("concavehull ")
+    import pstats
+
+    assert pstats.Stats(str(stats)).total_calls > 0
