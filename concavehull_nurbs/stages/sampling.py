@@ -20,6 +20,14 @@ __all__ = ["SurfaceSampler"]
 #: another patch than the nearest one starts a second descent.
 NEAREST_SAMPLES = 8
 
+#: From this many points, the inside test of a trimmed B-rep surface classifies with OCCT
+#: only the points not already decided by a classified point's surface-free ball.
+SHARED_SIGNS_FROM = 256
+
+#: Sub-boxes of the surface's Bezier pieces (about this many in all) behind the distance lower
+#: bounds of those balls.
+CLEARANCE_BOXES = 4096
+
 
 class SurfaceSampler:
     """Point queries against one closed surface.
@@ -45,6 +53,7 @@ class SurfaceSampler:
         box = surface.control_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
+        self._boxes: tuple[FloatArray, FloatArray, cKDTree, float] | None = None  # for :meth:`clearance`
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -195,13 +204,87 @@ class SurfaceSampler:
 
             if self._classifier is None:
                 self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
-            return np.where(self._classifier.inside(x, tol=1e-9 * self.size), -1.0, 1.0) * dist
+            return np.where(self._classified_inside(x), -1.0, 1.0) * dist
         sign = np.ones(len(x))
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
             n = self.surface.normals(uv[sel], int(k))
             sign[sel] = np.where(np.einsum("mi,mi->m", x[sel] - foot[sel], n) < 0, -1.0, 1.0)
         return sign * dist
+
+    def _classified_inside(self, x: FloatArray) -> NDArray[np.bool_]:
+        """OCCT's verdict (strictly inside the B-rep solid) for points ``x`` ``(m, 3)``.
+
+        Every point within :meth:`clearance` of a classified point shares its verdict: the
+        ball of that radius meets no face, so nothing separates the two. Points are taken
+        farthest first (ties by index: deterministic), and only the ones no earlier ball
+        holds go to OCCT; the verdicts are the ones OCCT would give each point.
+        """
+        tol = 1e-9 * self.size
+        clf = self._classifier
+        if len(x) < SHARED_SIGNS_FROM:
+            return clf.inside(x, tol=tol)
+        radius = self.clearance(x)
+        if radius is None:
+            return clf.inside(x, tol=tol)
+        out = np.zeros(len(x), dtype=bool)
+        known = np.zeros(len(x), dtype=bool)
+        tree = cKDTree(x)
+        for i in np.lexsort((np.arange(len(x)), -radius)):
+            if known[i]:
+                continue
+            verdict = bool(clf.inside(x[i : i + 1], tol=tol)[0])
+            out[i] = verdict
+            known[i] = True
+            if radius[i] > tol:
+                near = np.asarray(tree.query_ball_point(x[i], radius[i]), dtype=np.intp)
+                near = near[~known[near]]
+                out[near] = verdict
+                known[near] = True
+        return out
+
+    def clearance(self, points: ArrayLike) -> FloatArray | None:
+        """A lower bound ``(m,)`` of the distance from each point to the surface, or None when
+        the surface has a non-positive weight (no convex-hull property).
+
+        The bound is the distance to the nearest control-point box of the surface's Bezier
+        pieces, each split into equal sub-pieces (:data:`CLEARANCE_BOXES` in all): the exact
+        box distance to the 32 nearest boxes by centre, and the distance to the 32nd centre
+        less the largest box half-diagonal for the others; less ``1e-6`` of the size.
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        if self._boxes is None:
+            from ..geometry.bernstein import halve
+
+            pieces = self.surface.bezier_pieces
+            if any(np.any(pc.nets[..., 3] <= 0) for pc in pieces):
+                return None
+            n = sum(len(pc) for pc in pieces)
+            levels = int(min(4, max(0, np.floor(np.log(CLEARANCE_BOXES / max(n, 1)) / np.log(4)))))
+            lo, hi = [], []
+            for pc in pieces:
+                net = pc.nets[:, None]
+                rng = np.zeros((len(net), 1, 2, 2))
+                depth = np.zeros((len(net), 1, 2), np.intp)
+                for _ in range(levels):
+                    for ax in (0, 1):
+                        net, rng, depth = halve(net, rng, depth, ax)
+                cart = net[..., :3] / net[..., 3:]
+                cart = cart.reshape(-1, cart.shape[-3] * cart.shape[-2], 3)
+                lo.append(cart.min(axis=1))
+                hi.append(cart.max(axis=1))
+            blo, bhi = np.concatenate(lo), np.concatenate(hi)
+            half = float(np.max(0.5 * np.linalg.norm(bhi - blo, axis=1)))
+            self._boxes = (blo, bhi, cKDTree(0.5 * (blo + bhi)), half)
+        blo, bhi, centres, half = self._boxes
+        k = min(32, len(blo))
+        d, j = centres.query(x, k=k)
+        d, j = d.reshape(len(x), k), j.reshape(len(x), k)
+        gap = np.maximum(np.maximum(blo[j] - x[:, None], x[:, None] - bhi[j]), 0.0)
+        bound = np.sqrt(np.einsum("mkc,mkc->mk", gap, gap)).min(axis=1)
+        if k < len(blo):
+            bound = np.minimum(bound, d[:, -1] - half)
+        return np.maximum(bound - 1e-6 * self.size, 0.0)
 
     def inside(self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12) -> NDArray[np.bool_]:
         """True for points deeper than ``margin`` inside the surface.
