@@ -37,13 +37,7 @@ def test_ring_on_a_tilted_axis():
 cq = pytest.importorskip("cadquery")
 
 
-def _divide(shape):
-    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
-
-    op = ShapeUpgrade_ShapeDivideClosed(shape.val().wrapped)
-    op.SetNbSplitPoints(1)
-    op.Perform()
-    return cq.Workplane().add(cq.Shape.cast(op.Result()))
+from splitting import divide_closed as _divide  # noqa: E402
 
 
 def _nurbs(shape):

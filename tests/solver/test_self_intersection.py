@@ -231,7 +231,7 @@ def test_compiled_broad_phase_and_batches_change_no_result(make, monkeypatch) ->
 
 
 def _freeform(n: int = 8) -> list[ClosedSurface]:
-    """Blobs and an ellipsoid rotated, scaled unevenly and moved (as benchmarks/scale.py --freeform)."""
+    """Blobs rotated, scaled unevenly and moved (benchmarks/scale.py --freeform without its ellipsoid)."""
     rng = np.random.default_rng(0)
     g = int(np.ceil(n ** (1 / 3)))
     centres = np.array(np.unravel_index(np.arange(n), (g, g, g))).T * 3.0 + rng.uniform(-0.5, 0.5, (n, 3))

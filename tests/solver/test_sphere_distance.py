@@ -71,13 +71,9 @@ def test_sphere_on_torus_axis(h, tilted):
 
 
 def _split_washer():
-    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
+    from splitting import divide_closed
 
-    wp = cq.Workplane().circle(4.0).circle(2.0).extrude(1.0)
-    op = ShapeUpgrade_ShapeDivideClosed(wp.val().wrapped)
-    op.SetNbSplitPoints(1)
-    op.Perform()
-    return from_cadquery(cq.Workplane().add(cq.Shape.cast(op.Result())))[0]
+    return from_cadquery(divide_closed(cq.Workplane().circle(4.0).circle(2.0).extrude(1.0)))[0]
 
 
 @pytest.mark.parametrize("tilted", [False, True])

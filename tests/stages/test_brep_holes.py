@@ -30,13 +30,7 @@ class _Staged:
 DATA = Path(__file__).resolve().parents[1] / "data" / "cad"
 
 
-def _divide(wp):
-    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
-
-    op = ShapeUpgrade_ShapeDivideClosed(wp.val().wrapped)
-    op.SetNbSplitPoints(1)
-    op.Perform()
-    return cq.Workplane().add(cq.Shape.cast(op.Result()))
+from splitting import divide_closed as _divide  # noqa: E402
 
 
 def _washer():

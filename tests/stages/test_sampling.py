@@ -10,14 +10,7 @@ import concavehull_nurbs as chn  # noqa: E402
 from concavehull_nurbs.stages.sampling import SurfaceSampler  # noqa: E402
 
 
-def _divided(wp):
-    """The part with its closed faces split in two along their seams (as some CAD exports are)."""
-    from OCP.ShapeUpgrade import ShapeUpgrade_ShapeDivideClosed
-
-    op = ShapeUpgrade_ShapeDivideClosed(wp.val().wrapped)
-    op.SetNbSplitPoints(1)
-    op.Perform()
-    return cq.Workplane().add(cq.Shape.cast(op.Result()))
+from splitting import divide_closed as _divided  # noqa: E402
 
 
 @pytest.mark.parametrize("divided", [False, True])
