@@ -29,6 +29,7 @@ SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect 
 SEEDS = 2  # lowest-bound pairs whose centres seed the upper bound (with the closest corner pair)
 SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is polished fully
 CROWDED = 256  # surviving pairs above which the lowest-bound pairs are polished every 4th level
+TOUCH_SEEDS = 16  # pairs that may touch polished per level of an intersection test (one per patch pair first)
 RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction of max_boxes
 STEP_TOL = 1e-10  # polish step tolerance, relative to the size
 BUDGET_PIECES = 256  # sub-patches (both sides) per unit of max_boxes: larger inputs get a larger box budget
@@ -226,6 +227,9 @@ class _Search:
         certificate does not depend on this phase, only the speed."""
         ta, tb, pa, pb, t, ia, ib, lb = self.ta, self.tb, self.pa, self.pb, self.t, self.ia, self.ib, self.lb
         self.level += 1
+        if self.stop_below is not None and self.best.d > self.stop_below and self._touch():
+            self.early = True
+            return False
         if self.level % 2:
             sub = np.argpartition(lb, CORNER_PAIRS)[:CORNER_PAIRS] if ia.size > CORNER_PAIRS else np.arange(ia.size)
             cu, which = corner_upper_bounds(ta, tb, ia[sub], ib[sub])
@@ -258,6 +262,32 @@ class _Search:
         if c_ub < self.best.d:  # the polish did not beat its own seed: keep the corner pair
             self._take(c_ub, sx[0], ska[0], skb[0])
         return self._keep(self.lb < self.best.d - self.slack)
+
+    def _touch(self) -> bool:
+        """An intersection test: polish from pairs whose bound allows them to touch; returns
+        whether one came within ``stop_below``.
+
+        Faces that coincide over an area (a bolt's shank in its hole, a head on its seat)
+        leave many pairs at bound 0 that no corner beats; the lowest-bound seeds of the other
+        phases may all lie in pairs that only nearly touch. One pair per patch pair first,
+        then evenly spread over the rest, in the order of the pairs.
+        """
+        ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
+        near = np.flatnonzero(self.lb <= self.stop_below)
+        if near.size == 0:
+            return False
+        ka, kb = ta.patch[ia[near]], tb.patch[ib[near]]
+        _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
+        pick = near[np.sort(first)[:TOUCH_SEEDS]]
+        if pick.size < TOUCH_SEEDS and near.size > pick.size:
+            rest = np.setdiff1d(near, pick, assume_unique=True)
+            pick = np.concatenate([pick, rest[np.linspace(0, rest.size - 1, min(TOUCH_SEEDS - pick.size, rest.size)).astype(np.intp)]])
+        sx = np.concatenate([ta.centre_uv(ia[pick]), tb.centre_uv(ib[pick])], axis=1)
+        x, dist = polish_min(self.pa, self.pb, sx, ta.patch[ia[pick]], tb.patch[ib[pick]], self.t, self.scale, SEED_ITERATIONS)
+        j = int(np.argmin(dist))
+        if dist[j] < self.best.d:
+            self._take(dist[j], x[j].copy(), ta.patch[ia[pick[j]]], tb.patch[ib[pick[j]]])
+        return self.best.d <= self.stop_below
 
     def split(self) -> None:
         """Subdivide the surviving pairs on the side with the larger need of splitting (both

@@ -73,3 +73,34 @@ def test_scattered_inputs_few_exact_tests():
     assert c.exact_tests <= 5
     assert c.pairs(cl.INTERSECTING) == [(0, n)]
     assert c.removed == []
+
+
+def test_assembly_parts_with_coincident_faces_are_certified_to_meet(tmp_path):
+    """A CATIA assembly (an L-bracket, two bolts, two nuts) through an IGES B-rep round trip:
+    every bolt's head sits on the bracket and its shank fills the hole's cylinder, so the
+    faces coincide over areas and many sub-patch pairs keep a lower bound of 0. The certified
+    test must find a touching point pair in either argument order, well within a small box
+    budget, instead of leaving the decision to OCCT."""
+    from pathlib import Path
+
+    from concavehull_nurbs import Tolerance, load
+    from concavehull_nurbs.kernel import exchange, occ
+    from concavehull_nurbs.solver.distance import min_distance
+    from concavehull_nurbs.solver.subdivision import prepare
+
+    step = Path(__file__).resolve().parents[1] / "data" / "cad" / "as1-ac-214_small.stp"
+    parts = load(step)
+    assert len(parts) == 5
+    igs = exchange.write_iges(occ.compound([p.shape.wrapped for p in parts]), tmp_path / "as1.igs")
+    parts = load(igs)
+    t = Tolerance(max_boxes=40_000)
+    bracket = max(range(5), key=lambda k: parts[k].volume)
+    bolts = [k for k in range(5) if k != bracket and parts[k].volume > 2000.0]
+    assert len(bolts) == 2
+    for k in bolts:
+        for a, b in ((bracket, k), (k, bracket)):
+            res = min_distance(prepare(parts[a]), prepare(parts[b]), t, stop_below=t.linear)
+            assert res.distance <= t.linear and res.early
+    c = cl.classify(parts, tol=t)
+    assert not c.warnings
+    assert all(c.relation(bracket, k) == cl.INTERSECTING for k in bolts)
