@@ -349,12 +349,18 @@ class _Search:
         """The axis of a ring of minima, from the arc rows of the lowest-bound pairs' nodes;
         kept when both sides of one of them turn about it (then the meridian bounds apply)."""
         self.axis_tried = True
-        order = np.argsort(self.lb, kind="stable")[:AXIS_PAIRS]
+        order = np.argsort(self.lb, kind="stable")
+        # the lowest-bound pair of each pair of faces (or edges), lowest first: the lowest
+        # bounds may all come from faces that do not turn (a plane's sub-patches across the
+        # trim of a round hole) while the ring lies between two that do
+        ka, kb = self.ta.patch[self.ia[order]], self.tb.patch[self.ib[order]]
+        _, first = np.unique(ka * (int(kb.max(initial=0)) + 1) + kb, return_index=True)
+        order = order[np.sort(first)[:AXIS_PAIRS]]
         nodes = np.unique(np.concatenate([self.ia[order], self.ib[order]]))
         axis = find_axis(self.ta, nodes, self.scale)
         if axis is None:
             return
-        rev = RevolutionNodes(self.ta, axis[0], axis[1], self.scale)
+        rev = RevolutionNodes(self.ta, axis[0], axis[1], self.scale, (self.pa, self.pb))
         if np.any((rev.classify(self.ia[order]) > 0) & (rev.classify(self.ib[order]) > 0)):
             self.rev = rev
 

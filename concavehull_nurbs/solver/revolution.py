@@ -26,6 +26,20 @@ A node whose control points all coincide (the centre of a sphere in
 :mod:`concavehull_nurbs.solver.sphere_distance`) is a *point node* (kind 3): its meridian image
 is one exact point, and its bound with a revolution node is the profile's distance from it.
 
+A sub-patch of a *planar trimmed face perpendicular to the axis* is a *flat node* (kind 4): its
+meridian image lies on the line ``h = h0`` with ``r`` between bounds taken from its control points
+and from the whole face. ``r`` is convex on the plane, so over the face it is smallest at the
+axis's point when the face holds it, else on the face's boundary edges, and largest on them: a
+plate's face trimmed by a round hole about the axis has ``r >= `` the hole's radius, exactly,
+whatever its sub-patches (rational arc edges give their radius through the arc check, other
+edges a bound from their control points). That is what resolves a bolt's shank in a hole with
+clearance, or a rod in a tube, whose faces across the hole's rim otherwise keep bounds of 0.
+
+Every other node (kind 5) gets the box of its control points' hull: heights between theirs,
+radii from the axis's distance to their in-plane box to their largest radius. That box is
+exact for a straight edge parallel to the axis (a cylinder's seam line), coarse elsewhere; the
+bound holds for any two point sets, so it only ever adds to the others.
+
 The axis comes from the data: the rows of the incumbent's sub-patches, each arc giving its
 centre and plane exactly (the middle control point is where the end tangents meet).
 
@@ -33,14 +47,19 @@ Nothing here is public.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import FloatArray, IntArray
+from ..geometry.trim import OUTSIDE
 from .subdivision import NodeTree
 
 __all__ = ["RevolutionNodes", "arc_axis", "arc_residuals", "find_axis"]
 
+FLAT_RESIDUAL = 1e-12  # |n . a| within this of 1: a planar face perpendicular to the axis
+FOOT_ITERATIONS = 30  # Newton steps for the axis's point on a planar face's parameters
 ARC_RESIDUAL = 1e-11  # largest accepted deviation from the exact arc structure, relative to the size
 WEIGHT_RESIDUAL = 1e-11  # relative deviation of the weight ratios accepted as rounding
 MAX_ARC = 0.75 * np.pi  # rows turning further than this are not accepted (the middle point runs off)
@@ -76,11 +95,17 @@ class RevolutionNodes:
         The axis (``a`` a unit vector).
     scale : float
         Model size (for the residual thresholds).
+    preps : sequence of Prepared, optional
+        The tree's surfaces in owner order: with them, sub-patches of planar trimmed faces
+        perpendicular to the axis are flat nodes (kind 4).
     """
 
-    def __init__(self, tree: NodeTree, o: FloatArray, a: FloatArray, scale: float) -> None:
+    def __init__(self, tree: NodeTree, o: FloatArray, a: FloatArray, scale: float, preps: Sequence | None = None) -> None:
         self.tree, self.o, self.a, self.scale = tree, np.asarray(o, float), np.asarray(a, float), float(scale)
-        self.kind = np.full(0, -1, np.int8)  # -1 unknown, 0 not a revolution node, 1 rows along u, 2 along v
+        self.preps = None if preps is None else tuple(preps)
+        self._faces: dict[tuple[int, int], tuple[float, float, float] | None] = {}  # (r_lo, r_hi, margin) of a face
+        # -1 unknown, 0 none, 1 rows along u turn about the axis, 2 along v, 3 a point, 4 flat, 5 any other
+        self.kind = np.full(0, -1, np.int8)
         self.box = np.zeros((0, 4))  # r_lo, r_hi, h_lo, h_hi of the meridian profile
         self.width = max(tree.net.shape[1], tree.net.shape[2])
         self.prof = np.zeros((0, 2, self.width))  # (r, h) of the profile's control points
@@ -96,7 +121,8 @@ class RevolutionNodes:
             self.margin = np.concatenate([self.margin, np.zeros(k)])
 
     def classify(self, nodes: IntArray) -> NDArray[np.int8]:
-        """(k,) int8: 0, 1 (rows along u turn about the axis), 2 (rows along v) or 3 (a point)."""
+        """(k,) int8: 0 (no box), 1 (rows along u turn about the axis), 2 (rows along v), 3 (a
+        point), 4 (a flat node) or 5 (a box from the control points' hull only)."""
         self._grow()
         nodes = np.asarray(nodes, np.intp)
         todo = np.unique(nodes[self.kind[nodes] < 0])
@@ -119,7 +145,141 @@ class RevolutionNodes:
             rest = todo[self.kind[todo] == 0]
             if rest.size:
                 self._points(rest)
+            rest = todo[self.kind[todo] == 0]
+            if rest.size and self.preps is not None:
+                self._flat(rest)
+            rest = todo[self.kind[todo] == 0]
+            if rest.size:
+                self._hull(rest)
         return self.kind[nodes]
+
+    def _in_plane(self, nodes: IntArray) -> tuple[FloatArray, FloatArray]:
+        """Heights ``(k, m)`` and in-plane coordinates about the axis ``(k, m, 2)`` of the
+        nodes' control points."""
+        x = self.tree.pts[nodes].transpose(0, 2, 1)  # (k, m, 3)
+        d = x - self.o
+        h = d @ self.a
+        return h, (d - h[..., None] * self.a) @ self._plane_basis().T
+
+    def _set_box(self, nodes: IntArray, kind: int, r_lo: FloatArray, r_hi: FloatArray, h_lo: FloatArray,
+                 h_hi: FloatArray, margin: FloatArray | float) -> None:
+        """Nodes whose meridian image lies in ``[r_lo, r_hi] x [h_lo, h_hi]`` (with ``margin``)."""
+        self.kind[nodes] = kind
+        self.box[nodes] = np.column_stack([r_lo, r_hi, h_lo, h_hi])
+        prof = np.empty((nodes.size, 2, self.width))  # the box's diagonal, for the directional bounds
+        prof[:, 0, :] = r_hi[:, None]
+        prof[:, 0, 0] = r_lo
+        prof[:, 1, :] = h_hi[:, None]
+        prof[:, 1, 0] = h_lo
+        self.prof[nodes] = prof
+        # the diagonal's hull misses the box's other corners by at most its smaller side
+        self.margin[nodes] = margin + np.minimum(r_hi - r_lo, h_hi - h_lo) + 1e-14 * self.scale
+
+    def _hull(self, nodes: IntArray) -> None:
+        """Any other node (kind 5): its points lie in the hull of its control points, so its
+        heights lie between theirs and its radii between the axis's distance from their
+        in-plane box and their largest radius. Exact for a straight edge parallel to the axis
+        (a cylinder's seam line), coarse elsewhere."""
+        h, q = self._in_plane(nodes)
+        lo, hi = q.min(axis=1), q.max(axis=1)
+        r_lo = np.linalg.norm(np.maximum(0.0, np.maximum(lo, -hi)), axis=1)
+        r_hi = np.linalg.norm(q, axis=2).max(axis=1)
+        ok = np.all(np.isfinite(q), axis=(1, 2)) & np.all(self.tree.net[nodes][..., 3] > 0, axis=(1, 2))
+        sel = nodes[ok]
+        if sel.size:
+            self._set_box(sel, 5, r_lo[ok], r_hi[ok], h.min(axis=1)[ok], h.max(axis=1)[ok], 0.0)
+
+    def _plane_basis(self) -> FloatArray:
+        """(2, 3) float: an orthonormal basis of the plane perpendicular to the axis."""
+        a = self.a
+        b1 = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+        b1 /= np.linalg.norm(b1)
+        return np.stack([b1, np.cross(a, b1)])
+
+    def _flat(self, nodes: IntArray) -> None:
+        """Sub-patches of planar trimmed faces perpendicular to the axis: kind 4, their
+        meridian box from their control points and their face's radius range."""
+        tree = self.tree
+        owner, patch = tree.owner[nodes], tree.patch[nodes]
+        basis = self._plane_basis()
+        for o, k in sorted(set(zip(owner.tolist(), patch.tolist()))):
+            face = self._face(o, k, basis)
+            if face is None:
+                continue
+            sel = nodes[(owner == o) & (patch == k)]
+            h, q = self._in_plane(sel)
+            lo, hi = q.min(axis=1), q.max(axis=1)
+            r_lo = np.maximum(np.linalg.norm(np.maximum(0.0, np.maximum(lo, -hi)), axis=1), face[0])
+            r_hi = np.maximum(np.minimum(np.linalg.norm(q, axis=2).max(axis=1), face[1]), r_lo)
+            self._set_box(sel, 4, r_lo, r_hi, h.min(axis=1), h.max(axis=1), face[2])
+
+    def _face(self, o: int, k: int, basis: FloatArray) -> tuple[float, float, float] | None:
+        """``(r_lo, r_hi, margin)`` over planar trimmed face k of surface o when it is
+        perpendicular to the axis, else None."""
+        key = (o, k)
+        if key not in self._faces:
+            self._faces[key] = self._face_range(o, k, basis)
+        return self._faces[key]
+
+    def _face_range(self, o: int, k: int, basis: FloatArray) -> tuple[float, float, float] | None:
+        prep = self.preps[o] if self.preps is not None and o < len(self.preps) else None
+        if prep is None or not hasattr(prep, "plane_normal") or k >= prep.n_faces or prep.trims[k] is None:
+            return None
+        n = prep.plane_normal[k]
+        if not np.any(n) or abs(float(n @ self.a)) < 1.0 - FLAT_RESIDUAL:
+            return None
+        edges = [e for e in prep.edges if any(f == k for f, _ in e.faces)]
+        if not edges:
+            return None
+        r_lo, r_hi, margin = np.inf, 0.0, 0.0
+        for e in edges:
+            for piece in e.pieces():
+                if np.any(piece[:, 3] <= 0) or not np.all(np.isfinite(piece)):
+                    return None
+                if piece.shape[0] == 3:
+                    ok, box, mg, _ = self._check(piece[None, :, None, :])
+                    if ok[0]:
+                        r_lo, r_hi, margin = min(r_lo, box[0, 0]), max(r_hi, box[0, 1]), max(margin, float(mg[0]))
+                        continue
+                x = piece[:, :3] / piece[:, 3:]
+                d = x - self.o
+                q = (d - (d @ self.a)[:, None] * self.a) @ basis.T  # (m, 2)
+                r_hi = max(r_hi, float(np.linalg.norm(q, axis=1).max()))
+                if piece.shape[0] == 2:  # a segment: the axis's distance from it
+                    s = q[1] - q[0]
+                    t = float(np.clip(-(q[0] @ s) / max(float(s @ s), 1e-300), 0.0, 1.0))
+                    r_lo = min(r_lo, float(np.linalg.norm(q[0] + t * s)))
+                else:  # in the hull of its control points, inside their box
+                    r_lo = min(r_lo, float(np.linalg.norm(np.maximum(0.0, np.maximum(q.min(axis=0), -q.max(axis=0))))))
+        if self._holds_axis(prep, k):
+            r_lo = 0.0
+        return max(r_lo, 0.0), r_hi, margin
+
+    def _holds_axis(self, prep, k: int) -> bool:
+        """Whether planar face k may hold the axis's point on its plane (True unless the point
+        is found off the face: outside its trim, or off its patch)."""
+        dom = prep.domain_arr[k]  # (2, 2)
+        uv = dom.mean(axis=1)
+        p0 = prep.derivatives(uv[None], np.array([k]), 1)[0, 0]
+        c = self.o + float((p0 - self.o) @ self.a) * self.a
+        eps = ARC_RESIDUAL * self.scale
+        for _ in range(FOOT_ITERATIONS):
+            der = prep.derivatives(uv[None], np.array([k]), 1)[0]
+            J = der[1:3].T  # (3, 2)
+            step = np.linalg.lstsq(J, c - der[0], rcond=None)[0]
+            uv = uv + step
+            if not np.all(np.isfinite(uv)):
+                return True
+            if float(np.linalg.norm(J @ step)) <= 1e-3 * eps:
+                break
+        else:
+            return True
+        width = dom[:, 1] - dom[:, 0]
+        if np.any(uv < dom[:, 0] - 1e-9 * width) or np.any(uv > dom[:, 1] + 1e-9 * width):
+            return False  # off the patch (a plane's parameters are affine: the image is its patch)
+        if float(np.linalg.norm(prep.derivatives(uv[None], np.array([k]), 1)[0, 0] - c)) > eps:
+            return True
+        return bool(prep.trims[k].classify_points(uv[None])[0] != OUTSIDE)
 
     def _points(self, nodes: IntArray) -> None:
         """Nodes whose control points all coincide (a point, such as the centre of a sphere):
@@ -192,7 +352,7 @@ class RevolutionNodes:
         meridian image as it is).
         """
         kind = self.classify(nodes)
-        return np.where(kind == 1, 2, np.where(kind >= 2, 1, 0))
+        return np.where(kind == 1, 2, np.where((kind == 2) | (kind == 3), 1, 0))
 
 
 

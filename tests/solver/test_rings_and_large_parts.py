@@ -106,6 +106,53 @@ def test_real_part_against_a_screw_far_apart():
     assert mal.certified
 
 
+def _bolt_in_plate(gap, split=False):
+    """A plate (z 3 .. 13) with a hole of radius 5, and a bolt whose head (radius 7.5) ends
+    ``gap`` below the plate and whose shank (radius 5 - gap) runs through the hole: a
+    clearance fit, the distance ``gap`` attained over the shank's whole side and the head's
+    annulus. Moved off the origin and tilted, so that nothing lies on a coordinate axis."""
+    plate = cq.Workplane().box(40, 30, 10).translate((0, 0, 8)).faces(">Z").workplane().hole(10.0)
+    bolt = cq.Workplane().circle(7.5).extrude(3 - gap).faces(">Z").workplane().circle(5 - gap).extrude(34)
+    out = []
+    for part in (plate, bolt):
+        part = part.rotate((0, 0, 0), (1, 2, 0), 23.0).translate((4.0, -7.0, 2.5))
+        out.append(_divide(part) if split else part)
+    return out
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("gap", [1e-6, 1e-4, 0.1])
+@pytest.mark.parametrize("split", [False, True], ids=["whole", "split"])
+def test_bolt_with_clearance_in_a_hole(gap, split):
+    """The faces across the hole's rim keep bounds of 0 until their sub-patches are smaller
+    than the gap; the meridian bounds about the hole's axis (the plate's faces with the hole
+    are flat nodes, r >= 5) certify the pair in a few thousand boxes instead of running out of
+    budget (as they did for every gap from 1e-7 to 0.5)."""
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+    from concavehull_nurbs.solver.antipodal import surfaces_intersect
+
+    plate, bolt = (cadquery_to_surfaces(p)[0] for p in _bolt_in_plate(gap, split))
+    t = Tolerance(max_boxes=60_000)
+    mal = minimum_antipodal_line(plate, bolt, tol=t)
+    assert mal.distance == pytest.approx(gap, abs=1e-9)
+    assert mal.distance <= _occt_distance(plate, bolt) + 1e-9
+    assert mal.certified and mal.continuum
+    assert not surfaces_intersect(plate, bolt, tol=t)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("gap", [1e-6, 0.05])
+def test_rod_in_a_tube(gap):
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    tube = cq.Workplane().circle(8.0).circle(5.0).extrude(10.0)
+    rod = cq.Workplane().workplane(offset=-5.0).circle(5.0 - gap).extrude(25.0)
+    a, b = (cadquery_to_surfaces(p.translate((1.0, 2.0, 3.0)))[0] for p in (tube, rod))
+    mal = minimum_antipodal_line(a, b, tol=Tolerance(max_boxes=60_000))
+    assert mal.distance == pytest.approx(gap, abs=1e-9)
+    assert mal.certified and mal.continuum
+
+
 def test_budget_error_names_both_inputs_and_the_budget():
     a = shapes.blob((0, 0, 0), 1.0, seed=1, name="left blob")
     b = shapes.blob((3, 0, 0), 1.0, seed=2, name="right blob")
