@@ -1,8 +1,9 @@
 """Minimum distances on CAD parts and coaxial rings: ours vs OCCT's BRepExtrema_DistShapeShape.
 
 Same solids, same run: real files from ``../shared/cad`` pairwise (far apart) and against a
-sphere, large filleted plates, and the ring cases (a sphere on the axis of a torus of major
-radius 10, a sphere over a split rational rim). Prints a markdown table.
+sphere, large filleted plates, the ring cases (a sphere on the axis of a torus of major
+radius 10, a sphere over a split rational rim) and clearance fits (a bolt in a plate's hole, a
+rod in a tube, the gap attained over whole faces). Prints a markdown table.
 
 Run: ``python benchmarks/cad_parts_vs_occt.py``
 """
@@ -42,6 +43,14 @@ def _split_washer():
     return cadquery_to_surfaces(cq.Workplane().add(cq.Shape.cast(op.Result())))[0]
 
 
+def _bolt_in_plate(gap):
+    """A plate with a hole of radius 5 and a bolt ``gap`` away from it (head below the plate,
+    shank of radius 5 - gap through the hole)."""
+    plate = cq.Workplane().box(40, 30, 10).translate((0, 0, 8)).faces(">Z").workplane().hole(10.0)
+    bolt = cq.Workplane().circle(7.5).extrude(3 - gap).faces(">Z").workplane().circle(5 - gap).extrude(34)
+    return cadquery_to_surfaces(plate)[0], cadquery_to_surfaces(bolt)[0]
+
+
 def _apart(a, b, gap):
     """b moved above a by ``gap`` (box to box)."""
     return b.transformed(translation=(0.0, 0.0, float(a.bounding_box[1][2] - b.bounding_box[0][2]) + gap))
@@ -65,6 +74,11 @@ def cases():
     for h in (0.0, 3.0):
         yield f"torus R=10 r=1 / axis sphere h={h:g}", shapes.torus((0, 0, 0), (0, 0, 1), 10.0, 1.0), shapes.sphere((0, 0, h), 2.0)
     yield "split rational rim / sphere over the hole", _split_washer(), shapes.sphere((0, 0, 3.0), 1.0)
+    for gap in (1e-4, 0.1):
+        yield (f"plate with a hole / bolt, clearance {gap:g}", *_bolt_in_plate(gap))
+    tube = cq.Workplane().circle(8.0).circle(5.0).extrude(10.0)
+    rod = cq.Workplane().workplane(offset=-5.0).circle(4.95).extrude(25.0)
+    yield "tube / rod, clearance 0.05", cadquery_to_surfaces(tube)[0], cadquery_to_surfaces(rod)[0]
 
 
 def main() -> None:

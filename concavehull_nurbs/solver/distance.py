@@ -34,6 +34,7 @@ RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction
 STEP_TOL = 1e-10  # polish step tolerance, relative to the size
 BUDGET_PIECES = 256  # sub-patches (both sides) per unit of max_boxes: larger inputs get a larger box budget
 DUAL_TREE_PAIRS = 16384  # first-level pairs above which they come from the box trees, not all pairs
+AXIS_BOXES = 2048  # boxes after which an incumbent on a continuum has its axis looked for
 AXIS_PAIRS = 8  # lowest-bound pairs whose nodes are tried for the axis of a ring of minima
 SPLIT_SHARE = 0.25  # a side is split when its need of splitting is this share of the larger one
 
@@ -194,7 +195,8 @@ class _Search:
         if attained(self.floor, ub, self.scale):
             # the incumbent attains a lower bound of every pair (two convex solids): it is the minimum
             np.maximum(lb, self.floor, out=lb)
-        if not self.axis_tried and (self.ring or self.clock.boxes > t.max_boxes // RING_SHARE):
+        if not self.axis_tried and (self.ring or self.clock.boxes > t.max_boxes // RING_SHARE
+                                    or (self.clock.boxes > AXIS_BOXES and self._on_continuum())):
             self._find_axis()  # a continuum about an axis (also on trim boundaries, where the rank test is blind)
         if self.rev is not None:
             low = np.flatnonzero(lb < ub - self.slack)

@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import FloatArray, IntArray
+from ..geometry.bezier import split_bezier
 from ..geometry.trim import OUTSIDE
 from .subdivision import NodeTree
 
@@ -231,26 +232,34 @@ class RevolutionNodes:
         edges = [e for e in prep.edges if any(f == k for f, _ in e.faces)]
         if not edges:
             return None
+        pieces = [pc for e in edges for pc in e.pieces()]
+        if any(np.any(pc[:, 3] <= 0) or not np.all(np.isfinite(pc)) for pc in pieces):
+            return None
         r_lo, r_hi, margin = np.inf, 0.0, 0.0
-        for e in edges:
-            for piece in e.pieces():
-                if np.any(piece[:, 3] <= 0) or not np.all(np.isfinite(piece)):
-                    return None
-                if piece.shape[0] == 3:
-                    ok, box, mg, _ = self._check(piece[None, :, None, :])
-                    if ok[0]:
-                        r_lo, r_hi, margin = min(r_lo, box[0, 0]), max(r_hi, box[0, 1]), max(margin, float(mg[0]))
-                        continue
-                x = piece[:, :3] / piece[:, 3:]
-                d = x - self.o
-                q = (d - (d @ self.a)[:, None] * self.a) @ basis.T  # (m, 2)
-                r_hi = max(r_hi, float(np.linalg.norm(q, axis=1).max()))
-                if piece.shape[0] == 2:  # a segment: the axis's distance from it
-                    s = q[1] - q[0]
-                    t = float(np.clip(-(q[0] @ s) / max(float(s @ s), 1e-300), 0.0, 1.0))
-                    r_lo = min(r_lo, float(np.linalg.norm(q[0] + t * s)))
-                else:  # in the hull of its control points, inside their box
-                    r_lo = min(r_lo, float(np.linalg.norm(np.maximum(0.0, np.maximum(q.min(axis=0), -q.max(axis=0))))))
+        for m in sorted({pc.shape[0] for pc in pieces}):
+            P = np.stack([pc for pc in pieces if pc.shape[0] == m])  # (g, m, 4)
+            if m == 3:  # arcs about the axis: their radius, exactly
+                ok, box, mg, _ = self._check(P[:, :, None, :])
+                if np.any(ok):
+                    r_lo, r_hi = min(r_lo, float(box[ok, 0].min())), max(r_hi, float(box[ok, 1].max()))
+                    margin = max(margin, float(mg[ok].max()))
+                P = P[~ok]
+            if m > 2:  # other curves: in the hulls of the control points of their eighths
+                for _ in range(3):
+                    left, right = split_bezier(P[:, :, None, :], 0)
+                    P = np.concatenate([left, right])[:, :, 0, :]
+            if P.shape[0] == 0:
+                continue
+            d = P[..., :3] / P[..., 3:] - self.o
+            q = (d - (d @ self.a)[..., None] * self.a) @ basis.T  # (g, m, 2)
+            r_hi = max(r_hi, float(np.linalg.norm(q, axis=2).max()))
+            if m == 2:  # segments: the axis's distance from each
+                sv = q[:, 1] - q[:, 0]
+                t = np.clip(-np.einsum("gc,gc->g", q[:, 0], sv) / np.maximum(np.einsum("gc,gc->g", sv, sv), 1e-300), 0.0, 1.0)
+                r_lo = min(r_lo, float(np.linalg.norm(q[:, 0] + t[:, None] * sv, axis=1).min()))
+            else:
+                gap = np.maximum(0.0, np.maximum(q.min(axis=1), -q.max(axis=1)))
+                r_lo = min(r_lo, float(np.linalg.norm(gap, axis=1).min()))
         if self._holds_axis(prep, k):
             r_lo = 0.0
         return max(r_lo, 0.0), r_hi, margin
