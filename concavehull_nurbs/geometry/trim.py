@@ -80,6 +80,43 @@ def _segment_meets_rect(a: FloatArray, b: FloatArray, r: FloatArray, eps: float)
     return ok & (t0 <= t1)
 
 
+WELD = 1e-12  # piece ends closer than this share one point (relative to the trim's extent)
+
+
+def _weld_ends(nets: FloatArray) -> None:
+    """Give the ends of pieces that meet one common point, in place (nets ``(k, p + 1, 3)``).
+
+    The ray test decides a crossing from the pieces' end points. Where two pieces meet (knot
+    insertion, or the start and end of a closed edge) their copies of the junction can differ
+    in the last bits; a point whose ray passes between them would then see the junction once
+    or twice and get the wrong parity, however far it is from the curve.
+    """
+    w0, w1 = nets[:, 0, 2:], nets[:, -1, 2:]
+    ends = np.concatenate([nets[:, 0, :2] / w0, nets[:, -1, :2] / w1])  # (2k, 2)
+    if not np.all(np.isfinite(ends)):
+        return
+    extent = float(np.max(np.abs(ends))) + float(np.max(np.ptp(ends, axis=0)))
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(ends).query_pairs(WELD * max(extent, 1e-300), output_type="ndarray")
+    if pairs.size == 0:
+        return
+    root = np.arange(ends.shape[0])
+    for i, j in sorted(map(tuple, pairs.tolist())):  # union-find, the lowest index as the point
+        while root[i] != i:
+            i = root[i]
+        while root[j] != j:
+            j = root[j]
+        if i != j:
+            root[max(i, j)] = min(i, j)
+    for i in range(root.size):
+        root[i] = root[root[i]]
+    snapped = ends[root]
+    k = nets.shape[0]
+    nets[:, 0, :2] = snapped[:k] * w0
+    nets[:, -1, :2] = snapped[k:] * w1
+
+
 def _elevate_curve(net: FloatArray, to: int) -> FloatArray:
     """Degree-elevate Bezier curve nets ``(k, p + 1, d)`` to degree ``to``."""
     while net.shape[1] - 1 < to:
@@ -135,6 +172,7 @@ class TrimRegion:
         nets = np.concatenate([_elevate_curve(pc[None], deg) for pc in pieces])
         if np.any(nets[..., 2] <= 0):
             raise ValueError("trimming curves need positive weights")
+        _weld_ends(nets)
         self.curves = [(np.asarray(cw, float).copy(), np.asarray(kv, float).copy(), int(p)) for cw, kv, p in curves]
         self.resolution = float(resolution)
         self.n = 0

@@ -244,8 +244,8 @@ class RevolutionNodes:
                     r_lo, r_hi = min(r_lo, float(box[ok, 0].min())), max(r_hi, float(box[ok, 1].max()))
                     margin = max(margin, float(mg[ok].max()))
                 P = P[~ok]
-            if m > 2:  # other curves: in the hulls of the control points of their eighths
-                for _ in range(3):
+            if m > 2:  # other curves: in the hulls of the control points of their sixteenths
+                for _ in range(4):
                     left, right = split_bezier(P[:, :, None, :], 0)
                     P = np.concatenate([left, right])[:, :, 0, :]
             if P.shape[0] == 0:
@@ -257,9 +257,12 @@ class RevolutionNodes:
                 sv = q[:, 1] - q[:, 0]
                 t = np.clip(-np.einsum("gc,gc->g", q[:, 0], sv) / np.maximum(np.einsum("gc,gc->g", sv, sv), 1e-300), 0.0, 1.0)
                 r_lo = min(r_lo, float(np.linalg.norm(q[:, 0] + t[:, None] * sv, axis=1).min()))
-            else:
+            else:  # the hull's distance: at least that of the box, and the least extent along the mean direction
                 gap = np.maximum(0.0, np.maximum(q.min(axis=1), -q.max(axis=1)))
-                r_lo = min(r_lo, float(np.linalg.norm(gap, axis=1).min()))
+                c = q.mean(axis=1)
+                c = c / np.maximum(np.linalg.norm(c, axis=1), 1e-300)[:, None]
+                along = np.einsum("gmc,gc->gm", q, c).min(axis=1)
+                r_lo = min(r_lo, float(np.maximum(np.linalg.norm(gap, axis=1), along).min()))
         if self._holds_axis(prep, k):
             r_lo = 0.0
         return max(r_lo, 0.0), r_hi, margin

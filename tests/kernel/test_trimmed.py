@@ -72,6 +72,31 @@ def test_trim_classifies_points_and_rectangles_exactly():
     assert np.array_equal(region.classify_rects(np.array(rects)), np.array(truth))
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_rays_between_two_copies_of_a_junction_keep_the_parity(compiled, monkeypatch):
+    """A unit square whose right side is two segments meeting at v = 0.5, the second starting
+    two units in the last place higher (as knot insertion or a closed edge's two ends leave
+    them). A ray at v between the two copies passes through the side without crossing either
+    segment's end rule; the ends are welded, so the points are inside."""
+    from concavehull_nurbs import _jit
+
+    monkeypatch.setattr(_jit, "ENABLED", compiled)
+    v = 0.5
+    above = np.nextafter(np.nextafter(v, 1.0), 1.0)
+
+    def seg(a, b):
+        return np.array([[a[0], a[1], 1.0], [b[0], b[1], 1.0]]), np.array([0.0, 0.0, 1.0, 1.0]), 1
+
+    region = TrimRegion([seg((0, 0), (1, 0)), seg((1, 0), (1, v)), seg((1, above), (1, 1)),
+                         seg((1, 1), (0, 1)), seg((0, 1), (0, 0))])
+    between = np.nextafter(v, 1.0)
+    u = np.linspace(0.05, 0.95, 19)
+    pts = np.column_stack([u, np.full(u.size, between)])
+    assert np.all(region.classify_points(pts) == INSIDE)
+    assert np.all(region.classify_points(pts + [0.0, 0.2]) == INSIDE)
+    assert np.all(region.classify_points(pts + [1.1, 0.0]) == OUTSIDE)
+
+
 # ---------------------------------------------------------------------------- loading
 def test_cadquery_cylinder_loads_with_trimmed_caps(cylinder):
     assert cylinder.trimmed and cylinder.brep is not None
