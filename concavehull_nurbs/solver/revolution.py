@@ -288,7 +288,9 @@ class RevolutionNodes:
             return True
         width = dom[:, 1] - dom[:, 0]
         if np.any(uv < dom[:, 0] - 1e-9 * width) or np.any(uv > dom[:, 1] + 1e-9 * width):
-            return False  # off the patch (a plane's parameters are affine: the image is its patch)
+            # off the patch: the point is off the face when the patch is a parallelogram (affine
+            # parameters, one preimage); another parametrisation might also reach it inside
+            return not _parallelogram(prep.surface.data[k], eps)
         if float(np.linalg.norm(prep.derivatives(uv[None], np.array([k]), 1)[0, 0] - c)) > eps:
             return True
         return bool(prep.trims[k].classify_points(uv[None])[0] != OUTSIDE)
@@ -366,6 +368,17 @@ class RevolutionNodes:
         kind = self.classify(nodes)
         return np.where(kind == 1, 2, np.where((kind == 2) | (kind == 3), 1, 0))
 
+
+
+def _parallelogram(patch, eps: float) -> bool:
+    """Whether a patch is bilinear with equal weights and a parallelogram net (affine parameters)."""
+    if (patch.degree_u, patch.degree_v) != (1, 1):
+        return False
+    cw = np.asarray(patch.ctrlw, float)
+    if cw.shape[:2] != (2, 2) or not np.allclose(cw[..., 3], cw[0, 0, 3], rtol=1e-14, atol=0.0):
+        return False
+    x = cw[..., :3] / cw[..., 3:]
+    return float(np.linalg.norm(x[0, 0] + x[1, 1] - x[1, 0] - x[0, 1])) <= eps
 
 
 def _norm(x: FloatArray, axis: int) -> FloatArray:
