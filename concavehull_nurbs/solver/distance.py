@@ -17,6 +17,7 @@ from .hierarchy import dual_tree_pairs
 from .support import attained, slab_floor
 from .poles import refine_near_poles
 from .revolution import RevolutionNodes, find_axis
+from ..errors import BudgetExceededError
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
 from .polish import pair_derivatives, polish
 from .subdivision import NodeTree, Prepared, pair_children
@@ -25,6 +26,8 @@ __all__ = ["min_distance"]
 
 CORNER_PAIRS = 64  # pairs whose corners are tried as upper bounds per iteration
 COARSEST = 1e-3  # coarsest certificate gap (relative to the size) accepted on a curved continuum
+COARSE_SEEDS = 256  # lowest-bound pairs polished when a near-continuum is certified to a coarser gap
+NEAR_COARSEST = 1e-5  # coarsest gap (relative to the size) accepted where the budget runs out on a near-continuum
 SIZE_SHARE = 1e-3  # weight of a sub-patch's radius next to its flatness defect when choosing splits
 SEEDS = 2  # lowest-bound pairs whose centres seed the upper bound (with the closest corner pair)
 SEED_ITERATIONS = 6  # seeds only bound the minimum from above; the best one is polished fully
@@ -425,8 +428,42 @@ class _Search:
                 break
             if not self.prune() or not self.improve():
                 break
-            self.split()
+            survivors = (self.ia, self.ib, self.lb)
+            try:
+                self.split()
+            except BudgetExceededError:
+                if not self._coarse(*survivors):
+                    raise
+                break
         return self.finish()
+
+    def _coarse(self, ia: IntArray, ib: IntArray, lb: FloatArray) -> bool:
+        """The box budget ran out splitting ``(ia, ib)``: when every one of those pairs is known
+        to come within ``NEAR_COARSEST`` of the size of the incumbent (a near-continuum, such
+        as a clearance fit whose faces only approximate a cylinder), certify the incumbent to
+        that coarser gap (``certified=False``) instead; returns whether it did."""
+        if self.clock.boxes <= self.clock.limit:
+            return False  # a time budget
+        gap = self.best.d - float(lb.min())
+        if not gap <= NEAR_COARSEST * self.scale:
+            return False
+        # the incumbent may sit anywhere along the near-continuum: polish from the pairs that
+        # could beat it most, spread over the pairs of faces
+        order = np.argsort(lb, kind="stable")
+        ka, kb = self.ta.patch[ia[order]], self.tb.patch[ib[order]]
+        _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
+        pick = np.unique(np.concatenate([order[np.sort(first)], order[:COARSE_SEEDS]]))
+        sx = np.concatenate([self.ta.centre_uv(ia[pick]), self.tb.centre_uv(ib[pick])], axis=1)
+        x, dist = polish_min(self.pa, self.pb, sx, self.ta.patch[ia[pick]], self.tb.patch[ib[pick]], self.t, self.scale)
+        j = int(np.argmin(dist))
+        if dist[j] < self.best.d:
+            self._take(dist[j], x[j].copy(), self.ta.patch[ia[pick[j]]], self.tb.patch[ib[pick[j]]])
+            gap = max(self.best.d - float(lb.min()), 0.0)
+        while self.slack < gap:
+            self.slack *= 10.0
+        self.certified = False
+        self.ia, self.ib, self.lb = ia[:0], ib[:0], lb[:0]
+        return True
 
     def _on_continuum(self) -> bool:
         """Whether the incumbent lies on a continuum of minima: the Hessian in the variables

@@ -131,12 +131,12 @@ class RevolutionNodes:
             self.kind[todo] = 0
             for code, ax in ((1, 0), (2, 1)):
                 rest = todo[self.kind[todo] == 0]
-                if rest.size == 0 or self.tree.net.shape[1 + ax] != 3:
+                if rest.size == 0 or self.tree.net.shape[1 + ax] < 3:
                     continue
-                net = self.tree.net[rest]
-                if ax == 1:
-                    net = net.transpose(0, 2, 1, 3)
+                net, dev = quadratic_rows(self.tree.net[rest], ax)
                 ok, box, margin, prof = self._check(net)
+                ok &= dev <= ARC_RESIDUAL * self.scale
+                margin = margin + dev
                 sel = rest[ok]
                 self.kind[sel] = code
                 self.box[sel] = box[ok]
@@ -182,8 +182,7 @@ class RevolutionNodes:
         in-plane box and their largest radius. Exact for a straight edge parallel to the axis
         (a cylinder's seam line), coarse elsewhere."""
         h, q = self._in_plane(nodes)
-        lo, hi = q.min(axis=1), q.max(axis=1)
-        r_lo = np.linalg.norm(np.maximum(0.0, np.maximum(lo, -hi)), axis=1)
+        r_lo = _hull_radius(q)
         r_hi = np.linalg.norm(q, axis=2).max(axis=1)
         ok = np.all(np.isfinite(q), axis=(1, 2)) & np.all(self.tree.net[nodes][..., 3] > 0, axis=(1, 2))
         sel = nodes[ok]
@@ -209,8 +208,7 @@ class RevolutionNodes:
                 continue
             sel = nodes[(owner == o) & (patch == k)]
             h, q = self._in_plane(sel)
-            lo, hi = q.min(axis=1), q.max(axis=1)
-            r_lo = np.maximum(np.linalg.norm(np.maximum(0.0, np.maximum(lo, -hi)), axis=1), face[0])
+            r_lo = np.maximum(_hull_radius(q), face[0])
             r_hi = np.maximum(np.minimum(np.linalg.norm(q, axis=2).max(axis=1), face[1]), r_lo)
             self._set_box(sel, 4, r_lo, r_hi, h.min(axis=1), h.max(axis=1), face[2])
 
@@ -257,12 +255,8 @@ class RevolutionNodes:
                 sv = q[:, 1] - q[:, 0]
                 t = np.clip(-np.einsum("gc,gc->g", q[:, 0], sv) / np.maximum(np.einsum("gc,gc->g", sv, sv), 1e-300), 0.0, 1.0)
                 r_lo = min(r_lo, float(np.linalg.norm(q[:, 0] + t[:, None] * sv, axis=1).min()))
-            else:  # the hull's distance: at least that of the box, and the least extent along the mean direction
-                gap = np.maximum(0.0, np.maximum(q.min(axis=1), -q.max(axis=1)))
-                c = q.mean(axis=1)
-                c = c / np.maximum(np.linalg.norm(c, axis=1), 1e-300)[:, None]
-                along = np.einsum("gmc,gc->gm", q, c).min(axis=1)
-                r_lo = min(r_lo, float(np.maximum(np.linalg.norm(gap, axis=1), along).min()))
+            else:
+                r_lo = min(r_lo, float(_hull_radius(q).min()))
         if self._holds_axis(prep, k):
             r_lo = 0.0
         return max(r_lo, 0.0), r_hi, margin
@@ -370,6 +364,54 @@ class RevolutionNodes:
 
 
 
+def _hull_radius(q: FloatArray) -> FloatArray:
+    """(k,) float: lower bounds of the axis's distance from the hulls of in-plane points
+    ``(k, m, 2)``: that of their box, and their least extent along their mean direction (which
+    misses a short arc's radius only by its sagitta)."""
+    box = np.linalg.norm(np.maximum(0.0, np.maximum(q.min(axis=1), -q.max(axis=1))), axis=1)
+    c = q.mean(axis=1)
+    c = c / np.maximum(np.linalg.norm(c, axis=1), 1e-300)[:, None]
+    return np.maximum(box, np.einsum("kmc,kc->km", q, c).min(axis=1))
+
+
+def _elevation(p: int, n: int) -> FloatArray:
+    """(n + 1, p + 1) float: Bezier coefficients of degree n from those of degree p <= n."""
+    from math import comb
+
+    E = np.zeros((n + 1, p + 1))
+    for i in range(n + 1):
+        for j in range(max(0, i - (n - p)), min(p, i) + 1):
+            E[i, j] = comb(p, j) * comb(n - p, i - j) / comb(n, i)
+    return E
+
+
+def quadratic_rows(net: FloatArray, ax: int) -> tuple[FloatArray, FloatArray]:
+    """Nets ``(k, P + 1, Q + 1, 4)`` as quadratics along ``ax`` (moved to axis 1): ``(k, 3, m, 4)``
+    and the largest distance ``(k,)`` between the nets' points and the quadratics' (inf where
+    the rows are not of degree 2 raised to the tree's common degree).
+
+    The tree raises every surface to one degree; an arc (degree 2) raised to degree n is the
+    same curve, and its degree-2 net is recovered exactly by least squares on the elevation.
+    """
+    x = np.moveaxis(np.asarray(net, float), 1 + ax, 1)  # (k, n + 1, m, 4)
+    n = x.shape[1] - 1
+    if n == 2:
+        return x, np.zeros(x.shape[0])
+    E = _elevation(2, n)
+    c = np.einsum("ji,kjmc->kimc", np.linalg.pinv(E).T, x)  # (k, 3, m, 4)
+    back = np.einsum("ji,kimc->kjmc", E, c)
+    w, w2 = x[..., 3], back[..., 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # S - S' = (sum B dX - S' sum B dW) / sum B W, and |S'| is at most its largest control
+        # point's distance from the origin (the points of a rational patch are weighted means)
+        dx = np.max(np.linalg.norm(back[..., :3] - x[..., :3], axis=-1), axis=(1, 2))
+        dw = np.max(np.abs(w2 - w), axis=(1, 2))
+        far = np.max(np.linalg.norm(back[..., :3] / w2[..., None], axis=-1), axis=(1, 2))
+        dev = (dx + far * dw) / np.min(w, axis=(1, 2))
+    ok = np.all(w > 0, axis=(1, 2)) & np.all(w2 > 0, axis=(1, 2)) & np.isfinite(dev)
+    return c, np.where(ok, dev, np.inf)
+
+
 def _parallelogram(patch, eps: float) -> bool:
     """Whether a patch is bilinear with equal weights and a parallelogram net (affine parameters)."""
     if (patch.degree_u, patch.degree_v) != (1, 1):
@@ -444,9 +486,12 @@ def find_axis(tree: NodeTree, nodes: IntArray, scale: float,
     """
     for node in nodes:
         for ax in (0, 1):
-            if tree.net.shape[1 + ax] != 3:
+            if tree.net.shape[1 + ax] < 3:
                 continue
-            net = tree.net[node] if ax == 0 else tree.net[node].transpose(1, 0, 2)
+            net, dev = quadratic_rows(tree.net[node][None], ax)
+            if not dev[0] <= ARC_RESIDUAL * scale:
+                continue
+            net = net[0]
             x = net[..., :3] / net[..., 3:4]
             j = int(np.argmax(np.linalg.norm(x[0] - x[1], axis=1)))
             axis = arc_axis(net[:, j])

@@ -153,6 +153,48 @@ def test_rod_in_a_tube(gap):
     assert mal.certified and mal.continuum
 
 
+@pytest.mark.occt
+def test_clearance_fit_in_a_part_with_a_freeform_face():
+    """The plate also carries a freeform bump (a cubic B-spline face), so the solve's common
+    degree is 3 and the bolt's arcs are raised to it: they are recognised through their exact
+    degree-2 form (least squares on the elevation), and the fit is certified as before."""
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    plate, bolt = _bolt_in_plate(0.1)
+    pts = [(12, -8), (16, -6), (17, 0), (15, 8), (11, 6), (10, 0)]
+    bump = cq.Workplane().workplane(offset=13).spline(pts, periodic=True).close().extrude(3)
+    plate = plate.union(bump.rotate((0, 0, 0), (1, 2, 0), 23.0).translate((4.0, -7.0, 2.5)))
+    a, b = cadquery_to_surfaces(plate)[0], cadquery_to_surfaces(bolt)[0]
+    assert prepare(a).P == 3 and prepare(b).P == 2
+    mal = minimum_antipodal_line(a, b, tol=Tolerance(max_boxes=60_000))
+    assert mal.distance == pytest.approx(0.1, abs=1e-9)
+    assert mal.certified
+
+
+@pytest.mark.occt
+def test_clearance_fit_around_a_polynomial_hole_wall():
+    """The plate's faces as polynomial B-splines (ShapeCustom.BSplineRestriction): the hole's
+    wall and rims only approximate the cylinder (within 1e-6), so nothing turns exactly about
+    the axis and the gap varies by ~1e-8 around it. The solve ends with a coarser certificate
+    (``certified=False``) instead of a budget error, never longer than OCCT."""
+    from OCP.GeomAbs import GeomAbs_C1
+    from OCP.ShapeCustom import ShapeCustom, ShapeCustom_RestrictionParameters
+
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    plate, bolt = _bolt_in_plate(0.1)
+    shape = ShapeCustom.ConvertToBSpline_s(plate.val().wrapped, True, True, True, True)
+    poly = ShapeCustom.BSplineRestriction_s(shape, 1e-6, 1e-6, 5, 20, GeomAbs_C1, GeomAbs_C1, True, False,
+                                             ShapeCustom_RestrictionParameters())
+    a = cadquery_to_surfaces(cq.Workplane().add(cq.Shape.cast(poly)))[0]
+    b = cadquery_to_surfaces(bolt)[0]
+    assert max(e.degree for e in a.edges) > 2
+    mal = minimum_antipodal_line(a, b)
+    occt = _occt_distance(a, b)
+    assert mal.distance <= occt + 1e-9
+    assert mal.distance == pytest.approx(0.1, abs=1e-6)
+
+
 def test_budget_error_names_both_inputs_and_the_budget():
     a = shapes.blob((0, 0, 0), 1.0, seed=1, name="left blob")
     b = shapes.blob((3, 0, 0), 1.0, seed=2, name="right blob")
