@@ -314,3 +314,32 @@ def test_bundled_cad_parts_model():
     # the bracket's two holes (diameter 0.4) and the ring's hole (inner radius 0.5) are spanned
     areas = sorted(p["area"] for p in rep["patches"])
     assert areas == pytest.approx([np.pi * 0.2**2, np.pi * 0.2**2, np.pi * 0.5**2], rel=1e-3)
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.05])
+def test_hull_of_a_bolt_in_a_plate_hole(gap):
+    """A bolt in a plate's round hole, its head under the plate: with a clearance fit the two
+    stay apart and one bridge of the clearance joins them (the gap is attained over the whole
+    shank and head, a continuum); with an exact fit the faces coincide, the parts meet and are
+    united. Both used to end in a budget error or an uncertified OCCT decision."""
+    plate = cq.Workplane().box(40, 30, 10).translate((0, 0, 8)).faces(">Z").workplane().hole(10.0)
+    bolt = cq.Workplane().circle(7.5).extrude(3 - gap).faces(">Z").workplane().circle(5 - gap).extrude(34)
+    parts = chn.from_cadquery(plate.translate((0.3, -0.2, 0.1))) + chn.from_cadquery(bolt.translate((0.3, -0.2, 0.1)))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", chn.HullWarning)  # a clearance fit's bridge is one of a continuum
+        hull = chn.concave_hull(parts)
+    rep = hull.report()
+    assert not any("certified" in w or "budget" in w for w in rep["warnings"])
+    if gap == 0.0:
+        assert not rep["warnings"]
+        assert [c["inputs"] for c in rep["components"]] == [[0, 1]] and not rep["bridges"]
+        vol = occ.solid_volume(occ.fuse([occ.solid(p, tol=1e-7) for p in parts]).shape)
+        assert rep["volume"] == pytest.approx(vol, rel=1e-9)
+    else:
+        assert [c["inputs"] for c in rep["components"]] == [[0], [1]]
+        (bridge,) = hull.bridges
+        assert bridge.length == pytest.approx(gap, abs=1e-9)
+        assert bridge.line.certified
+        assert np.linalg.norm(np.asarray(bridge.end) - np.asarray(bridge.start)) == pytest.approx(gap, abs=1e-9)
