@@ -37,7 +37,7 @@ RING_SHARE = 32  # a continuum is looked for once a solve has used this fraction
 STEP_TOL = 1e-10  # polish step tolerance, relative to the size
 BUDGET_PIECES = 256  # sub-patches (both sides) per unit of max_boxes: larger inputs get a larger box budget
 DUAL_TREE_PAIRS = 16384  # first-level pairs above which they come from the box trees, not all pairs
-AXIS_BOXES = 2048  # boxes after which an incumbent on a continuum has its axis looked for
+AXIS_BOXES = 512  # boxes after which an incumbent on a continuum has its axis looked for
 AXIS_PAIRS = 8  # lowest-bound pairs whose nodes are tried for the axis of a ring of minima
 SPLIT_SHARE = 0.25  # a side is split when its need of splitting is this share of the larger one
 
@@ -117,6 +117,7 @@ class _Search:
         self.ties_lb: list[FloatArray] = []
         self.rev: RevolutionNodes | None = None  # nodes turning about the continuum's axis
         self.axis_tried = False
+        self.axis_early = False  # the early look for the axis of a continuum (AXIS_BOXES)
         self.dual = False  # first-level pairs from the box trees (many sub-patches)
         self.spread: FloatArray | None = None  # (k, 4): the second-order bounds' error shares, on a continuum
         self.slab = True  # whether the slab bound of solver.support is used
@@ -198,9 +199,13 @@ class _Search:
         if attained(self.floor, ub, self.scale):
             # the incumbent attains a lower bound of every pair (two convex solids): it is the minimum
             np.maximum(lb, self.floor, out=lb)
-        if not self.axis_tried and (self.ring or self.clock.boxes > t.max_boxes // RING_SHARE
-                                    or (self.clock.boxes > AXIS_BOXES and self._on_continuum())):
-            self._find_axis()  # a continuum about an axis (also on trim boundaries, where the rank test is blind)
+        if self.rev is None and not self.axis_tried:
+            if self.ring or self.clock.boxes > t.max_boxes // RING_SHARE:
+                self._find_axis()  # a continuum about an axis (also on trim boundaries, where the rank test is blind)
+            elif not self.axis_early and self.clock.boxes > AXIS_BOXES and self._on_continuum():
+                self.axis_early = True  # a clearance fit: early, and once more later if no axis came of it
+                self._find_axis()
+                self.axis_tried = False
         if self.rev is not None:
             low = np.flatnonzero(lb < ub - self.slack)
             if low.size:

@@ -134,8 +134,11 @@ class RevolutionNodes:
                 if rest.size == 0 or self.tree.net.shape[1 + ax] < 3:
                     continue
                 net, dev = quadratic_rows(self.tree.net[rest], ax)
+                quad = dev <= ARC_RESIDUAL * self.scale  # rows of degree 2 (raised or not)
+                rest, net, dev = rest[quad], net[quad], dev[quad]
+                if rest.size == 0:
+                    continue
                 ok, box, margin, prof = self._check(net)
-                ok &= dev <= ARC_RESIDUAL * self.scale
                 margin = margin + dev
                 sel = rest[ok]
                 self.kind[sel] = code
@@ -315,7 +318,8 @@ class RevolutionNodes:
         eps = ARC_RESIDUAL * self.scale
         # common end directions (poles, r = 0, have none)
         j = np.argmax(r[:, 0], axis=1)
-        rmax, e0, e2, cos, half, res, wres = arc_residuals(w, h, rho, r, j)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # rows far from arcs: inf, refused below
+            rmax, e0, e2, cos, half, res, wres = arc_residuals(w, h, rho, r, j)
         ok = (res <= eps) & (wres <= WEIGHT_RESIDUAL) & (cos > np.cos(MAX_ARC)) & (rmax > eps) & np.all(w > 0, axis=(1, 2))
         ok &= np.all(np.isfinite(x), axis=(1, 2, 3))
         box = np.stack([r[:, 0].min(axis=1), r[:, 0].max(axis=1), h[:, 0].min(axis=1), h[:, 0].max(axis=1)], axis=1)
