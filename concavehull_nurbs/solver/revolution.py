@@ -104,6 +104,7 @@ class RevolutionNodes:
     def __init__(self, tree: NodeTree, o: FloatArray, a: FloatArray, scale: float, preps: Sequence | None = None) -> None:
         self.tree, self.o, self.a, self.scale = tree, np.asarray(o, float), np.asarray(a, float), float(scale)
         self.preps = None if preps is None else tuple(preps)
+        self._basis: FloatArray | None = None
         self._faces: dict[tuple[int, int], tuple[float, float, float] | None] = {}  # (r_lo, r_hi, margin) of a face
         # -1 unknown, 0 none, 1 rows along u turn about the axis, 2 along v, 3 a point, 4 flat, 5 any other
         self.kind = np.full(0, -1, np.int8)
@@ -194,10 +195,12 @@ class RevolutionNodes:
 
     def _plane_basis(self) -> FloatArray:
         """(2, 3) float: an orthonormal basis of the plane perpendicular to the axis."""
-        a = self.a
-        b1 = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
-        b1 /= np.linalg.norm(b1)
-        return np.stack([b1, np.cross(a, b1)])
+        if self._basis is None:
+            a = self.a
+            b1 = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+            b1 /= np.linalg.norm(b1)
+            self._basis = np.stack([b1, np.cross(a, b1)])
+        return self._basis
 
     def _flat(self, nodes: IntArray) -> None:
         """Sub-patches of planar trimmed faces perpendicular to the axis: kind 4, their
