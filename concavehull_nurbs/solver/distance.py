@@ -247,6 +247,12 @@ class _Search:
             j, c_ub, c_which = int(sub[jj]), float(cu[jj]), which[[jj]]
         else:
             c_ub = np.inf
+            if self.rev is not None:
+                # a continuum about an axis: every pair along it ties in its meridian bound, and
+                # the corners and the lowest-bound seeds may all sit in other faces' pairs;
+                # polish from the lowest pair of each pair of faces
+                self._polish_spread(np.argsort(lb, kind="stable"))
+                lb = self.lb
             if self.level % 4 == 0 and ia.size > CROWDED:
                 # many pairs survive: the upper bound may sit at a far local minimum (corners of
                 # long flat sub-patches are far from it); polish from the lowest-bound pairs
@@ -282,22 +288,28 @@ class _Search:
         phases may all lie in pairs that only nearly touch. One pair per patch pair first,
         then evenly spread over the rest, in the order of the pairs.
         """
-        ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
         near = np.flatnonzero(self.lb <= self.stop_below)
         if near.size == 0:
             return False
+        self._polish_spread(near, spread=True)
+        return self.best.d <= self.stop_below
+
+    def _polish_spread(self, near: IntArray, spread: bool = False, iterations: int | None = SEED_ITERATIONS) -> None:
+        """Polish from up to ``TOUCH_SEEDS`` of the pairs ``near`` (in their order): the first
+        pair of each pair of faces (or edges) first, then (``spread``) evenly over the rest;
+        the best polished pair becomes the incumbent if it beats it."""
+        ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
         ka, kb = ta.patch[ia[near]], tb.patch[ib[near]]
         _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
         pick = near[np.sort(first)[:TOUCH_SEEDS]]
-        if pick.size < TOUCH_SEEDS and near.size > pick.size:
+        if spread and pick.size < TOUCH_SEEDS and near.size > pick.size:
             rest = np.setdiff1d(near, pick, assume_unique=True)
             pick = np.concatenate([pick, rest[np.linspace(0, rest.size - 1, min(TOUCH_SEEDS - pick.size, rest.size)).astype(np.intp)]])
         sx = np.concatenate([ta.centre_uv(ia[pick]), tb.centre_uv(ib[pick])], axis=1)
-        x, dist = polish_min(self.pa, self.pb, sx, ta.patch[ia[pick]], tb.patch[ib[pick]], self.t, self.scale, SEED_ITERATIONS)
+        x, dist = polish_min(self.pa, self.pb, sx, ta.patch[ia[pick]], tb.patch[ib[pick]], self.t, self.scale, iterations)
         j = int(np.argmin(dist))
         if dist[j] < self.best.d:
             self._take(dist[j], x[j].copy(), ta.patch[ia[pick[j]]], tb.patch[ib[pick[j]]])
-        return self.best.d <= self.stop_below
 
     def split(self) -> None:
         """Subdivide the surviving pairs on the side with the larger need of splitting (both

@@ -154,6 +154,25 @@ def test_rod_in_a_tube(gap):
 
 
 @pytest.mark.occt
+@pytest.mark.parametrize("gap", [1e-4, 0.1])
+def test_nut_with_clearance_on_a_bolt(gap):
+    """A hexagonal nut, turned by 10 degrees, on a hex-head bolt's shank with a radial
+    clearance: the first incumbents lie across the nut's hexagon and its rims (0.23 and more)
+    while every pair along the shank ties in its meridian bound; the lowest pair of each pair of
+    faces is polished at every other level, so the clearance is found and certified."""
+    from concavehull_nurbs.kernel.exchange import cadquery_to_surfaces
+
+    bolt = cq.Workplane().polygon(6, 16).extrude(4).faces(">Z").workplane().circle(5).extrude(30)
+    nut = cq.Workplane().workplane(offset=20).polygon(6, 16).extrude(6).faces(">Z").workplane().hole(2 * (5 + gap))
+    nut = nut.rotate((0, 0, 0), (0, 0, 1), 10)
+    a, b = (cadquery_to_surfaces(p.translate((2.0, 1.0, -3.0)))[0] for p in (bolt, nut))
+    mal = minimum_antipodal_line(a, b, tol=Tolerance(max_boxes=60_000))
+    assert mal.distance == pytest.approx(gap, abs=1e-9)
+    assert mal.distance <= _occt_distance(a, b) + 1e-9
+    assert mal.certified
+
+
+@pytest.mark.occt
 def test_clearance_fit_in_a_part_with_a_freeform_face():
     """The plate also carries a freeform bump (a cubic B-spline face), so the solve's common
     degree is 3 and the bolt's arcs are raised to it: they are recognised through their exact
