@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._typing import FloatArray, IntArray
+from ..errors import BudgetExceededError
 from ..geometry.trim import BOUNDARY
 from ..tolerance import Tolerance
 from . import _compiled
@@ -17,7 +18,6 @@ from .hierarchy import dual_tree_pairs
 from .support import attained, slab_floor
 from .poles import refine_near_poles
 from .revolution import RevolutionNodes, find_axis
-from ..errors import BudgetExceededError
 from .results import Clock, Incumbent, MinResult, scaled_hessian_rank_deficient
 from .polish import pair_derivatives, polish
 from .subdivision import NodeTree, Prepared, pair_children
@@ -252,7 +252,6 @@ class _Search:
                 # the corners and the lowest-bound seeds may all sit in other faces' pairs;
                 # polish from the lowest pair of each pair of faces
                 self._polish_spread(np.argsort(lb, kind="stable"))
-                lb = self.lb
             if self.level % 4 == 0 and ia.size > CROWDED:
                 # many pairs survive: the upper bound may sit at a far local minimum (corners of
                 # long flat sub-patches are far from it); polish from the lowest-bound pairs
@@ -294,17 +293,21 @@ class _Search:
         self._polish_spread(near, spread=True)
         return self.best.d <= self.stop_below
 
-    def _polish_spread(self, near: IntArray, spread: bool = False, iterations: int | None = SEED_ITERATIONS) -> None:
-        """Polish from up to ``TOUCH_SEEDS`` of the pairs ``near`` (in their order): the first
-        pair of each pair of faces (or edges) first, then (``spread``) evenly over the rest;
-        the best polished pair becomes the incumbent if it beats it."""
+    def _polish_spread(self, near: IntArray, spread: bool = False, limit: int | None = TOUCH_SEEDS, lowest: int = 0,
+                       iterations: int | None = SEED_ITERATIONS) -> None:
+        """Polish from pairs among ``near`` (surviving pairs, in their order): the first pair
+        of each pair of faces (or edges), up to ``limit`` of them, then (``spread``) pairs
+        evenly over the rest up to ``limit``, and the first ``lowest`` pairs; the best
+        polished pair becomes the incumbent if it beats it."""
         ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
         ka, kb = ta.patch[ia[near]], tb.patch[ib[near]]
         _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
-        pick = near[np.sort(first)[:TOUCH_SEEDS]]
-        if spread and pick.size < TOUCH_SEEDS and near.size > pick.size:
+        pick = near[np.sort(first)[:limit]]
+        if spread and limit is not None and pick.size < limit and near.size > pick.size:
             rest = np.setdiff1d(near, pick, assume_unique=True)
-            pick = np.concatenate([pick, rest[np.linspace(0, rest.size - 1, min(TOUCH_SEEDS - pick.size, rest.size)).astype(np.intp)]])
+            pick = np.concatenate([pick, rest[np.linspace(0, rest.size - 1, min(limit - pick.size, rest.size)).astype(np.intp)]])
+        if lowest:
+            pick = np.unique(np.concatenate([pick, near[:lowest]]))
         sx = np.concatenate([ta.centre_uv(ia[pick]), tb.centre_uv(ib[pick])], axis=1)
         x, dist = polish_min(self.pa, self.pb, sx, ta.patch[ia[pick]], tb.patch[ib[pick]], self.t, self.scale, iterations)
         j = int(np.argmin(dist))
@@ -464,18 +467,11 @@ class _Search:
         gap = self.best.d - float(lb.min())
         if not gap <= NEAR_COARSEST * self.scale:
             return False
-        # the incumbent may sit anywhere along the near-continuum: polish from the pairs that
-        # could beat it most, spread over the pairs of faces
-        order = np.argsort(lb, kind="stable")
-        ka, kb = self.ta.patch[ia[order]], self.tb.patch[ib[order]]
-        _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
-        pick = np.unique(np.concatenate([order[np.sort(first)], order[:COARSE_SEEDS]]))
-        sx = np.concatenate([self.ta.centre_uv(ia[pick]), self.tb.centre_uv(ib[pick])], axis=1)
-        x, dist = polish_min(self.pa, self.pb, sx, self.ta.patch[ia[pick]], self.tb.patch[ib[pick]], self.t, self.scale)
-        j = int(np.argmin(dist))
-        if dist[j] < self.best.d:
-            self._take(dist[j], x[j].copy(), self.ta.patch[ia[pick[j]]], self.tb.patch[ib[pick[j]]])
-            gap = max(self.best.d - float(lb.min()), 0.0)
+        # the incumbent may sit anywhere along the near-continuum: polish fully from the pairs
+        # that could beat it most and from the lowest pair of every pair of faces
+        self.ia, self.ib, self.lb = ia, ib, lb
+        self._polish_spread(np.argsort(lb, kind="stable"), limit=None, lowest=COARSE_SEEDS, iterations=None)
+        gap = max(self.best.d - float(lb.min()), 0.0)
         while self.slack < gap:
             self.slack *= 10.0
         self.certified = False
