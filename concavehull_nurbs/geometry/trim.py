@@ -21,7 +21,6 @@ boundary reuse the refinement.
 from __future__ import annotations
 
 from bisect import bisect_right
-
 from types import ModuleType
 from typing import Sequence
 
@@ -96,22 +95,19 @@ def _weld_ends(nets: FloatArray) -> None:
     if not np.all(np.isfinite(ends)):
         return
     extent = float(np.max(np.abs(ends))) + float(np.max(np.ptp(ends, axis=0)))
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(ends).query_pairs(WELD * max(extent, 1e-300), output_type="ndarray")
     if pairs.size == 0:
         return
-    root = np.arange(ends.shape[0])
-    for i, j in sorted(map(tuple, pairs.tolist())):  # union-find, the lowest index as the point
-        while root[i] != i:
-            i = root[i]
-        while root[j] != j:
-            j = root[j]
-        if i != j:
-            root[max(i, j)] = min(i, j)
-    for i in range(root.size):
-        root[i] = root[root[i]]
-    snapped = ends[root]
+    m = ends.shape[0]
+    graph = coo_matrix((np.ones(pairs.shape[0]), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    _, label = connected_components(graph, directed=False)
+    first = np.full(m, m, np.intp)
+    np.minimum.at(first, label, np.arange(m))  # each cluster's point: its lowest index
+    snapped = ends[first[label]]
     k = nets.shape[0]
     nets[:, 0, :2] = snapped[:k] * w0
     nets[:, -1, :2] = snapped[k:] * w1

@@ -293,6 +293,13 @@ class _Search:
         self._polish_spread(near, spread=True)
         return self.best.d <= self.stop_below
 
+    def _first_of_each_face_pair(self, pairs: IntArray) -> IntArray:
+        """The first of ``pairs`` (indices of surviving pairs, in their order) on each pair of
+        patches (faces or edges), in that order."""
+        ka, kb = self.ta.patch[self.ia[pairs]], self.tb.patch[self.ib[pairs]]
+        _, first = np.unique(ka * (int(kb.max(initial=0)) + 1) + kb, return_index=True)
+        return pairs[np.sort(first)]
+
     def _polish_spread(self, near: IntArray, spread: bool = False, limit: int | None = TOUCH_SEEDS, lowest: int = 0,
                        iterations: int | None = SEED_ITERATIONS) -> None:
         """Polish from pairs among ``near`` (surviving pairs, in their order): the first pair
@@ -300,9 +307,7 @@ class _Search:
         evenly over the rest up to ``limit``, and the first ``lowest`` pairs; the best
         polished pair becomes the incumbent if it beats it."""
         ta, tb, ia, ib = self.ta, self.tb, self.ia, self.ib
-        ka, kb = ta.patch[ia[near]], tb.patch[ib[near]]
-        _, first = np.unique(ka * (int(kb.max()) + 1) + kb, return_index=True)
-        pick = near[np.sort(first)[:limit]]
+        pick = self._first_of_each_face_pair(near)[:limit]
         if spread and limit is not None and pick.size < limit and near.size > pick.size:
             rest = np.setdiff1d(near, pick, assume_unique=True)
             pick = np.concatenate([pick, rest[np.linspace(0, rest.size - 1, min(limit - pick.size, rest.size)).astype(np.intp)]])
@@ -378,9 +383,7 @@ class _Search:
         # the lowest-bound pair of each pair of faces (or edges), lowest first: the lowest
         # bounds may all come from faces that do not turn (a plane's sub-patches across the
         # trim of a round hole) while the ring lies between two that do
-        ka, kb = self.ta.patch[self.ia[order]], self.tb.patch[self.ib[order]]
-        _, first = np.unique(ka * (int(kb.max(initial=0)) + 1) + kb, return_index=True)
-        order = order[np.sort(first)[:AXIS_PAIRS]]
+        order = self._first_of_each_face_pair(order)[:AXIS_PAIRS]
         nodes = np.unique(np.concatenate([self.ia[order], self.ib[order]]))
         axis = find_axis(self.ta, nodes, self.scale)
         if axis is None:

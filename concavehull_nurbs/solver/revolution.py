@@ -48,11 +48,13 @@ Nothing here is public.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._typing import FloatArray, IntArray
+from ..geometry.bernstein import elevate
 from ..geometry.bezier import split_bezier
 from ..geometry.trim import OUTSIDE
 from .subdivision import NodeTree
@@ -381,15 +383,16 @@ def _hull_radius(q: FloatArray) -> FloatArray:
     return np.maximum(box, np.einsum("kmc,kc->km", q, c).min(axis=1))
 
 
-def _elevation(p: int, n: int) -> FloatArray:
-    """(n + 1, p + 1) float: Bezier coefficients of degree n from those of degree p <= n."""
-    from math import comb
-
-    E = np.zeros((n + 1, p + 1))
-    for i in range(n + 1):
-        for j in range(max(0, i - (n - p)), min(p, i) + 1):
-            E[i, j] = comb(p, j) * comb(n - p, i - j) / comb(n, i)
-    return E
+@lru_cache(maxsize=None)
+def _reduction(n: int) -> tuple[FloatArray, FloatArray]:
+    """The elevation ``E (n + 1, 3)`` of quadratic Bezier coefficients to degree n (the
+    identity raised by :func:`~concavehull_nurbs.geometry.bernstein.elevate`) and its
+    pseudo-inverse ``(3, n + 1)``."""
+    E = np.eye(3).reshape(1, 3, 1, 3)
+    while E.shape[1] - 1 < n:
+        E = elevate(E, 0)
+    E = E[0, :, 0, :]
+    return E, np.linalg.pinv(E)
 
 
 def quadratic_rows(net: FloatArray, ax: int) -> tuple[FloatArray, FloatArray]:
@@ -404,8 +407,8 @@ def quadratic_rows(net: FloatArray, ax: int) -> tuple[FloatArray, FloatArray]:
     n = x.shape[1] - 1
     if n == 2:
         return x, np.zeros(x.shape[0])
-    E = _elevation(2, n)
-    c = np.einsum("ji,kjmc->kimc", np.linalg.pinv(E).T, x)  # (k, 3, m, 4)
+    E, Einv = _reduction(n)
+    c = np.einsum("ij,kjmc->kimc", Einv, x)  # (k, 3, m, 4)
     back = np.einsum("ji,kimc->kjmc", E, c)
     w, w2 = x[..., 3], back[..., 3]
     with np.errstate(divide="ignore", invalid="ignore"):
