@@ -18,7 +18,6 @@ import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
 from OCP.BRepLib import BRepLib
-from OCP.Standard import Standard_Failure
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS
@@ -29,6 +28,7 @@ from ..geometry.surface import ClosedSurface, _close_multi_patch, _to_geomdl, af
 from ..geometry.validation import _check_size, _defect
 from ..geometry.trim import EdgeCurve, TrimRegion
 from ..tolerance import as_tolerance
+from .failures import OCCT_FAILURES
 from . import occ
 from .faces import curve_arrays, euler_genus, explore, face_area, face_bspline, flip_u, oriented_arrays
 
@@ -178,7 +178,7 @@ def brep_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> "B
         BRepLib.BuildCurves3d_s(solid)
     except GeometryKernelError as err:
         raise InvalidInputError(f"{where}: {err}", surface=index, source=source) from err
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"{where} could not be converted to NURBS ({err})", surface=index, source=source) from err
     fmap = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(solid, TopAbs_FACE, fmap)
@@ -229,7 +229,7 @@ def brep_surface(shell: Any, index: int, source: str | None, tol: TolLike) -> "B
         brep = occ.shape_to_bytes(original)
     except InvalidInputError as err:
         raise err.located(surface=index, source=source) from err
-    except (Standard_Failure, ValueError) as err:
+    except (*OCCT_FAILURES, ValueError) as err:
         raise InvalidInputError(f"{where}: a trimmed face could not be converted ({err})", surface=index, source=source) from err
     try:
         return BrepSurface.from_faces(

@@ -51,7 +51,6 @@ from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IGESControl import IGESControl_Controller, IGESControl_Reader, IGESControl_Writer
 from OCP.Interface import Interface_Static
 from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
-from OCP.Standard import Standard_Failure
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
 from OCP.TopoDS import TopoDS_Shape
@@ -62,6 +61,7 @@ from ..errors import GeometryKernelError, InvalidInputError
 from ..geometry.surface import ClosedSurface
 from .brep import brep_surface
 from .faces import count, explore, face_bspline, face_to_arrays, oriented_arrays
+from .failures import OCCT_FAILURES
 from .._typing import TolLike
 
 __all__ = [
@@ -149,7 +149,7 @@ def _read_with(reader: Any, path: Path, label: str) -> TopoDS_Shape:
     try:
         with _quiet_occt() as captured:
             status = reader.ReadFile(str(path))
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"not a readable {label} file ({err})", source=name) from err
     if status != IFSelect_ReturnStatus.IFSelect_RetDone:
         detail = _parser_message(captured)
@@ -162,7 +162,7 @@ def _read_with(reader: Any, path: Path, label: str) -> TopoDS_Shape:
         with _quiet_occt():
             roots = reader.TransferRoots()
             shape = reader.OneShape()
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"the {label} file is damaged: OCCT could not translate it ({err})", source=name) from err
     if not roots or shape.IsNull() or count(shape, TopAbs_FACE) == 0:
         raise InvalidInputError(
@@ -332,7 +332,7 @@ def shape_to_surfaces(
         for solid in explore(shape, TopAbs_SOLID):
             try:
                 shells.append(BRepClass3d.OuterShell_s(solid))
-            except Standard_Failure:  # pragma: no cover - OCCT fails only on damaged solids
+            except OCCT_FAILURES:  # pragma: no cover - OCCT fails only on damaged solids
                 shells.extend(explore(solid, TopAbs_SHELL))
         shells.extend(explore(shape, TopAbs_SHELL, TopAbs_SOLID))
     else:
@@ -357,7 +357,7 @@ def _count_outside(shape: Any, kind: Any, avoid: Any) -> int:
 def _outer(solid: Any) -> Any:
     try:
         return BRepClass3d.OuterShell_s(solid)
-    except Standard_Failure:  # pragma: no cover - OCCT fails only on damaged solids
+    except OCCT_FAILURES:  # pragma: no cover - OCCT fails only on damaged solids
         return explore(solid, TopAbs_SHELL)[0]
 
 
@@ -428,7 +428,7 @@ def write_step(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
                 raise GeometryKernelError(f"OCCT could not translate the shape to STEP ({status.name})")
             if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
                 raise GeometryKernelError(f"OCCT could not write the STEP file {p}")
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
     return p
 
@@ -462,7 +462,7 @@ def write_iges(shape: TopoDS_Shape, path: str | os.PathLike) -> Path:
             writer.ComputeModel()
             if not writer.Write(str(tmp)):
                 raise GeometryKernelError(f"OCCT could not write the IGES file {p}")
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed writing IGES: {err}") from err
     return p
 
@@ -522,7 +522,7 @@ def write_named_step(parts: Sequence[tuple[TopoDS_Shape, str, tuple[float, float
                 raise GeometryKernelError("OCCT could not translate the hull to STEP")
             if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
                 raise GeometryKernelError(f"OCCT could not write the STEP file {p}")
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed writing STEP: {err}") from err
     return p
 

@@ -13,12 +13,12 @@ import numpy as np
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.gp import gp_Pnt
-from OCP.Standard import Standard_Failure
 from OCP.StlAPI import StlAPI_Writer
 
 from .._files import atomic_path
 from ..palette import BRIDGE_COLOUR, COMPONENT_COLOURS, DRSP_COLOUR
 from ..errors import GeometryKernelError
+from .failures import OCCT_FAILURES
 from .occ import compound
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -133,7 +133,7 @@ def write_stl(hull: "ConcaveHull", path: Path, *, tolerance: float | None = None
             writer.ASCIIMode = False
             if not writer.Write(shape, str(tmp)):
                 raise GeometryKernelError(f"OCCT could not write STL to {path}")
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed writing STL: {err}") from err
 
 

@@ -12,7 +12,6 @@ from OCP.BRepGProp import BRepGProp
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_BSplineSurface
 from OCP.GProp import GProp_GProps
-from OCP.Standard import Standard_Failure
 from OCP.Geom import Geom_TrimmedCurve
 from OCP.Geom2d import Geom2d_TrimmedCurve
 from OCP.Geom2dConvert import Geom2dConvert
@@ -23,6 +22,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from .._typing import FloatArray
 from ..errors import InvalidInputError
+from .failures import OCCT_FAILURES
 
 __all__ = ["explore", "count", "face_area", "bspline_arrays", "face_bspline", "oriented_arrays", "face_to_arrays",
            "curve_arrays", "euler_genus", "flip_u"]
@@ -88,7 +88,7 @@ def face_bspline(face: Any, where: str) -> tuple[Geom_BSplineSurface, bool]:
         else:
             converted = TopoDS.Face_s(BRepBuilderAPI_NurbsConvert(face, True).Shape())
             surf = BRep_Tool.Surface_s(converted)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"{where} could not be converted to NURBS ({err})") from err
     if not isinstance(surf, Geom_BSplineSurface):
         raise InvalidInputError(f"{where} could not be converted to NURBS (got {type(surf).__name__})")
@@ -110,7 +110,7 @@ def face_bspline(face: Any, where: str) -> tuple[Geom_BSplineSurface, bool]:
         if not full.IsDone():
             raise InvalidInputError(f"{where} could not be converted to NURBS")
         a_face, a_full = face_area(converted), face_area(full.Face())
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"{where} could not be converted to NURBS ({err})") from err
     if not a_full > 0:
         raise InvalidInputError(f"{where} has a degenerate underlying surface")

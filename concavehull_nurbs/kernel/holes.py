@@ -39,13 +39,13 @@ from OCP.BRepGProp import BRepGProp_Face
 from OCP.GCPnts import GCPnts_QuasiUniformDeflection
 from OCP.gp import gp_Pnt, gp_Vec
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-from OCP.Standard import Standard_Failure
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_VERTEX
 from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from ..errors import GeometryKernelError
+from .failures import OCCT_FAILURES
 
 __all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops", "section_loops"]
 
@@ -157,7 +157,7 @@ def _unify(shape: TopoDS_Shape) -> TopoDS_Shape:
         op.Build()
         out = op.Shape()
         return shape if out.IsNull() else out
-    except Standard_Failure:  # pragma: no cover - the original topology is as good a start
+    except OCCT_FAILURES:  # pragma: no cover - the original topology is as good a start
         return shape
 
 
@@ -273,7 +273,7 @@ def _smooth_regions(brep: _Brep) -> list[list[int]]:
         probe = np.quantile(t, [0.2, 0.5, 0.8])
         try:
             n0, n1 = brep.normals(k, faces[0], probe), brep.normals(k, faces[1], probe)
-        except Standard_Failure:  # pragma: no cover - an edge without its curve on a face
+        except OCCT_FAILURES:  # pragma: no cover - an edge without its curve on a face
             continue
         if np.all(np.sum(n0 * n1, axis=1) >= np.cos(SMOOTH_ANGLE)):
             parent[find(faces[0])] = find(faces[1])
@@ -302,6 +302,18 @@ def _components(brep: _Brep, vec: int) -> list[frozenset[int]]:
     for k in edges:
         out.setdefault(find(brep.ends[k][0]), set()).add(k)
     return [frozenset(s) for s in out.values()]
+
+
+def _is_circuit(brep: _Brep, edges: frozenset[int]) -> bool:
+    """Whether the edges form one closed chain (connected, every vertex of even degree); a
+    candidate made of two disjoint cycles (the wires of a face split where solids touched)
+    is not a rim."""
+    import networkx as nx
+
+    graph = nx.MultiGraph()
+    for k in edges:
+        graph.add_edge(*brep.ends[k], key=k)
+    return nx.is_eulerian(graph)
 
 
 def _ordered(brep: _Brep, edges: frozenset[int], points: dict[int, FloatArray] | None = None) -> FloatArray:
@@ -462,7 +474,7 @@ def _rims(shape: TopoDS_Shape, genus: int | None) -> list[BrepLoop]:
         for lp in chosen:
             pts = {k: brep.fine_points(k, RIM_DEFLECTION * lp.length) for k in lp.edges}
             fine.append(BrepLoop(lp.edges, _ordered(brep, lp.edges, pts)))
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed while reading the edges of a solid: {err}") from err
     return fine
 
@@ -492,7 +504,8 @@ def _select(
     brep: _Brep, faces: dict[int, int], candidates: list[frozenset[int]], witnesses: list[FloatArray], genus: int | None
 ) -> list[BrepLoop]:
     """Steps 3 to 5 of the module description on a list of candidate edge sets."""
-    loops = [BrepLoop(e, _ordered(brep, e)) for e in dict.fromkeys(candidates) if _reduce(_mask(e), faces)]
+    loops = [BrepLoop(e, _ordered(brep, e)) for e in dict.fromkeys(candidates)
+             if _reduce(_mask(e), faces) and _is_circuit(brep, e)]
     if not loops:
         return []
     grow = 2 * PUSH_DEPTH * brep.size
@@ -582,7 +595,7 @@ def iso_loops(shape: TopoDS_Shape, *, n: int = ISO_LOOPS, samples: int = ISO_SAM
                     closed = np.vstack([pts, pts[:1]])
                     length = float(np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)))
                     out.append((round(length, 9), tuple(np.round(pts.mean(axis=0), 9)), pts))
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed while reading the faces of a solid: {err}") from err
     out.sort(key=lambda e: (e[0], e[1]))
     return [e[2] for e in out]
@@ -649,6 +662,6 @@ def section_loops(
             if len(poly) < 4 or np.linalg.norm(poly[0] - poly[-1]) > tol:
                 continue  # an open chain
             out.append(poly[:-1])
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed while cutting a solid by a plane: {err}") from err
     return out

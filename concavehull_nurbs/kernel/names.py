@@ -13,7 +13,6 @@ from typing import Any, Sequence
 import numpy as np
 
 from OCP.IFSelect import IFSelect_ReturnStatus
-from OCP.Standard import Standard_Failure
 from OCP.STEPCAFControl import STEPCAFControl_Reader
 from OCP.TCollection import TCollection_ExtendedString
 from OCP.TDataStd import TDataStd_Name
@@ -25,6 +24,7 @@ from OCP.TopoDS import TopoDS_Shape
 from OCP.XCAFDoc import XCAFDoc_DocumentTool
 
 from .faces import explore
+from .failures import OCCT_FAILURES
 
 __all__ = ["NamedShape", "step_part_names", "assembly_part_names", "name_shells"]
 
@@ -63,7 +63,7 @@ def step_part_names(path: str | os.PathLike) -> list[NamedShape]:
     try:
         if reader.ReadFile(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone or not reader.Transfer(doc):
             return []
-    except Standard_Failure:
+    except OCCT_FAILURES:
         return []
     tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
     out: list[NamedShape] = []

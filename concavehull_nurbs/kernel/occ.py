@@ -31,7 +31,6 @@ from OCP.Geom import Geom_BSplineSurface
 from OCP.GProp import GProp_GProps
 from OCP.gp import gp_Pnt
 from OCP.ShapeFix import ShapeFix_Solid
-from OCP.Standard import Standard_Failure
 from OCP.TColgp import TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
 from OCP.TopAbs import (
@@ -51,6 +50,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Edge, TopoDS_Shape, TopoD
 from ..errors import GeometryKernelError
 from ..geometry.surface import ClosedSurface, PatchData
 from .._typing import FloatArray
+from .failures import OCCT_FAILURES
 
 __all__ = [
     "patch_to_bspline",
@@ -65,6 +65,7 @@ __all__ = [
     "compound",
     "FuseOutcome",
     "fuse",
+    "swept_as_bspline",
     "classify_point",
     "shells_of",
     "outer_shell",
@@ -108,7 +109,7 @@ def patch_to_bspline(patch: PatchData) -> Geom_BSplineSurface:
         if np.allclose(w, w.flat[0], rtol=0, atol=0):
             return Geom_BSplineSurface(poles, uk, vk, um, vm, patch.degree_u, patch.degree_v)
         return Geom_BSplineSurface(poles, weights, uk, vk, um, vm, patch.degree_u, patch.degree_v)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT rejected a NURBS patch: {err}") from err
 
 
@@ -154,7 +155,7 @@ def surface_to_faces(
         if seams and k in seams:
             try:
                 geom = _moved_seams(geom, seams[k])
-            except Standard_Failure as err:
+            except OCCT_FAILURES as err:
                 raise GeometryKernelError(f"OCCT could not move the seam of {surface.label}: {err}") from err
         maker = BRepBuilderAPI_MakeFace(geom, tol)
         if not maker.IsDone():
@@ -244,7 +245,7 @@ def surface_to_solid(
             for f in shapes_of(sewed, TopAbs_FACE):
                 builder.Add(shell, f)
             shell.Closed(True)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed on {surface.label}: {err}") from err
     return solid_from_shell(shell, label=surface.label)
 
@@ -260,7 +261,7 @@ def tight_bounding_box(shape: TopoDS_Shape) -> FloatArray:
         if shape.ShapeType() in (TopAbs_SOLID, TopAbs_SHELL) and count_faces(shape) > _PRUNE_FACES:
             return _pruned_optimal_box(shape)
         BRepBndLib.AddOptimal_s(shape, box, False, True)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not bound the shape: {err}") from err
     x0, y0, z0, x1, y1, z1 = box.Get()
     return np.array([[x0, y0, z0], [x1, y1, z1]])
@@ -334,7 +335,7 @@ def transform_shape(shape: TopoDS_Shape, matrix: FloatArray, translation: FloatA
         g.SetVectorialPart(gp_Mat(*m.ravel()))
         g.SetTranslationPart(gp_XYZ(*t))
         return BRepBuilderAPI_GTransform(shape, g, True).Shape()
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not transform the shape: {err}") from err
 
 
@@ -440,9 +441,29 @@ def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None, glue: bo
                         mark(g, index)
                 elif not op.IsDeleted(f):
                     mark(f, index)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed to fuse {len(solids)} solids: {err}") from err
     return FuseOutcome(shape, edges, origin)
+
+
+def swept_as_bspline(shape: TopoDS_Shape) -> TopoDS_Shape:
+    """The shape with its faces on surfaces of revolution, of extrusion and offset surfaces
+    as B-spline faces (``ShapeCustom::ConvertToBSpline``, exact); other faces as they are.
+
+    OCCT's Boolean cannot fuse solids whose surfaces of revolution coincide (a pin filling a
+    hole, both read from IGES surface entities); it fuses their B-spline forms.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT fails.
+    """
+    from OCP.ShapeCustom import ShapeCustom
+
+    try:
+        return ShapeCustom.ConvertToBSpline_s(shape, True, True, True)
+    except OCCT_FAILURES as err:
+        raise GeometryKernelError(f"OCCT could not convert swept surfaces to B-splines: {err}") from err
 
 
 def classify_point(solid: TopoDS_Shape, point: Sequence[float], *, tol: float = 1e-7) -> str:
@@ -450,7 +471,7 @@ def classify_point(solid: TopoDS_Shape, point: Sequence[float], *, tol: float = 
     try:
         clf = BRepClass3d_SolidClassifier(solid, gp_Pnt(*map(float, point)), float(tol))
         state = clf.State()
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not classify a point: {err}") from err
     if state == TopAbs_IN:
         return "in"
@@ -469,7 +490,7 @@ class PointClassifier:
         self._solid = solid
         try:
             self._clf = BRepClass3d_SolidClassifier(solid)
-        except Standard_Failure as err:  # pragma: no cover - only damaged solids
+        except OCCT_FAILURES as err:  # pragma: no cover - only damaged solids
             raise GeometryKernelError(f"OCCT could not prepare a point classifier: {err}") from err
 
     def inside(self, points: Sequence[Sequence[float]], *, tol: float = 1e-7) -> NDArray[np.bool_]:
@@ -479,7 +500,7 @@ class PointClassifier:
             for k, p in enumerate(points):
                 self._clf.Perform(gp_Pnt(*map(float, p)), float(tol))
                 out[k] = self._clf.State() == TopAbs_IN
-        except Standard_Failure as err:
+        except OCCT_FAILURES as err:
             raise GeometryKernelError(f"OCCT could not classify a point: {err}") from err
         return out
 
@@ -493,7 +514,7 @@ def outer_shell(solid: TopoDS_Solid) -> TopoDS_Shell:
     """``BRepClass3d.OuterShell_s``: the shell bounding a solid from outside."""
     try:
         shell = BRepClass3d.OuterShell_s(TopoDS.Solid_s(solid))
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not find the outer shell: {err}") from err
     if shell.IsNull():
         raise GeometryKernelError("OCCT found no outer shell")
@@ -529,7 +550,7 @@ def solid_with_volume(shell: TopoDS_Shell, *, label: str = "a shell", eps: float
         fixer = ShapeFix_Solid(maker.Solid())
         fixer.Perform()
         solids = shapes_of(fixer.Solid(), TopAbs_SOLID)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not make a solid of {label}: {err}") from err
     if len(solids) != 1:
         raise GeometryKernelError(f"OCCT made {len(solids)} solids of {label}, expected 1")
@@ -595,7 +616,7 @@ def triangulate(
             tris.append(t + offset)
             owner.append(np.full(m, k, dtype=np.intp))
             offset += n
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not triangulate a shape: {err}") from err
     if not verts:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.intp), np.zeros(0, dtype=np.intp)
@@ -613,7 +634,7 @@ def edge_polyline(edge: TopoDS_Edge, *, n: int = 64) -> FloatArray:
         else:
             params = list(np.linspace(a, b, n))
         pts = np.array([[q.X(), q.Y(), q.Z()] for q in (curve.Value(t) for t in params)])
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not sample an edge: {err}") from err
     if edge.Orientation() == TopAbs_REVERSED:
         pts = pts[::-1]
@@ -631,7 +652,7 @@ def shape_distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
         if not dist.IsDone():
             raise GeometryKernelError("OCCT could not compute a distance")
         return float(dist.Value())
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not compute a distance: {err}") from err
 
 
@@ -643,7 +664,7 @@ def section_is_empty(a: TopoDS_Shape, b: TopoDS_Shape) -> bool:
         if not sec.IsDone():
             raise GeometryKernelError("OCCT could not intersect two shapes")
         return len(shapes_of(sec.Shape(), TopAbs_EDGE)) == 0
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not intersect two shapes: {err}") from err
 
 
@@ -660,7 +681,7 @@ def shape_to_bytes(shape: TopoDS_Shape) -> bytes:
     buf = io.BytesIO()
     try:
         BinTools.Write_s(shape, buf)
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not serialise a shape: {err}") from err
     return buf.getvalue()
 
@@ -670,7 +691,7 @@ def shape_from_bytes(data: bytes) -> TopoDS_Shape:
     shape = TopoDS_Shape()
     try:
         BinTools.Read_s(shape, io.BytesIO(data))
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not read a serialised shape: {err}") from err
     cast = {
         TopAbs_SOLID: TopoDS.Solid_s, TopAbs_SHELL: TopoDS.Shell_s, TopAbs_FACE: TopoDS.Face_s,

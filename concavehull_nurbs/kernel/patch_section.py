@@ -34,14 +34,13 @@ from OCP.GeomAPI import GeomAPI_IntSS
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.ShapeAnalysis import ShapeAnalysis_Surface
-from OCP.Standard import Standard_Failure
-from OCP.StdFail import StdFail_UndefinedDerivative
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_OUT
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 
 from .._typing import FloatArray
 from ..errors import GeometryKernelError
 from ..geometry.surface import PatchData
+from .failures import OCCT_FAILURES
 from . import occ
 
 __all__ = ["FaceIndex", "SectionSamples", "interior_face", "section_samples"]
@@ -74,7 +73,7 @@ def interior_face(patch: PatchData, margin: float, *, tol: float = 1e-7) -> Topo
         if not maker.IsDone():
             raise GeometryKernelError("OCCT could not make a face of a NURBS patch")
         return maker.Face()
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not make a face of a NURBS patch: {err}") from err
 
 
@@ -97,7 +96,7 @@ class FaceIndex:
                 BRepBndLib.Add_s(face, box)  # contains the face (grown by its tolerance)
                 x0, y0, z0, x1, y1, z1 = box.Get()
                 boxes[k] = ((x0, y0, z0), (x1, y1, z1))
-        except Standard_Failure as err:
+        except OCCT_FAILURES as err:
             raise GeometryKernelError(f"OCCT could not bound the faces of a solid: {err}") from err
         #: (n, 2, 3) float: lower and upper corners of every face's box
         self.boxes = boxes
@@ -145,7 +144,7 @@ class FaceIndex:
                 self._classifier.Perform(gp_Pnt(*map(float, p)), float(tol))
                 state = self._classifier.State()
                 out[k] = 1 if state == TopAbs_IN else (-1 if state == TopAbs_OUT else 0)
-        except Standard_Failure as err:
+        except OCCT_FAILURES as err:
             raise GeometryKernelError(f"OCCT could not classify a point: {err}") from err
         return out
 
@@ -272,7 +271,7 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
             other = index.faces[j]
             try:
                 inter = GeomAPI_IntSS(trimmed, index.cutting_surface(j), tol)
-            except StdFail_UndefinedDerivative:  # no Standard_Failure in Python: a degenerate point
+            except OCCT_FAILURES:  # a degenerate point (StdFail_UndefinedDerivative)
                 inter = None
             if inter is None or not inter.IsDone():
                 _boolean_section(face, other, out)
@@ -289,6 +288,6 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
                     if index.on_face(j, p):
                         out.add(p, d)
                 out.curves += 1
-    except (Standard_Failure, StdFail_UndefinedDerivative) as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not intersect a DRSP with an input's faces: {err}") from err
     return out.result()

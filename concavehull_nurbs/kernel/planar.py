@@ -18,7 +18,6 @@ from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.Geom import Geom_BSplineCurve
 from OCP.gp import gp_Pnt
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-from OCP.Standard import Standard_Failure
 from OCP.TColgp import TColgp_Array1OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
@@ -27,6 +26,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from ..errors import GeometryKernelError, InvalidInputError
 from .faces import curve_arrays as _curve_arrays
+from .failures import OCCT_FAILURES
 from ..geometry.curve import ClosedCurve, join_segments, make_curve
 
 __all__ = ["curve_face", "fuse_outer", "loop_segments", "hull_compound_2d", "curves_from_cadquery"]
@@ -72,7 +72,7 @@ def curve_wire(ctrlw: FloatArray, knots: FloatArray, degree: int) -> Any:
         if not maker.IsDone():
             raise GeometryKernelError("OCCT could not chain the edges of a curve into a wire")
         return maker.Wire()
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not build edges from a curve: {err}") from err
 
 
@@ -173,7 +173,7 @@ def fuse_outer(curves: Sequence[ClosedCurve]) -> list[tuple[ClosedCurve, Any]]:
         unify.Build()
         shape = unify.Shape()
         loops = [_outer_loop(f) for f in _faces(shape)]
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed fusing {len(curves)} planar faces: {err}") from err
     except InvalidInputError as err:
         raise GeometryKernelError(f"the fused outline is not a simple closed curve: {err}") from err

@@ -21,6 +21,7 @@ from OCP.TopoDS import TopoDS_Shape
 from .._typing import FloatArray
 from ..errors import GeometryKernelError
 from . import occ
+from .failures import OCCT_FAILURES
 
 __all__ = ["cut_by_plane", "section_mesh", "void_solids"]
 
@@ -68,7 +69,7 @@ def cut_by_plane(shape: TopoDS_Shape, origin: Sequence[float], normal: Sequence[
     try:
         cut = BRepAlgoAPI_Cut(shape, box)
         ok = cut.IsDone()
-    except Exception as err:  # OCCT raises Standard_Failure subclasses
+    except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not cut the solid by the section plane: {err}") from err
     if not ok:
         raise GeometryKernelError("OCCT could not cut the solid by the section plane")

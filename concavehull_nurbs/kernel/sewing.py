@@ -8,6 +8,11 @@ fraction of the model's size (the diagonal of its bounding box): ``1e-7``, ``1e-
 that is larger (so ``--tol`` can raise it). It stops at the first tolerance that leaves no
 free edge. No tolerance is ever above half the shortest edge of the faces, so that two
 distinct edges (or the two ends of one) are never merged.
+
+Solids that touch along faces (a pin in a hole it fills, a bolt's head on a plate) have edges
+where four faces meet, and sewing pairs them arbitrarily: a pin's shank and the hole's wall
+become a closed shell of no volume, or a bracket and its bolt one shell touching itself.
+:func:`touching_solids` then tells the solids apart (:func:`sew_faces` calls it).
 """
 from __future__ import annotations
 
@@ -15,13 +20,14 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+import numpy as np
+
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
 from OCP.Bnd import Bnd_Box
 from OCP.GCPnts import GCPnts_AbscissaPoint
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.Standard import Standard_Failure
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL
 from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopExp import TopExp
@@ -31,6 +37,7 @@ from .._typing import TolLike
 from ..errors import InvalidInputError
 from ..tolerance import as_tolerance
 from .faces import explore
+from .failures import OCCT_FAILURES
 
 __all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces"]
 
@@ -40,6 +47,8 @@ class SewingWarning(UserWarning):
 
 #: the first fractions of the model size tried, before ``Tolerance.sewing``
 FIRST_STEPS = (1e-7, 1e-6)
+#: largest edge tolerance of solids told apart, relative to the sewing tolerance
+SPLIT_TOLERANCE = 10.0
 
 
 @dataclass(frozen=True)
@@ -58,6 +67,9 @@ class Sewn:
         How many faces were sewn.
     free_edges : int
         Free edges left (0: every shell is closed).
+    separated : bool
+        Sewing joined solids that touch along faces; ``shells`` are those of the solids told
+        apart by :func:`touching_solids`.
     """
 
     shells: list
@@ -65,6 +77,7 @@ class Sewn:
     size: float
     faces: int
     free_edges: int
+    separated: bool = False
 
     def message(self, source: str | None) -> str:
         """One line saying what was sewn, at which tolerance."""
@@ -74,6 +87,7 @@ class Sewn:
             f"{source or 'the shape'}: {self.faces} face{'s' if self.faces != 1 else ''} sewn into "
             f"{n} {closed}shell{'s' if n != 1 else ''} at tolerance {self.tolerance:.3g} "
             f"({self.tolerance / self.size:.2g} of the model size {self.size:.6g})"
+            + ("; solids touching along faces told apart" if self.separated else "")
         )
 
 
@@ -100,7 +114,7 @@ def _shortest_edge(faces: Sequence[Any]) -> float:
             continue
         try:
             length = GCPnts_AbscissaPoint.Length_s(BRepAdaptor_Curve(edge))
-        except Standard_Failure:  # an edge without a 3D curve: its length is not needed
+        except OCCT_FAILURES:  # an edge without a 3D curve: its length is not needed
             continue
         if length > 0:
             shortest = min(shortest, length)
@@ -179,6 +193,152 @@ def sew_faces(faces: Sequence[Any], *, size: float, tol: TolLike = None, source:
             shells, free = _sew_at(faces, used)
             if free == 0:
                 break
-    except Standard_Failure as err:
+    except OCCT_FAILURES as err:
         raise InvalidInputError(f"OCCT could not sew the loose faces into shells ({err})", source=source) from err
+    apart = touching_solids(shells, tolerance=used, size=size) if free == 0 and len(shells) > 1 else None
+    if apart is not None:
+        return Sewn(apart, used, size, len(faces), free, separated=True)
     return Sewn(shells, used, size, len(faces), free)
+
+
+def _boxes(shapes: Sequence[Any], grow: float) -> list[tuple[float, ...]]:
+    out = []
+    for s in shapes:
+        box = Bnd_Box()
+        BRepBndLib.Add_s(s, box, False)
+        box.Enlarge(grow)
+        out.append(box.Get())
+    return out
+
+
+def _volume(shell: Any) -> float:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shell, props, 1e-9)
+    return float(props.Mass())
+
+
+def _largest_edge_tolerance(shape: Any) -> float:
+    emap = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_EDGE, emap)
+    return max((BRep_Tool.Tolerance_s(TopoDS.Edge_s(emap.FindKey(i))) for i in range(1, emap.Extent() + 1)), default=0.0)
+
+
+def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> list | None:
+    """The shells of the solids that sewn shells touching along faces bound, or None.
+
+    Sewing pairs the four faces at an edge where two solids touch arbitrarily. When it
+    paired faces of two solids (a sewn shell of no volume, or one that touches itself: it
+    holds both faces of a coinciding pair), the faces are split into the cells of space they
+    bound (``BOPAlgo_MakerVolume``; coinciding faces become one face of two cells) and the
+    cells that are solids are chosen from the outside in: a face piece that came from ``m``
+    input faces (1, or 2 where solids touch) has ``m`` of its sides inside solids, and the
+    outside is no solid. A gap enclosed between touching solids (a bolt's clearance under
+    its head) is a cell that is no solid.
+
+    Parameters
+    ----------
+    shells : sequence of TopoDS_Shell
+        Closed sewn shells.
+    tolerance : float
+        The sewing tolerance (the fuzzy value of the split).
+    size : float
+        The model's size.
+
+    Returns
+    -------
+    list of TopoDS_Shell or None
+        The shells of the solids (each solid's shells, solids in the order OCCT gives the
+        cells; copies sharing no face). None when the sewn shells are right as they are, or
+        when the cells are not consistent, their edges are looser than ``SPLIT_TOLERANCE``
+        times the sewing tolerance, or their volumes do not add up to the sewn shells' (then
+        the sewn shells are kept).
+    """
+    from OCP.BOPAlgo import BOPAlgo_MakerVolume
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+    from OCP.TopAbs import TopAbs_SOLID
+    from OCP.TopTools import TopTools_ListOfShape
+
+    boxes = np.array(_boxes(shells, tolerance))  # (n, 6): lo, hi
+    overlap = np.all((boxes[:, None, :3] <= boxes[None, :, 3:]) & (boxes[None, :, :3] <= boxes[:, None, 3:]), axis=2)
+    np.fill_diagonal(overlap, False)
+    flat = [i for i, sh in enumerate(shells) if abs(_volume(sh)) <= 1e-9 * size ** 3]
+    if not overlap.any() and not flat:
+        return None
+    faces = [(f, i) for i, sh in enumerate(shells) for f in explore(sh, TopAbs_FACE)]
+    try:
+        maker = BOPAlgo_MakerVolume()
+        args = TopTools_ListOfShape()
+        for f, _ in faces:
+            args.Append(f)
+        maker.SetArguments(args)
+        maker.SetRunParallel(False)
+        maker.SetNonDestructive(True)  # the sewn shells are kept when the split is refused
+        maker.SetFuzzyValue(float(tolerance))
+        maker.Perform()
+        if maker.HasErrors():
+            return None
+        cells = explore(maker.Shape(), TopAbs_SOLID)
+        # each face piece: the cells on its sides, and the input faces (shells) it came from
+        pieces: list[list] = []  # [face, cells, shells]
+        index: dict[int, list[int]] = {}
+
+        def find(face: Any) -> int | None:
+            for k in index.get(hash(face), []):
+                if pieces[k][0].IsSame(face):
+                    return k
+            return None
+
+        for c, cell in enumerate(cells):
+            for f in explore(cell, TopAbs_FACE):
+                k = find(f)
+                if k is None:
+                    index.setdefault(hash(f), []).append(len(pieces))
+                    pieces.append([f, [], []])
+                    k = len(pieces) - 1
+                if c not in pieces[k][1]:
+                    pieces[k][1].append(c)
+        for f, i in faces:
+            images = list(maker.Modified(f)) or ([] if maker.IsDeleted(f) else [f])
+            for im in images:
+                k = find(im)
+                if k is not None:
+                    pieces[k][2].append(i)
+    except OCCT_FAILURES:
+        return None
+    # sewing went wrong only where a piece of two coinciding faces lies on one sewn shell
+    if not flat and not any(len(sh) == 2 and sh[0] == sh[1] for _, _, sh in pieces):
+        return None
+    solid: list[int | None] = [None] * len(cells)
+    sides = [(cs, len(sh)) for _, cs, sh in pieces]
+    if any(m not in (1, 2) or len(cs) not in (1, 2) for cs, m in sides):
+        return None
+    changed = True
+    while changed:  # from the outside in: x_a + x_b = m, the outside 0
+        changed = False
+        for cs, m in sides:
+            known = [solid[c] for c in cs]
+            if len(cs) == 1 and known[0] is None:
+                solid[cs[0]], changed = m, True
+            elif len(cs) == 2 and (known[0] is None) != (known[1] is None):
+                a, b = cs if known[0] is not None else cs[::-1]
+                solid[b], changed = m - solid[a], True
+    if any(x not in (0, 1) for x in solid):
+        return None
+    if any((solid[cs[0]] if len(cs) == 1 else solid[cs[0]] + solid[cs[1]]) != m for cs, m in sides):
+        return None
+    chosen = [cell for c, cell in enumerate(cells) if solid[c]]
+    # the split can build faces whose edges OCCT only bounds loosely (seen on IGES surfaces
+    # of revolution: an edge of tolerance 9 on a part of size 143), whose areas and volumes
+    # are then wrong: the solids must keep the sewing's precision and the sewn volume
+    sewn_volume = sum(abs(_volume(sh)) for sh in shells)
+    if not chosen or max(_largest_edge_tolerance(c) for c in chosen) > SPLIT_TOLERANCE * max(tolerance, 1e-7):
+        return None
+    if abs(sum(_volume(c) for c in chosen) - sewn_volume) > 1e-6 * sewn_volume:
+        return None
+    out = []
+    for cell in chosen:
+        out.extend(explore(BRepBuilderAPI_Copy(cell).Shape(), TopAbs_SHELL))
+    return out

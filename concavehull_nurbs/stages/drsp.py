@@ -487,7 +487,11 @@ def _section_patches(
     for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
         origin = centre + d * frame[2]
         found = []
-        for sec in section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size):
+        try:
+            secs = section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size)
+        except GeometryKernelError:  # OCCT could not cut the union by this plane: the next one
+            continue
+        for sec in secs:
             flat = (sec - origin) @ frame[:2].T
             if abs(_winding(flat, np.zeros(2))) < 0.5:
                 continue

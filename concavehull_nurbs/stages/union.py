@@ -243,7 +243,8 @@ def _seams_away(
 
 def _fuse_seams_away(members, surfaces, solids, samplers, t: Tolerance, size: float):
     """``(solids, FuseOutcome, valid)``: the fuse of the members with their seams moved off the
-    others (:func:`_seams_away`), or of the solids as given when that fails or is invalid."""
+    others (:func:`_seams_away`), or of the solids as given when that fails or is invalid, or
+    of their B-spline forms (:func:`occ.swept_as_bspline`) when that fails too."""
     seams = _seams_away(members, surfaces, samplers, size)
     given = {m: solids[m] for m in members}
     if seams:
@@ -255,8 +256,24 @@ def _fuse_seams_away(members, surfaces, solids, samplers, t: Tolerance, size: fl
                 return moved, outcome, True
         except GeometryKernelError:
             pass
-    outcome = occ.fuse([given[m] for m in members])
-    return given, outcome, occ.is_valid(outcome.shape)
+    outcome, failed = None, None
+    try:
+        outcome = occ.fuse([given[m] for m in members])
+        if occ.is_valid(outcome.shape):
+            return given, outcome, True
+    except GeometryKernelError as err:
+        failed = err
+    # coinciding surfaces of revolution (IGES surface entities) fuse only as B-splines
+    try:
+        swept = {m: occ.swept_as_bspline(given[m]) for m in members}
+        retried = occ.fuse([swept[m] for m in members])
+        if occ.is_valid(retried.shape):
+            return swept, retried, True
+    except GeometryKernelError:
+        pass
+    if failed is not None:
+        raise failed
+    return given, outcome, False
 
 
 def _fuse_component(
