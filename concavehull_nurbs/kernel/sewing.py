@@ -49,6 +49,9 @@ class SewingWarning(UserWarning):
 FIRST_STEPS = (1e-7, 1e-6)
 #: largest edge tolerance of solids told apart, relative to the sewing tolerance
 SPLIT_TOLERANCE = 10.0
+#: most faces split into cells to tell touching solids apart (the split of the 62 faces of a
+#: five-part assembly takes about a second)
+SPLIT_FACES = 2000
 
 
 @dataclass(frozen=True)
@@ -254,7 +257,7 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
         cells; copies sharing no face). None when the sewn shells are right as they are, or
         when the cells are not consistent, their edges are looser than ``SPLIT_TOLERANCE``
         times the sewing tolerance, or their volumes do not add up to the sewn shells' (then
-        the sewn shells are kept).
+        the sewn shells are kept). Files of more than ``SPLIT_FACES`` faces are not split.
     """
     from OCP.BOPAlgo import BOPAlgo_MakerVolume
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
@@ -264,10 +267,11 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     boxes = np.array(_boxes(shells, tolerance))  # (n, 6): lo, hi
     overlap = np.all((boxes[:, None, :3] <= boxes[None, :, 3:]) & (boxes[None, :, :3] <= boxes[:, None, 3:]), axis=2)
     np.fill_diagonal(overlap, False)
-    flat = [i for i, sh in enumerate(shells) if abs(_volume(sh)) <= 1e-9 * size ** 3]
-    if not overlap.any() and not flat:
-        return None
+    volumes = [_volume(sh) for sh in shells]
+    flat = [i for i, v in enumerate(volumes) if abs(v) <= 1e-9 * size ** 3]
     faces = [(f, i) for i, sh in enumerate(shells) for f in explore(sh, TopAbs_FACE)]
+    if (not overlap.any() and not flat) or len(faces) > SPLIT_FACES:
+        return None
     try:
         maker = BOPAlgo_MakerVolume()
         args = TopTools_ListOfShape()
@@ -333,7 +337,7 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     # the split can build faces whose edges OCCT only bounds loosely (seen on IGES surfaces
     # of revolution: an edge of tolerance 9 on a part of size 143), whose areas and volumes
     # are then wrong: the solids must keep the sewing's precision and the sewn volume
-    sewn_volume = sum(abs(_volume(sh)) for sh in shells)
+    sewn_volume = sum(abs(v) for v in volumes)
     if not chosen or max(_largest_edge_tolerance(c) for c in chosen) > SPLIT_TOLERANCE * max(tolerance, 1e-7):
         return None
     if abs(sum(_volume(c) for c in chosen) - sewn_volume) > 1e-6 * sewn_volume:
