@@ -230,6 +230,10 @@ def read_cad_file(path: str | os.PathLike, *, tol: TolLike = None, solids_only: 
 
 
 # ---------------------------------------------------------------------------- conversion
+#: free edges closer than this fraction of the model size are named as a gap ``--tol`` can sew
+GAP_HINT = 1e-3
+
+
 def _free_edge_count(shell: Any, tol: float) -> int:
     fb = ShapeAnalysis_FreeBounds(shell, tol, False, False)
     return count(fb.GetClosedWires(), TopAbs_EDGE) + count(fb.GetOpenWires(), TopAbs_EDGE)
@@ -244,12 +248,18 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, 
     was_sewn = sewn is not None and any(shell.IsSame(s) for s in sewn.shells)
     free = _free_edge_count(shell, 1e-7)
     if free:
-        after = ""
+        after = hint = ""
         if was_sewn:
+            from .sewing import free_edge_gap
+
             after = f" after sewing at tolerance {sewn.tolerance:.3g} ({sewn.tolerance / sewn.size:.2g} of the model size)"
+            gap = free_edge_gap(shell, sewn.shells)
+            if gap is not None and sewn.tolerance < gap <= GAP_HINT * sewn.size:
+                wider = float(f"{1.05 * gap:.2g}")
+                hint = f" (its free edges are up to {gap:.2g} apart: a tolerance of {wider:g}, --tol {wider:g}, would sew them)"
         raise InvalidInputError(
             f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
-            f"only one face (free edges){after}; a closed shell is needed",
+            f"only one face (free edges){after}; a closed shell is needed{hint}",
             surface=index,
             source=source,
         )

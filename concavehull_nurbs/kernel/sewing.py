@@ -39,7 +39,7 @@ from ..tolerance import as_tolerance
 from .faces import explore
 from .failures import OCCT_FAILURES
 
-__all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces"]
+__all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces", "touching_solids", "free_edge_gap"]
 
 
 class SewingWarning(UserWarning):
@@ -346,3 +346,73 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     for cell in chosen:
         out.extend(explore(BRepBuilderAPI_Copy(cell).Shape(), TopAbs_SHELL))
     return out
+
+
+def _free_edges(shell: Any) -> list:
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopExp import TopExp_Explorer
+
+    bounds = ShapeAnalysis_FreeBounds(shell, 1e-7, False, False)
+    edges = []
+    for wires in (bounds.GetClosedWires(), bounds.GetOpenWires()):
+        exp = TopExp_Explorer(wires, TopAbs_EDGE)
+        while exp.More():
+            edges.append(TopoDS.Edge_s(exp.Current()))
+            exp.Next()
+    return edges
+
+
+def free_edge_gap(shell: Any, shells: Sequence[Any] = (), *, most: int = 64, samples: int = 9) -> float | None:
+    """How far the free edges of a shell are from the other free edges: the largest distance
+    from a point of one of its free edges to the nearest other free edge (of it or of
+    ``shells``).
+
+    A shell left open by a gap wider than the sewing tolerance has its free edges across the
+    gap from other free edges (its own, or a face sewing left alone), so this is the gap's
+    width; a shell missing a face has free edges around the hole, about an edge's length apart.
+
+    Parameters
+    ----------
+    shell : TopoDS_Shell
+    shells : sequence of TopoDS_Shell
+        The other shells sewn with it.
+    most : int
+        More free edges than this in all: not measured.
+    samples : int
+        Points per free edge (inside it, not at its ends).
+
+    Returns
+    -------
+    float or None
+        None when the shell has no free edge, there is no other free edge, there are more
+        than ``most``, or OCCT fails.
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.TopoDS import TopoDS_Compound
+
+    try:
+        own = _free_edges(shell)
+        every = own + [e for sh in shells if not sh.IsSame(shell) for e in _free_edges(sh)]
+        if not own or len(every) < 2 or len(every) > most:
+            return None
+        gap = 0.0
+        builder = BRep_Builder()
+        for k, edge in enumerate(own):
+            others = TopoDS_Compound()
+            builder.MakeCompound(others)
+            for j, e in enumerate(every):
+                if j != k:
+                    builder.Add(others, e)
+            curve = BRepAdaptor_Curve(edge)
+            a, b = curve.FirstParameter(), curve.LastParameter()
+            for f in (np.arange(samples) + 0.5) / samples:
+                point = BRepBuilderAPI_MakeVertex(curve.Value(a + f * (b - a))).Vertex()
+                dist = BRepExtrema_DistShapeShape(point, others)
+                if not dist.IsDone():
+                    return None
+                gap = max(gap, float(dist.Value()))
+        return gap
+    except OCCT_FAILURES:
+        return None

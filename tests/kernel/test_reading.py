@@ -111,8 +111,12 @@ def _gapped_box_faces(gap: float):
 
 def test_tol_raises_the_sewing_tolerance() -> None:
     shape = _gapped_box_faces(1e-3)  # 5.8e-5 of the size: above the default steps
-    with pytest.raises(InvalidInputError, match=r"is open: .* after sewing at tolerance 0.000173"):
+    with pytest.raises(InvalidInputError, match=r"is open: .* after sewing at tolerance 0.000173") as err:
         shape_to_surfaces(shape, source="gapped")
+    # the message measures the gap and names a tolerance that sews it
+    assert "its free edges are up to 0.001 apart: a tolerance of 0.0011, --tol 0.0011, would sew them" in str(err.value)
+    (s,) = shape_to_surfaces(shape, source="gapped", tol=1.1e-3)
+    assert s.volume == pytest.approx(1000.0, rel=1e-3)
     with pytest.warns(UserWarning, match=r"sewn into 1 closed shell at tolerance 0.002 "):
         (s,) = shape_to_surfaces(shape, source="gapped", tol=2e-3)
     assert s.sewing_tolerance == 2e-3
@@ -130,8 +134,9 @@ def test_open_shell_still_refused_naming_the_tolerance() -> None:
     faces = explore(cq.Workplane().box(1, 2, 3).val().wrapped, TopAbs_FACE)[:5]
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)  # no sewing warning for a shell left open
-        with pytest.raises(InvalidInputError, match=r"shell 0 is open: 4 edges bound only one face .*after sewing"):
+        with pytest.raises(InvalidInputError, match=r"shell 0 is open: 4 edges bound only one face .*after sewing") as err:
             shape_to_surfaces(occ.compound(faces), source="five faces")
+    assert "apart" not in str(err.value)  # a missing face is no gap a tolerance would sew
 
 
 # ---------------------------------------------------------------------------- IGES records
