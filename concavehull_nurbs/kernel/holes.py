@@ -636,7 +636,9 @@ def section_loops(
     out: list[FloatArray] = []
     try:
         plane = gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal)))
-        section = BRepAlgoAPI_Section(shape, plane, True)
+        section = BRepAlgoAPI_Section(shape, plane, False)
+        section.SetNonDestructive(True)
+        section.Build()
         if not section.IsDone():
             return []
         edges = TopTools_HSequenceOfShape()

@@ -408,6 +408,7 @@ def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None, glue: bo
         op.SetTools(tools)
         op.SetToFillHistory(True)
         op.SetRunParallel(False)
+        op.SetNonDestructive(True)  # the arguments are cached solids other stages use again
         if fuzzy:
             op.SetFuzzyValue(float(fuzzy))
         if glue:
@@ -659,7 +660,8 @@ def shape_distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
 def section_is_empty(a: TopoDS_Shape, b: TopoDS_Shape) -> bool:
     """True when ``BRepAlgoAPI_Section`` of two shapes has no edge."""
     try:
-        sec = BRepAlgoAPI_Section(a, b)
+        sec = BRepAlgoAPI_Section(a, b, False)
+        sec.SetNonDestructive(True)
         sec.Build()
         if not sec.IsDone():
             raise GeometryKernelError("OCCT could not intersect two shapes")

@@ -211,6 +211,7 @@ class _Collector:
 def _boolean_section(face: TopoDS_Face, other: TopoDS_Face, out: _Collector) -> None:
     """``BRepAlgoAPI_Section`` of the patch's face with one face, sampled into ``out``."""
     sec = BRepAlgoAPI_Section(face, other, False)
+    sec.SetNonDestructive(True)  # ``other`` is a face of a cached input solid
     sec.ComputePCurveOn1(True)
     sec.Approximation(True)
     sec.Build()
