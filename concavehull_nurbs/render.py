@@ -157,7 +157,13 @@ def _scene(hull: "ConcaveHull") -> tuple[list[Mesh], list[tuple[np.ndarray, np.n
     lines = [(np.asarray(b.start), np.asarray(b.end)) for b in hull.bridges]
     patches: list[Mesh] = []
     for p in hull.patches:
-        v, f = _open_patch_mesh(p.surface)
+        if p.trim is not None:  # trimmed where inputs of other components pass through it
+            from .kernel.occ import triangulate
+
+            size = float(np.linalg.norm(np.ptp(p.ctrlw[..., :3].reshape(-1, 3), axis=0)))
+            v, f, _ = triangulate(p.to_face(), deflection=2e-3 * size, angle=0.3)
+        else:
+            v, f = _open_patch_mesh(p.surface)
         patches.append(Mesh(v, f, DRSP_COLOUR, two_sided=True))
     return meshes, lines, patches
 

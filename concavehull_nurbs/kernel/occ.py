@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from OCP.BinTools import BinTools
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.BRepAlgoAPI import BRepAlgoAPI_Fuse, BRepAlgoAPI_Section
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse, BRepAlgoAPI_Section
 from OCP.BRepClass3d import BRepClass3d, BRepClass3d_SolidClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
@@ -66,6 +66,7 @@ __all__ = [
     "FuseOutcome",
     "fuse",
     "swept_as_bspline",
+    "face_outside",
     "classify_point",
     "shells_of",
     "outer_shell",
@@ -465,6 +466,44 @@ def swept_as_bspline(shape: TopoDS_Shape) -> TopoDS_Shape:
         return ShapeCustom.ConvertToBSpline_s(shape, True, True, True)
     except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not convert swept surfaces to B-splines: {err}") from err
+
+
+def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> TopoDS_Shape | None:
+    """The part of a face outside solids (``BRepAlgoAPI_Cut`` of the face by them).
+
+    Parameters
+    ----------
+    face : TopoDS_Face
+    solids : sequence of TopoDS_Solid
+
+    Returns
+    -------
+    TopoDS_Face or None
+        The one face left (holes where the solids pass through it), or None when the cut
+        leaves no face or several.
+
+    Raises
+    ------
+    GeometryKernelError
+        When OCCT fails.
+    """
+    try:
+        op = BRepAlgoAPI_Cut()
+        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+        args.Append(face)
+        for s in solids:
+            tools.Append(s)
+        op.SetArguments(args)
+        op.SetTools(tools)
+        op.SetRunParallel(False)
+        op.SetNonDestructive(True)
+        op.Build()
+        if not op.IsDone():
+            raise GeometryKernelError("OCCT could not cut a face by solids")
+        faces = shapes_of(op.Shape(), TopAbs_FACE)
+    except OCCT_FAILURES as err:
+        raise GeometryKernelError(f"OCCT could not cut a face by solids: {err}") from err
+    return faces[0] if len(faces) == 1 else None
 
 
 def classify_point(solid: TopoDS_Shape, point: Sequence[float], *, tol: float = 1e-7) -> str:

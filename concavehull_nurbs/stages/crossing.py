@@ -72,6 +72,10 @@ class CrossingTest:
         self._t = t
         self._index: dict[int, FaceIndex] = {}
 
+    def solid(self, k: int):
+        """Input ``k``'s OCCT solid (the one :meth:`faces` indexes)."""
+        return self.faces(k).solid
+
     def faces(self, k: int) -> FaceIndex:
         """The :class:`FaceIndex` of input ``k``'s solid (built once)."""
         if k not in self._index:

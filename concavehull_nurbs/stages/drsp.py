@@ -22,6 +22,7 @@ handle (any genus: each handle is cut by planes parallel to its crossing patch's
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 import networkx as nx
@@ -512,6 +513,25 @@ def _union_rims(component: "Component") -> list[FloatArray]:
     return rim_points(component.solid, component.genus)
 
 
+def _cut_by(patch: DrspPatch, inputs: Sequence[int], crossing: "CrossingTest") -> DrspPatch | None:
+    """The patch trimmed where the solids of ``inputs`` pass through it, or None when OCCT
+    cannot cut it into one face with less area."""
+    from ..kernel import occ
+    from ..kernel.faces import face_area
+
+    try:
+        face = occ.face_outside(patch.to_face(), [crossing.solid(k) for k in inputs])
+        if face is None:
+            return None
+        area = face_area(face)
+        trim = occ.shape_to_bytes(face)
+    except GeometryKernelError:
+        return None
+    if not 0.0 < area < patch.area:
+        return None
+    return replace(patch, area=area, cut_by=tuple(sorted(inputs)), trim=trim)
+
+
 def span_handles(
     component: "Component",
     index: int,
@@ -679,6 +699,12 @@ def span_handles(
             loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])
             pick = next((p for p in _section_patches(component, loop, index, members, snap, t.closure)
                          if clears(p)), None)
+            if pick is not None:
+                patches[j] = pick
+                continue
+            # every spanning surface meets inputs of other components (a bolt through a
+            # plate's hole): the patch with holes where they pass
+            pick = _cut_by(patch, crossed, crossing) if not set(crossed) & set(members) else None
             if pick is not None:
                 patches[j] = pick
                 continue

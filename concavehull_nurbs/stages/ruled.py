@@ -42,6 +42,11 @@ class DrspPatch:
     ctrlw : (n, 2, 4) float
         Homogeneous control net (weights 1) of ``surface``.
     knots_u, knots_v : float arrays
+    cut_by : tuple of int
+        Inputs of other components that pass through the patch: it is trimmed where they
+        do (``area`` is then the trimmed face's).
+    trim : bytes or None
+        The trimmed face (OCCT's binary form) when ``cut_by`` is not empty.
     """
 
     component: int
@@ -55,6 +60,8 @@ class DrspPatch:
     ctrlw: FloatArray = field(default_factory=lambda: np.zeros((0, 2, 4)))
     knots_u: FloatArray = field(default_factory=lambda: np.zeros(0))
     knots_v: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0, 1.0]))
+    cut_by: tuple[int, ...] = ()
+    trim: bytes | None = None
 
     @property
     def patch_data(self) -> PatchData:
@@ -67,14 +74,17 @@ class DrspPatch:
         return surface_derivatives(self.ctrlw, self.knots_u, self.knots_v, 3, 1, st, 0)[:, 0, 0]
 
     def to_face(self, *, tol: float = 1e-7):
-        """The patch as an untrimmed OCCT face."""
-        from ..kernel.occ import bspline_surface_face
+        """The patch as an OCCT face: untrimmed, or trimmed where inputs of other components
+        pass through it (``cut_by``)."""
+        from ..kernel.occ import bspline_surface_face, shape_from_bytes
 
+        if self.trim is not None:
+            return shape_from_bytes(self.trim)
         return bspline_surface_face(self.patch_data, tol=tol)
 
     @property
     def face(self):
-        """The patch as an untrimmed ``cadquery.Face``."""
+        """The patch as a ``cadquery.Face`` (see :meth:`to_face`)."""
         from ..kernel.native import patch_shape
 
         return patch_shape(self)

@@ -321,7 +321,8 @@ def test_hull_of_a_bolt_in_a_plate_hole(gap):
     """A bolt in a plate's round hole, its head under the plate: with a clearance fit the two
     stay apart and one bridge of the clearance joins them (the gap is attained over the whole
     shank and head, a continuum); with an exact fit the faces coincide, the parts meet and are
-    united. Both used to end in a budget error or an uncertified OCCT decision."""
+    united. Both used to end in a budget error or an uncertified OCCT decision. The plate's
+    hole is spanned by a DRSP the bolt passes through: it is trimmed there."""
     plate = cq.Workplane().box(40, 30, 10).translate((0, 0, 8)).faces(">Z").workplane().hole(10.0)
     bolt = cq.Workplane().circle(7.5).extrude(3 - gap).faces(">Z").workplane().circle(5 - gap).extrude(34)
     parts = chn.from_cadquery(plate.translate((0.3, -0.2, 0.1))) + chn.from_cadquery(bolt.translate((0.3, -0.2, 0.1)))
@@ -339,6 +340,11 @@ def test_hull_of_a_bolt_in_a_plate_hole(gap):
         assert rep["volume"] == pytest.approx(vol, rel=1e-9)
     else:
         assert [c["inputs"] for c in rep["components"]] == [[0], [1]]
+        # the plate's hole is spanned, trimmed where the bolt passes: the clearance's annulus
+        (patch,) = hull.patches
+        assert patch.cut_by == (1,) and not any("crosses" in w for w in rep["warnings"])
+        assert patch.area == pytest.approx(np.pi * (5.0**2 - (5.0 - gap) ** 2), rel=1e-5)
+        assert len(patch.face.Wires()) == 2 and hull.to_compound().isValid()
         (bridge,) = hull.bridges
         assert bridge.length == pytest.approx(gap, abs=1e-9)
         assert bridge.line.certified

@@ -117,12 +117,34 @@ def test_torus_hole_spanned_by_a_disc():
     _check_patch(patch, [tor], 2.5)
 
 
-def test_drsp_crossing_another_input_is_reported():
-    surfaces = DUMBBELLS["symmetric"] + [shapes.sphere((3.0, 1.1, 0.0), 0.3)]  # sits in the hole
+def test_drsp_is_cut_where_another_input_passes_through():
+    """A ball sitting in the hole of a ring of two dumbbells: every surface spanning the hole
+    meets it, so the patch gets a hole where the ball passes (no crossing warning). The area
+    taken out is OCCT's common of the uncut patch and the ball (a Boolean of its own); no
+    point of the cut patch lies inside the ball."""
+    from dataclasses import replace
+
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+
+    from concavehull_nurbs.kernel.faces import face_area
+
+    centre, radius = np.array([3.0, 1.1, 0.0]), 0.3
+    surfaces = DUMBBELLS["symmetric"] + [shapes.sphere(centre, radius)]
     res, patches, warnings = _unite(surfaces)
     assert [c.inputs for c in res.components] == [(0, 1), (2,)]
     assert len(patches) == 1
-    assert any("crosses input(s) [2]" in w and "component 0" in w for w in map(str, warnings))
+    assert not any("crosses" in str(w) for w in warnings)
+    (patch,) = patches
+    assert patch.cut_by == (2,)
+    whole = replace(patch, trim=None, cut_by=())
+    ball = occ.solid(surfaces[2], tol=1e-7)
+    common = BRepAlgoAPI_Common(whole.to_face(), ball).Shape()
+    inside = sum(face_area(f) for f in occ.shapes_of(common, occ.TopAbs_FACE))
+    assert 0.5 * np.pi * radius**2 < inside <= 1.01 * np.pi * radius**2
+    assert face_area(whole.to_face()) - patch.area == pytest.approx(inside, rel=1e-6)
+    verts, _, _ = occ.triangulate(patch.to_face(), deflection=1e-3, angle=0.2)
+    assert np.min(np.linalg.norm(verts - centre, axis=1)) >= radius - 1e-6
+    assert patch.face.wrapped.ShapeType().name == "TopAbs_FACE" and len(patch.face.Wires()) == 2
 
 
 def test_ruled_patch_of_two_half_circles_is_a_disc():
