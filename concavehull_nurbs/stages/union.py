@@ -183,11 +183,24 @@ def _loops(
 
 
 def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
-    """(genus of the outer shell, number of shells, manifold) of one solid."""
+    """(genus of the outer shell, number of shells, manifold) of one solid.
+
+    A triangulation that is not a closed 2-manifold is made again 4 times finer, and that one
+    is used when it is (seen: a sliver of a union of two real parts meshed with a flipped
+    triangle at the default deflection, closed at a quarter of it); otherwise the first one
+    counts, and the solid is said not to be a closed 2-manifold.
+    """
     shells = occ.shells_of(solid)
     outer = occ.outer_shell(solid) if len(shells) > 1 else shells[0]
-    verts, tris, _ = occ.triangulate(outer, deflection=t.mesh_deflection * size, angle=0.5)
-    topo = mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+    def topology(deflection: float) -> MeshTopology:
+        verts, tris, _ = occ.triangulate(outer, deflection=deflection * size, angle=0.5)
+        return mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+
+    topo = topology(t.mesh_deflection)
+    if not (topo.manifold and topo.components == 1):
+        finer = topology(t.mesh_deflection / 4)
+        if finer.manifold and finer.components == 1:
+            topo = finer
     return topo.genus, len(shells), topo.manifold and topo.components == 1
 
 

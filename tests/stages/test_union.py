@@ -290,3 +290,42 @@ def test_a_failed_seam_move_falls_back_to_the_given_solids(monkeypatch):
     (comp,) = res.components
     assert occ.is_valid(comp.solid)
     assert comp.volume == pytest.approx(lens_union_volume(1.0, 0.8, float(np.hypot(1.3, 0.05))), rel=1e-8)
+
+
+def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
+    """The tetrahedron and the UKI60998 IGES part (each scaled to size 1, centred) turned and
+    moved as one random placement had them: their union's triangulation at the default
+    deflection is not a closed 2-manifold (a flipped triangle on a sliver), so the hull used
+    to warn that its genus may be wrong. Meshed a quarter as coarse it is; no warning, genus
+    0, and the volume of OCCT's own fuse."""
+    import warnings
+    from pathlib import Path
+
+    import concavehull_nurbs as chn
+
+    cad = Path(__file__).resolve().parents[1] / "data" / "cad"
+    placed = []
+    for name, q, t in (
+        ("tet.step", [[-0.6671860037534243, -0.3817283472608611, 0.6396454528041506],
+                      [-0.5335541065803432, -0.35431181741785756, -0.7679734053919486],
+                      [0.5197911616666709, -0.8536665654314605, 0.03271915826647387]],
+         [0.0579739770822304, -0.5423408682432199, -0.13027307910497143]),
+        ("UKI60998.igs", [[-0.02411967211333277, 0.8572902473905639, -0.514268094622028],
+                          [-0.9878919674585601, 0.058421967682538975, 0.1437231168704453],
+                          [0.15325698042177588, 0.5115078742513417, 0.8455010304729812]],
+         [-0.15206740317347012, -0.5967625812430717, -0.0333662514962062]),
+    ):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            (s,) = chn.load(cad / name)
+        lo, hi = np.asarray(s.bounding_box)
+        size = float(np.linalg.norm(hi - lo))
+        unit = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
+        placed.append(unit.transformed(np.asarray(q), np.asarray(t)))
+    res = unite(placed)
+    assert [c.inputs for c in res.components] == [(0, 1)]
+    assert res.warnings == []
+    (comp,) = res.components
+    assert comp.genus == 0 and comp.manifold
+    fused = occ.fuse([occ.solid(p, tol=1e-7) for p in placed]).shape
+    assert comp.volume == pytest.approx(occ.solid_volume(fused, eps=1e-12), rel=1e-9)
