@@ -40,6 +40,7 @@ which also hides other threads' output printed meanwhile).
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
@@ -255,7 +256,8 @@ def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, 
             after = f" after sewing at tolerance {sewn.tolerance:.3g} ({sewn.tolerance / sewn.size:.2g} of the model size)"
             gap = free_edge_gap(shell, sewn.shells)
             if gap is not None and sewn.tolerance < gap <= GAP_HINT * sewn.size:
-                wider = float(f"{1.05 * gap:.2g}")
+                step = 10.0 ** (math.floor(math.log10(1.05 * gap)) - 1)
+                wider = float(f"{math.ceil(1.05 * gap / step) * step:.2g}")  # 2 digits, rounded up
                 hint = f" (its free edges are up to {gap:.2g} apart: a tolerance of {wider:g}, --tol {wider:g}, would sew them)"
         raise InvalidInputError(
             f"shell {index} is open: {free} edge{'s' if free != 1 else ''} bound{'s' if free == 1 else ''} "
