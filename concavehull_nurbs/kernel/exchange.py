@@ -51,7 +51,6 @@ from OCP.BRepClass3d import BRepClass3d
 from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IGESControl import IGESControl_Controller, IGESControl_Reader, IGESControl_Writer
 from OCP.Interface import Interface_Static
-from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
 from OCP.STEPControl import STEPControl_AsIs, STEPControl_Reader, STEPControl_Writer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_SOLID
 from OCP.TopoDS import TopoDS_Shape
@@ -236,8 +235,9 @@ GAP_HINT = 1e-3
 
 
 def _free_edge_count(shell: Any, tol: float) -> int:
-    fb = ShapeAnalysis_FreeBounds(shell, tol, False, False)
-    return count(fb.GetClosedWires(), TopAbs_EDGE) + count(fb.GetOpenWires(), TopAbs_EDGE)
+    from .sewing import free_edges
+
+    return len(free_edges(shell, tol))
 
 
 def _shell_to_surface(shell: Any, index: int, source: str | None, tol: TolLike, *, sewn: Any = None) -> ClosedSurface:

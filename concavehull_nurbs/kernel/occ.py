@@ -376,6 +376,20 @@ class FuseOutcome:
     face_origin: list[int]
 
 
+def _boolean(op, argument: TopoDS_Shape, tools: Sequence[TopoDS_Shape]):
+    """``op`` (a ``BRepAlgoAPI`` Boolean, not built yet) given its argument and tools, serial
+    and non-destructive: the arguments are cached solids and faces other stages use again."""
+    args, others = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(argument)
+    for s in tools:
+        others.Append(s)
+    op.SetArguments(args)
+    op.SetTools(others)
+    op.SetRunParallel(False)
+    op.SetNonDestructive(True)
+    return op
+
+
 def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None, glue: bool = False) -> FuseOutcome:
     """Boolean union of several solids in one ``BRepAlgoAPI_Fuse`` (arguments vs tools).
 
@@ -400,16 +414,8 @@ def fuse(solids: Sequence[TopoDS_Shape], *, fuzzy: float | None = None, glue: bo
     if len(solids) == 1:
         return FuseOutcome(solids[0], [], [0] * len(shapes_of(solids[0], TopAbs_FACE)))
     try:
-        op = BRepAlgoAPI_Fuse()
-        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
-        args.Append(solids[0])
-        for s in solids[1:]:
-            tools.Append(s)
-        op.SetArguments(args)
-        op.SetTools(tools)
+        op = _boolean(BRepAlgoAPI_Fuse(), solids[0], solids[1:])
         op.SetToFillHistory(True)
-        op.SetRunParallel(False)
-        op.SetNonDestructive(True)  # the arguments are cached solids other stages use again
         if fuzzy:
             op.SetFuzzyValue(float(fuzzy))
         if glue:
@@ -488,15 +494,7 @@ def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> TopoDS_S
         When OCCT fails.
     """
     try:
-        op = BRepAlgoAPI_Cut()
-        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
-        args.Append(face)
-        for s in solids:
-            tools.Append(s)
-        op.SetArguments(args)
-        op.SetTools(tools)
-        op.SetRunParallel(False)
-        op.SetNonDestructive(True)
+        op = _boolean(BRepAlgoAPI_Cut(), face, solids)
         op.Build()
         if not op.IsDone():
             raise GeometryKernelError("OCCT could not cut a face by solids")

@@ -38,8 +38,9 @@ from ..errors import InvalidInputError
 from ..tolerance import as_tolerance
 from .faces import explore
 from .failures import OCCT_FAILURES
+from .occ import solid_volume
 
-__all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces", "touching_solids", "free_edge_gap"]
+__all__ = ["SewingWarning", "Sewn", "model_size", "sewing_tolerances", "sew_faces", "touching_solids", "free_edges", "free_edge_gap"]
 
 
 class SewingWarning(UserWarning):
@@ -214,15 +215,6 @@ def _boxes(shapes: Sequence[Any], grow: float) -> list[tuple[float, ...]]:
     return out
 
 
-def _volume(shell: Any) -> float:
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
-
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shell, props, 1e-9)
-    return float(props.Mass())
-
-
 def _largest_edge_tolerance(shape: Any) -> float:
     emap = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(shape, TopAbs_EDGE, emap)
@@ -267,7 +259,7 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     boxes = np.array(_boxes(shells, tolerance))  # (n, 6): lo, hi
     overlap = np.all((boxes[:, None, :3] <= boxes[None, :, 3:]) & (boxes[None, :, :3] <= boxes[:, None, 3:]), axis=2)
     np.fill_diagonal(overlap, False)
-    volumes = [_volume(sh) for sh in shells]
+    volumes = [solid_volume(sh) for sh in shells]
     flat = [i for i, v in enumerate(volumes) if abs(v) <= 1e-9 * size ** 3]
     faces = [(f, i) for i, sh in enumerate(shells) for f in explore(sh, TopAbs_FACE)]
     if (not overlap.any() and not flat) or len(faces) > SPLIT_FACES:
@@ -285,44 +277,36 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
         if maker.HasErrors():
             return None
         cells = explore(maker.Shape(), TopAbs_SOLID)
-        # each face piece: the cells on its sides, and the input faces (shells) it came from
-        pieces: list[list] = []  # [face, cells, shells]
-        index: dict[int, list[int]] = {}
-
-        def find(face: Any) -> int | None:
-            for k in index.get(hash(face), []):
-                if pieces[k][0].IsSame(face):
-                    return k
-            return None
-
+        # each face piece (indexed by OCCT, orientation aside): the cells on its sides, and
+        # the sewn shells of the input faces it came from
+        index = TopTools_IndexedMapOfShape()
+        sides: list[list[int]] = []
         for c, cell in enumerate(cells):
             for f in explore(cell, TopAbs_FACE):
-                k = find(f)
-                if k is None:
-                    index.setdefault(hash(f), []).append(len(pieces))
-                    pieces.append([f, [], []])
-                    k = len(pieces) - 1
-                if c not in pieces[k][1]:
-                    pieces[k][1].append(c)
+                k = index.Add(f) - 1
+                if k == len(sides):
+                    sides.append([])
+                if c not in sides[k]:
+                    sides[k].append(c)
+        origins: list[list[int]] = [[] for _ in sides]
         for f, i in faces:
-            images = list(maker.Modified(f)) or ([] if maker.IsDeleted(f) else [f])
-            for im in images:
-                k = find(im)
-                if k is not None:
-                    pieces[k][2].append(i)
+            for im in list(maker.Modified(f)) or ([] if maker.IsDeleted(f) else [f]):
+                k = index.FindIndex(im) - 1
+                if k >= 0:
+                    origins[k].append(i)
     except OCCT_FAILURES:
         return None
     # sewing went wrong only where a piece of two coinciding faces lies on one sewn shell
-    if not flat and not any(len(sh) == 2 and sh[0] == sh[1] for _, _, sh in pieces):
+    if not flat and not any(len(sh) == 2 and sh[0] == sh[1] for sh in origins):
         return None
     solid: list[int | None] = [None] * len(cells)
-    sides = [(cs, len(sh)) for _, cs, sh in pieces]
-    if any(m not in (1, 2) or len(cs) not in (1, 2) for cs, m in sides):
+    pieces = [(cs, len(sh)) for cs, sh in zip(sides, origins)]
+    if any(m not in (1, 2) or len(cs) not in (1, 2) for cs, m in pieces):
         return None
     changed = True
     while changed:  # from the outside in: x_a + x_b = m, the outside 0
         changed = False
-        for cs, m in sides:
+        for cs, m in pieces:
             known = [solid[c] for c in cs]
             if len(cs) == 1 and known[0] is None:
                 solid[cs[0]], changed = m, True
@@ -331,7 +315,7 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
                 solid[b], changed = m - solid[a], True
     if any(x not in (0, 1) for x in solid):
         return None
-    if any((solid[cs[0]] if len(cs) == 1 else solid[cs[0]] + solid[cs[1]]) != m for cs, m in sides):
+    if any(sum(solid[c] for c in cs) != m for cs, m in pieces):
         return None
     chosen = [cell for c, cell in enumerate(cells) if solid[c]]
     # the split can build faces whose edges OCCT only bounds loosely (seen on IGES surfaces
@@ -340,7 +324,7 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     sewn_volume = sum(abs(v) for v in volumes)
     if not chosen or max(_largest_edge_tolerance(c) for c in chosen) > SPLIT_TOLERANCE * max(tolerance, 1e-7):
         return None
-    if abs(sum(_volume(c) for c in chosen) - sewn_volume) > 1e-6 * sewn_volume:
+    if abs(sum(solid_volume(c) for c in chosen) - sewn_volume) > 1e-6 * sewn_volume:
         return None
     out = []
     for cell in chosen:
@@ -348,11 +332,12 @@ def touching_solids(shells: Sequence[Any], *, tolerance: float, size: float) -> 
     return out
 
 
-def _free_edges(shell: Any) -> list:
+def free_edges(shell: Any, tol: float = 1e-7) -> list:
+    """The edges of a shell that bound only one of its faces (``ShapeAnalysis_FreeBounds``)."""
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
     from OCP.TopExp import TopExp_Explorer
 
-    bounds = ShapeAnalysis_FreeBounds(shell, 1e-7, False, False)
+    bounds = ShapeAnalysis_FreeBounds(shell, tol, False, False)
     edges = []
     for wires in (bounds.GetClosedWires(), bounds.GetOpenWires()):
         exp = TopExp_Explorer(wires, TopAbs_EDGE)
@@ -393,8 +378,8 @@ def free_edge_gap(shell: Any, shells: Sequence[Any] = (), *, most: int = 64, sam
     from OCP.TopoDS import TopoDS_Compound
 
     try:
-        own = _free_edges(shell)
-        every = own + [e for sh in shells if not sh.IsSame(shell) for e in _free_edges(sh)]
+        own = free_edges(shell)
+        every = own + [e for sh in shells if not sh.IsSame(shell) for e in free_edges(sh)]
         if not own or len(every) < 2 or len(every) > most:
             return None
         gap = 0.0

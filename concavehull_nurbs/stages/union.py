@@ -192,16 +192,16 @@ def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
     """
     shells = occ.shells_of(solid)
     outer = occ.outer_shell(solid) if len(shells) > 1 else shells[0]
-    def topology(deflection: float) -> MeshTopology:
+    def topology(deflection: float) -> tuple[MeshTopology, bool]:
         verts, tris, _ = occ.triangulate(outer, deflection=deflection * size, angle=0.5)
-        return mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+        topo = mesh_topology(verts, tris, weld=max(t.linear, t.weld * size))
+        return topo, topo.manifold and topo.components == 1
 
-    topo = topology(t.mesh_deflection)
-    if not (topo.manifold and topo.components == 1):
-        finer = topology(t.mesh_deflection / 4)
-        if finer.manifold and finer.components == 1:
-            topo = finer
-    return topo.genus, len(shells), topo.manifold and topo.components == 1
+    topo, closed = topology(t.mesh_deflection)
+    if not closed:
+        finer, closed = topology(t.mesh_deflection / 4)
+        topo = finer if closed else topo
+    return topo.genus, len(shells), closed
 
 
 def _seams_away(
