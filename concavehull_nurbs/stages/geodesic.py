@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 from .._typing import FloatArray
 from ..geometry.surface import ClosedSurface
 from .ruled import resample
-from .sampling import SurfaceSampler
+from .sampling import SurfaceSampler, restrict_pairs
 
 __all__ = ["GeodesicPath", "ParameterGrid", "geodesic", "shortest_path", "curve_point", "refine_cut_points",
            "GEODESIC_ITERATIONS"]
@@ -601,6 +601,26 @@ class ParameterGrid:
         self.rows = np.concatenate([r, welded[:, 0]])
         self.cols = np.concatenate([c, welded[:, 1]])
         self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
+        self._outside: dict[tuple, tuple[tuple, NDArray[np.bool_]]] = {}
+
+    def outside(self, others: Sequence[SurfaceSampler], margin: float) -> NDArray[np.bool_]:
+        """Which nodes ``(m,)`` lie on the surface and not deeper than ``margin`` inside any of
+        ``others`` (computed once per set of others and margin: the geodesics of a component's
+        cycles and their alternatives share it).
+
+        The grid path is only the start of the Newton finish: a coarse inside test does
+        (``GRID_NEWTON`` closest-point steps).
+        """
+        key = (tuple(id(o) for o in others), float(margin))
+        if key not in self._outside:
+            allowed = self.on_surface.copy()
+            pairs = np.column_stack([self.rows, self.cols])
+            for o in others:
+                rows = np.flatnonzero(allowed)
+                allowed[rows] = ~o.inside(self.points[rows], margin=margin, iterations=GRID_NEWTON,
+                                          pairs=restrict_pairs(pairs, allowed))
+            self._outside[key] = (tuple(others), allowed)  # the samplers kept: their ids stay theirs
+        return self._outside[key][1]
 
     def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
         """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
@@ -647,11 +667,7 @@ def geodesic(
         On the exact surface (end points as given); None when the allowed region does not
         connect the two points.
     """
-    allowed = np.ones(len(grid.points), dtype=bool)
-    for o in others:
-        # the grid path is only the start of the Newton finish: a coarse inside test does
-        allowed &= ~o.inside(grid.points, margin=slack, iterations=GRID_NEWTON)
-    rough = grid.path(np.asarray(start, float), np.asarray(end, float), allowed)
+    rough = grid.path(np.asarray(start, float), np.asarray(end, float), grid.outside(others, slack))
     if rough is None:
         return None
     x = resample(rough, n_points)

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry.surface import ClosedSurface
 from .._typing import FloatArray
 
-__all__ = ["SurfaceSampler"]
+__all__ = ["SurfaceSampler", "restrict_pairs"]
 
 #: Samples looked up around a query point of a several-patch surface: the nearest of them on
 #: another patch than the nearest one starts a second descent.
@@ -27,6 +29,85 @@ SHARED_SIGNS_FROM = 256
 #: Sub-boxes of the surface's Bezier pieces (about this many in all) behind the distance lower
 #: bounds of those balls.
 CLEARANCE_BOXES = 4096
+#: Most halvings of one Bezier piece in each direction for those sub-boxes.
+CLEARANCE_LEVELS = 6
+#: Boxes of each size class whose distance to a point is computed exactly (the nearest by
+#: centre); size classes differ by factors of two in the half-diagonal, at most
+#: :data:`CLEARANCE_CLASSES` of them (the last holds every smaller box).
+CLEARANCE_NEAREST, CLEARANCE_CLASSES = 16, 6
+
+
+def _clearance_boxes(surface: ClosedSurface) -> list[tuple[FloatArray, FloatArray, cKDTree, float]]:
+    """Control-point boxes of the Bezier pieces of ``surface`` for :meth:`SurfaceSampler.clearance`,
+    in size classes: ``(lo (b, 3), hi (b, 3), tree of the centres, largest half-diagonal)`` per
+    class; empty when a weight is not positive.
+
+    Every piece is split into ``4^l`` equal sub-pieces, with the level ``l`` (at most
+    :data:`CLEARANCE_LEVELS`) the least that brings its box diagonal over ``2^l`` under a common
+    size, the smallest size for which the sub-pieces number at most :data:`CLEARANCE_BOXES`:
+    one large piece (a quarter of a cylinder's wall) no longer weakens the bound near the small
+    ones.
+    """
+    from ..geometry.bernstein import halve
+
+    pieces = surface.bezier_pieces
+    if any(np.any(pc.nets[..., 3] <= 0) for pc in pieces):
+        return []
+    diags = []
+    for pc in pieces:
+        cart = pc.nets[..., :3] / pc.nets[..., 3:]
+        cart = cart.reshape(len(cart), -1, 3)
+        diags.append(np.linalg.norm(cart.max(axis=1) - cart.min(axis=1), axis=1))
+    diag = np.concatenate(diags)
+
+    def levels(size: float) -> NDArray[np.intp]:
+        need = np.ceil(np.log2(np.maximum(diag, 1e-300) / size))
+        return np.clip(need, 0, CLEARANCE_LEVELS).astype(np.intp)
+
+    lo_s, hi_s = 0.0, float(np.max(diag)) or 1.0  # sizes: too many boxes below, few enough above
+    if np.sum(4 ** levels(hi_s)) <= CLEARANCE_BOXES:
+        for _ in range(40):
+            mid = 0.5 * (lo_s + hi_s)
+            if mid <= 0.0:
+                break
+            if np.sum(4 ** levels(mid)) <= CLEARANCE_BOXES:
+                hi_s = mid
+            else:
+                lo_s = mid
+    level = levels(hi_s)
+    lo, hi = [], []
+    at = 0
+    for pc in pieces:
+        own = level[at : at + len(pc)]
+        at += len(pc)
+        for lv in np.unique(own):
+            net = pc.nets[own == lv][:, None]
+            rng = np.zeros((len(net), 1, 2, 2))
+            depth = np.zeros((len(net), 1, 2), np.intp)
+            for _ in range(int(lv)):
+                for ax in (0, 1):
+                    net, rng, depth = halve(net, rng, depth, ax)
+            cart = net[..., :3] / net[..., 3:]
+            cart = cart.reshape(-1, cart.shape[-3] * cart.shape[-2], 3)
+            lo.append(cart.min(axis=1))
+            hi.append(cart.max(axis=1))
+    blo, bhi = np.concatenate(lo), np.concatenate(hi)
+    half = 0.5 * np.linalg.norm(bhi - blo, axis=1)
+    top = float(np.max(half)) or 1.0
+    cls = np.clip(np.floor(np.log2(top / np.maximum(half, 1e-300 * top))), 0, CLEARANCE_CLASSES - 1).astype(np.intp)
+    out = []
+    for c in np.unique(cls):
+        sel = cls == c
+        out.append((blo[sel], bhi[sel], cKDTree(0.5 * (blo[sel] + bhi[sel])), float(np.max(half[sel]))))
+    return out
+
+
+def restrict_pairs(pairs: NDArray[np.intp], keep: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """The pairs ``(k, 2)`` of indices both of whose points are kept (``keep (m,)``), renumbered
+    as indices into the kept points."""
+    index = np.cumsum(keep) - 1
+    both = keep[pairs[:, 0]] & keep[pairs[:, 1]]
+    return index[pairs[both]]
 
 
 class SurfaceSampler:
@@ -53,7 +134,7 @@ class SurfaceSampler:
         box = surface.control_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
-        self._boxes: tuple[FloatArray, FloatArray, cKDTree, float] | None = None  # for :meth:`clearance`
+        self._boxes: list[tuple[FloatArray, FloatArray, cKDTree, float]] | None = None  # for :meth:`clearance`
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -200,10 +281,6 @@ class SurfaceSampler:
         x = np.atleast_2d(np.asarray(points, dtype=float))
         patch, uv, foot, dist = self.project(x, iterations=iterations)
         if self.surface.brep is not None:
-            from ..kernel import occ
-
-            if self._classifier is None:
-                self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
             return np.where(self._classified_inside(x), -1.0, 1.0) * dist
         sign = np.ones(len(x))
         for k in np.unique(patch):
@@ -212,21 +289,45 @@ class SurfaceSampler:
             sign[sel] = np.where(np.einsum("mi,mi->m", x[sel] - foot[sel], n) < 0, -1.0, 1.0)
         return sign * dist
 
-    def _classified_inside(self, x: FloatArray) -> NDArray[np.bool_]:
+    def _classified_inside(self, x: FloatArray, pairs: NDArray[np.intp] | None = None) -> NDArray[np.bool_]:
         """OCCT's verdict (strictly inside the B-rep solid) for points ``x`` ``(m, 3)``.
 
         Every point within :meth:`clearance` of a classified point shares its verdict: the
         ball of that radius meets no face, so nothing separates the two. Points are taken
         farthest first (ties by index: deterministic), and only the ones no earlier ball
         holds go to OCCT; the verdicts are the ones OCCT would give each point.
+
+        ``pairs (k, 2)`` (indices into ``x``, for example the edges of a grid of the points)
+        share verdicts further: the two points of a pair whose clearance balls cover the
+        segment between them (radii adding up to its length) are on the same side, so each
+        group of points connected by such pairs takes the verdict of its point farthest from
+        the surface.
         """
         tol = 1e-9 * self.size
+        if self._classifier is None:
+            from ..kernel import occ
+
+            self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
         clf = self._classifier
         if len(x) < SHARED_SIGNS_FROM:
             return clf.inside(x, tol=tol)
         radius = self.clearance(x)
         if radius is None:
             return clf.inside(x, tol=tol)
+        if pairs is not None and len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            sure = radius[i] + radius[j] >= np.linalg.norm(x[i] - x[j], axis=1)
+            graph = coo_matrix((np.ones(int(sure.sum())), (i[sure], j[sure])), shape=(len(x), len(x)))
+            _, group = connected_components(graph, directed=False)
+            order = np.lexsort((np.arange(len(x)), -radius))
+            _, first = np.unique(group[order], return_index=True)  # groups are 0 .. g - 1
+            reps = order[first]
+            return self._shared_verdicts(x[reps], radius[reps], tol)[group]
+        return self._shared_verdicts(x, radius, tol)
+
+    def _shared_verdicts(self, x: FloatArray, radius: FloatArray, tol: float) -> NDArray[np.bool_]:
+        """OCCT's verdicts for ``x (m, 3)``, shared within the surface-free balls ``radius (m,)``."""
+        clf = self._classifier
         out = np.zeros(len(x), dtype=bool)
         known = np.zeros(len(x), dtype=bool)
         tree = cKDTree(x)
@@ -248,49 +349,38 @@ class SurfaceSampler:
         the surface has a non-positive weight (no convex-hull property).
 
         The bound is the distance to the nearest control-point box of the surface's Bezier
-        pieces, each split into equal sub-pieces (:data:`CLEARANCE_BOXES` in all): the exact
-        box distance to the 32 nearest boxes by centre, and the distance to the 32nd centre
-        less the largest box half-diagonal for the others; less ``1e-6`` of the size.
+        pieces, the larger pieces split more (:func:`_clearance_boxes`, about
+        :data:`CLEARANCE_BOXES` boxes in all). The boxes are queried in classes of similar
+        size: per class, the exact box distance to the :data:`CLEARANCE_NEAREST` nearest boxes
+        by centre, and the distance to the last of those centres less the class's largest box
+        half-diagonal for the others; less ``1e-6`` of the size.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         if self._boxes is None:
-            from ..geometry.bernstein import halve
-
-            pieces = self.surface.bezier_pieces
-            if any(np.any(pc.nets[..., 3] <= 0) for pc in pieces):
-                return None
-            n = sum(len(pc) for pc in pieces)
-            levels = int(min(4, max(0, np.floor(np.log(CLEARANCE_BOXES / max(n, 1)) / np.log(4)))))
-            lo, hi = [], []
-            for pc in pieces:
-                net = pc.nets[:, None]
-                rng = np.zeros((len(net), 1, 2, 2))
-                depth = np.zeros((len(net), 1, 2), np.intp)
-                for _ in range(levels):
-                    for ax in (0, 1):
-                        net, rng, depth = halve(net, rng, depth, ax)
-                cart = net[..., :3] / net[..., 3:]
-                cart = cart.reshape(-1, cart.shape[-3] * cart.shape[-2], 3)
-                lo.append(cart.min(axis=1))
-                hi.append(cart.max(axis=1))
-            blo, bhi = np.concatenate(lo), np.concatenate(hi)
-            half = float(np.max(0.5 * np.linalg.norm(bhi - blo, axis=1)))
-            self._boxes = (blo, bhi, cKDTree(0.5 * (blo + bhi)), half)
-        blo, bhi, centres, half = self._boxes
-        k = min(32, len(blo))
-        d, j = centres.query(x, k=k)
-        d, j = d.reshape(len(x), k), j.reshape(len(x), k)
-        gap = np.maximum(np.maximum(blo[j] - x[:, None], x[:, None] - bhi[j]), 0.0)
-        bound = np.sqrt(np.einsum("mkc,mkc->mk", gap, gap)).min(axis=1)
-        if k < len(blo):
-            bound = np.minimum(bound, d[:, -1] - half)
+            self._boxes = _clearance_boxes(self.surface)
+        if not self._boxes:
+            return None
+        bound = np.full(len(x), np.inf)
+        for blo, bhi, centres, half in self._boxes:
+            k = min(CLEARANCE_NEAREST, len(blo))
+            d, j = centres.query(x, k=k)
+            d, j = d.reshape(len(x), k), j.reshape(len(x), k)
+            gap = np.maximum(np.maximum(blo[j] - x[:, None], x[:, None] - bhi[j]), 0.0)
+            bound = np.minimum(bound, np.sqrt(np.einsum("mkc,mkc->mk", gap, gap)).min(axis=1))
+            if k < len(blo):
+                bound = np.minimum(bound, d[:, -1] - half)
         return np.maximum(bound - 1e-6 * self.size, 0.0)
 
-    def inside(self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12) -> NDArray[np.bool_]:
+    def inside(
+        self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12, pairs: NDArray[np.intp] | None = None
+    ) -> NDArray[np.bool_]:
         """True for points deeper than ``margin`` inside the surface.
 
         Points outside the control-point box or bounding sphere are outside without a
-        closest-point query.
+        closest-point query; for a trimmed B-rep surface, so are the points OCCT's classifier
+        puts outside (only the ones inside are measured against ``margin``). ``pairs (k, 2)``
+        of neighbouring points (indices into ``points``) let the classifier share verdicts
+        along them.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         box = self.surface.control_box
@@ -298,6 +388,13 @@ class SurfaceSampler:
         centre, radius = self.surface.bounding_sphere
         near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
         out = np.zeros(len(x), dtype=bool)
-        if np.any(near):
+        if not np.any(near):
+            return out
+        if self.surface.brep is None:
             out[near] = self.signed_distance(x[near], iterations=iterations) < -margin
+            return out
+        rows = np.flatnonzero(near)
+        rows = rows[self._classified_inside(x[rows], None if pairs is None else restrict_pairs(pairs, near))]
+        if len(rows):
+            out[rows] = self.project(x[rows], iterations=iterations)[3] > margin
         return out

@@ -207,3 +207,32 @@ def test_frame_of_bars_of_different_heights_spanned_without_crossing():
     for surf in surfaces:
         assert not np.any(occ.PointClassifier(occ.surface_to_solid(surf, tol=1e-7)).inside(pts, tol=1e-9))
     assert patch.area >= (length - 2 * w) ** 2  # at least the hole's footprint
+
+
+@pytest.mark.occt
+def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trimmed_faces():
+    # a plate with a boss crossing it: the plate's grid (trimmed faces) against the boss's
+    # B-rep; the nodes allowed are the nodes on the faces not inside the boss, and a second
+    # geodesic over the same grid and members reuses them
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import GRID_NEWTON, ParameterGrid
+
+    (plate,) = chn.from_cadquery(cq.Workplane().box(10, 10, 2).faces(">Z").workplane().hole(3.0))
+    (boss,) = chn.from_cadquery(cq.Workplane().circle(1.2).extrude(6.0).translate((2.4, 0.3, -3.0)))
+    grid = ParameterGrid(plate, 41)
+    other = SurfaceSampler(boss)
+    asked = []
+    inside = other.inside
+
+    def counted(points, **kw):
+        asked.append(len(points))
+        return inside(points, **kw)
+
+    other.inside = counted
+    allowed = grid.outside([other], 1e-6)
+    assert grid.outside([other], 1e-6) is allowed and len(asked) == 1  # computed once
+    assert asked[0] == int(grid.on_surface.sum()) < len(grid.points)  # only nodes on the faces
+    direct = grid.on_surface & ~inside(grid.points, margin=1e-6, iterations=GRID_NEWTON)
+    assert np.array_equal(allowed, direct)
+    assert 0 < int((grid.on_surface & ~allowed).sum())  # the boss covers some of the plate's nodes

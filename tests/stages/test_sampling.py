@@ -77,3 +77,70 @@ def test_inside_test_of_many_points_gives_occt_verdicts_with_fewer_classificatio
     assert np.array_equal(shared, expected)
     assert 0 < expected.sum() < len(pts)
     assert sum(calls) < 0.5 * len(pts)
+
+
+@pytest.mark.occt
+def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside():
+    # the margin is compared with the distance of the classified-inside points alone, and the
+    # verdicts are those of the signed distance
+    (surface,) = chn.from_cadquery(_nut())
+    sampler = SurfaceSampler(surface)
+    rng = np.random.default_rng(11)
+    pts = rng.uniform([-11, -11, -1], [11, 11, 9], (400, 3))
+    margin = 0.3
+    expected = sampler.signed_distance(pts) < -margin
+    measured = []
+    project = sampler.project
+
+    def counted(points, **kw):
+        measured.append(len(np.atleast_2d(points)))
+        return project(points, **kw)
+
+    sampler.project = counted
+    got = sampler.inside(pts, margin=margin)
+    assert np.array_equal(got, expected)
+    assert 0 < got.sum() < len(pts)
+    assert sum(measured) == int((sampler.signed_distance(pts) < 0).sum())  # only the points inside
+
+
+@pytest.mark.occt
+def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classifications():
+    # a fine grid through the nut: neighbours whose clearance balls cover the segment between
+    # them share a verdict, so a connected region away from the faces needs one query
+    from concavehull_nurbs.kernel import occ
+    from concavehull_nurbs.stages.sampling import restrict_pairs
+
+    (surface,) = chn.from_cadquery(_nut())
+    n = (41, 41, 17)
+    axes = [np.linspace(-13.0, 13.0, n[0]), np.linspace(-13.0, 13.0, n[1]), np.linspace(-3.0, 11.0, n[2])]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    pts = pts + np.random.default_rng(7).normal(scale=1e-3, size=pts.shape)
+    ids = np.arange(len(pts)).reshape(n)
+    pairs = np.vstack([np.column_stack([ids[:-1].ravel(), ids[1:].ravel()]),
+                       np.column_stack([ids[:, :-1].ravel(), ids[:, 1:].ravel()]),
+                       np.column_stack([ids[:, :, :-1].ravel(), ids[:, :, 1:].ravel()])])
+    sampler = SurfaceSampler(surface)
+    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(surface.brep))
+    one_by_one = sampler._classifier.inside
+    calls = []
+
+    def counted(points, *, tol=1e-7):
+        calls.append(len(points))
+        return one_by_one(points, tol=tol)
+
+    sampler._classifier.inside = counted
+    balls = sampler._classified_inside(pts)
+    by_balls = sum(calls)
+    calls.clear()
+    grouped = sampler._classified_inside(pts, pairs)
+    expected = one_by_one(pts, tol=1e-9 * sampler.size)
+    assert np.array_equal(grouped, expected) and np.array_equal(balls, expected)
+    assert 0 < expected.sum() < len(pts)
+    assert sum(calls) < 0.5 * by_balls
+    # pairs restricted to a subset of the points are renumbered into it
+    keep = np.zeros(len(pts), dtype=bool)
+    keep[::3] = True
+    sub = restrict_pairs(pairs, keep)
+    kept = np.flatnonzero(keep)
+    assert len(sub) == int(np.sum(keep[pairs[:, 0]] & keep[pairs[:, 1]]))
+    assert np.array_equal(kept[sub], pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]])
