@@ -134,8 +134,12 @@ class FaceIndex:
         hit = np.all(self.boxes[:, 0] <= np.asarray(hi)[None], axis=1) & np.all(self.boxes[:, 1] >= np.asarray(lo)[None], axis=1)
         return [int(k) for k in np.flatnonzero(hit)]
 
-    def states(self, points: FloatArray, *, tol: float) -> NDArray[np.int8]:
-        """(m,) int8: 1 inside the solid, 0 on its boundary (within ``tol``), -1 outside."""
+    def states(self, points: FloatArray, *, tol: float, until_inside: bool = False) -> NDArray[np.int8]:
+        """(m,) int8: 1 inside the solid, 0 on its boundary (within ``tol``), -1 outside.
+
+        With ``until_inside``, the points after the first one inside are not classified (their
+        states are left 0).
+        """
         try:
             if self._classifier is None:
                 self._classifier = BRepClass3d_SolidClassifier(self.solid)
@@ -144,6 +148,8 @@ class FaceIndex:
                 self._classifier.Perform(gp_Pnt(*map(float, p)), float(tol))
                 state = self._classifier.State()
                 out[k] = 1 if state == TopAbs_IN else (-1 if state == TopAbs_OUT else 0)
+                if until_inside and out[k] == 1:
+                    break
         except OCCT_FAILURES as err:
             raise GeometryKernelError(f"OCCT could not classify a point: {err}") from err
         return out
@@ -151,6 +157,11 @@ class FaceIndex:
     def inside(self, points: FloatArray, *, tol: float) -> NDArray[np.bool_]:
         """(m,) bool: which of ``points (m, 3)`` lie strictly inside the solid."""
         return self.states(points, tol=tol) == 1
+
+    def any_inside(self, points: FloatArray, *, tol: float) -> bool:
+        """Whether one of ``points (m, 3)`` lies strictly inside the solid (classified in order,
+        up to the first inside)."""
+        return bool(np.any(self.states(points, tol=tol, until_inside=True) == 1))
 
 
 class SectionSamples:
@@ -182,8 +193,9 @@ def _empty() -> SectionSamples:
 class _Collector:
     """Section points gathered curve by curve, with their parameters on the patch."""
 
-    def __init__(self, patch_surface) -> None:
+    def __init__(self, patch_surface, gap: float) -> None:
         self.projector = ShapeAnalysis_Surface(patch_surface)
+        self.gap = gap  # a projection farther than this from the point is searched again
         self.pts: list[tuple[float, float, float]] = []
         self.st: list[tuple[float, float]] = []
         self.tan: list[tuple[float, float, float]] = []
@@ -192,7 +204,12 @@ class _Collector:
 
     def add(self, p: gp_Pnt, d: gp_Vec, on_patch: tuple[float, float] | None = None) -> None:
         if on_patch is None:
-            uv = self.projector.ValueOfUV(p, PROJECTION_TOL)
+            if self.which and self.which[-1] == self.curves:
+                # along a curve: Newton from the previous point's parameters (OCCT's global
+                # search again when that ends farther than ``gap`` from the point)
+                uv = self.projector.NextValueOfUV(gp_Pnt2d(*self.st[-1]), p, PROJECTION_TOL, self.gap)
+            else:
+                uv = self.projector.ValueOfUV(p, PROJECTION_TOL)
             on_patch = (uv.X(), uv.Y())
         self.pts.append((p.X(), p.Y(), p.Z()))
         self.st.append(on_patch)
@@ -266,8 +283,8 @@ def section_samples(face: TopoDS_Face, index: FaceIndex, near: Sequence[int]) ->
         surface = BRep_Tool.Surface_s(face)
         u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
         trimmed = Geom_RectangularTrimmedSurface(surface, u0, u1, v0, v1)
-        out = _Collector(surface)
         tol = max(BRep_Tool.Tolerance_s(face), 1e-7)
+        out = _Collector(surface, 10.0 * tol)
         for j in near:
             other = index.faces[j]
             try:

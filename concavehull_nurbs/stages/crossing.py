@@ -82,7 +82,9 @@ class CrossingTest:
             self._index[k] = FaceIndex(occ.solid(self._surfaces[k], tol=self._t.linear))
         return self._index[k]
 
-    def crossed(self, patch: "DrspPatch", members: Sequence[int], union: FaceIndex | None = None) -> list[int]:
+    def crossed(
+        self, patch: "DrspPatch", members: Sequence[int], union: FaceIndex | None = None, *, first: bool = False
+    ) -> list[int]:
         """The inputs (ascending) whose solid the patch's interior enters.
 
         Parameters
@@ -94,6 +96,9 @@ class CrossingTest:
             The component's union solid, for several members: a patch whose interior lies
             inside the union though on the boundary of every member (on a face where two
             members touch) crosses the members it is not outside of.
+        first : bool
+            Stop at the first input crossed (whether the patch clears, not which it crosses).
+            The faces of an input are cut one by one, up to the first crossing.
         """
         t = self._t
         net = patch.ctrlw[..., :3].reshape(-1, 3)
@@ -118,15 +123,20 @@ class CrossingTest:
             if boundary is None:
                 s = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
                 boundary = [patch.evaluate(np.column_stack([s, np.full_like(s, v)])) for v in (0.0, 1.0)]
-            samples = section_samples(faces[member], index, near)
-            keep = np.ones(len(samples), dtype=bool)
-            if member and len(samples):
-                dist = np.minimum(*(_segment_distance(samples.points, b) for b in boundary))
-                keep = dist > band
-            if np.any(keep) and self._crosses_at(patch, index, samples.st[keep], samples.tangents[keep], band):
-                crossed.append(k)
-            elif self._interior_inside(patch, index):
-                crossed.append(k)
+            for j in near:  # face by face: a crossing found on one face decides
+                samples = section_samples(faces[member], index, [j])
+                keep = np.ones(len(samples), dtype=bool)
+                if member and len(samples):
+                    dist = np.minimum(*(_segment_distance(samples.points, b) for b in boundary))
+                    keep = dist > band
+                if np.any(keep) and self._crosses_at(patch, index, samples.st[keep], samples.tangents[keep], band):
+                    crossed.append(k)
+                    break
+            else:
+                if self._interior_inside(patch, index):
+                    crossed.append(k)
+            if first and crossed:
+                return crossed
         if union is not None and not crossed:
             probe = patch.evaluate(PROBES[:1])
             if int(union.states(probe, tol=t.linear)[0]) > 0:
@@ -166,7 +176,7 @@ class CrossingTest:
         side = side[inside_domain]
         if not len(side):
             return False
-        return bool(np.any(index.inside(patch.evaluate(side), tol=self._t.linear)))
+        return index.any_inside(patch.evaluate(side), tol=self._t.linear)
 
 
 def crossed_inputs(

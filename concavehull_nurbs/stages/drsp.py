@@ -671,7 +671,7 @@ def span_handles(
 
     def clears(candidate: DrspPatch) -> bool:
         try:
-            return not crossing.crossed(candidate, members, union)
+            return not crossing.crossed(candidate, members, union, first=True)
         except GeometryKernelError:  # OCCT could not cut it: not known to clear
             return False
 

@@ -246,3 +246,28 @@ def test_section_loops_of_a_block_with_a_bore():
     assert np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)) == pytest.approx(2 * np.pi, rel=1e-6)
     # a plane missing the solid: no loop
     assert section_loops(block.wrapped, np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, 1.0]), deflection=1e-6, tol=1e-7) == []
+
+
+@pytest.mark.occt
+def test_section_points_carry_their_parameters_on_a_curved_patch():
+    # a bent ruled patch through a cylinder: every section point (found curve by curve, each
+    # point's parameters searched from the previous point's) evaluates back to itself on the
+    # patch, and the side points of a crossing are found inside by the early-stopping test
+    from concavehull_nurbs.kernel.patch_section import FaceIndex, interior_face, section_samples
+    from concavehull_nurbs.stages.ruled import ruled_patch
+
+    s = np.linspace(0.0, 1.0, 41)
+    half_a = np.column_stack([4 * s - 2, 0.8 * np.sin(np.pi * s), 0.3 * s * s])
+    half_b = np.column_stack([4 * s - 2, -1.5 * np.sin(np.pi * s), -0.2 * s])
+    patch = ruled_patch(half_a, half_b)
+    cylinder = cq.Workplane().circle(0.7).extrude(4.0).translate((0.3, -0.2, -2.0)).val()
+    index = FaceIndex(cylinder.wrapped)
+    samples = section_samples(interior_face(patch.patch_data, 0.0), index, list(range(len(index.faces))))
+    assert len(samples) > 60 and len(set(samples.edge.tolist())) >= 1
+    assert np.max(np.linalg.norm(patch.evaluate(samples.st) - samples.points, axis=1)) < 1e-6
+    assert np.allclose(np.hypot(samples.points[:, 0] - 0.3, samples.points[:, 1] + 0.2), 0.7, atol=1e-6)
+    probe = np.array([[0.3, -0.2, 0.0], [5.0, 5.0, 5.0], [0.3, -0.2, 1.0]])
+    assert index.any_inside(probe, tol=1e-9) and index.any_inside(probe[::-1], tol=1e-9)
+    assert not index.any_inside(probe[1:2], tol=1e-9)
+    assert index.states(probe, tol=1e-9, until_inside=True).tolist() == [1, 0, 0]
+    assert index.states(probe, tol=1e-9).tolist() == [1, -1, 1]
