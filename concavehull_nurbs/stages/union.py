@@ -319,9 +319,14 @@ def _fuse_component(
         shells += n_shells
         manifold &= ok
         full = occ.fill_voids(piece)
-        # the adaptive integration stops early on trimmed B-spline faces at 1e-9 (seen: 5e-6
-        # relative on two bowls); 1e-12 is good to ~1e-9 relative, as for B-rep inputs
-        volumes.append(occ.solid_volume(full, eps=1e-12))
+        if len(members) == 1 and len(pieces) == 1 and n_shells == 1 and member_surfs[0].brep is not None:
+            # one B-rep input alone: its own solid, whose volume was integrated at load in the
+            # same way (eps 1e-12; 0.5-3 s on a part of 50 B-spline faces)
+            volumes.append(member_surfs[0].volume)
+        else:
+            # the adaptive integration stops early on trimmed B-spline faces at 1e-9 (seen:
+            # 5e-6 relative on two bowls); 1e-12 is good to ~1e-9 relative, as for B-rep inputs
+            volumes.append(occ.solid_volume(full, eps=1e-12))
         if volumes[-1] <= 0 or not occ.is_valid(full):
             raise GeometryKernelError(f"the void-filled union of inputs {list(members)} is invalid")
         filled.append(full)

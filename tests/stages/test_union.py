@@ -329,3 +329,27 @@ def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
     assert comp.genus == 0 and comp.manifold
     fused = occ.fuse([occ.solid(p, tol=1e-7) for p in placed]).shape
     assert comp.volume == pytest.approx(occ.solid_volume(fused, eps=1e-12), rel=1e-9)
+
+
+@pytest.mark.occt
+def test_a_lone_brep_input_keeps_the_volume_integrated_at_load(monkeypatch):
+    # a part of trimmed faces alone in its component: the component's volume is the input's,
+    # cadquery's volume of the same solid, without integrating it again
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.kernel import occ
+
+    part = cq.Workplane().box(8, 6, 3).faces(">Z").workplane().hole(2.0).edges("|Z").fillet(0.5)
+    (surface,) = chn.from_cadquery(part)
+    integrated = []
+    volume = occ.solid_volume
+
+    def counted(shape, **kw):
+        integrated.append(kw)
+        return volume(shape, **kw)
+
+    monkeypatch.setattr(occ, "solid_volume", counted)
+    comp = unite([surface]).components[0]
+    assert comp.genus == 1 and comp.volume == surface.volume
+    assert comp.volume == pytest.approx(part.val().Volume(), rel=1e-9)
+    assert not [kw for kw in integrated if kw.get("eps") == 1e-12]
