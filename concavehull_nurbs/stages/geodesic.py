@@ -48,6 +48,9 @@ __all__ = ["GeodesicPath", "ParameterGrid", "geodesic", "shortest_path", "curve_
 GRID_NEWTON = 0
 _OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
 
+#: grid nodes of each face an edge point of a trimmed B-rep surface is joined to, and how far
+#: they may lie (in the face's grid spacings)
+EDGE_LINKS, EDGE_REACH = 4, 2.5
 #: Newton iterations bound of one discrete geodesic (quadratic convergence: ~5-15 are used)
 GEODESIC_ITERATIONS = 60
 #: backtracking halvings of one Newton step
@@ -577,13 +580,19 @@ def refine_cut_points(
 
 # ---------------------------------------------------------------------- discrete geodesics
 class ParameterGrid:
-    """16-neighbour graph on a parameter grid of every patch, seams and poles welded."""
+    """16-neighbour graph on a parameter grid of every patch, seams and poles welded.
+
+    On a trimmed B-rep surface the faces' grids do not meet along the faces' edges (each face's
+    grid spans its own parameter box), so every edge of the solid is sampled too, about as
+    densely as the grids of its faces, its points joined in a chain and each to the nearest
+    grid nodes on its faces (:data:`EDGE_LINKS` per face, within :data:`EDGE_REACH` grid
+    spacings): paths pass from face to face only across the edges they share.
+    """
 
     def __init__(self, surface: ClosedSurface, n: int) -> None:
         pts, uv, patch = surface.sample(n, trimmed=False)
-        self.points = pts
         # grid nodes outside a trimmed face's trim are no surface points: never on a path
-        self.on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
+        on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
         box = surface.bounding_box
         size = float(np.linalg.norm(box[1] - box[0]))
         rows, cols = [], []
@@ -596,6 +605,10 @@ class ParameterGrid:
                 rows.append(base + (ii * n + jj)[ok])
                 cols.append(base + (i2 * n + j2)[ok])
         r, c = np.concatenate(rows), np.concatenate(cols)
+        if surface.edges:
+            pts, on_surface, r, c = _edge_nodes(surface, n, pts, patch, on_surface, r, c)
+        self.points = pts
+        self.on_surface = on_surface
         w = np.linalg.norm(pts[r] - pts[c], axis=1)
         welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
         self.rows = np.concatenate([r, welded[:, 0]])
@@ -641,6 +654,57 @@ class ParameterGrid:
         while chain[-1] != a:
             chain.append(int(pred[chain[-1]]))
         return np.vstack([start, self.points[chain[::-1]], end])
+
+
+def _edge_nodes(
+    surface: ClosedSurface, n: int, pts: FloatArray, patch: NDArray[np.intp], on_surface: NDArray[np.bool_],
+    rows: NDArray[np.intp], cols: NDArray[np.intp],
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp]]:
+    """The grid of :class:`ParameterGrid` with the points of the surface's edges added.
+
+    Returns the points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge
+    rows and columns, the new nodes' links appended.
+    """
+    first = np.arange(len(surface.data)) * n * n
+    axis_pairs = (cols - rows == 1) | (cols - rows == n)  # a face's grid neighbours along u or v
+    spacing = np.full(len(surface.data), np.inf)
+    for k in range(len(surface.data)):
+        sel = axis_pairs & (rows >= first[k]) & (rows < first[k] + n * n) & on_surface[rows] & on_surface[cols]
+        if np.any(sel):
+            spacing[k] = float(np.median(np.linalg.norm(pts[rows[sel]] - pts[cols[sel]], axis=1)))
+    trees: dict[int, tuple[cKDTree, NDArray[np.intp]]] = {}
+    new_pts, new_rows, new_cols = [], [], []
+    at = len(pts)
+    for edge in surface.edges:
+        faces = [f for f, _ in edge.faces if np.isfinite(spacing[f])]
+        if not faces:
+            continue
+        t0, t1 = edge.domain
+        dense = edge.evaluate(np.linspace(t0, t1, 65))
+        length = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
+        h = float(min(spacing[f] for f in faces))
+        m = int(np.clip(np.ceil(length / max(h, 1e-300)) + 1, 2, 8 * n))
+        x = edge.evaluate(np.linspace(t0, t1, m))
+        ids = at + np.arange(m)
+        new_pts.append(x)
+        new_rows.append(ids[:-1])
+        new_cols.append(ids[1:])
+        for f in faces:
+            if f not in trees:
+                nodes = np.flatnonzero(on_surface & (patch == f))
+                trees[f] = (cKDTree(pts[nodes]), nodes)
+            tree, nodes = trees[f]
+            k = min(EDGE_LINKS, len(nodes))
+            d, j = tree.query(x, k=k, distance_upper_bound=EDGE_REACH * spacing[f])
+            d, j = d.reshape(m, k), j.reshape(m, k)
+            ok = np.isfinite(d)
+            new_rows.append(np.repeat(ids, k).reshape(m, k)[ok])
+            new_cols.append(nodes[j[ok]])
+        at += m
+    if not new_pts:
+        return pts, on_surface, rows, cols
+    return (np.vstack([pts, *new_pts]), np.concatenate([on_surface, np.ones(at - len(pts), dtype=bool)]),
+            np.concatenate([rows, *new_rows]), np.concatenate([cols, *new_cols]))
 
 
 def geodesic(

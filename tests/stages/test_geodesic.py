@@ -236,3 +236,27 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
     direct = grid.on_surface & ~inside(grid.points, margin=1e-6, iterations=GRID_NEWTON)
     assert np.array_equal(allowed, direct)
     assert 0 < int((grid.on_surface & ~allowed).sum())  # the boss covers some of the plate's nodes
+
+
+@pytest.mark.occt
+def test_geodesic_crosses_the_edge_between_trimmed_faces_whose_grids_do_not_meet():
+    # a plate's bore of radius 3.1: no node of the top face's grid (its whole parameter box)
+    # lies on the circle where it meets the bore, so the faces' grids share no node; the path
+    # crosses the edge anyway, straight down the wall and out along the radius (length 2 + 4),
+    # less what the chord across the edge cuts off (at most one chord: the vertices lie on
+    # the faces)
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import ParameterGrid, geodesic
+
+    (surface,) = chn.from_cadquery(cq.Workplane().box(20, 20, 4).faces(">Z").workplane().hole(6.2))
+    sampler = SurfaceSampler(surface)
+    a = np.deg2rad(33.0)
+    direction = np.array([np.cos(a), np.sin(a), 0.0])
+    start = 3.1 * direction  # on the bore, 2 below the top face
+    end = 7.1 * direction + np.array([0.0, 0.0, 2.0])  # on the top face
+    path = geodesic(sampler, start, end, grid=ParameterGrid(surface, 41), n_points=64, size=28.0)
+    assert path is not None
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    assert 6.0 - 6.0 / 63 < length <= 6.0 + 1e-9
+    assert np.all(np.abs(sampler.project(path)[3]) < 1e-9)  # every vertex on the plate
