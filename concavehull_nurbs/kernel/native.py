@@ -51,9 +51,10 @@ def bridge_shape(start: Any, end: Any) -> cq.Edge:
     return cq.Edge(bridge_edge(start, end))
 
 
-def patch_shape(patch: Any) -> cq.Face:
-    """A DRSP as an untrimmed ``cadquery.Face`` (its cubic x linear B-spline surface)."""
-    return cq.Face(patch.to_face())
+def patch_shape(patch: Any) -> cq.Shape:
+    """A DRSP as a ``cadquery.Face`` (its cubic x linear B-spline surface, trimmed where inputs
+    pass through it), or a ``cadquery.Compound`` of the faces left when that cut parts it."""
+    return cq.Shape.cast(patch.to_face())
 
 
 def compound_shape(hull: "ConcaveHull") -> cq.Compound:

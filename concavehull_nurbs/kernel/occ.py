@@ -474,19 +474,19 @@ def swept_as_bspline(shape: TopoDS_Shape) -> TopoDS_Shape:
         raise GeometryKernelError(f"OCCT could not convert swept surfaces to B-splines: {err}") from err
 
 
-def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> TopoDS_Shape | None:
+def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> list[TopoDS_Face]:
     """The part of a face outside solids (``BRepAlgoAPI_Cut`` of the face by them).
 
     Parameters
     ----------
     face : TopoDS_Face
-    solids : sequence of TopoDS_Solid
+    solids : sequence of TopoDS_Solid or TopoDS_Compound
 
     Returns
     -------
-    TopoDS_Face or None
-        The one face left (holes where the solids pass through it), or None when the cut
-        leaves no face or several.
+    list of TopoDS_Face
+        The faces left (holes where the solids pass through the face; several where they
+        cut it apart); empty when the face lies inside them.
 
     Raises
     ------
@@ -498,10 +498,9 @@ def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> TopoDS_S
         op.Build()
         if not op.IsDone():
             raise GeometryKernelError("OCCT could not cut a face by solids")
-        faces = shapes_of(op.Shape(), TopAbs_FACE)
+        return shapes_of(op.Shape(), TopAbs_FACE)
     except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT could not cut a face by solids: {err}") from err
-    return faces[0] if len(faces) == 1 else None
 
 
 def classify_point(solid: TopoDS_Shape, point: Sequence[float], *, tol: float = 1e-7) -> str:

@@ -513,23 +513,26 @@ def _union_rims(component: "Component") -> list[FloatArray]:
     return rim_points(component.solid, component.genus)
 
 
-def _cut_by(patch: DrspPatch, inputs: Sequence[int], crossing: "CrossingTest") -> DrspPatch | None:
-    """The patch trimmed where the solids of ``inputs`` pass through it, or None when OCCT
-    cannot cut it into one face with less area."""
+def _cut_by(patch: DrspPatch, crossed: Sequence[int], solids: Sequence[object]) -> DrspPatch | None:
+    """The patch trimmed where the ``solids`` pass through it (``crossed`` names the inputs),
+    or None when OCCT cannot cut it or nothing of it is left outside them.
+
+    Several faces left (the patch cut apart) are kept together as one compound.
+    """
     from ..kernel import occ
     from ..kernel.faces import face_area
 
     try:
-        face = occ.face_outside(patch.to_face(), [crossing.solid(k) for k in inputs])
-        if face is None:
+        faces = occ.face_outside(patch.to_face(), solids)
+        if not faces:
             return None
-        area = face_area(face)
-        trim = occ.shape_to_bytes(face)
+        area = float(sum(face_area(f) for f in faces))
+        trim = occ.shape_to_bytes(faces[0] if len(faces) == 1 else occ.compound(faces))
     except GeometryKernelError:
         return None
     if not 0.0 < area < patch.area:
         return None
-    return replace(patch, area=area, cut_by=tuple(sorted(inputs)), trim=trim)
+    return replace(patch, area=area, cut_by=tuple(sorted(crossed)), trim=trim)
 
 
 def span_handles(
@@ -702,9 +705,14 @@ def span_handles(
             if pick is not None:
                 patches[j] = pick
                 continue
-            # every spanning surface meets inputs of other components (a bolt through a
-            # plate's hole): the patch with holes where they pass
-            pick = _cut_by(patch, crossed, crossing) if not set(crossed) & set(members) else None
+            # every spanning surface meets inputs (a bolt through a plate's hole, parts
+            # crossing into each other): the patch with holes where they pass, cut by the
+            # solids of other components' inputs and, where it enters its own members, by
+            # the component's union (what of the patch lies inside it adds nothing to the hull)
+            solids = [crossing.solid(k) for k in crossed if k not in members]
+            if set(crossed) & set(members):
+                solids.insert(0, component.solid)
+            pick = _cut_by(patch, crossed, solids)
             if pick is not None:
                 patches[j] = pick
                 continue

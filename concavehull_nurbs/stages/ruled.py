@@ -43,10 +43,12 @@ class DrspPatch:
         Homogeneous control net (weights 1) of ``surface``.
     knots_u, knots_v : float arrays
     cut_by : tuple of int
-        Inputs of other components that pass through the patch: it is trimmed where they
-        do (``area`` is then the trimmed face's).
+        Inputs that pass through the patch: it is trimmed where they do, by the solids of
+        other components' inputs and by the component's union where it enters its own members
+        (``area`` is then the trimmed face's, or the sum over the faces left).
     trim : bytes or None
-        The trimmed face (OCCT's binary form) when ``cut_by`` is not empty.
+        OCCT's binary form of the trimmed face, or of a compound of the faces left when the
+        cut parts the patch, when ``cut_by`` is not empty.
     """
 
     component: int
@@ -74,8 +76,8 @@ class DrspPatch:
         return surface_derivatives(self.ctrlw, self.knots_u, self.knots_v, 3, 1, st, 0)[:, 0, 0]
 
     def to_face(self, *, tol: float = 1e-7):
-        """The patch as an OCCT face: untrimmed, or trimmed where inputs of other components
-        pass through it (``cut_by``)."""
+        """The patch as an OCCT face: untrimmed, or trimmed where inputs pass through it
+        (``cut_by``); a compound of faces when that cut parts it."""
         from ..kernel.occ import bspline_surface_face, shape_from_bytes
 
         if self.trim is not None:
@@ -84,7 +86,8 @@ class DrspPatch:
 
     @property
     def face(self):
-        """The patch as a ``cadquery.Face`` (see :meth:`to_face`)."""
+        """The patch as a ``cadquery.Face``, or a ``cadquery.Compound`` of faces when the cut by
+        the inputs passing through it parts it (see :meth:`to_face`)."""
         from ..kernel.native import patch_shape
 
         return patch_shape(self)

@@ -1,6 +1,8 @@
 """DRSPs against the inputs: the exact crossing test, plates of many holes, order invariance."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -271,3 +273,93 @@ def test_section_points_carry_their_parameters_on_a_curved_patch():
     assert not index.any_inside(probe[1:2], tol=1e-9)
     assert index.states(probe, tol=1e-9, until_inside=True).tolist() == [1, 0, 0]
     assert index.states(probe, tol=1e-9).tolist() == [1, -1, 1]
+
+
+def _lens_patch(width, z):
+    """A flat ruled patch in the plane ``z``: the lens between ``y = +-width sin(pi (x + 3) / 6)``
+    over ``-3 <= x <= 3``."""
+    from concavehull_nurbs.stages.ruled import ruled_patch
+
+    x = np.linspace(-3.0, 3.0, 61)
+    bulge = width * np.sin(np.pi * (x + 3.0) / 6.0)
+    return ruled_patch(np.column_stack([x, bulge, np.full_like(x, z)]),
+                       np.column_stack([x, -bulge, np.full_like(x, z)]))
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("width, pieces", [(2.5, 1), (0.4, 2)])
+def test_a_patch_through_a_ball_keeps_the_faces_outside_it(width, pieces):
+    # a flat patch 0.3 above a unit ball's centre: the ball's disc of radius sqrt(1 - 0.09)
+    # is cut out of a wide lens (one face with a hole, its area less pi 0.91) and cuts a narrow
+    # one in two (the faces' points all outside the ball)
+    from concavehull_nurbs.kernel.faces import face_area
+    from concavehull_nurbs.stages.drsp import _cut_by
+
+    patch = _lens_patch(width, 0.3)
+    ball = occ.solid(shapes.sphere((0.0, 0.0, 0.0), 1.0), tol=1e-7)
+    cut = _cut_by(patch, (0,), [ball])
+    assert cut is not None and cut.cut_by == (0,)
+    faces = occ.shapes_of(cut.to_face(), occ.TopAbs_FACE)
+    assert len(faces) == pieces
+    assert cut.area == pytest.approx(sum(face_area(f) for f in faces), rel=1e-12)
+    full = face_area(occ.bspline_surface_face(patch.patch_data, tol=1e-7))
+    if pieces == 1:
+        assert cut.area == pytest.approx(full - np.pi * 0.91, rel=1e-6)
+    v, f, _ = occ.triangulate(cut.to_face(), deflection=1e-3)
+    assert np.all(np.linalg.norm(v, axis=1) >= 1.0 - 1e-6)  # nothing of the patch inside the ball
+    assert cut.area < full - 0.5 * 0.8 * np.sqrt(0.91)  # the ball took more than a triangle of the strip
+    assert type(cut.face).__name__ == ("Face" if pieces == 1 else "Compound")
+    assert _cut_by(_lens_patch(0.4, 0.3), (0,), [occ.solid(shapes.sphere((0.0, 0.0, 0.3), 5.0), tol=1e-7)]) is None
+
+
+#: turns and offsets of three real parts (scaled to size 1) crossing into a genus-1 union: a
+#: tetrahedron through a plate, touching a cone
+_CROSSING_PARTS = [
+    ("face_recognition_sample_part.stp",
+     [[-0.5283367139805117, 0.452517976124643, -0.718392509666082], [0.443440092051126, -0.5744803956756211, -0.6879921218633762],
+      [-0.724031215778687, -0.682055537524943, 0.10285447150998094]],
+     [0.017043120972829118, -0.666381519060111, -0.47128467240826133]),
+    ("tet.step",
+     [[-0.043501887346548695, -0.8184499801267171, -0.5729286306581858], [0.972010145743499, -0.1671996136879479, 0.1650471622122075],
+      [-0.23087629234936596, -0.5497125787292635, 0.8028151832257742]],
+     [0.1558741579852817, -0.5967969943256475, -0.3550316433286342]),
+    ("OCC8842_cone_CATIA.igs",
+     [[-0.9510881628050845, -0.17818793425487853, -0.25234969121841305], [0.25453498238571587, -0.9149095631506745, -0.31329288852022263],
+      [-0.17505213313168355, -0.36220098197191625, 0.9155147182566902]],
+     [0.5615513307919713, -0.22156028971141062, -0.36547880363220714]),
+]
+
+
+@pytest.mark.occt
+def test_drsp_of_real_parts_crossing_into_each_other_is_trimmed_by_their_union():
+    # the spanning patch of the handle enters the plate: what of it lies inside the union is
+    # cut away (it adds nothing to the hull), leaving faces outside the union and no warning
+    import warnings
+
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+
+    from concavehull_nurbs.kernel.faces import face_area
+    from concavehull_nurbs.kernel.patch_section import FaceIndex
+
+    data = Path(__file__).resolve().parents[1] / "data" / "cad"
+    surfaces = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, q, offset in _CROSSING_PARTS:
+            (s,) = chn.load(data / name)
+            lo, hi = np.asarray(s.bounding_box)
+            size = float(np.linalg.norm(hi - lo))
+            s = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
+            surfaces.append(s.transformed(np.array(q), np.array(offset)))
+    res, patches, notes = _staged(surfaces)
+    assert [c.genus for c in res.components] == [1] and len(patches) == 1
+    assert notes == []
+    (patch,) = patches
+    assert patch.cut_by and set(patch.cut_by) <= {0, 1, 2}
+    union = res.components[0].solid
+    full = occ.bspline_surface_face(patch.patch_data, tol=1e-7)
+    inside = occ.shapes_of(BRepAlgoAPI_Common(full, union).Shape(), occ.TopAbs_FACE)  # OCCT's part inside
+    assert patch.area + sum(face_area(f) for f in inside) == pytest.approx(face_area(full), rel=1e-6)
+    v, f, _ = occ.triangulate(patch.to_face(), deflection=1e-4)  # the nodes lie on the faces
+    states = FaceIndex(union).states(v, tol=1e-6)
+    assert np.all(states <= 0)  # every point of the trimmed patch outside the union (or on it)
