@@ -614,29 +614,42 @@ class ParameterGrid:
         self.rows = np.concatenate([r, welded[:, 0]])
         self.cols = np.concatenate([c, welded[:, 1]])
         self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
-        self._outside: dict[tuple, tuple[tuple, NDArray[np.bool_]]] = {}
+        self._outside: dict[tuple, tuple[tuple, NDArray[np.bool_], NDArray[np.bool_]]] = {}
 
-    def outside(self, others: Sequence[SurfaceSampler], margin: float) -> NDArray[np.bool_]:
+    def outside(
+        self, others: Sequence[SurfaceSampler], margin: float, within: NDArray[np.bool_] | None = None
+    ) -> NDArray[np.bool_]:
         """Which nodes ``(m,)`` lie on the surface and not deeper than ``margin`` inside any of
-        ``others`` (computed once per set of others and margin: the geodesics of a component's
-        cycles and their alternatives share it).
+        ``others``, decided for the nodes ``within`` (default all); the others are False.
 
-        The grid path is only the start of the Newton finish: a coarse inside test does
-        (``GRID_NEWTON`` closest-point steps).
+        Each node is decided once per set of others and margin (the geodesics of a component's
+        cycles and their alternatives share the verdicts), and the verdicts do not depend on
+        which nodes are decided together. The grid path is only the start of the Newton finish:
+        a coarse inside test does (``GRID_NEWTON`` closest-point steps).
         """
         key = (tuple(id(o) for o in others), float(margin))
-        if key not in self._outside:
-            allowed = self.on_surface.copy()
+        if key not in self._outside:  # the samplers kept: their ids stay theirs
+            self._outside[key] = (tuple(others), np.zeros(len(self.points), dtype=bool), self.on_surface.copy())
+        _, known, allowed = self._outside[key]
+        todo = ~known if within is None else within & ~known
+        if np.any(todo):
             pairs = np.column_stack([self.rows, self.cols])
+            left = todo & self.on_surface  # not yet found inside one of the others
             for o in others:
-                rows = np.flatnonzero(allowed)
-                allowed[rows] = ~o.inside(self.points[rows], margin=margin, iterations=GRID_NEWTON,
-                                          pairs=restrict_pairs(pairs, allowed))
-            self._outside[key] = (tuple(others), allowed)  # the samplers kept: their ids stay theirs
-        return self._outside[key][1]
+                rows = np.flatnonzero(left)
+                if not len(rows):
+                    break
+                inside = o.inside(self.points[rows], margin=margin, iterations=GRID_NEWTON,
+                                  pairs=restrict_pairs(pairs, left))
+                left[rows[inside]] = False
+                allowed[rows[inside]] = False
+            known |= todo
+        return allowed & (known if within is None else within)
 
-    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_]) -> FloatArray | None:
-        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``."""
+    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_], *,
+             limit: float = np.inf) -> FloatArray | None:
+        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``
+        (None when they are not connected within a graph distance ``limit``)."""
         allowed = allowed & self.on_surface
         idx = np.flatnonzero(allowed)
         if len(idx) < 2:
@@ -647,13 +660,39 @@ class ParameterGrid:
         keep = allowed[self.rows] & allowed[self.cols]
         n = len(self.points)
         graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
-        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
+        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True, limit=limit)
         if not np.isfinite(dist[b]):
             return None
         chain = [b]
         while chain[-1] != a:
             chain.append(int(pred[chain[-1]]))
         return np.vstack([start, self.points[chain[::-1]], end])
+
+    def rough_path(self, start: FloatArray, end: FloatArray, others: Sequence[SurfaceSampler],
+                   margin: float) -> FloatArray | None:
+        """:meth:`path` on the nodes outside ``others`` (:meth:`outside`), deciding only the
+        nodes it may need.
+
+        The nodes are decided within an ellipsoid ``|x - start| + |x - end| <= bound``,
+        ``bound`` doubled from twice the distance of the end points until the path found lies
+        within it, its first and last nodes included (``2 |a - start| + |start - end| <= bound``):
+        every node of a polyline from ``start`` to ``end`` of length at most ``bound`` lies in
+        the ellipsoid, so the path is the one over the whole grid.
+        """
+        gap = float(np.linalg.norm(end - start))
+        reach = np.linalg.norm(self.points - start, axis=1) + np.linalg.norm(self.points - end, axis=1)
+        bound = 2.0 * gap
+        while True:
+            within = reach <= bound
+            rough = self.path(start, end, self.outside(others, margin, within), limit=bound)
+            if within.all():
+                return rough
+            if rough is not None:
+                length = float(np.sum(np.linalg.norm(np.diff(rough, axis=0), axis=1)))
+                ends = max(np.linalg.norm(rough[1] - start), np.linalg.norm(rough[-2] - end))
+                if length <= bound and 2.0 * ends + gap <= bound:
+                    return rough
+            bound = 2.0 * bound if bound > 0 else float(np.max(reach))
 
 
 def _edge_nodes(
@@ -731,7 +770,7 @@ def geodesic(
         On the exact surface (end points as given); None when the allowed region does not
         connect the two points.
     """
-    rough = grid.path(np.asarray(start, float), np.asarray(end, float), grid.outside(others, slack))
+    rough = grid.rough_path(np.asarray(start, float), np.asarray(end, float), others, slack)
     if rough is None:
         return None
     x = resample(rough, n_points)

@@ -230,12 +230,21 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
         return inside(points, **kw)
 
     other.inside = counted
+    near = np.linalg.norm(grid.points - (2.4, 0.3, 1.0), axis=1) < 3.0
+    part = grid.outside([other], 1e-6, near)  # only the nodes asked for are decided
+    assert asked == [int((grid.on_surface & near).sum())] and not np.any(part[~near])
     allowed = grid.outside([other], 1e-6)
-    assert grid.outside([other], 1e-6) is allowed and len(asked) == 1  # computed once
-    assert asked[0] == int(grid.on_surface.sum()) < len(grid.points)  # only nodes on the faces
+    assert np.array_equal(grid.outside([other], 1e-6), allowed)  # each node decided once
+    assert sum(asked) == int(grid.on_surface.sum()) < len(grid.points)  # only nodes on the faces
     direct = grid.on_surface & ~inside(grid.points, margin=1e-6, iterations=GRID_NEWTON)
-    assert np.array_equal(allowed, direct)
+    assert np.array_equal(allowed, direct) and np.array_equal(part, direct & near)
     assert 0 < int((grid.on_surface & ~allowed).sum())  # the boss covers some of the plate's nodes
+    # the path over the nodes decided around its end points is the one over the whole grid
+    start, end = np.array([-0.5, -2.0, 1.0]), np.array([4.5, 2.5, 1.0])
+    fresh = ParameterGrid(plate, 41)
+    rough = fresh.rough_path(start, end, [SurfaceSampler(boss)], 1e-6)
+    assert not fresh._outside[next(iter(fresh._outside))][1].all()  # some nodes never decided
+    assert np.array_equal(rough, grid.path(start, end, allowed))
 
 
 @pytest.mark.occt
