@@ -7,6 +7,8 @@ returned feet lie on the exact surface.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
@@ -14,6 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry.surface import ClosedSurface
+from ..geometry.trim import OUTSIDE
 from .._typing import FloatArray
 
 __all__ = ["SurfaceSampler", "restrict_pairs"]
@@ -37,16 +40,18 @@ CLEARANCE_LEVELS = 6
 CLEARANCE_NEAREST, CLEARANCE_CLASSES = 16, 6
 
 
-def _clearance_boxes(surface: ClosedSurface) -> list[tuple[FloatArray, FloatArray, cKDTree, float]]:
-    """Control-point boxes of the Bezier pieces of ``surface`` for :meth:`SurfaceSampler.clearance`,
-    in size classes: ``(lo (b, 3), hi (b, 3), tree of the centres, largest half-diagonal)`` per
-    class; empty when a weight is not positive.
+def _clearance_boxes(surface: ClosedSurface) -> list["_BoxClass"]:
+    """Control-point boxes and slabs of the Bezier pieces of ``surface`` for
+    :meth:`SurfaceSampler.clearance`, in size classes (:class:`_BoxClass`); empty when a weight
+    is not positive.
 
     Every piece is split into ``4^l`` equal sub-pieces, with the level ``l`` (at most
     :data:`CLEARANCE_LEVELS`) the least that brings its box diagonal over ``2^l`` under a common
     size, the smallest size for which the sub-pieces number at most :data:`CLEARANCE_BOXES`:
     one large piece (a quarter of a cylinder's wall) no longer weakens the bound near the small
-    ones.
+    ones. On a trimmed face, the sub-pieces whose parameter rectangles lie wholly outside the
+    trim (``TrimRegion.classify_rects``) are left out: the plane of a plate's face has no
+    surface across the plate's slot.
     """
     from ..geometry.bernstein import halve
 
@@ -75,31 +80,59 @@ def _clearance_boxes(surface: ClosedSurface) -> list[tuple[FloatArray, FloatArra
             else:
                 lo_s = mid
     level = levels(hi_s)
-    lo, hi = [], []
+    lo, hi, centre, normals, thick = [], [], [], [], []
     at = 0
     for pc in pieces:
         own = level[at : at + len(pc)]
         at += len(pc)
+        trim = surface.data[pc.patch].trim
         for lv in np.unique(own):
             net = pc.nets[own == lv][:, None]
-            rng = np.zeros((len(net), 1, 2, 2))
+            rng = pc.ranges[own == lv][:, None]
             depth = np.zeros((len(net), 1, 2), np.intp)
             for _ in range(int(lv)):
                 for ax in (0, 1):
                     net, rng, depth = halve(net, rng, depth, ax)
             cart = net[..., :3] / net[..., 3:]
             cart = cart.reshape(-1, cart.shape[-3] * cart.shape[-2], 3)
+            if trim is not None:  # sub-pieces wholly outside a trimmed face are no surface
+                on = trim.classify_rects(rng.reshape(-1, 2, 2)) != OUTSIDE
+                cart = cart[on]
             lo.append(cart.min(axis=1))
             hi.append(cart.max(axis=1))
+            # the slab of each net about its plane of least spread: nearly flat pieces (a
+            # turned plane, whose axis-aligned box is thick) are bounded by their plane
+            mid = cart.mean(axis=1)
+            normal = np.linalg.svd(cart - mid[:, None], full_matrices=False)[2][:, -1]
+            centre.append(mid)
+            normals.append(normal)
+            thick.append(np.abs(np.einsum("kpi,ki->kp", cart - mid[:, None], normal)).max(axis=1))
     blo, bhi = np.concatenate(lo), np.concatenate(hi)
+    if not len(blo):
+        return []
+    mid, normal, thickness = np.concatenate(centre), np.concatenate(normals), np.concatenate(thick)
     half = 0.5 * np.linalg.norm(bhi - blo, axis=1)
     top = float(np.max(half)) or 1.0
     cls = np.clip(np.floor(np.log2(top / np.maximum(half, 1e-300 * top))), 0, CLEARANCE_CLASSES - 1).astype(np.intp)
     out = []
     for c in np.unique(cls):
         sel = cls == c
-        out.append((blo[sel], bhi[sel], cKDTree(0.5 * (blo[sel] + bhi[sel])), float(np.max(half[sel]))))
+        out.append(_BoxClass(blo[sel], bhi[sel], cKDTree(0.5 * (blo[sel] + bhi[sel])), float(np.max(half[sel])),
+                             mid[sel], normal[sel], thickness[sel]))
     return out
+
+
+class _BoxClass(NamedTuple):
+    """Sub-piece bounds of one size class (:func:`_clearance_boxes`): each sub-piece's control
+    points lie in its box ``[lo, hi]`` and in its slab ``|(x - centre) . normal| <= thickness``."""
+
+    lo: FloatArray
+    hi: FloatArray
+    tree: cKDTree  # of the boxes' centres
+    half: float  # the largest half-diagonal of the class's boxes
+    centre: FloatArray
+    normal: FloatArray
+    thickness: FloatArray
 
 
 def restrict_pairs(pairs: NDArray[np.intp], keep: NDArray[np.bool_]) -> NDArray[np.intp]:
@@ -134,7 +167,7 @@ class SurfaceSampler:
         box = surface.control_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
-        self._boxes: list[tuple[FloatArray, FloatArray, cKDTree, float]] | None = None  # for :meth:`clearance`
+        self._boxes: list[_BoxClass] | None = None  # for :meth:`clearance`
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -348,12 +381,14 @@ class SurfaceSampler:
         """A lower bound ``(m,)`` of the distance from each point to the surface, or None when
         the surface has a non-positive weight (no convex-hull property).
 
-        The bound is the distance to the nearest control-point box of the surface's Bezier
-        pieces, the larger pieces split more (:func:`_clearance_boxes`, about
-        :data:`CLEARANCE_BOXES` boxes in all). The boxes are queried in classes of similar
-        size: per class, the exact box distance to the :data:`CLEARANCE_NEAREST` nearest boxes
-        by centre, and the distance to the last of those centres less the class's largest box
-        half-diagonal for the others; less ``1e-6`` of the size.
+        The bound is the distance to the nearest convex hull of the control points of the
+        surface's Bezier pieces, the larger pieces split more and those wholly outside a
+        trimmed face's trim left out (:func:`_clearance_boxes`, about :data:`CLEARANCE_BOXES`
+        sub-pieces in all), each hull bounded by its box and its slab (the larger of the two
+        distances). The sub-pieces are queried in classes of similar size: per class, that
+        distance to the :data:`CLEARANCE_NEAREST` nearest by box centre, and the distance to
+        the last of those centres less the class's largest box half-diagonal for the others;
+        less ``1e-6`` of the size.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         if self._boxes is None:
@@ -361,14 +396,16 @@ class SurfaceSampler:
         if not self._boxes:
             return None
         bound = np.full(len(x), np.inf)
-        for blo, bhi, centres, half in self._boxes:
-            k = min(CLEARANCE_NEAREST, len(blo))
-            d, j = centres.query(x, k=k)
+        for b in self._boxes:
+            k = min(CLEARANCE_NEAREST, len(b.lo))
+            d, j = b.tree.query(x, k=k)
             d, j = d.reshape(len(x), k), j.reshape(len(x), k)
-            gap = np.maximum(np.maximum(blo[j] - x[:, None], x[:, None] - bhi[j]), 0.0)
-            bound = np.minimum(bound, np.sqrt(np.einsum("mkc,mkc->mk", gap, gap)).min(axis=1))
-            if k < len(blo):
-                bound = np.minimum(bound, d[:, -1] - half)
+            gap = np.maximum(np.maximum(b.lo[j] - x[:, None], x[:, None] - b.hi[j]), 0.0)
+            slab = np.abs(np.einsum("mkc,mkc->mk", x[:, None] - b.centre[j], b.normal[j])) - b.thickness[j]
+            near = np.maximum(np.sqrt(np.einsum("mkc,mkc->mk", gap, gap)), slab)
+            bound = np.minimum(bound, near.min(axis=1))
+            if k < len(b.lo):
+                bound = np.minimum(bound, d[:, -1] - b.half)
         return np.maximum(bound - 1e-6 * self.size, 0.0)
 
     def inside(

@@ -144,3 +144,23 @@ def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classificatio
     kept = np.flatnonzero(keep)
     assert len(sub) == int(np.sum(keep[pairs[:, 0]] & keep[pairs[:, 1]]))
     assert np.array_equal(kept[sub], pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]])
+
+
+@pytest.mark.occt
+def test_clearance_leaves_out_the_surface_beyond_a_trimmed_face():
+    # a plate with a through slot: the top face's plane spans the slot, but the face does not;
+    # points in the slot at the top's height are bounded by their distance to the slot's walls
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+
+    part = cq.Workplane().box(30, 20, 4).faces(">Z").workplane().slot2D(16, 6).cutThruAll()
+    (surface,) = chn.from_cadquery(part)
+    sampler = SurfaceSampler(surface)
+    pts = np.column_stack([np.linspace(-4.0, 4.0, 9), np.zeros(9), np.full(9, 2.0)])  # the slot's axis
+    bound = sampler.clearance(pts)
+    faces = [f.wrapped for f in part.faces().vals()]
+    true = np.array([min(BRepExtrema_DistShapeShape(f, BRepBuilderAPI_MakeVertex(gp_Pnt(*p)).Vertex()).Value()
+                         for f in faces) for p in pts])
+    assert np.allclose(true, 3.0, atol=1e-7)  # the slot's walls, 3 either side
+    assert np.all(bound <= true) and np.all(bound > 0.5)
