@@ -29,6 +29,10 @@ NEAREST_SAMPLES = 8
 #: only the points not already decided by a classified point's surface-free ball.
 SHARED_SIGNS_FROM = 256
 
+#: Slack (relative to the size) between a foot's distance and the clearance under which the
+#: foot's normal gives the sign of a point's distance to a trimmed B-rep surface.
+NORMAL_SIGN_SLACK = 3e-6
+
 #: Sub-boxes of the surface's Bezier pieces (about this many in all) behind the distance lower
 #: bounds of those balls.
 CLEARANCE_BOXES = 4096
@@ -307,19 +311,35 @@ class SurfaceSampler:
     def signed_distance(self, points: ArrayLike, *, iterations: int = 12) -> FloatArray:
         """Signed distance ``(m,)``: positive outside the closed surface, negative inside.
 
-        For a trimmed B-rep surface the sign comes from OCCT's solid classifier (a foot
-        point's normal is ambiguous next to a crease). ``iterations`` bounds the Newton steps
-        of the closest-point query.
+        For a trimmed B-rep surface (a foot point's normal is ambiguous next to a crease) the
+        sign comes from the foot's normal only where that foot is certified to be the closest
+        point: the point lies on the foot's normal line and :meth:`clearance` is within
+        :data:`NORMAL_SIGN_SLACK` of the size of its distance, so the segment to the foot meets
+        no other face (but one closer than that slack to the foot); a point within 1e-9 of the
+        size of the surface is on it (not inside, as the classifier would say); elsewhere from
+        OCCT's solid classifier. ``iterations`` bounds the Newton steps of the closest-point query.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         patch, uv, foot, dist = self.project(x, iterations=iterations)
-        if self.surface.brep is not None:
-            return np.where(self._classified_inside(x), -1.0, 1.0) * dist
-        sign = np.ones(len(x))
+        along = np.zeros(len(x))
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
             n = self.surface.normals(uv[sel], int(k))
-            sign[sel] = np.where(np.einsum("mi,mi->m", x[sel] - foot[sel], n) < 0, -1.0, 1.0)
+            along[sel] = np.einsum("mi,mi->m", x[sel] - foot[sel], n)
+        sign = np.where(along < 0, -1.0, 1.0)
+        if self.surface.brep is None:
+            return sign * dist
+        rows = np.arange(len(x))
+        if len(x) < SHARED_SIGNS_FROM:  # a few points: certify the feet instead of classifying
+            clear = self.clearance(x)
+            if clear is not None:
+                on = dist <= 1e-9 * self.size  # on the boundary, within the classifier's tolerance
+                perpendicular = np.abs(along) >= (1.0 - 1e-9) * dist
+                certified = perpendicular & ~on & (clear >= dist - NORMAL_SIGN_SLACK * self.size)
+                sign[on] = 1.0  # not strictly inside
+                rows = rows[~(certified | on)]
+        if len(rows):
+            sign[rows] = np.where(self._classified_inside(x[rows]), -1.0, 1.0)
         return sign * dist
 
     def _classified_inside(self, x: FloatArray, pairs: NDArray[np.intp] | None = None) -> NDArray[np.bool_]:

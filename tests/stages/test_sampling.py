@@ -164,3 +164,32 @@ def test_clearance_leaves_out_the_surface_beyond_a_trimmed_face():
                          for f in faces) for p in pts])
     assert np.allclose(true, 3.0, atol=1e-7)  # the slot's walls, 3 either side
     assert np.all(bound <= true) and np.all(bound > 0.5)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("spread", [1e-2, 1e-5])
+def test_signs_certified_by_the_foot_are_occts_with_fewer_classifications(spread):
+    # points near the nut's faces, its edges and corners included: a few at a time, the sign
+    # comes from the foot's normal where the clearance certifies the foot as the closest point,
+    # and every sign is the classifier's
+    from concavehull_nurbs.kernel import occ
+
+    (surface,) = chn.from_cadquery(_nut().edges().chamfer(0.5))
+    sampler = SurfaceSampler(surface)
+    rng = np.random.default_rng(13)
+    pts, _, _ = surface.sample(12)
+    pts = pts[rng.choice(len(pts), 200, replace=False)] + rng.normal(scale=spread * sampler.size, size=(200, 3))
+    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(surface.brep))
+    one_by_one = sampler._classifier.inside
+    calls = []
+
+    def counted(points, *, tol=1e-7):
+        calls.append(len(points))
+        return one_by_one(points, tol=tol)
+
+    sampler._classifier.inside = counted
+    sd = np.concatenate([sampler.signed_distance(pts[k : k + 20]) for k in range(0, 200, 20)])
+    expected = one_by_one(pts, tol=1e-9 * sampler.size)
+    assert np.array_equal(sd < 0, expected)
+    assert 0 < expected.sum() < len(pts)
+    assert sum(calls) < 0.75 * len(pts)  # a quarter of the points or more certified
