@@ -33,6 +33,23 @@ def _nut():
     return cq.Workplane().polygon(6, 20.0).extrude(8.0).faces(">Z").workplane().hole(10.0)
 
 
+def _counted_classifier(sampler):
+    """Give the sampler OCCT's classifier, counting the points it is asked about; returns the
+    uncounted classification and the list of counts."""
+    from concavehull_nurbs.kernel import occ
+
+    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(sampler.surface.brep))
+    one_by_one = sampler._classifier.inside
+    calls = []
+
+    def counted(points, *, tol=1e-7):
+        calls.append(len(points))
+        return one_by_one(points, tol=tol)
+
+    sampler._classifier.inside = counted
+    return one_by_one, calls
+
+
 @pytest.mark.occt
 def test_clearance_is_a_lower_bound_of_the_distance_to_the_part():
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
@@ -56,22 +73,12 @@ def test_clearance_is_a_lower_bound_of_the_distance_to_the_part():
 def test_inside_test_of_many_points_gives_occt_verdicts_with_fewer_classifications():
     # points of a grid through the nut, its bore and around it: the verdicts shared within
     # surface-free balls are OCCT's own, point by point, and most points need no query
-    from concavehull_nurbs.kernel import occ
-
     (surface,) = chn.from_cadquery(_nut())
     g = np.linspace(-13.0, 13.0, 27)
     pts = np.stack(np.meshgrid(g, g, np.linspace(-3.0, 11.0, 15), indexing="ij"), axis=-1).reshape(-1, 3)
     pts = pts + np.random.default_rng(5).normal(scale=1e-3, size=pts.shape)  # off the faces' planes
     sampler = SurfaceSampler(surface)
-    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(surface.brep))
-    calls = []
-    one_by_one = sampler._classifier.inside
-
-    def counted(points, *, tol=1e-7):
-        calls.append(len(points))
-        return one_by_one(points, tol=tol)
-
-    sampler._classifier.inside = counted
+    one_by_one, calls = _counted_classifier(sampler)
     shared = sampler.signed_distance(pts) < 0
     expected = one_by_one(pts, tol=1e-9 * sampler.size)
     assert np.array_equal(shared, expected)
@@ -107,7 +114,6 @@ def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside():
 def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classifications():
     # a fine grid through the nut: neighbours whose clearance balls cover the segment between
     # them share a verdict, so a connected region away from the faces needs one query
-    from concavehull_nurbs.kernel import occ
     from concavehull_nurbs.stages.sampling import restrict_pairs
 
     (surface,) = chn.from_cadquery(_nut())
@@ -120,15 +126,7 @@ def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classificatio
                        np.column_stack([ids[:, :-1].ravel(), ids[:, 1:].ravel()]),
                        np.column_stack([ids[:, :, :-1].ravel(), ids[:, :, 1:].ravel()])])
     sampler = SurfaceSampler(surface)
-    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(surface.brep))
-    one_by_one = sampler._classifier.inside
-    calls = []
-
-    def counted(points, *, tol=1e-7):
-        calls.append(len(points))
-        return one_by_one(points, tol=tol)
-
-    sampler._classifier.inside = counted
+    one_by_one, calls = _counted_classifier(sampler)
     balls = sampler._classified_inside(pts)
     by_balls = sum(calls)
     calls.clear()
@@ -172,22 +170,12 @@ def test_signs_certified_by_the_foot_are_occts_with_fewer_classifications(spread
     # points near the nut's faces, its edges and corners included: a few at a time, the sign
     # comes from the foot's normal where the clearance certifies the foot as the closest point,
     # and every sign is the classifier's
-    from concavehull_nurbs.kernel import occ
-
     (surface,) = chn.from_cadquery(_nut().edges().chamfer(0.5))
     sampler = SurfaceSampler(surface)
     rng = np.random.default_rng(13)
     pts, _, _ = surface.sample(12)
     pts = pts[rng.choice(len(pts), 200, replace=False)] + rng.normal(scale=spread * sampler.size, size=(200, 3))
-    sampler._classifier = occ.PointClassifier(occ.shape_from_bytes(surface.brep))
-    one_by_one = sampler._classifier.inside
-    calls = []
-
-    def counted(points, *, tol=1e-7):
-        calls.append(len(points))
-        return one_by_one(points, tol=tol)
-
-    sampler._classifier.inside = counted
+    one_by_one, calls = _counted_classifier(sampler)
     sd = np.concatenate([sampler.signed_distance(pts[k : k + 20]) for k in range(0, 200, 20)])
     expected = one_by_one(pts, tol=1e-9 * sampler.size)
     assert np.array_equal(sd < 0, expected)
