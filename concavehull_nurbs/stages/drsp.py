@@ -18,7 +18,10 @@ vector (ends interpolated). A genus-1 input gets the same patch over its shortes
 loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
 (:mod:`concavehull_nurbs.stages.crossing`) is replaced by one over other cut points that clears,
 if there is one, else by a planar patch over a section of the union by a plane across the
-handle (any genus: each handle is cut by planes parallel to its crossing patch's loop).
+handle (any genus: each handle is cut by planes parallel to its crossing patch's loop), else
+it is trimmed where the inputs pass through it: by the solids of other components' inputs, and
+by the component's union where it enters its own members (what lies inside the union adds
+nothing to the hull).
 """
 from __future__ import annotations
 
