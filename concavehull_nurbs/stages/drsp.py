@@ -516,9 +516,10 @@ def _union_rims(component: "Component") -> list[FloatArray]:
     return rim_points(component.solid, component.genus)
 
 
-def _cut_by(patch: DrspPatch, crossed: Sequence[int], solids: Sequence[object]) -> DrspPatch | None:
+def _cut_by(patch: DrspPatch, crossed: Sequence[int], solids: Sequence[object]) -> tuple[DrspPatch | None, str]:
     """The patch trimmed where the ``solids`` pass through it (``crossed`` names the inputs),
-    or None when OCCT cannot cut it or nothing of it is left outside them.
+    and ``""``; or None and why not: OCCT could not cut it, or nothing of it is left outside
+    the solids (both ``"; ..."`` suffixes of the crossing warning).
 
     Several faces left (the patch cut apart) are kept together as one compound.
     """
@@ -528,14 +529,14 @@ def _cut_by(patch: DrspPatch, crossed: Sequence[int], solids: Sequence[object]) 
     try:
         faces = occ.face_outside(patch.to_face(), solids)
         if not faces:
-            return None
+            return None, "; nothing of it lies outside them"
         area = float(sum(face_area(f) for f in faces))
         trim = occ.shape_to_bytes(faces[0] if len(faces) == 1 else occ.compound(faces))
     except GeometryKernelError:
-        return None
+        return None, "; OCCT could not cut it"
     if not 0.0 < area < patch.area:
-        return None
-    return replace(patch, area=area, cut_by=tuple(sorted(crossed)), trim=trim)
+        return None, "; OCCT could not cut it"
+    return replace(patch, area=area, cut_by=tuple(sorted(crossed)), trim=trim), ""
 
 
 def span_handles(
@@ -715,11 +716,11 @@ def span_handles(
             solids = [crossing.solid(k) for k in crossed if k not in members]
             if set(crossed) & set(members):
                 solids.insert(0, component.solid)
-            pick = _cut_by(patch, crossed, solids)
+            pick, why = _cut_by(patch, crossed, solids)
             if pick is not None:
                 patches[j] = pick
                 continue
-            notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}",
+            notes.append(HullWarning(WarningKind.DRSP_CROSSES, f"component {index}: a DRSP crosses input(s) {crossed}{why}",
                                      component=index, inputs=crossed))
     if handled != component.genus:
         notes = pending + notes

@@ -297,8 +297,8 @@ def test_a_patch_through_a_ball_keeps_the_faces_outside_it(width, pieces):
 
     patch = _lens_patch(width, 0.3)
     ball = occ.solid(shapes.sphere((0.0, 0.0, 0.0), 1.0), tol=1e-7)
-    cut = _cut_by(patch, (0,), [ball])
-    assert cut is not None and cut.cut_by == (0,)
+    cut, why = _cut_by(patch, (0,), [ball])
+    assert cut is not None and cut.cut_by == (0,) and why == ""
     faces = occ.shapes_of(cut.to_face(), occ.TopAbs_FACE)
     assert len(faces) == pieces
     assert cut.area == pytest.approx(sum(face_area(f) for f in faces), rel=1e-12)
@@ -309,7 +309,8 @@ def test_a_patch_through_a_ball_keeps_the_faces_outside_it(width, pieces):
     assert np.all(np.linalg.norm(v, axis=1) >= 1.0 - 1e-6)  # nothing of the patch inside the ball
     assert cut.area < full - 0.5 * 0.8 * np.sqrt(0.91)  # the ball took more than a triangle of the strip
     assert type(cut.face).__name__ == ("Face" if pieces == 1 else "Compound")
-    assert _cut_by(_lens_patch(0.4, 0.3), (0,), [occ.solid(shapes.sphere((0.0, 0.0, 0.3), 5.0), tol=1e-7)]) is None
+    inside = _cut_by(_lens_patch(0.4, 0.3), (0,), [occ.solid(shapes.sphere((0.0, 0.0, 0.3), 5.0), tol=1e-7)])
+    assert inside == (None, "; nothing of it lies outside them")  # a patch wholly inside a big ball
 
 
 #: turns and offsets of three real parts (scaled to size 1) crossing into a genus-1 union: a
