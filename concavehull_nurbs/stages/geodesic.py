@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 from .._typing import FloatArray
 from ..geometry.surface import ClosedSurface
 from .ruled import resample
-from .sampling import SurfaceSampler, restrict_pairs
+from .sampling import SHARED_SIGNS_FROM, SurfaceSampler, restrict_pairs
 
 __all__ = ["GeodesicPath", "ParameterGrid", "geodesic", "shortest_path", "curve_point", "refine_cut_points",
            "GEODESIC_ITERATIONS"]
@@ -155,6 +155,8 @@ class _Obstacle:
         c, r = sampler.surface.bounding_sphere
         self.centre, self.radius = c, r + margin
         self._feet: dict[int, tuple[int, FloatArray]] = {}  # vertex -> last foot (warm start)
+        # vertex -> (a point of it signed by OCCT's classifier, that point's clearance, inside)
+        self._signs: dict[int, tuple[FloatArray, float, bool]] = {}
 
     def near(self, x: FloatArray) -> np.ndarray:
         """Which points could be inside (box and bounding sphere)."""
@@ -193,11 +195,39 @@ class _Obstacle:
             return np.where(along < 0, -1.0, 1.0) * dist, normal
         # a trimmed B-rep: the sign from the solid classifier, the normal oriented by it where
         # the foot is well apart from the point
-        sd = s.signed_distance(x)
+        sd = self._signed(x, ids)
         far = dist > 1e-9 * s.size
         flip = far & (np.sign(along) != np.sign(sd)) & (sd != 0)
         normal[flip] *= -1.0
         return sd, normal
+
+
+    def _signed(self, x: FloatArray, ids: np.ndarray | None) -> FloatArray:
+        """The sampler's signed distances ``(m,)`` of ``x``, a vertex's sign taken again while
+        it stays within the clearance ball of its point last signed (nothing of the surface
+        separates the two), without asking the classifier."""
+        s = self.sampler
+        if ids is None or len(x) >= SHARED_SIGNS_FROM:
+            return s.signed_distance(x)
+        known = np.zeros(len(x), dtype=bool)
+        inside = np.zeros(len(x), dtype=bool)
+        for row, i in enumerate(ids):
+            last = self._signs.get(int(i))
+            if last is not None and np.linalg.norm(x[row] - last[0]) < last[1]:
+                known[row], inside[row] = True, last[2]
+        sd = np.empty(len(x))
+        if np.any(known):
+            dist = s.project(x[known])[3]
+            sd[known] = np.where(inside[known], -dist, dist)
+        rest = np.flatnonzero(~known)
+        if len(rest):
+            sd[rest] = s.signed_distance(x[rest])
+            clear = s.clearance(x[rest])
+            if clear is not None:
+                for row, c in zip(rest, clear):
+                    if c > 0.0:
+                        self._signs[int(ids[row])] = (x[row].copy(), float(c), bool(sd[row] < 0))
+        return sd
 
 
 def _onto_curve(verts: _Vertices, idx: np.ndarray, obstacle: _Obstacle, size: float) -> np.ndarray:

@@ -269,3 +269,37 @@ def test_geodesic_crosses_the_edge_between_trimmed_faces_whose_grids_do_not_meet
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     assert 6.0 - 6.0 / 63 < length <= 6.0 + 1e-9
     assert np.all(np.abs(sampler.project(path)[3]) < 1e-9)  # every vertex on the plate
+
+
+@pytest.mark.occt
+def test_obstacle_signs_of_moving_vertices_reuse_their_clearance_balls():
+    # vertices stepping about a boss (a B-rep): while a vertex stays within the surface-free
+    # ball of its last classified point its sign is taken again; every distance is the
+    # sampler's own, sign and all, and the classifier is asked far less often
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import _Obstacle
+
+    (boss,) = chn.from_cadquery(cq.Workplane().box(4, 4, 4).edges("|Z").fillet(0.8))
+    obstacle = _Obstacle(SurfaceSampler(boss), 0.0)
+    sampler = SurfaceSampler(boss)
+    rng = np.random.default_rng(2)
+    # off the top and bottom edges and corners, where the closest point is on an edge (no
+    # foot on a normal line certifies a sign): inside and outside
+    corners = np.array([[sx * 2.0, sy * rng.uniform(-1.0, 1.0), sz * 2.0] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    x = np.vstack([corners * 1.08, corners * 0.93])
+    ids = np.arange(len(x))
+    asked = []
+    classify = obstacle.sampler._classified_inside
+
+    def counted(points, pairs=None):
+        asked.append(len(points))
+        return classify(points, pairs)
+
+    obstacle.sampler._classified_inside = counted
+    for _ in range(10):
+        x = x + rng.normal(scale=0.01, size=x.shape)
+        sd, _ = obstacle.depth(x, ids)
+        assert np.array_equal(np.sign(sd), np.sign(sampler.signed_distance(x)))
+        assert sd == pytest.approx(sampler.signed_distance(x), abs=1e-12)
+    assert sum(asked) < 0.5 * 10 * len(x)
