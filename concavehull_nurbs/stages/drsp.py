@@ -36,7 +36,8 @@ from scipy.spatial.distance import cdist, pdist
 from ..diagnostics import HullWarning, WarningKind
 from ..errors import GeometryKernelError
 from .ruled import DrspPatch, resample, ruled_patch
-from .geodesic import ParameterGrid, curve_point, geodesic, refine_cut_points
+from .geodesic import curve_point, geodesic, refine_cut_points
+from .grid_path import ParameterGrid
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface
 from ..tolerance import as_tolerance

@@ -216,7 +216,7 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
     # geodesic over the same grid and members reuses them
     cq = pytest.importorskip("cadquery")
     import concavehull_nurbs as chn
-    from concavehull_nurbs.stages.geodesic import GRID_NEWTON, ParameterGrid
+    from concavehull_nurbs.stages.grid_path import GRID_NEWTON, ParameterGrid
 
     (plate,) = chn.from_cadquery(cq.Workplane().box(10, 10, 2).faces(">Z").workplane().hole(3.0))
     (boss,) = chn.from_cadquery(cq.Workplane().circle(1.2).extrude(6.0).translate((2.4, 0.3, -3.0)))
@@ -256,7 +256,8 @@ def test_geodesic_crosses_the_edge_between_trimmed_faces_whose_grids_do_not_meet
     # the faces)
     cq = pytest.importorskip("cadquery")
     import concavehull_nurbs as chn
-    from concavehull_nurbs.stages.geodesic import ParameterGrid, geodesic
+    from concavehull_nurbs.stages.geodesic import geodesic
+    from concavehull_nurbs.stages.grid_path import ParameterGrid
 
     (surface,) = chn.from_cadquery(cq.Workplane().box(20, 20, 4).faces(">Z").workplane().hole(6.2))
     sampler = SurfaceSampler(surface)

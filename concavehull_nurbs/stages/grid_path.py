@@ -1,0 +1,198 @@
+"""Shortest paths on a parameter grid of a closed surface: the start of a discrete geodesic.
+
+:class:`ParameterGrid` is a 16-neighbour graph on a uniform parameter grid of every patch (seams
+and poles welded; on a trimmed B-rep surface the solid's edges joined to the faces' grids), and
+its :meth:`~ParameterGrid.rough_path` the shortest polyline over the nodes outside other
+members, which :func:`concavehull_nurbs.stages.geodesic.shortest_path` then solves to
+convergence on the exact surface.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from .._typing import FloatArray
+from ..geometry.surface import ClosedSurface
+from .sampling import SurfaceSampler, restrict_pairs
+
+__all__ = ["ParameterGrid", "GRID_NEWTON"]
+
+#: Newton steps of the inside test of the grid nodes (the grid path only starts the finish)
+GRID_NEWTON = 0
+_OFFSETS = ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2))
+
+#: grid nodes of each face an edge point of a trimmed B-rep surface is joined to, and how far
+#: they may lie (in the face's grid spacings)
+EDGE_LINKS, EDGE_REACH = 4, 2.5
+
+
+class ParameterGrid:
+    """16-neighbour graph on a parameter grid of every patch, seams and poles welded.
+
+    On a trimmed B-rep surface the faces' grids do not meet along the faces' edges (each face's
+    grid spans its own parameter box), so every edge of the solid is sampled too, about as
+    densely as the grids of its faces, its points joined in a chain and each to the nearest
+    grid nodes on its faces (:data:`EDGE_LINKS` per face, within :data:`EDGE_REACH` grid
+    spacings): paths pass from face to face only across the edges they share.
+    """
+
+    def __init__(self, surface: ClosedSurface, n: int) -> None:
+        pts, uv, patch = surface.sample(n, trimmed=False)
+        # grid nodes outside a trimmed face's trim are no surface points: never on a path
+        on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
+        box = surface.bounding_box
+        size = float(np.linalg.norm(box[1] - box[0]))
+        rows, cols = [], []
+        for k in range(len(surface.data)):
+            base = k * n * n
+            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+            for di, dj in _OFFSETS:
+                i2, j2 = ii + di, jj + dj
+                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
+                rows.append(base + (ii * n + jj)[ok])
+                cols.append(base + (i2 * n + j2)[ok])
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        if surface.edges:
+            pts, on_surface, r, c = _edge_nodes(surface, n, pts, patch, on_surface, r, c)
+        self.points = pts
+        self.on_surface = on_surface
+        w = np.linalg.norm(pts[r] - pts[c], axis=1)
+        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
+        self.rows = np.concatenate([r, welded[:, 0]])
+        self.cols = np.concatenate([c, welded[:, 1]])
+        self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
+        self._outside: dict[tuple, tuple[tuple, NDArray[np.bool_], NDArray[np.bool_]]] = {}
+
+    def outside(
+        self, others: Sequence[SurfaceSampler], margin: float, within: NDArray[np.bool_] | None = None
+    ) -> NDArray[np.bool_]:
+        """Which nodes ``(m,)`` lie on the surface and not deeper than ``margin`` inside any of
+        ``others``, decided for the nodes ``within`` (default all); the others are False.
+
+        Each node is decided once per set of others and margin (the geodesics of a component's
+        cycles and their alternatives share the verdicts), and the verdicts do not depend on
+        which nodes are decided together. The grid path is only the start of the Newton finish:
+        a coarse inside test does (``GRID_NEWTON`` closest-point steps).
+        """
+        key = (tuple(id(o) for o in others), float(margin))
+        if key not in self._outside:  # the samplers kept: their ids stay theirs
+            self._outside[key] = (tuple(others), np.zeros(len(self.points), dtype=bool), self.on_surface.copy())
+        _, known, allowed = self._outside[key]
+        todo = ~known if within is None else within & ~known
+        if np.any(todo):
+            pairs = np.column_stack([self.rows, self.cols])
+            left = todo & self.on_surface  # not yet found inside one of the others
+            for o in others:
+                rows = np.flatnonzero(left)
+                if not len(rows):
+                    break
+                inside = o.inside(self.points[rows], margin=margin, iterations=GRID_NEWTON,
+                                  pairs=restrict_pairs(pairs, left))
+                left[rows[inside]] = False
+                allowed[rows[inside]] = False
+            known |= todo
+        return allowed & (known if within is None else within)
+
+    def path(self, start: FloatArray, end: FloatArray, allowed: NDArray[np.bool_], *,
+             limit: float = np.inf) -> FloatArray | None:
+        """Shortest polyline on allowed nodes from the node nearest ``start`` to ``end``
+        (None when they are not connected within a graph distance ``limit``)."""
+        allowed = allowed & self.on_surface
+        idx = np.flatnonzero(allowed)
+        if len(idx) < 2:
+            return None
+        tree = cKDTree(self.points[idx])
+        a = int(idx[tree.query(start)[1]])
+        b = int(idx[tree.query(end)[1]])
+        keep = allowed[self.rows] & allowed[self.cols]
+        n = len(self.points)
+        graph = coo_matrix((self.weights[keep], (self.rows[keep], self.cols[keep])), shape=(n, n)).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=a, return_predecessors=True, limit=limit)
+        if not np.isfinite(dist[b]):
+            return None
+        chain = [b]
+        while chain[-1] != a:
+            chain.append(int(pred[chain[-1]]))
+        return np.vstack([start, self.points[chain[::-1]], end])
+
+    def rough_path(self, start: FloatArray, end: FloatArray, others: Sequence[SurfaceSampler],
+                   margin: float) -> FloatArray | None:
+        """:meth:`path` on the nodes outside ``others`` (:meth:`outside`), deciding only the
+        nodes it may need.
+
+        The nodes are decided within an ellipsoid ``|x - start| + |x - end| <= bound``,
+        ``bound`` doubled from twice the distance of the end points until the path found lies
+        within it, its first and last nodes included (``2 |a - start| + |start - end| <= bound``):
+        every node of a polyline from ``start`` to ``end`` of length at most ``bound`` lies in
+        the ellipsoid, so the path is the one over the whole grid.
+        """
+        gap = float(np.linalg.norm(end - start))
+        reach = np.linalg.norm(self.points - start, axis=1) + np.linalg.norm(self.points - end, axis=1)
+        bound = 2.0 * gap
+        while True:
+            within = reach <= bound
+            rough = self.path(start, end, self.outside(others, margin, within), limit=bound)
+            if within.all():
+                return rough
+            if rough is not None:
+                length = float(np.sum(np.linalg.norm(np.diff(rough, axis=0), axis=1)))
+                ends = max(np.linalg.norm(rough[1] - start), np.linalg.norm(rough[-2] - end))
+                if length <= bound and 2.0 * ends + gap <= bound:
+                    return rough
+            bound = 2.0 * bound if bound > 0 else float(np.max(reach))
+
+
+def _edge_nodes(
+    surface: ClosedSurface, n: int, pts: FloatArray, patch: NDArray[np.intp], on_surface: NDArray[np.bool_],
+    rows: NDArray[np.intp], cols: NDArray[np.intp],
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp]]:
+    """The grid of :class:`ParameterGrid` with the points of the surface's edges added.
+
+    Returns the points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge
+    rows and columns, the new nodes' links appended.
+    """
+    first = np.arange(len(surface.data)) * n * n
+    axis_pairs = (cols - rows == 1) | (cols - rows == n)  # a face's grid neighbours along u or v
+    spacing = np.full(len(surface.data), np.inf)
+    for k in range(len(surface.data)):
+        sel = axis_pairs & (rows >= first[k]) & (rows < first[k] + n * n) & on_surface[rows] & on_surface[cols]
+        if np.any(sel):
+            spacing[k] = float(np.median(np.linalg.norm(pts[rows[sel]] - pts[cols[sel]], axis=1)))
+    trees: dict[int, tuple[cKDTree, NDArray[np.intp]]] = {}
+    new_pts, new_rows, new_cols = [], [], []
+    at = len(pts)
+    for edge in surface.edges:
+        faces = [f for f, _ in edge.faces if np.isfinite(spacing[f])]
+        if not faces:
+            continue
+        t0, t1 = edge.domain
+        dense = edge.evaluate(np.linspace(t0, t1, 65))
+        length = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
+        h = float(min(spacing[f] for f in faces))
+        m = int(np.clip(np.ceil(length / max(h, 1e-300)) + 1, 2, 8 * n))
+        x = edge.evaluate(np.linspace(t0, t1, m))
+        ids = at + np.arange(m)
+        new_pts.append(x)
+        new_rows.append(ids[:-1])
+        new_cols.append(ids[1:])
+        for f in faces:
+            if f not in trees:
+                nodes = np.flatnonzero(on_surface & (patch == f))
+                trees[f] = (cKDTree(pts[nodes]), nodes)
+            tree, nodes = trees[f]
+            k = min(EDGE_LINKS, len(nodes))
+            d, j = tree.query(x, k=k, distance_upper_bound=EDGE_REACH * spacing[f])
+            d, j = d.reshape(m, k), j.reshape(m, k)
+            ok = np.isfinite(d)
+            new_rows.append(np.repeat(ids, k).reshape(m, k)[ok])
+            new_cols.append(nodes[j[ok]])
+        at += m
+    if not new_pts:
+        return pts, on_surface, rows, cols
+    return (np.vstack([pts, *new_pts]), np.concatenate([on_surface, np.ones(at - len(pts), dtype=bool)]),
+            np.concatenate([rows, *new_rows]), np.concatenate([cols, *new_cols]))
