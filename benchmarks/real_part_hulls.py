@@ -12,7 +12,6 @@ Run: ``python benchmarks/real_part_hulls.py [--hulls N] [--seed S]``
 """
 from __future__ import annotations
 
-import argparse
 import cProfile
 import pstats
 import time
@@ -21,28 +20,18 @@ import warnings
 import numpy as np
 
 import concavehull_nurbs as chn
-from real_part_pairs import _parts
+from real_part_pairs import _rotation, _survey
 
 STAGES = ("unite", "span_union", "_spanning_tree")
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--hulls", type=int, default=12)
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args()
-    parts = _parts()
-    rng = np.random.default_rng(args.seed)
-    print(f"# {time.strftime('%Y-%m-%d %H:%M')} seed {args.seed}")
-    print("| # | parts | s | components (genus) | bridges | DRSPs | warnings |")
-    print("|---|---|---|---|---|---|---|")
+    count, parts, rng = _survey(__doc__, "hulls", 12, ["#", "parts", "s", "components (genus)", "bridges", "DRSPs",
+                                                       "warnings"])
     slowest: tuple[float, list] = (-1.0, [])
-    for k in range(args.hulls):
+    for k in range(count):
         idx = rng.choice(len(parts), int(rng.integers(2, 5)))
-        surfaces = []
-        for i in idx:
-            q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-            surfaces.append(parts[int(i)][1].transformed(q * np.sign(np.linalg.det(q)), rng.uniform(-0.7, 0.7, 3)))
+        surfaces = [parts[int(i)][1].transformed(_rotation(rng), rng.uniform(-0.7, 0.7, 3)) for i in idx]
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -57,21 +57,32 @@ def _place(a: chn.ClosedSurface, b: chn.ClosedSurface, direction: np.ndarray, ga
     return b.transformed(np.eye(3), direction * hi)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pairs", type=int, default=30)
+def _survey(doc: str, count: str, default: int, columns: list[str]):
+    """The command line (``--<count> N --seed S``), the parts, the random generator; prints the
+    date and the header of the markdown table of ``columns``."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument(f"--{count}", type=int, default=default)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    parts = _parts()
-    rng = np.random.default_rng(args.seed)
     print(f"# {time.strftime('%Y-%m-%d %H:%M')} seed {args.seed}")
-    print("| # | first | second | gap | ours | OCCT | ours - OCCT | certified | ours s | OCCT s | ours / OCCT | |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
+    return getattr(args, count), _parts(), np.random.default_rng(args.seed)
+
+
+def _rotation(rng: np.random.Generator) -> np.ndarray:
+    """A random rotation ``(3, 3)`` (the Q of a Gaussian matrix, its determinant made 1)."""
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def main() -> None:
+    count, parts, rng = _survey(__doc__, "pairs", 30, ["#", "first", "second", "gap", "ours", "OCCT", "ours - OCCT",
+                                                       "certified", "ours s", "OCCT s", "ours / OCCT", ""])
     ratios, worst, flagged, crossing = [], -np.inf, 0, 0
-    for k in range(args.pairs):
+    for k in range(count):
         i, j = (int(x) for x in rng.choice(len(parts), 2))
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        q *= np.sign(np.linalg.det(q))
+        q = _rotation(rng)
         direction = rng.normal(size=3)
         direction /= np.linalg.norm(direction)
         gap = float(10 ** rng.uniform(-4, np.log10(0.3)))
