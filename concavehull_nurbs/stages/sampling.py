@@ -25,6 +25,10 @@ __all__ = ["SurfaceSampler", "restrict_pairs"]
 #: another patch than the nearest one starts a second descent.
 NEAREST_SAMPLES = 8
 
+#: Samples per edge of a trimmed B-rep surface for the closest points on its edges (a foot
+#: whose descent leaves its face lies on an edge), and golden-section steps refining them.
+EDGE_SAMPLES, EDGE_STEPS = 48, 48
+
 #: From this many points, the inside test of a trimmed B-rep surface classifies with OCCT
 #: only the points not already decided by a classified point's surface-free ball.
 SHARED_SIGNS_FROM = 256
@@ -172,6 +176,7 @@ class SurfaceSampler:
         self.size = float(np.linalg.norm(box[1] - box[0]))
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
         self._boxes: list[_BoxClass] | None = None  # for :meth:`clearance`
+        self._edges: tuple | None = None  # samples of a trimmed surface's edges, made on first use
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -230,6 +235,8 @@ class SurfaceSampler:
                     better = d2 < dist[alt]
                     rows = alt[better]
                     patch[rows], uv[rows], foot[rows], dist[rows] = p2[better], uv2[better], f2[better], d2[better]
+            if self.surface.trimmed and self.surface.edges:
+                self._onto_edges(x, patch, uv, foot, dist)
             return patch, uv, foot, dist
         patch = np.asarray(start[0], dtype=np.intp).copy()
         uv = np.array(start[1], dtype=float, ndmin=2)
@@ -239,6 +246,59 @@ class SurfaceSampler:
             foot[sel] = self.surface.evaluate(uv[sel], int(k))
         patch, uv, foot = self._descend(x, patch, uv, foot, iterations)
         return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
+
+    def _onto_edges(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
+                    dist: FloatArray) -> None:
+        """Feet on the trimmed faces' edges where they are nearer (updated in place).
+
+        The closest point of a trimmed face lies on its boundary when the descent towards it
+        leaves the face, and the descent then stops at its starting sample. The nearest edge
+        sample of each point within the sample spacing of the foot found is refined by golden
+        sections over the two sample intervals about it; an edge foot takes the parameters of
+        the edge's first face.
+        """
+        if self._edges is None:
+            pts, owner, params, gaps = [], [], [], []
+            for e, edge in enumerate(self.surface.edges):
+                t = np.linspace(*edge.domain, EDGE_SAMPLES)
+                q = edge.evaluate(t)
+                pts.append(q)
+                owner.append(np.full(len(t), e, dtype=np.intp))
+                params.append(t)
+                gaps.append(float(np.max(np.linalg.norm(np.diff(q, axis=0), axis=1))))
+            self._edges = (cKDTree(np.concatenate(pts)), np.concatenate(owner), np.concatenate(params), np.array(gaps))
+        tree, owner, params, gaps = self._edges
+        near, idx = tree.query(x)
+        rows = np.flatnonzero(near < dist + gaps[owner[idx]])
+        if not len(rows):
+            return
+        edges = self.surface.edges
+        for e in np.unique(owner[idx[rows]]):
+            sel = rows[owner[idx[rows]] == e]
+            edge = edges[int(e)]
+            t0, t1 = edge.domain
+            step = (t1 - t0) / (EDGE_SAMPLES - 1)
+            a = np.clip(params[idx[sel]] - step, t0, t1)
+            b = np.clip(params[idx[sel]] + step, t0, t1)
+            ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+            for _ in range(EDGE_STEPS):  # the distance is unimodal over two sample intervals
+                c, d = b - ratio * (b - a), a + ratio * (b - a)
+                fc = np.linalg.norm(edge.evaluate(c) - x[sel], axis=1)
+                fd = np.linalg.norm(edge.evaluate(d) - x[sel], axis=1)
+                left = fc < fd
+                b, a = np.where(left, d, b), np.where(left, a, c)
+            t = 0.5 * (a + b)
+            q = edge.evaluate(t)
+            d_e = np.linalg.norm(q - x[sel], axis=1)
+            better = d_e < dist[sel]
+            if not np.any(better):
+                continue
+            take = sel[better]
+            face = edge.faces[0][0]
+            patch[take] = face
+            uv[take] = edge.face_uv(t[better], 0)[1]
+            foot[take] = q[better]
+            dist[take] = d_e[better]
 
     def _descend(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
                  iterations: int) -> tuple[NDArray[np.intp], FloatArray, FloatArray]:

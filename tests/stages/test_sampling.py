@@ -181,3 +181,27 @@ def test_signs_certified_by_the_foot_are_occts_with_fewer_classifications(spread
     assert np.array_equal(sd < 0, expected)
     assert 0 < expected.sum() < len(pts)
     assert sum(calls) < 0.75 * len(pts)  # a quarter of the points or more certified
+
+
+def test_closest_points_beyond_the_rim_of_a_trimmed_face_lie_on_the_rim():
+    # a ball cut by a tilted plane (both faces trimmed along the circle where they meet): the
+    # points in the rim's normal cone have their closest point on the rim, at sqrt(a^2 + b^2)
+    # for a point a beyond the rim and b above the plane. The descent on either face leaves
+    # its trim (before: it fell back to its starting sample, up to 1e-2 too far)
+    angle = np.radians(30.0)
+    n = np.array([0.0, -np.sin(angle), np.cos(angle)])
+    cutter = cq.Workplane().box(4, 4, 4).translate((0, 0, 2.3)).rotate((0, 0, 0), (1, 0, 0), 30.0)
+    (dome,) = chn.from_cadquery(cq.Workplane().sphere(1.0).cut(cutter))
+    rho = np.sqrt(1.0 - 0.3**2)
+    e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(n, e1)
+    pts, exact = [], []
+    for phi in np.linspace(0.0, 2.0 * np.pi, 7)[:-1]:
+        e = np.cos(phi) * e1 + np.sin(phi) * e2
+        for a, b in ((0.2, 0.2), (0.05, 0.1), (0.1, 0.04)):  # a / b < rho / 0.3: in the cone
+            pts.append(0.3 * n + (rho + a) * e + b * n)
+            exact.append(np.hypot(a, b))
+    _, _, foot, dist = SurfaceSampler(dome).project(np.array(pts))
+    assert dist == pytest.approx(exact, abs=1e-9)
+    assert foot @ n == pytest.approx(np.full(len(pts), 0.3), abs=1e-9)  # on the rim
+    assert np.linalg.norm(foot, axis=1) == pytest.approx(np.ones(len(pts)), abs=1e-9)
