@@ -30,6 +30,8 @@ The loops returned are polylines ordered along the chain (an Euler circuit of it
 """
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -42,12 +44,12 @@ from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_VERTEX
 from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
-from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from ..errors import GeometryKernelError
 from .failures import OCCT_FAILURES
 
-__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops", "section_loops"]
+__all__ = ["BrepLoop", "hole_rims", "rim_points", "linking_number", "iso_loops", "section_loops", "cut_regions"]
 
 FloatArray = NDArray[np.float64]
 
@@ -55,6 +57,8 @@ FloatArray = NDArray[np.float64]
 SMOOTH_ANGLE = 1e-3
 #: Depth, relative to the solid's size, of the inward copies used for linking numbers.
 PUSH_DEPTH = 1e-3
+#: Most points per region returned by :func:`cut_regions`.
+REGION_POINTS = 64
 #: Chord deflection, relative to the rim's length, of the polylines of the rims returned (a
 #: DRSP is fitted through them: they stay within this of the solid's edges)
 RIM_DEFLECTION = 1e-6
@@ -667,3 +671,78 @@ def section_loops(
     except OCCT_FAILURES as err:
         raise GeometryKernelError(f"OCCT failed while cutting a solid by a plane: {err}") from err
     return out
+
+
+def cut_regions(
+    shape: TopoDS_Shape, cuts: Sequence[TopoDS_Shape], *, deflection: float
+) -> tuple[list[tuple[int, int] | None], list[FloatArray]]:
+    """The faces of a shell (or solid) joined into regions across every edge but the ``cuts``.
+
+    For a union's outer shell cut along its intersection edges, a region is one connected
+    piece of one input's surface on the boundary: two intersection loops are joined by a path
+    on that input outside the others exactly when they bound the same region.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+    cuts : sequence of TopoDS_Edge
+        Edges the regions do not cross (matched to the shape's edges as the same edge,
+        orientation aside).
+    deflection : float
+        Linear deflection of the triangulation giving the regions' points (model units).
+
+    Returns
+    -------
+    sides : list of (int, int) or None
+        Per cut, the regions of its two faces; None for an edge that is not an edge of two
+        different faces of the shape.
+    points : list of (k, 3) float
+        Per region, up to ``REGION_POINTS`` points on its faces (centroids of the triangles
+        of ``BRepMesh``), in region order. Regions are numbered by their first face in the
+        shape's face order.
+    """
+    from .occ import shapes_of, triangulate
+
+    try:
+        fmap = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_FACE, fmap)
+        ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, ancestors)
+        cut_ids = [ancestors.FindIndex(e) for e in cuts]
+        blocked = set(cut_ids)
+        parent = list(range(fmap.Extent()))
+
+        def find(x: int) -> int:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        def faces_of(i: int) -> list[int]:
+            return sorted({fmap.FindIndex(f) - 1 for f in ancestors.FindFromIndex(i)} - {-1})
+
+        for i in range(1, ancestors.Extent() + 1):
+            if i in blocked:
+                continue
+            faces = faces_of(i)
+            for f in faces[1:]:
+                parent[find(f)] = find(faces[0])
+        roots: dict[int, int] = {}
+        region = [roots.setdefault(find(f), len(roots)) for f in range(fmap.Extent())]
+        sides: list[tuple[int, int] | None] = []
+        for i in cut_ids:
+            faces = faces_of(i) if i > 0 else []
+            sides.append((region[faces[0]], region[faces[1]]) if len(faces) == 2 else None)
+        verts, tris, owner = triangulate(shape, deflection=deflection, angle=0.5)
+        order = np.array([fmap.FindIndex(f) - 1 for f in shapes_of(shape, TopAbs_FACE)], dtype=np.intp)
+    except OCCT_FAILURES as err:
+        raise GeometryKernelError(f"OCCT failed while splitting a shell into regions: {err}") from err
+    of_triangle = np.asarray(region, dtype=np.intp)[order[owner]] if len(owner) else np.zeros(0, dtype=np.intp)
+    centroids = verts[tris].mean(axis=1) if len(tris) else np.zeros((0, 3))
+    points = []
+    for r in range(len(roots)):
+        mine = centroids[of_triangle == r]
+        if len(mine) > REGION_POINTS:
+            mine = mine[np.linspace(0, len(mine) - 1, REGION_POINTS).round().astype(np.intp)]
+        points.append(mine)
+    return sides, points

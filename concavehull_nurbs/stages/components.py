@@ -92,12 +92,20 @@ class IntersectionLoop:
     closed : bool
     outer : bool
         Whether it lies on the outer shell of the union.
+    sides : (int, int) or None
+        The regions of the union's outer shell on its two sides, on ``inputs[0]`` and on
+        ``inputs[1]``: the shell's faces joined across every edge but the intersection
+        edges (:func:`~concavehull_nurbs.kernel.holes.cut_regions`), numbered per
+        component. Two loops sharing a region are joined by a path on that region's input
+        outside the other members. None when not known (a union of genus 0, solids in
+        contact, a loop whose edges part different regions).
     """
 
     inputs: tuple[int, int]
     points: FloatArray
     closed: bool
     outer: bool = True
+    sides: tuple[int, int] | None = None
 
 
 class Component:

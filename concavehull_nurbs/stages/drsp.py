@@ -598,10 +598,19 @@ def span_handles(
     if any(not lp.closed for lp in component.loops if lp.outer):
         pending.append(HullWarning(WarningKind.HANDLE_UNSPANNED, f"component {index}: some intersection curves do not close into loops",
                                  component=index, inputs=members))
-    pairs = [lp.inputs for lp in loops]
-    cycles = _geometric_cycles(members, pairs, np.array([_centroid(lp.points) for lp in loops]).reshape(-1, 3))
+    if loops and all(lp.sides is not None for lp in loops):
+        # the graph of the union boundary's regions (pieces of one input's surface between
+        # intersection loops) and the loops between them: each of its cycles goes round a
+        # handle, and consecutive loops of a cycle bound one region, so a geodesic joins them
+        owner = {r: i for lp in loops for r, i in zip(lp.sides, lp.inputs)}  # type: ignore[arg-type]
+        nodes_all, pairs = sorted(owner), [lp.sides for lp in loops]
+    else:  # the graph of the inputs and their loops (some of its cycles may be no handles)
+        owner = {m: m for m in members}
+        nodes_all, pairs = members, [lp.inputs for lp in loops]
+    cycles = _geometric_cycles(nodes_all, pairs, np.array([_centroid(lp.points) for lp in loops]).reshape(-1, 3))
     if cycles is None:  # too many cycles to enumerate: the cycles of a spanning tree
-        cycles = _fundamental_cycles(members, pairs)
+        cycles = _fundamental_cycles(nodes_all, pairs)
+    cycles = [(loop_ids, [owner[n] for n in nodes]) for loop_ids, nodes in cycles]
     handled = 0
     def cycle_patch(loop_ids: list[int], nodes: list[int], pts: Sequence[FloatArray]) -> DrspPatch | None:
         m = len(loop_ids)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 import networkx as nx
@@ -132,16 +132,18 @@ def _shape_keys(shape, kind) -> dict[int, list]:
     return out
 
 
-def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bool]]:
-    """Chain polylines end to end into loops (reversing where needed)."""
-    left = [np.asarray(p) for p in polylines]
+def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bool, list[int]]]:
+    """Chain polylines end to end into loops (reversing where needed): per chain its points,
+    whether it closes, and the indices of the polylines in it."""
+    left = [(k, np.asarray(p)) for k, p in enumerate(polylines)]
     out = []
     while left:
-        cur = left.pop(0)
+        first, cur = left.pop(0)
+        used = [first]
         grown = True
         while grown and left:
             grown = False
-            for k, p in enumerate(left):
+            for k, (idx, p) in enumerate(left):
                 if np.linalg.norm(cur[-1] - p[0]) <= gap:
                     cur = np.vstack([cur, p[1:]])
                 elif np.linalg.norm(cur[-1] - p[-1]) <= gap:
@@ -153,10 +155,11 @@ def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bo
                 else:
                     continue
                 left.pop(k)
+                used.append(idx)
                 grown = True
                 break
         closed = len(cur) > 2 and np.linalg.norm(cur[0] - cur[-1]) <= gap
-        out.append((cur[:-1] if closed else cur, bool(closed)))
+        out.append((cur[:-1] if closed else cur, bool(closed), used))
     return out
 
 
@@ -166,20 +169,61 @@ def _loops(
     polylines: list[FloatArray],
     outer_flags: list[bool],
     size: float,
-) -> list[IntersectionLoop]:
-    """Group section polylines by the pair of inputs they lie on, then chain them."""
-    groups: dict[tuple[int, int, bool], list[FloatArray]] = {}
-    for poly, outer in zip(polylines, outer_flags):
+) -> tuple[list[IntersectionLoop], list[list[int]]]:
+    """Group section polylines by the pair of inputs they lie on, then chain them; the loops
+    and, per loop, the indices of its polylines."""
+    groups: dict[tuple[int, int, bool], list[int]] = {}
+    for k, (poly, outer) in enumerate(zip(polylines, outer_flags)):
         probe = poly[[len(poly) // 3, len(poly) // 2, (2 * len(poly)) // 3]]
         dist = np.array([samplers[m].project(probe)[3].max() for m in members])
         order = np.argsort(dist)
         pair = tuple(sorted((int(members[order[0]]), int(members[order[1]]))))
-        groups.setdefault((pair[0], pair[1], outer), []).append(poly)
-    loops = []
-    for (i, j, outer), polys in sorted(groups.items()):
-        for pts, closed in _chain(polys, 1e-6 * size):
+        groups.setdefault((pair[0], pair[1], outer), []).append(k)
+    loops, edges = [], []
+    for (i, j, outer), ids in sorted(groups.items()):
+        for pts, closed, used in _chain([polylines[k] for k in ids], 1e-6 * size):
             loops.append(IntersectionLoop((i, j), pts, closed, outer))
-    return loops
+            edges.append([ids[u] for u in used])
+    return loops, edges
+
+
+def _loop_sides(
+    loops: list[IntersectionLoop],
+    edges: list[list[int]],
+    shell: object,
+    section_edges: Sequence[object],
+    members: Sequence[int],
+    samplers: dict[int, SurfaceSampler],
+    deflection: float,
+) -> list[IntersectionLoop]:
+    """The loops with their ``sides``: the regions of the union's outer ``shell`` cut along
+    the section edges (:func:`~concavehull_nurbs.kernel.holes.cut_regions`) on either side.
+
+    A region belongs to the member nearest to its points (median distance). A loop keeps
+    ``sides=None`` unless all its edges part the same two regions, one on each of its inputs.
+    """
+    from ..kernel.holes import cut_regions
+
+    edge_sides, points = cut_regions(shell, section_edges, deflection=deflection)
+    owner = []
+    for pts in points:
+        if not len(pts):
+            owner.append(None)
+            continue
+        dist = [float(np.median(samplers[m].project(pts)[3])) for m in members]
+        owner.append(int(members[int(np.argmin(dist))]))
+    out = []
+    for loop, ids in zip(loops, edges):
+        found = {edge_sides[k] if edge_sides[k] is None else tuple(sorted(edge_sides[k])) for k in ids}
+        sides = None
+        if len(found) == 1 and None not in found:
+            a, b = found.pop()
+            if a != b and (owner[a], owner[b]) == loop.inputs:
+                sides = (a, b)
+            elif a != b and (owner[b], owner[a]) == loop.inputs:
+                sides = (b, a)
+        out.append(replace(loop, sides=sides))
+    return out
 
 
 def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
@@ -342,7 +386,10 @@ def _fuse_component(
     volume = float(sum(volumes))
     polylines = [occ.edge_polyline(e, n=t.curve_samples) for e in outcome.section_edges]
     outer_flags = [any(e.IsSame(o) for o in outer_edges.get(hash(e), [])) for e in outcome.section_edges]
-    loops = _loops(members, samplers, polylines, outer_flags, size) if polylines else []
+    loops, loop_edges = _loops(members, samplers, polylines, outer_flags, size) if polylines else ([], [])
+    if genus > 0 and len(filled) == 1 and len(members) > 1 and loops:
+        # which loops bound the same piece of an input's surface (the handles' cycles)
+        loops = _loop_sides(loops, loop_edges, occ.shells_of(filled[0])[0], outcome.section_edges, members, samplers, t.mesh_deflection * size)
     if len(pieces) > 1:
         graph = nx.Graph()
         graph.add_nodes_from(members)

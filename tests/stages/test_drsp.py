@@ -154,3 +154,62 @@ def test_ruled_patch_of_two_half_circles_is_a_disc():
     patch = ruled_patch(half_a, half_b)
     assert abs(patch.area - np.pi) <= 1e-4
     assert patch.fit_error <= 1e-5
+
+
+def _frame_with_a_rod_through_a_bar():
+    """A ring of four capsules: the rod (input 1) passes right through bar 0 and ends in bar 2."""
+    return [shapes.capsule((0, 0, 0), (4, 0, 0), 0.5), shapes.capsule((1.1, -1.5, 0.05), (1.0, 4.0, 0), 0.3),
+            shapes.capsule((0, 4, 0), (4.1, 4, 0.1), 0.5), shapes.capsule((3.8, 0, 0), (3.9, 4, 0), 0.4)]
+
+
+def test_loop_sides_are_the_regions_of_the_union_boundary():
+    # the rod's surface outside bar 0 is two pieces (its end sticking out, the rest), bar 0's
+    # is one: the rod's two loops with bar 0 share bar 0's region and part different ones of
+    # the rod's; five regions in all, each on the input the loops say
+    res = unite(_frame_with_a_rod_through_a_bar())
+    (comp,) = res.components
+    assert comp.genus == 1
+    loops = comp.loops
+    assert sorted(lp.inputs for lp in loops) == [(0, 1), (0, 1), (0, 3), (1, 2), (2, 3)]
+    assert all(lp.sides is not None for lp in loops)
+    owner = {}
+    for lp in loops:
+        for r, i in zip(lp.sides, lp.inputs):
+            assert owner.setdefault(r, i) == i  # one input per region
+    assert sorted(owner.values()) == [0, 1, 1, 2, 3]
+    rod = [lp for lp in loops if lp.inputs == (0, 1)]
+    assert rod[0].sides[0] == rod[1].sides[0] and rod[0].sides[1] != rod[1].sides[1]
+    # the regions' points: one region (the rod's end sticking out) lies wholly beyond bar 0
+    from concavehull_nurbs.kernel.holes import cut_regions
+
+    sides, points = cut_regions(occ.shells_of(comp.solid)[0], comp.section_edges, deflection=1e-3)
+    assert len(points) == 5 and all(sd is not None for sd in sides)
+    assert sum(float(pts[:, 1].max()) < -0.3 for pts in points) == 1  # the stub, below bar 0's axis
+
+
+def test_handle_cycles_follow_the_regions_so_every_geodesic_is_found():
+    # the graph of the inputs has a second cycle, the rod's two loops with bar 0, which is no
+    # handle: a path on the rod between them would pass inside bar 0. The regions' graph has
+    # only the ring, so no geodesic search is spent on a cycle without one
+    from concavehull_nurbs.stages import drsp
+
+    surfaces = _frame_with_a_rod_through_a_bar()
+    res = unite(surfaces)
+    found = []
+    original = drsp.geodesic
+
+    def counted(*args, **kwargs):
+        path = original(*args, **kwargs)
+        found.append(path is not None)
+        return path
+
+    drsp.geodesic = counted
+    try:
+        patches, notes = span_union(res, surfaces)
+    finally:
+        drsp.geodesic = original
+    assert notes == [] and len(patches) == 1
+    assert found == [True] * 4  # the ring of four loops, one geodesic on each input
+    (patch,) = patches
+    assert sorted(patch.inputs) == [0, 1, 2, 3]
+    _check_patch(patch, surfaces, 6.0)

@@ -61,6 +61,23 @@ def _dense_inside(patch, surfaces, n=121):
     return out
 
 
+def _real_parts(placements):
+    """Parts of ``tests/data/cad`` scaled to size 1 about their box centres, turned and moved."""
+    import warnings
+
+    data = Path(__file__).resolve().parents[1] / "data" / "cad"
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, q, offset in placements:
+            (s,) = chn.load(data / name)
+            lo, hi = np.asarray(s.bounding_box)
+            size = float(np.linalg.norm(hi - lo))
+            s = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
+            out.append(s.transformed(np.array(q), np.array(offset)))
+    return out
+
+
 def _assert_clear(res, patches, surfaces):
     """Boundary on the surfaces, interior meeting no input (the exact test and OCCT's classifier)."""
     from concavehull_nurbs.stages.sampling import SurfaceSampler
@@ -335,23 +352,12 @@ _CROSSING_PARTS = [
 def test_drsp_of_real_parts_crossing_into_each_other_is_trimmed_by_their_union():
     # the spanning patch of the handle enters the plate: what of it lies inside the union is
     # cut away (it adds nothing to the hull), leaving faces outside the union and no warning
-    import warnings
-
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 
     from concavehull_nurbs.kernel.faces import face_area
     from concavehull_nurbs.kernel.patch_section import FaceIndex
 
-    data = Path(__file__).resolve().parents[1] / "data" / "cad"
-    surfaces = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for name, q, offset in _CROSSING_PARTS:
-            (s,) = chn.load(data / name)
-            lo, hi = np.asarray(s.bounding_box)
-            size = float(np.linalg.norm(hi - lo))
-            s = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
-            surfaces.append(s.transformed(np.array(q), np.array(offset)))
+    surfaces = _real_parts(_CROSSING_PARTS)
     res, patches, notes = _staged(surfaces)
     assert [c.genus for c in res.components] == [1] and len(patches) == 1
     assert notes == []
@@ -364,3 +370,57 @@ def test_drsp_of_real_parts_crossing_into_each_other_is_trimmed_by_their_union()
     v, f, _ = occ.triangulate(patch.to_face(), deflection=1e-4)  # the nodes lie on the faces
     states = FaceIndex(union).states(v, tol=1e-6)
     assert np.all(states <= 0)  # every point of the trimmed patch outside the union (or on it)
+
+
+#: two face-recognition parts crossing each other in five loops and a third part crossing both
+#: (a placement of ``benchmarks/real_part_hulls.py``, seed 1, hull 5, without its lone screw)
+_FIVE_LOOP_PARTS = [
+    ("face_recognition_sample_part.stp",
+     [[-0.5389102990414083, 0.4005007661409666, -0.7410633076246583], [-0.7634664399612647, -0.6039631073158829, 0.22879589168998665],
+      [-0.35594196807902934, 0.6890774276682137, 0.6312508329009832]],
+     [-0.431481796587007, 0.051760911400509646, -0.06854555936005235]),
+    ("face_recognition_sample_part.stp",
+     [[-0.8424842612898431, 0.2111750894917509, 0.49560604420956994], [-0.4519507793329449, -0.777734752100961, -0.4368857384200138],
+      [0.2931906590245517, -0.5920588965234862, 0.7506700343747186]],
+     [-0.5689784057403604, 0.139334262274588, -0.3354900887126479]),
+    ("UKI60998.igs",
+     [[-0.09279495833852947, -0.6968946545595154, 0.7111448067400364], [0.9422615097688564, -0.2922722858188202, -0.16346301768399163],
+      [0.32176442145623496, 0.6549158353472723, 0.6837784039411591]],
+     [-0.48111469013497904, -0.16007901747942888, -0.6722321963420883]),
+]
+
+
+@pytest.mark.occt
+def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_regions():
+    # seven intersection loops among three parts (five between the two face-recognition
+    # parts): the graph of the inputs has 5 independent cycles for a union of genus 2, and
+    # most of them need a path between two loops that the other part cuts apart. The graph
+    # of the boundary's regions has the 2 cycles that are the handles: both spanned by
+    # patches over their loops that clear every input, with no warning (before: the union's
+    # own rims, one of them an intersection loop, and "a DRSP crosses input(s)")
+    from concavehull_nurbs.stages import drsp
+
+    surfaces = _real_parts(_FIVE_LOOP_PARTS)
+    res = unite(surfaces)
+    (comp,) = res.components
+    assert comp.genus == 2 and len(comp.loops) == 7
+    assert all(lp.sides is not None for lp in comp.loops)
+    regions = {r for lp in comp.loops for r in lp.sides}
+    assert len(comp.loops) - len(regions) + 1 == comp.genus  # the regions' graph is connected
+    found = []
+    original = drsp.geodesic
+
+    def counted(*args, **kwargs):
+        path = original(*args, **kwargs)
+        found.append(path is not None)
+        return path
+
+    drsp.geodesic = counted
+    try:
+        patches, notes = span_union(res, surfaces)
+    finally:
+        drsp.geodesic = original
+    assert notes == [] and len(patches) == 2
+    assert all(found)  # no cycle whose loops are not joined on the union's boundary
+    assert all(p.cut_by == () for p in patches)
+    _assert_clear(res, patches, surfaces)
