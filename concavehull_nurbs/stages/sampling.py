@@ -26,8 +26,8 @@ __all__ = ["SurfaceSampler", "restrict_pairs"]
 NEAREST_SAMPLES = 8
 
 #: Samples per edge of a trimmed B-rep surface for the closest points on its edges (a foot
-#: whose descent leaves its face lies on an edge), and golden-section steps refining them.
-EDGE_SAMPLES, EDGE_STEPS = 48, 48
+#: whose descent leaves its face lies on an edge), and most Newton steps refining them.
+EDGE_SAMPLES, EDGE_STEPS = 48, 12
 
 #: From this many points, the inside test of a trimmed B-rep surface classifies with OCCT
 #: only the points not already decided by a classified point's surface-free ball.
@@ -219,7 +219,7 @@ class SurfaceSampler:
             patch = self._patch[idx[:, 0]].copy()
             uv = self._uv[idx[:, 0]].copy()
             foot = self._pts[idx[:, 0]].copy()
-            patch, uv, foot = self._descend(x, patch, uv, foot, iterations)
+            patch, uv, foot, left = self._descend(x, patch, uv, foot, iterations)
             dist = np.linalg.norm(x - foot, axis=1)
             if several:
                 # the nearest sample of another patch too: a foot on the far side of a patch's
@@ -229,14 +229,15 @@ class SurfaceSampler:
                 alt = np.flatnonzero(other.any(axis=1))
                 if len(alt):
                     pick = idx[alt, np.argmax(other[alt], axis=1)]
-                    p2, uv2, f2 = self._descend(x[alt], self._patch[pick].copy(), self._uv[pick].copy(),
-                                                self._pts[pick].copy(), iterations)
+                    p2, uv2, f2, left2 = self._descend(x[alt], self._patch[pick].copy(), self._uv[pick].copy(),
+                                                       self._pts[pick].copy(), iterations)
                     d2 = np.linalg.norm(x[alt] - f2, axis=1)
                     better = d2 < dist[alt]
                     rows = alt[better]
                     patch[rows], uv[rows], foot[rows], dist[rows] = p2[better], uv2[better], f2[better], d2[better]
+                    left[rows] = left2[better]
             if self.surface.trimmed and self.surface.edges:
-                self._onto_edges(x, patch, uv, foot, dist)
+                self._onto_edges(x, patch, uv, foot, dist, left)
             return patch, uv, foot, dist
         patch = np.asarray(start[0], dtype=np.intp).copy()
         uv = np.array(start[1], dtype=float, ndmin=2)
@@ -244,18 +245,19 @@ class SurfaceSampler:
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
             foot[sel] = self.surface.evaluate(uv[sel], int(k))
-        patch, uv, foot = self._descend(x, patch, uv, foot, iterations)
+        patch, uv, foot, _ = self._descend(x, patch, uv, foot, iterations)
         return patch, uv, foot, np.linalg.norm(x - foot, axis=1)
 
     def _onto_edges(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
-                    dist: FloatArray) -> None:
+                    dist: FloatArray, left: NDArray[np.bool_]) -> None:
         """Feet on the trimmed faces' edges where they are nearer (updated in place).
 
         The closest point of a trimmed face lies on its boundary when the descent towards it
-        leaves the face, and the descent then stops at its starting sample. The nearest edge
-        sample of each point within the sample spacing of the foot found is refined by golden
-        sections over the two sample intervals about it; an edge foot takes the parameters of
-        the edge's first face.
+        leaves the face (``left (m,)``), and the descent then stops at its starting sample.
+        For those points, and for any point with an edge sample nearer than its foot, the
+        nearest edge sample is refined by Newton's method on ``(C(t) - x) . C'(t) = 0``
+        (central differences, the step kept within the two sample intervals about it); an
+        edge foot takes the parameters of the edge's first face.
         """
         if self._edges is None:
             pts, owner, params, gaps = [], [], [], []
@@ -269,7 +271,7 @@ class SurfaceSampler:
             self._edges = (cKDTree(np.concatenate(pts)), np.concatenate(owner), np.concatenate(params), np.array(gaps))
         tree, owner, params, gaps = self._edges
         near, idx = tree.query(x)
-        rows = np.flatnonzero(near < dist + gaps[owner[idx]])
+        rows = np.flatnonzero((left & (near < dist + gaps[owner[idx]])) | (near < dist))
         if not len(rows):
             return
         edges = self.surface.edges
@@ -278,41 +280,51 @@ class SurfaceSampler:
             edge = edges[int(e)]
             t0, t1 = edge.domain
             step = (t1 - t0) / (EDGE_SAMPLES - 1)
-            a = np.clip(params[idx[sel]] - step, t0, t1)
-            b = np.clip(params[idx[sel]] + step, t0, t1)
-            ratio = 0.5 * (np.sqrt(5.0) - 1.0)
-            for _ in range(EDGE_STEPS):  # the distance is unimodal over two sample intervals
-                c, d = b - ratio * (b - a), a + ratio * (b - a)
-                fc = np.linalg.norm(edge.evaluate(c) - x[sel], axis=1)
-                fd = np.linalg.norm(edge.evaluate(d) - x[sel], axis=1)
-                left = fc < fd
-                b, a = np.where(left, d, b), np.where(left, a, c)
-            t = 0.5 * (a + b)
+            lo = np.maximum(params[idx[sel]] - step, t0)
+            hi = np.minimum(params[idx[sel]] + step, t1)
+            t = params[idx[sel]].copy()
+            h = 1e-5 * step
+            m = len(sel)
+            for _ in range(EDGE_STEPS):
+                q = edge.evaluate(np.concatenate([t - h, t, t + h])).reshape(3, m, 3)
+                d1 = (q[2] - q[0]) / (2 * h)
+                d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
+                r = q[1] - x[sel]
+                f = np.einsum("mi,mi->m", r, d1)
+                df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
+                move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
+                t_new = np.clip(t + move, lo, hi)
+                done = np.max(np.abs(t_new - t)) <= 1e-14 * (t1 - t0)
+                t = t_new
+                if done:
+                    break
             q = edge.evaluate(t)
             d_e = np.linalg.norm(q - x[sel], axis=1)
             better = d_e < dist[sel]
             if not np.any(better):
                 continue
             take = sel[better]
-            face = edge.faces[0][0]
-            patch[take] = face
+            patch[take] = edge.faces[0][0]
             uv[take] = edge.face_uv(t[better], 0)[1]
             foot[take] = q[better]
             dist[take] = d_e[better]
 
     def _descend(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
-                 iterations: int) -> tuple[NDArray[np.intp], FloatArray, FloatArray]:
+                 iterations: int) -> tuple[NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]:
         """Newton descent of the feet ``(m, 3)`` of ``x`` on their patches (updated in place).
 
-        A foot that leaves its trimmed face falls back to its initial guess.
+        A foot that leaves its trimmed face falls back to its initial guess; the last value
+        returned says which ones did ``(m,)``.
         """
+        left = np.zeros(len(x), dtype=bool)
         for k in np.unique(patch):
             sel = np.flatnonzero(patch == k)
             u = self.polish(x[sel], int(k), uv[sel], iterations=iterations)
             on = self.surface.inside_trim(u, int(k))  # a foot that left its trimmed face
             uv[sel[on]] = u[on]  # falls back to the initial guess
             foot[sel[on]] = self.surface.evaluate(u[on], int(k))
-        return patch, uv, foot
+            left[sel[~on]] = True
+        return patch, uv, foot, left
 
     def polish(self, points: FloatArray, k: int, uv: FloatArray, *, iterations: int = 12) -> FloatArray:
         """Newton steps towards the closest points of ``points (m, 3)`` on patch ``k``.
