@@ -660,6 +660,18 @@ def triangulate(
     return np.concatenate(verts), np.concatenate(tris), np.concatenate(owner)
 
 
+def vertex_tolerance(edge: TopoDS_Edge) -> float:
+    """The larger tolerance of an edge's two vertices (0 for an edge without vertices): the
+    ends of two edges sharing a vertex lie within twice its tolerance of each other."""
+    from OCP.TopExp import TopExp
+
+    try:
+        ends = (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge))
+        return max((BRep_Tool.Tolerance_s(v) for v in ends if not v.IsNull()), default=0.0)
+    except OCCT_FAILURES as err:
+        raise GeometryKernelError(f"OCCT could not read an edge's vertices: {err}") from err
+
+
 def edge_polyline(edge: TopoDS_Edge, *, n: int = 64) -> FloatArray:
     """``n`` points ``(n, 3)`` along an edge, uniform in arc length, in the edge's direction."""
     try:

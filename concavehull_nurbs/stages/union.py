@@ -132,33 +132,36 @@ def _shape_keys(shape, kind) -> dict[int, list]:
     return out
 
 
-def _chain(polylines: list[FloatArray], gap: float) -> list[tuple[FloatArray, bool, list[int]]]:
+def _chain(polylines: list[FloatArray], gaps: list[float]) -> list[tuple[FloatArray, bool, list[int]]]:
     """Chain polylines end to end into loops (reversing where needed): per chain its points,
-    whether it closes, and the indices of the polylines in it."""
+    whether it closes, and the indices of the polylines in it. Two ends join within the
+    larger of their polylines' ``gaps``."""
     left = [(k, np.asarray(p)) for k, p in enumerate(polylines)]
     out = []
     while left:
         first, cur = left.pop(0)
         used = [first]
+        head = tail = first  # the polylines at the chain's two ends
         grown = True
         while grown and left:
             grown = False
             for k, (idx, p) in enumerate(left):
-                if np.linalg.norm(cur[-1] - p[0]) <= gap:
-                    cur = np.vstack([cur, p[1:]])
-                elif np.linalg.norm(cur[-1] - p[-1]) <= gap:
-                    cur = np.vstack([cur, p[::-1][1:]])
-                elif np.linalg.norm(cur[0] - p[-1]) <= gap:
-                    cur = np.vstack([p, cur[1:]])
-                elif np.linalg.norm(cur[0] - p[0]) <= gap:
-                    cur = np.vstack([p[::-1], cur[1:]])
+                at_tail, at_head = max(gaps[tail], gaps[idx]), max(gaps[head], gaps[idx])
+                if np.linalg.norm(cur[-1] - p[0]) <= at_tail:
+                    cur, tail = np.vstack([cur, p[1:]]), idx
+                elif np.linalg.norm(cur[-1] - p[-1]) <= at_tail:
+                    cur, tail = np.vstack([cur, p[::-1][1:]]), idx
+                elif np.linalg.norm(cur[0] - p[-1]) <= at_head:
+                    cur, head = np.vstack([p, cur[1:]]), idx
+                elif np.linalg.norm(cur[0] - p[0]) <= at_head:
+                    cur, head = np.vstack([p[::-1], cur[1:]]), idx
                 else:
                     continue
                 left.pop(k)
                 used.append(idx)
                 grown = True
                 break
-        closed = len(cur) > 2 and np.linalg.norm(cur[0] - cur[-1]) <= gap
+        closed = len(cur) > 2 and np.linalg.norm(cur[0] - cur[-1]) <= max(gaps[head], gaps[tail])
         out.append((cur[:-1] if closed else cur, bool(closed), used))
     return out
 
@@ -168,10 +171,15 @@ def _loops(
     samplers: dict[int, SurfaceSampler],
     polylines: list[FloatArray],
     outer_flags: list[bool],
-    size: float,
+    gaps: list[float],
 ) -> tuple[list[IntersectionLoop], list[list[int]]]:
     """Group section polylines by the pair of inputs they lie on, then chain them; the loops
-    and, per loop, the indices of its polylines."""
+    and, per loop, the indices of its polylines.
+
+    ``gaps`` are the polylines' chaining gaps: ends within the larger gap of the two
+    polylines are joined (twice the tolerance of the edge's vertices, at least 1e-6 of the
+    size: OCCT's section edges meeting at a vertex of tolerance 1e-6 had ends 1.6e-6 apart).
+    """
     groups: dict[tuple[int, int, bool], list[int]] = {}
     for k, (poly, outer) in enumerate(zip(polylines, outer_flags)):
         probe = poly[[len(poly) // 3, len(poly) // 2, (2 * len(poly)) // 3]]
@@ -181,7 +189,7 @@ def _loops(
         groups.setdefault((pair[0], pair[1], outer), []).append(k)
     loops, edges = [], []
     for (i, j, outer), ids in sorted(groups.items()):
-        for pts, closed, used in _chain([polylines[k] for k in ids], 1e-6 * size):
+        for pts, closed, used in _chain([polylines[k] for k in ids], [gaps[k] for k in ids]):
             loops.append(IntersectionLoop((i, j), pts, closed, outer))
             edges.append([ids[u] for u in used])
     return loops, edges
@@ -386,7 +394,8 @@ def _fuse_component(
     volume = float(sum(volumes))
     polylines = [occ.edge_polyline(e, n=t.curve_samples) for e in outcome.section_edges]
     outer_flags = [any(e.IsSame(o) for o in outer_edges.get(hash(e), [])) for e in outcome.section_edges]
-    loops, loop_edges = _loops(members, samplers, polylines, outer_flags, size) if polylines else ([], [])
+    gaps = [max(1e-6 * size, 2.0 * occ.vertex_tolerance(e)) for e in outcome.section_edges]
+    loops, loop_edges = _loops(members, samplers, polylines, outer_flags, gaps) if polylines else ([], [])
     if genus > 0 and len(filled) == 1 and len(members) > 1 and loops:
         # which loops bound the same piece of an input's surface (the handles' cycles)
         loops = _loop_sides(loops, loop_edges, occ.shells_of(filled[0])[0], outcome.section_edges, members, samplers, t.mesh_deflection * size)

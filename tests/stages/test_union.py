@@ -353,3 +353,31 @@ def test_a_lone_brep_input_keeps_the_volume_integrated_at_load(monkeypatch):
     assert comp.genus == 1 and comp.volume == surface.volume
     assert comp.volume == pytest.approx(part.val().Volume(), rel=1e-9)
     assert not [kw for kw in integrated if kw.get("eps") == 1e-12]
+
+
+def test_section_edges_chain_into_loops_within_their_vertices_tolerance():
+    # a circle cut into four arcs whose ends miss each other by 1.6e-6 (OCCT's section edges
+    # meeting at a vertex of tolerance 1e-6, seen on a gear crossing a real part): they close
+    # one loop when the gaps allow twice the vertices' tolerance, and stay open under 1e-6
+    from concavehull_nurbs.stages.union import _chain
+
+    t = np.linspace(0.0, 0.5 * np.pi, 17)
+    arcs = []
+    for k in range(4):
+        a = t + k * 0.5 * np.pi
+        arc = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+        arc[-1] += [1.6e-6, 0.0, 0.0]  # the end off the next arc's start
+        arcs.append(arc if k % 2 == 0 else arc[::-1])
+    (loop,) = _chain(arcs, [2e-6] * 4)
+    assert loop[1] and sorted(loop[2]) == [0, 1, 2, 3] and len(loop[0]) == 4 * 16
+    chains = _chain(arcs, [1e-6] * 4)
+    assert len(chains) == 4 and not any(closed for _, closed, _ in chains)
+    # two ends join within the larger gap of their polylines: arc 0's, at both its ends
+    chains = _chain(arcs, [2e-6, 1e-6, 1e-6, 1e-6])
+    assert sorted(sorted(used) for _, _, used in chains) == [[0, 1, 3], [2]]
+
+
+def test_vertex_tolerance_of_a_section_edge():
+    cq = pytest.importorskip("cadquery")
+    edge = cq.Edge.makeCircle(1.0).wrapped
+    assert occ.vertex_tolerance(edge) == pytest.approx(1e-7)
