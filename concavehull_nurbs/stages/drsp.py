@@ -8,7 +8,10 @@ from the sampled loops. A geodesic joins ``P_k`` to ``P_{k+1}`` on the input car
 loops, restricted to the part of that input on the union's boundary: a shortest path on a
 16-neighbour parameter grid of the input (seams and poles welded, nodes inside another member
 removed) starts the discrete geodesic, solved to convergence on the exact surface
-(:func:`concavehull_nurbs.stages.geodesic.geodesic`).
+(:func:`concavehull_nurbs.stages.geodesic.geodesic`). The cycles of loops are those of the
+graph of the union boundary's regions (pieces of one input's surface between loops, joined by
+the loops on their sides: ``IntersectionLoop.sides``), so consecutive loops of a cycle bound
+one region and the geodesic between them exists.
 
 The closed chain of geodesics is cut at ``P_j`` and ``P_{j + m//2}`` (the ``j`` of least patch
 area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
@@ -16,8 +19,8 @@ area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
 ``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
 vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
 loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
-(:mod:`concavehull_nurbs.stages.crossing`) is replaced by one over other cut points that clears,
-if there is one, else by a planar patch over a section of the union by a plane across the
+(:mod:`concavehull_nurbs.stages.crossing`) is replaced by the first patch over other cut points
+that clears (the nearest cut points first), if there is one, else by a planar patch over a section of the union by a plane across the
 handle (any genus: each handle is cut by planes parallel to its crossing patch's loop), else
 it is trimmed where the inputs pass through it: by the solids of other components' inputs, and
 by the component's union where it enters its own members (what lies inside the union adds
@@ -275,6 +278,27 @@ def _other_cut_points(polys: Sequence[FloatArray], curves: Sequence[tuple], size
             exact = [curve_point(*c, q, size=size) for c, q in zip(curves, pts)]
             out.append([q if e is None else e[0] for q, e in zip(pts, exact)])
     return out
+
+
+def _by_chain_length(cuts: list[list[FloatArray]]) -> list[list[FloatArray]]:
+    """Cut points of a cycle ordered by the length of their closed chain (ties by their sorted
+    rounded coordinates): the patch over the nearest points, usually the smallest, is
+    tried first, and the geodesics of the far ones (long and slow) only when it crosses."""
+    def key(q: list[FloatArray]) -> tuple:
+        pts = np.array(q)
+        length = float(np.sum(np.linalg.norm(pts - np.roll(pts, -1, axis=0), axis=1)))
+        return round(length, 9), sorted(tuple(np.round(p, 9)) for p in pts)
+
+    return sorted(cuts, key=key)
+
+
+def _by_area(patches: Sequence[DrspPatch]) -> Iterator[DrspPatch]:
+    """The patches in order of area (ties as in :func:`_least_area`)."""
+    left = list(patches)
+    while left:
+        pick = _least_area(left)
+        yield pick
+        left = [p for p in left if p is not pick]
 
 
 def _rim_other_halves(loop: FloatArray, n: int = 8) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
@@ -629,7 +653,8 @@ def span_handles(
             segments.append(seg)
         return _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
 
-    alternatives: list = []  # per patch: a function giving other spanning patches
+    # per patch: a function giving other spanning patches, in the order they are tried
+    alternatives: list[Callable[[], Iterator[DrspPatch | None]]] = []
     for loop_ids, nodes in cycles:
         polys = [loops[k].points for k in loop_ids]
         curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
@@ -645,9 +670,9 @@ def span_handles(
             continue
         patches.append(patch)
         alternatives.append(
-            lambda loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves: [
-                cycle_patch(loop_ids, nodes, q) for q in _other_cut_points(polys, curves, size)
-            ]
+            lambda loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves: (
+                cycle_patch(loop_ids, nodes, q) for q in _by_chain_length(_other_cut_points(polys, curves, size))
+            )
         )
         handled += 1
     for m_ in members:
@@ -665,9 +690,9 @@ def span_handles(
         for loop in loops_m:
             half_a, half_b, cuts = _rim_halves(loop)
             patches.append(_rim_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
-            alternatives.append(lambda loop=loop, m_=m_: [
+            alternatives.append(lambda loop=loop, m_=m_: _by_area([
                 _rim_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
-            ])
+            ]))
             handled += 1
     if handled != component.genus and len(members) > 1:
         # the intersection loops do not account for the handles (coplanar or glued faces give
@@ -679,8 +704,8 @@ def span_handles(
                 for loop in rims
             ]
             alternatives = [
-                lambda loop=loop: [_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
-                                   for a, b, c in _rim_other_halves(loop)] + _iso_patches(component, index, members)
+                lambda loop=loop: _by_area([_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
+                                            for a, b, c in _rim_other_halves(loop)] + _iso_patches(component, index, members))
                 for loop in rims
             ]
             handled = len(patches)
@@ -701,16 +726,11 @@ def span_handles(
     for j, patch in enumerate(list(patches)):
         crossed = crossing.crossed(patch, members, union)
         if crossed:
-            # another spanning surface: other cut points, the geodesics on another side
-            # the least-area one that clears: candidates checked in order of area
-            others = [p for p in alternatives[j]() if p is not None]
-            while others:
-                pick = _least_area(others)
-                if clears(pick):
-                    patches[j] = pick
-                    break
-                others = [p for p in others if p is not pick]
-            if others:
+            # another spanning surface: other cut points (the geodesics on another side, the
+            # nearest cut points first) or other halves of a rim (the least area first)
+            pick = next((p for p in alternatives[j]() if p is not None and clears(p)), None)
+            if pick is not None:
+                patches[j] = pick
                 continue
             # planar sections of the union across the handle: the first that clears
             loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])

@@ -213,3 +213,18 @@ def test_handle_cycles_follow_the_regions_so_every_geodesic_is_found():
     (patch,) = patches
     assert sorted(patch.inputs) == [0, 1, 2, 3]
     _check_patch(patch, surfaces, 6.0)
+
+
+def test_other_cut_points_are_tried_nearest_first_whatever_their_order():
+    # the alternatives of a crossing patch: the cut points of the shortest closed chain come
+    # first, so the long geodesics of far cut points are only solved when the near ones cross
+    from concavehull_nurbs.stages.drsp import _by_chain_length
+
+    p = np.array([0.0, 0.0, 0.0])
+    cuts = [[p, p + [3.0, 0, 0]], [p, p + [1.0, 0, 0]], [p + [0, 2.0, 0], p], [p, p + [0, 0, 1.0]]]
+    ordered = _by_chain_length(cuts)
+    lengths = [2 * np.linalg.norm(q[1] - q[0]) for q in ordered]
+    assert lengths == sorted(lengths) == [2.0, 2.0, 4.0, 6.0]
+    for perm in ([3, 2, 1, 0], [1, 3, 0, 2]):  # ties broken by the coordinates: any order in
+        again = _by_chain_length([cuts[k] for k in perm])
+        assert all(np.array_equal(np.array(a), np.array(b)) for a, b in zip(again, ordered))
