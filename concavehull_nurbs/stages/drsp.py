@@ -28,6 +28,7 @@ nothing to the hull).
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
@@ -60,6 +61,9 @@ AREA_TIE = 1e-9
 MAX_CYCLE_LOOPS = 12
 #: most cycles enumerated before falling back on a spanning tree's cycles
 CYCLE_LIMIT = 20000
+#: other cut points of a crossing patch whose closed chain is longer than this many times its
+#: own are tried last: after the planar sections across the handle and the patch's trim
+FAR_CUTS = 4.0
 #: planes across a handle cut through the union when no patch over its loops clears
 #: (:func:`_section_patches`), and the fewest points of a section loop's polyline
 SECTION_PLANES, SECTION_POINTS = 16, 256
@@ -280,16 +284,17 @@ def _other_cut_points(polys: Sequence[FloatArray], curves: Sequence[tuple], size
     return out
 
 
+def _chain_length(points: Sequence[FloatArray]) -> float:
+    """Length of the closed chain through cut points ``(m, 3)``."""
+    pts = np.array(points)
+    return float(np.sum(np.linalg.norm(pts - np.roll(pts, -1, axis=0), axis=1)))
+
+
 def _by_chain_length(cuts: list[list[FloatArray]]) -> list[list[FloatArray]]:
     """Cut points of a cycle ordered by the length of their closed chain (ties by their sorted
     rounded coordinates): the patch over the nearest points, usually the smallest, is
     tried first, and the geodesics of the far ones (long and slow) only when it crosses."""
-    def key(q: list[FloatArray]) -> tuple:
-        pts = np.array(q)
-        length = float(np.sum(np.linalg.norm(pts - np.roll(pts, -1, axis=0), axis=1)))
-        return round(length, 9), sorted(tuple(np.round(p, 9)) for p in pts)
-
-    return sorted(cuts, key=key)
+    return sorted(cuts, key=lambda q: (round(_chain_length(q), 9), sorted(tuple(np.round(p, 9)) for p in q)))
 
 
 def _by_area(patches: Sequence[DrspPatch]) -> Iterator[DrspPatch]:
@@ -653,8 +658,9 @@ def span_handles(
             segments.append(seg)
         return _best_split(segments, pts, t.geodesic_points - 1, index, tuple(nodes))
 
-    # per patch: a function giving other spanning patches, in the order they are tried
-    alternatives: list[Callable[[], Iterator[DrspPatch | None]]] = []
+    # per patch: a function giving other spanning patches in the order they are tried, the
+    # near ones (``True``: before the planar sections) or the far ones (``False``: last)
+    alternatives: list[Callable[[bool], Iterator[DrspPatch | None]]] = []
     for loop_ids, nodes in cycles:
         polys = [loops[k].points for k in loop_ids]
         curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
@@ -670,8 +676,9 @@ def span_handles(
             continue
         patches.append(patch)
         alternatives.append(
-            lambda loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves: (
+            lambda near, loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves, pts=pts: (
                 cycle_patch(loop_ids, nodes, q) for q in _by_chain_length(_other_cut_points(polys, curves, size))
+                if (_chain_length(q) <= FAR_CUTS * _chain_length(pts)) == near
             )
         )
         handled += 1
@@ -690,7 +697,7 @@ def span_handles(
         for loop in loops_m:
             half_a, half_b, cuts = _rim_halves(loop)
             patches.append(_rim_patch(half_a, half_b, component=index, inputs=(m_,), loop_points=cuts))
-            alternatives.append(lambda loop=loop, m_=m_: _by_area([
+            alternatives.append(lambda near, loop=loop, m_=m_: _by_area([] if not near else [
                 _rim_patch(a, b, component=index, inputs=(m_,), loop_points=c) for a, b, c in _rim_other_halves(loop)
             ]))
             handled += 1
@@ -704,8 +711,9 @@ def span_handles(
                 for loop in rims
             ]
             alternatives = [
-                lambda loop=loop: _by_area([_rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
-                                            for a, b, c in _rim_other_halves(loop)] + _iso_patches(component, index, members))
+                lambda near, loop=loop: _by_area([] if not near else [
+                    _rim_patch(a, b, component=index, inputs=tuple(members), loop_points=c)
+                    for a, b, c in _rim_other_halves(loop)] + _iso_patches(component, index, members))
                 for loop in rims
             ]
             handled = len(patches)
@@ -726,16 +734,13 @@ def span_handles(
     for j, patch in enumerate(list(patches)):
         crossed = crossing.crossed(patch, members, union)
         if crossed:
-            # another spanning surface: other cut points (the geodesics on another side, the
-            # nearest cut points first) or other halves of a rim (the least area first)
-            pick = next((p for p in alternatives[j]() if p is not None and clears(p)), None)
-            if pick is not None:
-                patches[j] = pick
-                continue
-            # planar sections of the union across the handle: the first that clears
+            # another spanning surface: other cut points no farther apart than FAR_CUTS times
+            # the first ones (the geodesics on another side, the nearest cut points first) or
+            # other halves of a rim (the least area first); then planar sections of the union
+            # across the handle
             loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])
-            pick = next((p for p in _section_patches(component, loop, index, members, snap, t.closure)
-                         if clears(p)), None)
+            tries = itertools.chain(alternatives[j](True), _section_patches(component, loop, index, members, snap, t.closure))
+            pick = next((p for p in tries if p is not None and clears(p)), None)
             if pick is not None:
                 patches[j] = pick
                 continue
@@ -747,6 +752,8 @@ def span_handles(
             if set(crossed) & set(members):
                 solids.insert(0, component.solid)
             pick, why = _cut_by(patch, crossed, solids)
+            if pick is None:  # the far cut points (long geodesics, large patches) last
+                pick = next((p for p in alternatives[j](False) if p is not None and clears(p)), None)
             if pick is not None:
                 patches[j] = pick
                 continue
