@@ -33,6 +33,10 @@ EDGE_SAMPLES, EDGE_STEPS = 48, 12
 #: only the points not already decided by a classified point's surface-free ball.
 SHARED_SIGNS_FROM = 256
 
+#: Deflection (relative to the size) of the triangulation whose winding numbers give the side
+#: of points farther from a B-rep's surface than :data:`MESH_SIGN_MARGIN` deflections.
+MESH_SIGN_DEFLECTION, MESH_SIGN_MARGIN = 1e-4, 4.0
+
 #: Slack (relative to the size) between a foot's distance and the clearance under which the
 #: foot's normal gives the sign of a point's distance to a trimmed B-rep surface.
 NORMAL_SIGN_SLACK = 3e-6
@@ -177,6 +181,7 @@ class SurfaceSampler:
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
         self._boxes: list[_BoxClass] | None = None  # for :meth:`clearance`
         self._edges: tuple | None = None  # samples of a trimmed surface's edges, made on first use
+        self._mesh: tuple | None = None  # a triangulation of a B-rep's solid, made on first use
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -451,10 +456,20 @@ class SurfaceSampler:
         return self._shared_verdicts(x, radius, tol)
 
     def _shared_verdicts(self, x: FloatArray, radius: FloatArray, tol: float) -> NDArray[np.bool_]:
-        """OCCT's verdicts for ``x (m, 3)``, shared within the surface-free balls ``radius (m,)``."""
+        """OCCT's verdicts for ``x (m, 3)``, shared within the surface-free balls ``radius (m,)``.
+
+        The points farther than :data:`MESH_SIGN_MARGIN` times its deflection from a
+        triangulation of the solid take the side of that closed mesh (its winding number,
+        ``igl.fast_winding_number``, within 0.25 of 0 or 1): the mesh lies within its
+        deflection of the surface, so no face passes between a point and the mesh's side.
+        """
         clf = self._classifier
         out = np.zeros(len(x), dtype=bool)
         known = np.zeros(len(x), dtype=bool)
+        far, w = self._mesh_sides(x)
+        sure = far & (np.abs(w - 0.5) > 0.25)
+        out[sure] = w[sure] > 0.5
+        known[sure] = True
         tree = cKDTree(x)
         for i in np.lexsort((np.arange(len(x)), -radius)):
             if known[i]:
@@ -468,6 +483,27 @@ class SurfaceSampler:
                 out[near] = verdict
                 known[near] = True
         return out
+
+    def _mesh_sides(self, x: FloatArray) -> tuple[NDArray[np.bool_], FloatArray]:
+        """Which points ``(m,)`` lie farther than :data:`MESH_SIGN_MARGIN` deflections from a
+        triangulation of the B-rep solid (deflection :data:`MESH_SIGN_DEFLECTION` of the size),
+        and their winding numbers about it ``(m,)`` (1 inside, 0 outside)."""
+        import igl
+
+        from ..kernel import occ
+
+        if self._mesh is None:
+            verts, tris, _ = occ.triangulate(occ.shape_from_bytes(self.surface.brep),
+                                             deflection=MESH_SIGN_DEFLECTION * self.size, angle=0.5)
+            self._mesh = (np.ascontiguousarray(verts, dtype=np.float64), np.ascontiguousarray(tris, dtype=np.int64))
+        verts, tris = self._mesh
+        q = np.ascontiguousarray(x, dtype=np.float64)
+        sq, _, _ = igl.point_mesh_squared_distance(q, verts, tris)
+        far = np.sqrt(np.asarray(sq)) > MESH_SIGN_MARGIN * MESH_SIGN_DEFLECTION * self.size
+        w = np.zeros(len(x))
+        if np.any(far):
+            w[far] = np.asarray(igl.fast_winding_number(verts, tris, np.ascontiguousarray(q[far])))
+        return far, w
 
     def clearance(self, points: ArrayLike) -> FloatArray | None:
         """A lower bound ``(m,)`` of the distance from each point to the surface, or None when

@@ -205,3 +205,31 @@ def test_closest_points_beyond_the_rim_of_a_trimmed_face_lie_on_the_rim():
     assert dist == pytest.approx(exact, abs=1e-9)
     assert foot @ n == pytest.approx(np.full(len(pts), 0.3), abs=1e-9)  # on the rim
     assert np.linalg.norm(foot, axis=1) == pytest.approx(np.ones(len(pts)), abs=1e-9)
+
+
+@pytest.mark.occt
+def test_mesh_sides_of_points_away_from_a_gear_are_occts_verdicts():
+    # points about a 53-face gear, from 1e-6 to 1e-1 of its size off its faces, and in its
+    # box: the shared verdicts (the side of a triangulation for the points farther than 4
+    # of its deflections from it, OCCT for the rest) equal OCCT's point by point; OCCT is
+    # asked about fewer than half of them (about as many are nearer than 4e-4 of the size)
+    from pathlib import Path
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        (gear,) = chn.load(Path(__file__).resolve().parents[1] / "data" / "cad" / "belever_gear.step")
+    sampler = SurfaceSampler(gear)
+    rng = np.random.default_rng(3)
+    samples, _, _ = gear.sample(24)
+    lo, hi = np.asarray(gear.bounding_box)
+    size = float(np.linalg.norm(hi - lo))
+    offsets = size * 10 ** rng.uniform(-6, -1, 400)
+    near = samples[rng.choice(len(samples), 400)] + rng.normal(size=(400, 3)) / np.sqrt(3) * offsets[:, None]
+    pts = np.vstack([near, lo + rng.uniform(size=(200, 3)) * (hi - lo)])
+    classify, calls = _counted_classifier(sampler)
+    got = sampler._classified_inside(pts)
+    assert np.array_equal(got, classify(pts, tol=1e-9 * sampler.size))
+    assert 0 < got.sum() < len(pts)
+    assert sum(calls) < len(pts) / 2
