@@ -19,12 +19,13 @@ area) into two halves ``g_A`` and ``g_B``; the DRSP is the ruled NURBS surface
 ``s = 1``. ``g_A`` and ``g_B`` are cubic B-splines fitted by least squares with a common knot
 vector (ends interpolated). A genus-1 input gets the same patch over its shortest iso-parameter
 loop whose centroid lies outside it (the inner equator of a torus). A patch crossing an input
-(:mod:`concavehull_nurbs.stages.crossing`) is replaced by the first patch over other cut points
-that clears (the nearest cut points first), if there is one, else by a planar patch over a section of the union by a plane across the
-handle (any genus: each handle is cut by planes parallel to its crossing patch's loop), else
-it is trimmed where the inputs pass through it: by the solids of other components' inputs, and
-by the component's union where it enters its own members (what lies inside the union adds
-nothing to the hull).
+(:mod:`concavehull_nurbs.stages.crossing`) is replaced by the first patch that clears over other
+cut points (the nearest first), else by a planar patch over a section of the union by a plane
+across the handle (any genus: each handle is cut by planes parallel to its crossing patch's
+loop), else it is trimmed where the inputs pass through it: by the solids of other components'
+inputs, and by the component's union where it enters its own members (what lies inside the
+union adds nothing to the hull). Cut points much farther apart than the first ones (long, slow
+geodesics) are tried last.
 """
 from __future__ import annotations
 

@@ -10,6 +10,7 @@ from concavehull_nurbs.stages.drsp import ruled_patch
 from concavehull_nurbs.stages.sampling import SurfaceSampler
 from concavehull_nurbs.stages.drsp import span_union
 from concavehull_nurbs.stages.union import unite
+from geodesic_count import span_counting_geodesics
 
 def _unite(surfaces):
     """The union stage followed by the DRSP stage, as the hull runs them."""
@@ -191,23 +192,9 @@ def test_handle_cycles_follow_the_regions_so_every_geodesic_is_found():
     # the graph of the inputs has a second cycle, the rod's two loops with bar 0, which is no
     # handle: a path on the rod between them would pass inside bar 0. The regions' graph has
     # only the ring, so no geodesic search is spent on a cycle without one
-    from concavehull_nurbs.stages import drsp
-
     surfaces = _frame_with_a_rod_through_a_bar()
     res = unite(surfaces)
-    found = []
-    original = drsp.geodesic
-
-    def counted(*args, **kwargs):
-        path = original(*args, **kwargs)
-        found.append(path is not None)
-        return path
-
-    drsp.geodesic = counted
-    try:
-        patches, notes = span_union(res, surfaces)
-    finally:
-        drsp.geodesic = original
+    patches, notes, found = span_counting_geodesics(res, surfaces)
     assert notes == [] and len(patches) == 1
     assert found == [True] * 4  # the ring of four loops, one geodesic on each input
     (patch,) = patches

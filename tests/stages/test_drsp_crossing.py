@@ -15,6 +15,7 @@ from concavehull_nurbs.stages.crossing import CrossingTest  # noqa: E402
 from concavehull_nurbs.stages.drsp import span_union  # noqa: E402
 from concavehull_nurbs.stages.union import unite  # noqa: E402
 from concavehull_nurbs.tolerance import Tolerance  # noqa: E402
+from geodesic_count import span_counting_geodesics  # noqa: E402
 
 
 def _staged(surfaces):
@@ -398,8 +399,6 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     # of the boundary's regions has the 2 cycles that are the handles: both spanned by
     # patches over their loops that clear every input, with no warning (before: the union's
     # own rims, one of them an intersection loop, and "a DRSP crosses input(s)")
-    from concavehull_nurbs.stages import drsp
-
     surfaces = _real_parts(_FIVE_LOOP_PARTS)
     res = unite(surfaces)
     (comp,) = res.components
@@ -407,19 +406,7 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     assert all(lp.sides is not None for lp in comp.loops)
     regions = {r for lp in comp.loops for r in lp.sides}
     assert len(comp.loops) - len(regions) + 1 == comp.genus  # the regions' graph is connected
-    found = []
-    original = drsp.geodesic
-
-    def counted(*args, **kwargs):
-        path = original(*args, **kwargs)
-        found.append(path is not None)
-        return path
-
-    drsp.geodesic = counted
-    try:
-        patches, notes = span_union(res, surfaces)
-    finally:
-        drsp.geodesic = original
+    patches, notes, found = span_counting_geodesics(res, surfaces)
     assert notes == [] and len(patches) == 2
     assert all(found)  # no cycle whose loops are not joined on the union's boundary
     assert all(p.cut_by == () for p in patches)

@@ -111,10 +111,14 @@ def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside():
 
 
 @pytest.mark.occt
-def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classifications():
+def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classifications(monkeypatch):
     # a fine grid through the nut: neighbours whose clearance balls cover the segment between
-    # them share a verdict, so a connected region away from the faces needs one query
+    # them share a verdict, so a connected region away from the faces needs one query (the
+    # sides of the nut's triangulation left out first, then taken: fewer queries again)
+    from concavehull_nurbs.stages import sampling
     from concavehull_nurbs.stages.sampling import restrict_pairs
+
+    monkeypatch.setattr(sampling, "MESH_SIGN_MARGIN", np.inf)
 
     (surface,) = chn.from_cadquery(_nut())
     n = (41, 41, 17)
@@ -134,7 +138,12 @@ def test_verdicts_shared_along_grid_pairs_are_occts_with_far_fewer_classificatio
     expected = one_by_one(pts, tol=1e-9 * sampler.size)
     assert np.array_equal(grouped, expected) and np.array_equal(balls, expected)
     assert 0 < expected.sum() < len(pts)
-    assert sum(calls) < 0.5 * by_balls
+    by_pairs = sum(calls)
+    assert by_pairs < 0.5 * by_balls
+    monkeypatch.undo()
+    calls.clear()
+    assert np.array_equal(sampler._classified_inside(pts, pairs), expected)
+    assert sum(calls) < by_pairs
     # pairs restricted to a subset of the points are renumbered into it
     keep = np.zeros(len(pts), dtype=bool)
     keep[::3] = True
