@@ -27,6 +27,10 @@ probe of the solid near the hole:
    ``genus`` of them: one rim per handle.
 
 The loops returned are polylines ordered along the chain (an Euler circuit of its edges).
+
+:func:`cut_regions` splits a shell into the regions its faces make when joined across every
+edge but given ones (a union's outer shell cut along its intersection edges: the pieces of the
+inputs' surfaces whose graph gives the handles' cycles of loops).
 """
 from __future__ import annotations
 
