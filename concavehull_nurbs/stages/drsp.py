@@ -529,6 +529,19 @@ def span_handles(
     # near ones (``True``: before the planar sections) or the far ones (``False``: last)
     alternatives: list[Callable[[bool], Iterator[DrspPatch | None]]] = []
 
+    def other_cuts(loop_ids: list[int], nodes: list[int], polys: list[FloatArray], curves: list[tuple],
+                   pts: list[FloatArray]) -> Callable[[bool], Iterator[DrspPatch | None]]:
+        """The patches over a cycle's other cut points, nearest first (found once, on first use)."""
+        cuts: list[list[FloatArray]] = []
+        limit = FAR_CUTS * _chain_length(pts)
+
+        def tries(near: bool) -> Iterator[DrspPatch | None]:
+            if not cuts:
+                cuts.extend(_by_chain_length(_other_cut_points(polys, curves, size)))
+            return (cycle_patch(loop_ids, nodes, q) for q in cuts if (_chain_length(q) <= limit) == near)
+
+        return tries
+
     for loop_ids, nodes in cycles:
         polys = [loops[k].points for k in loop_ids]
         curves = [tuple(samplers[i] for i in loops[k].inputs) for k in loop_ids]
@@ -543,12 +556,7 @@ def span_handles(
             ))
             continue
         patches.append(patch)
-        alternatives.append(
-            lambda near, loop_ids=loop_ids, nodes=nodes, polys=polys, curves=curves, pts=pts: (
-                cycle_patch(loop_ids, nodes, q) for q in _by_chain_length(_other_cut_points(polys, curves, size))
-                if (_chain_length(q) <= FAR_CUTS * _chain_length(pts)) == near
-            )
-        )
+        alternatives.append(other_cuts(loop_ids, nodes, polys, curves, pts))
         handled += 1
     for m_ in members:
         if surfaces[m_].genus <= 0:

@@ -181,6 +181,7 @@ class SurfaceSampler:
         self._classifier = None  # OCCT classifier of a trimmed surface, made on first use
         self._boxes: list[_BoxClass] | None = None  # for :meth:`clearance`
         self._edges: tuple | None = None  # samples of a trimmed surface's edges, made on first use
+        self._edge_feet = surface.trimmed and bool(surface.edges)  # feet looked for on edges too
         self._mesh: tuple | None = None  # a triangulation of a B-rep's solid, made on first use
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
@@ -241,7 +242,7 @@ class SurfaceSampler:
                     rows = alt[better]
                     patch[rows], uv[rows], foot[rows], dist[rows] = p2[better], uv2[better], f2[better], d2[better]
                     left[rows] = left2[better]
-            if self.surface.trimmed and self.surface.edges:
+            if self._edge_feet:
                 self._onto_edges(x, patch, uv, foot, dist, left)
             return patch, uv, foot, dist
         patch = np.asarray(start[0], dtype=np.intp).copy()
