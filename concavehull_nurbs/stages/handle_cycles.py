@@ -117,8 +117,11 @@ def _geometric_cycles(
     by the length of the closed polygon through their loops' centroids ``(n_loops, 3)``, ties
     by the sorted rounded centroids, and taken greedily while independent over GF(2). Each
     cycle starts at its loop of smallest centroid and runs towards the smaller of its two
-    neighbours. Returns None when the enumeration exceeds ``CYCLE_LIMIT`` cycles or does not
-    give the whole cycle space (the caller then falls back on a spanning tree's cycles).
+    neighbours (of two loops, the way round whose first node is the smaller); cycles over the
+    same loops are ordered by their nodes. The enumeration's own order (networkx follows
+    the hashes of the graph's nodes, which change from process to process) does not matter.
+    Returns None when the enumeration exceeds ``CYCLE_LIMIT`` cycles or does not give the
+    whole cycle space (the caller then falls back on a spanning tree's cycles).
     """
     graph = nx.Graph()
     graph.add_nodes_from(("s", i) for i in members)
@@ -147,10 +150,12 @@ def _geometric_cycles(
         if m > 2 and key[loops_c[-1]] < key[loops_c[1]]:
             loops_c = [loops_c[0]] + loops_c[1:][::-1]
             nodes_c = nodes_c[::-1]
+        elif m == 2 and nodes_c[1] < nodes_c[0]:  # both ways lead to the other loop: the smaller node first
+            nodes_c = nodes_c[::-1]
         poly = centroids[loops_c]
         length = float(np.sum(np.linalg.norm(poly - np.roll(poly, -1, axis=0), axis=1)))
         found.append((round(length, 9), sorted(key[k] for k in loops_c), loops_c, nodes_c))
-    found.sort(key=lambda c: (c[0], c[1]))
+    found.sort(key=lambda c: (c[0], c[1], c[3]))
     basis: dict[int, int] = {}
     out = []
     for _, _, loops_c, nodes_c in found:
