@@ -420,7 +420,8 @@ class SurfaceSampler:
             sign[rows] = np.where(self._classified_inside(x[rows]), -1.0, 1.0)
         return sign * dist
 
-    def _classified_inside(self, x: FloatArray, pairs: NDArray[np.intp] | None = None) -> NDArray[np.bool_]:
+    def _classified_inside(self, x: FloatArray, pairs: NDArray[np.intp] | None = None,
+                           radius: FloatArray | None = None) -> NDArray[np.bool_]:
         """OCCT's verdict (strictly inside the B-rep solid) for points ``x`` ``(m, 3)``.
 
         Every point within :meth:`clearance` of a classified point shares its verdict: the
@@ -432,7 +433,7 @@ class SurfaceSampler:
         share verdicts further: the two points of a pair whose clearance balls cover the
         segment between them (radii adding up to its length) are on the same side, so each
         group of points connected by such pairs takes the verdict of its point farthest from
-        the surface.
+        the surface. ``radius (m,)`` is the points' :meth:`clearance` when the caller has it.
         """
         tol = 1e-9 * self.size
         if self._classifier is None:
@@ -442,7 +443,8 @@ class SurfaceSampler:
         clf = self._classifier
         if len(x) < SHARED_SIGNS_FROM:
             return clf.inside(x, tol=tol)
-        radius = self.clearance(x)
+        if radius is None:
+            radius = self.clearance(x)
         if radius is None:
             return clf.inside(x, tol=tol)
         if pairs is not None and len(pairs):
@@ -544,9 +546,10 @@ class SurfaceSampler:
 
         Points outside the control-point box or bounding sphere are outside without a
         closest-point query; for a trimmed B-rep surface, so are the points OCCT's classifier
-        puts outside (only the ones inside are measured against ``margin``). ``pairs (k, 2)``
-        of neighbouring points (indices into ``points``) let the classifier share verdicts
-        along them.
+        puts outside (only the ones inside are measured against ``margin``, and of
+        ``SHARED_SIGNS_FROM`` or more points near it only those whose :meth:`clearance`, a lower
+        bound of the distance, does not exceed it). ``pairs (k, 2)`` of neighbouring points (indices
+        into ``points``) let the classifier share verdicts along them.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         box = self.surface.control_box
@@ -560,7 +563,15 @@ class SurfaceSampler:
             out[near] = self.signed_distance(x[near], iterations=iterations) < -margin
             return out
         rows = np.flatnonzero(near)
-        rows = rows[self._classified_inside(x[rows], None if pairs is None else restrict_pairs(pairs, near))]
+        # the points' clearance (a lower bound of their distance) when the classifier shares
+        # verdicts: an inside point clearing ``margin`` needs no closest-point query
+        clear = self.clearance(x[rows]) if len(rows) >= SHARED_SIGNS_FROM else None
+        found = self._classified_inside(x[rows], None if pairs is None else restrict_pairs(pairs, near), clear)
+        rows = rows[found]
+        if clear is not None:
+            deep = clear[found] > margin
+            out[rows[deep]] = True
+            rows = rows[~deep]
         if len(rows):
             out[rows] = self.project(x[rows], iterations=iterations)[3] > margin
         return out

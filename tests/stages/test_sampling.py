@@ -87,15 +87,20 @@ def test_inside_test_of_many_points_gives_occt_verdicts_with_fewer_classificatio
 
 
 @pytest.mark.occt
-def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside():
+@pytest.mark.parametrize("count", [200, 1500])
+def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside(count):
     # the margin is compared with the distance of the classified-inside points alone, and the
-    # verdicts are those of the signed distance
+    # verdicts are those of the signed distance; of many points (verdicts shared, clearances
+    # known) only those whose clearance does not already exceed the margin are measured
+    from concavehull_nurbs.stages.sampling import SHARED_SIGNS_FROM
+
     (surface,) = chn.from_cadquery(_nut())
     sampler = SurfaceSampler(surface)
     rng = np.random.default_rng(11)
-    pts = rng.uniform([-11, -11, -1], [11, 11, 9], (400, 3))
+    pts = rng.uniform([-11, -11, -1], [11, 11, 9], (count, 3))
     margin = 0.3
     expected = sampler.signed_distance(pts) < -margin
+    inside = sampler.signed_distance(pts) < 0
     measured = []
     project = sampler.project
 
@@ -107,7 +112,11 @@ def test_inside_of_a_brep_measures_only_the_points_occt_puts_inside():
     got = sampler.inside(pts, margin=margin)
     assert np.array_equal(got, expected)
     assert 0 < got.sum() < len(pts)
-    assert sum(measured) == int((sampler.signed_distance(pts) < 0).sum())  # only the points inside
+    if count < SHARED_SIGNS_FROM:
+        assert sum(measured) == int(inside.sum())  # only the points inside
+    else:
+        shallow = inside & (sampler.clearance(pts) <= margin)
+        assert 0 < sum(measured) == int(shallow.sum()) < 0.5 * int(inside.sum())
 
 
 @pytest.mark.occt
