@@ -156,13 +156,16 @@ def _edge_nodes(
     Returns the points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge
     rows and columns, the new nodes' links appended.
     """
-    first = np.arange(len(surface.data)) * n * n
-    axis_pairs = (cols - rows == 1) | (cols - rows == n)  # a face's grid neighbours along u or v
+    # a face's grid neighbours along u or v, both on the face, grouped by face (face k's nodes
+    # are k n^2 .. (k + 1) n^2 - 1)
+    sel = np.flatnonzero(((cols - rows == 1) | (cols - rows == n)) & on_surface[rows] & on_surface[cols])
+    sel = sel[np.argsort(rows[sel] // (n * n), kind="stable")]
+    face_of = rows[sel] // (n * n)
+    bounds = np.searchsorted(face_of, np.arange(len(surface.data) + 1))
     spacing = np.full(len(surface.data), np.inf)
-    for k in range(len(surface.data)):
-        sel = axis_pairs & (rows >= first[k]) & (rows < first[k] + n * n) & on_surface[rows] & on_surface[cols]
-        if np.any(sel):
-            spacing[k] = float(np.median(np.linalg.norm(pts[rows[sel]] - pts[cols[sel]], axis=1)))
+    for k in np.flatnonzero(np.diff(bounds)):
+        run = sel[bounds[k] : bounds[k + 1]]
+        spacing[k] = float(np.median(np.linalg.norm(pts[rows[run]] - pts[cols[run]], axis=1)))
     trees: dict[int, tuple[cKDTree, NDArray[np.intp]]] = {}
     new_pts, new_rows, new_cols = [], [], []
     at = len(pts)
