@@ -610,13 +610,16 @@ def iso_loops(shape: TopoDS_Shape, *, n: int = ISO_LOOPS, samples: int = ISO_SAM
 
 
 def section_loops(
-    shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *, deflection: float, tol: float
+    shape: TopoDS_Shape, origin: FloatArray, normal: FloatArray, *, deflection: float, tol: float,
+    faces: tuple[list, FloatArray] | None = None,
 ) -> list[FloatArray]:
     """Closed loops where a plane meets the boundary of a solid.
 
     The other loops around a handle when no patch over its rim clears the solid: the section of
     a through hole by a plane across it goes around the hole as its rims do, and its planar
-    disc lies in the hole.
+    disc lies in the hole. Only the faces whose boxes reach the plane (within ``tol``) are cut,
+    as a compound: a face wholly on one side adds no edge, and the faces cut keep the edges
+    they share.
 
     Parameters
     ----------
@@ -628,6 +631,9 @@ def section_loops(
         Chord deflection of the polylines.
     tol : float
         Gap under which the section's edges are joined into wires, and a wire is closed.
+    faces : (list of TopoDS_Face, (f, 6) float), optional
+        The shape's :func:`~concavehull_nurbs.kernel.occ.face_boxes` (for several planes
+        cutting one shape); default computed here.
 
     Returns
     -------
@@ -641,10 +647,22 @@ def section_loops(
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
     from OCP.TopTools import TopTools_HSequenceOfShape
 
+    from .occ import compound, face_boxes
+
     out: list[FloatArray] = []
     try:
+        faces_all, boxes = face_boxes(shape) if faces is None else faces
+        o, n = np.asarray(origin, float), np.asarray(normal, float)
+        n = n / np.linalg.norm(n)
+        # how far each box stays off the plane (negative: the plane passes through it)
+        centre, half = 0.5 * (boxes[:, :3] + boxes[:, 3:]), 0.5 * (boxes[:, 3:] - boxes[:, :3])
+        reach = np.abs((centre - o) @ n) - half @ np.abs(n)
+        cut = np.flatnonzero(reach <= tol)
+        if not len(cut):
+            return []
+        target = shape if len(cut) == len(faces_all) else compound([faces_all[k] for k in cut])
         plane = gp_Pln(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, normal)))
-        section = BRepAlgoAPI_Section(shape, plane, False)
+        section = BRepAlgoAPI_Section(target, plane, False)
         section.SetNonDestructive(True)
         section.Build()
         if not section.IsDone():

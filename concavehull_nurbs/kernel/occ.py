@@ -62,6 +62,7 @@ __all__ = [
     "solid_volume",
     "is_valid",
     "shapes_of",
+    "face_boxes",
     "compound",
     "FuseOutcome",
     "fuse",
@@ -281,6 +282,22 @@ def count_faces(shape: TopoDS_Shape) -> int:
     return n
 
 
+def face_boxes(shape: TopoDS_Shape) -> tuple[list[TopoDS_Face], FloatArray]:
+    """The faces of a shape (in :func:`shapes_of` order) and their cheap boxes ``(n, 6)``
+    (``xmin, ymin, zmin, xmax, ymax, zmax``: the control points grown by the face's tolerance,
+    so each box contains its face)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    faces = shapes_of(shape, TopAbs_FACE)
+    boxes = np.empty((len(faces), 6))
+    for k, f in enumerate(faces):
+        b = Bnd_Box()
+        BRepBndLib.Add_s(f, b, False)
+        boxes[k] = b.Get()
+    return faces, boxes
+
+
 def _pruned_optimal_box(shape: TopoDS_Shape) -> FloatArray:
     """The optimal box of a solid or shell as the union of its faces' optimal boxes (every
     edge of a shell lies on a face), where a face whose cheap box (control points, grown by
@@ -290,12 +307,7 @@ def _pruned_optimal_box(shape: TopoDS_Shape) -> FloatArray:
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
 
-    faces = shapes_of(shape, TopAbs_FACE)
-    cheap = np.empty((len(faces), 6))
-    for k, f in enumerate(faces):
-        b = Bnd_Box()
-        BRepBndLib.Add_s(f, b, False)
-        cheap[k] = b.Get()
+    faces, cheap = face_boxes(shape)
     lo, hi = cheap[:, :3].min(axis=0), cheap[:, 3:].max(axis=0)
     span = np.where(hi - lo > 0, hi - lo, 1.0)
     reach = ((cheap[:, 3:] - lo) / span + (hi - cheap[:, :3]) / span).sum(axis=1)

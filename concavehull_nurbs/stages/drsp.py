@@ -386,9 +386,10 @@ def _section_patches(
     gap allowed in the section's wires, relative to the union's size (``Tolerance.closure``).
     """
     from ..kernel.holes import RIM_DEFLECTION, section_loops
-    from ..kernel.occ import tight_bounding_box
+    from ..kernel.occ import face_boxes, tight_bounding_box
 
     solid = component.solid
+    faces = face_boxes(solid)  # every plane cuts only the faces reaching it
     centre, frame = _plane_frame(loop)
     box = np.asarray(tight_bounding_box(solid), float)
     corners = np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])  # box (2, 3)
@@ -401,7 +402,8 @@ def _section_patches(
         origin = centre + d * frame[2]
         found = []
         try:
-            secs = section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size)
+            secs = section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size,
+                                 faces=faces)
         except GeometryKernelError:  # OCCT could not cut the union by this plane: the next one
             continue
         for sec in secs:

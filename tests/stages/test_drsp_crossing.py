@@ -268,6 +268,36 @@ def test_section_loops_of_a_block_with_a_bore():
     assert section_loops(block.wrapped, np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, 1.0]), deflection=1e-6, tol=1e-7) == []
 
 
+def test_section_loops_cut_only_the_faces_reaching_the_plane(monkeypatch):
+    # a plate with five bores along x cut across the second bore: the faces of the other bores
+    # and the plate's ends stay out of OCCT's section, and the loops are those of the section of
+    # the whole solid (faces given boxes that reach every plane), point for point
+    import OCP.BRepAlgoAPI
+
+    from concavehull_nurbs.kernel.holes import section_loops
+
+    plate = cq.Workplane().box(50, 10, 4).faces(">Z").workplane().pushPoints([(x, 0) for x in (-20, -10, 0, 10, 20)]).hole(3)
+    shape = plate.val().wrapped
+    faces, boxes = occ.face_boxes(shape)
+    section = OCP.BRepAlgoAPI.BRepAlgoAPI_Section
+    cut_faces = []
+
+    def counted(target, plane, build):
+        cut_faces.append(occ.count_faces(target))
+        return section(target, plane, build)
+
+    monkeypatch.setattr(OCP.BRepAlgoAPI, "BRepAlgoAPI_Section", counted)
+    origin, normal = np.array([-10.3, 0.0, 0.0]), np.array([1.0, 0.02, 0.0])
+    loops = section_loops(shape, origin, normal, deflection=1e-6, tol=1e-7, faces=(faces, boxes))
+    everywhere = np.tile([-1e3, -1e3, -1e3, 1e3, 1e3, 1e3], (len(faces), 1))
+    whole = section_loops(shape, origin, normal, deflection=1e-6, tol=1e-7, faces=(faces, everywhere))
+    assert cut_faces[1] == len(faces) > cut_faces[0] >= 5  # the four long sides and the bore
+    assert len(loops) == len(whole) == 2  # the plate's section, parted by the bore
+    for a, b in zip(sorted(loops, key=lambda lp: lp[:, 1].min()), sorted(whole, key=lambda lp: lp[:, 1].min())):
+        assert a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-12)
+        assert np.allclose((a - origin) @ normal, 0.0, atol=1e-9)
+
+
 @pytest.mark.occt
 def test_section_points_carry_their_parameters_on_a_curved_patch():
     # a bent ruled patch through a cylinder: every section point (found curve by curve, each
