@@ -13,6 +13,11 @@ seconds (``time.process_time``, best of ``--repeat``), in all and per handle, th
 the mean patch area against the exact disc area of a hole's bore (r = 2).
 ``--plates-only`` skips the other scenes.
 
+``--real-parts 1:5 0:8 2:7 1:8`` adds one row per hull ``SEED:K`` of
+``benchmarks/real_part_hulls.py --seed SEED`` (its hull number ``K``: real CAD parts crossing
+into each other): the DRSP stage's wall seconds (best of ``--repeat``, each on a fresh union
+result, so no sampler or grid is reused), the handles, warnings and patch areas.
+
 ``--ladder`` adds the ladder of five bars of different heights (genus 2, the scene of
 ``tests/stages/test_drsp_crossing.py``), whose patches over the union's rims cross two bars:
 the DRSP stage's CPU seconds (best of ``--repeat``), the warnings and the patch areas (the
@@ -21,16 +26,19 @@ holes' cross-sections are 1.8 x 2 and 2.2 x 2).
 Usage::
 
     python benchmarks/drsp_geodesics.py [--repeat 3] [--plates 6 14] [--plates-only] [--ladder]
+                                        [--real-parts 1:5 0:8]
 """
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -129,14 +137,44 @@ def ladder_row(repeat: int) -> tuple[float, int, list[float]]:
     return best, len(notes), sorted(p.area for p in patches)
 
 
+def real_part_rows(hulls: list[str], repeat: int) -> Iterator[tuple[str, str, int, float, int, list[float]]]:
+    """Per ``SEED:K``: (hull, parts, handles, best wall seconds of the DRSP stage, warnings,
+    patch areas)."""
+    import warnings
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from real_part_hulls import hull_scenes
+    from real_part_pairs import _parts
+
+    parts = _parts()
+    for hull in hulls:
+        seed, k = (int(v) for v in hull.split(":"))
+        names, surfaces = next(itertools.islice(hull_scenes(parts, np.random.default_rng(seed), k + 1), k, None))
+        best = float("inf")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for _ in range(repeat):
+                res = unite(surfaces)
+                t0 = time.perf_counter()
+                patches, notes = span_union(res, surfaces)
+                best = min(best, time.perf_counter() - t0)
+        yield hull, names, len(patches), best, len(notes), [p.area for p in patches]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--plates", type=int, nargs="*", default=[])
     parser.add_argument("--plates-only", action="store_true")
     parser.add_argument("--ladder", action="store_true")
+    parser.add_argument("--real-parts", nargs="*", default=[], metavar="SEED:K")
     args = parser.parse_args()
     print(f"package: {Path(sys.modules['concavehull_nurbs'].__file__).parent}")
+    if args.real_parts:
+        print("| hull (seed:#) | parts | handles | DRSP stage s | s per handle | warnings | areas |\n|---|---|---|---|---|---|---|")
+        for hull, names, n, t, warned, areas in real_part_rows(args.real_parts, args.repeat):
+            print(f"| {hull} | {names} | {n} | {t:.2f} | {t / max(n, 1):.2f} | {warned} | "
+                  f"{', '.join(f'{a:.12g}' for a in areas)} |", flush=True)
     if not args.plates_only:
         print("| scene | handles | s per handle | area | reversed: relative change |")
         print("|---|---|---|---|---|")

@@ -16,6 +16,7 @@ import cProfile
 import pstats
 import time
 import warnings
+from typing import Iterator
 
 import numpy as np
 
@@ -25,13 +26,19 @@ from real_part_pairs import _rotation, _survey
 STAGES = ("unite", "span_union", "_spanning_tree")
 
 
+def hull_scenes(parts: list, rng: np.random.Generator, count: int) -> Iterator[tuple[str, list]]:
+    """The ``count`` hulls' parts (names joined by commas) and placed surfaces, drawn from ``rng``."""
+    for _ in range(count):
+        idx = rng.choice(len(parts), int(rng.integers(2, 5)))
+        yield (", ".join(parts[int(i)][0] for i in idx),
+               [parts[int(i)][1].transformed(_rotation(rng), rng.uniform(-0.7, 0.7, 3)) for i in idx])
+
+
 def main() -> None:
     count, parts, rng = _survey(__doc__, "hulls", 12, ["#", "parts", "s", "components (genus)", "bridges", "DRSPs",
                                                        "warnings"])
     slowest: tuple[float, list] = (-1.0, [])
-    for k in range(count):
-        idx = rng.choice(len(parts), int(rng.integers(2, 5)))
-        surfaces = [parts[int(i)][1].transformed(_rotation(rng), rng.uniform(-0.7, 0.7, 3)) for i in idx]
+    for k, (names, surfaces) in enumerate(hull_scenes(parts, rng, count)):
         t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -44,7 +51,6 @@ def main() -> None:
         dt = time.perf_counter() - t0
         if dt > slowest[0]:
             slowest = (dt, surfaces)
-        names = ", ".join(parts[int(i)][0] for i in idx)
         print(f"| {k} | {names} | {dt:.1f} | {row} |", flush=True)
     prof = cProfile.Profile()
     with warnings.catch_warnings():
