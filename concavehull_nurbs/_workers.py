@@ -58,9 +58,14 @@ def _watch_parent(parent: int, first: int) -> None:
             os._exit(1)
 
 
+#: signals held while workers are forked (see :func:`process_pool`)
+_HELD = {signal.SIGINT, signal.SIGTERM}
+
+
 def _worker_init(parent: int, method: str = "fork") -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl-C held since the fork is dropped with it
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
     first = os.getppid()
     if (first != parent if method != "forkserver" else first == 1) or not _alive(parent):
         os._exit(1)  # the parent died while this worker started
@@ -115,15 +120,32 @@ def process_pool(workers: int, *, method: str | None = None) -> ProcessPoolExecu
 
     ``method``: the multiprocessing start method (default :func:`start_method`). Forked
     workers start at once, while this process is known to run a single thread.
+
+    A Ctrl-C or SIGTERM that lands while forked workers start is held until they have set
+    their own handlers (a worker it reached first would die with a traceback on stderr), then
+    raised here, after the pool is stopped: the caller never holds half a pool.
     """
     method = method or start_method()
     context = multiprocessing.get_context(method)
     if method == "forkserver":
         context.set_forkserver_preload(PRELOAD)
-    pool = ProcessPoolExecutor(int(workers), mp_context=context, initializer=_worker_init,
-                               initargs=(os.getpid(), method))
-    if method == "fork":
-        pool.submit(int)  # the first task forks every worker, before the pool's own thread starts
+    held = method == "fork" and threading.current_thread() is threading.main_thread()
+    if held:  # the workers and the pool's thread inherit the mask; the workers lift it
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    pool = None
+    try:
+        pool = ProcessPoolExecutor(int(workers), mp_context=context, initializer=_worker_init,
+                                   initargs=(os.getpid(), method))
+        if method == "fork":
+            pool.submit(int)  # the first task forks every worker, before the pool's own thread starts
+    finally:
+        try:
+            if held:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a held signal is raised here
+        except BaseException:
+            if pool is not None:
+                stop_pool(pool)
+            raise
     return pool
 
 

@@ -753,34 +753,73 @@ def run() -> int:
     process ends at once (``os._exit``) with the command's status. Otherwise it returns the
     status, for the usual exit.
 
+    A Ctrl-C or SIGTERM that lands after the command has finished (its outputs are then
+    complete) still ends the process as interrupted (130) or terminated (143), with the one
+    line on stderr, never with a traceback or a lost signal.
+
     Returns
     -------
     int
         The exit status of :func:`main` (only when the quick exit does not apply).
     """
-    code = main()
-    _exit_now(code)
-    return code
+    if _is_main_thread():  # held until the exit: main() puts this handler back when it ends
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        code = main()
+    except KeyboardInterrupt:  # Ctrl-C between the command's end and here
+        code = _late_signal(signal.SIGINT)
+    except Terminated:
+        code = _late_signal(signal.SIGTERM)
+    return _exit_now(code)
 
 
-def _exit_now(code: int) -> None:
-    """End the process with ``code`` after the exit handlers, when nothing else is running."""
+def _late_signal(signum: int) -> int:
+    """Report a signal that arrived after the command finished; return its exit status."""
+    remove_temporaries()
+    if signum == signal.SIGINT:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
+    return EXIT_TERMINATED
+
+
+def _exit_now(code: int) -> int:
+    """End the process with ``code`` after the exit handlers, when nothing else is running.
+
+    SIGINT and SIGTERM are held from here on: one that arrives turns the status into 130 or
+    143 (see :func:`run`). Returns the status when the usual exit has to run instead.
+    """
     import atexit
     import multiprocessing
     import threading
 
-    run_handlers = getattr(atexit, "_run_exitfuncs", None)
-    if run_handlers is None or threading.active_count() > 1 or multiprocessing.active_children():
-        return
-    if sys.getprofile() is not None or sys.gettrace() is not None:  # a profiler or coverage writes at exit
-        return
-    run_handlers()
+    arrived: list[int] = []
+    held = {}
+    if _is_main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            held[signum] = signal.signal(signum, lambda n, _frame: arrived.append(n))
     try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except (OSError, ValueError):  # a closed or broken stream: the usual exit reports it
-        return
-    os._exit(code)
+        run_handlers = getattr(atexit, "_run_exitfuncs", None)
+        quick = run_handlers is not None and threading.active_count() == 1 and not multiprocessing.active_children()
+        quick = quick and sys.getprofile() is None and sys.gettrace() is None  # a profiler or coverage writes at exit
+        if quick:
+            run_handlers()
+        if arrived and code == EXIT_OK:
+            code = _late_signal(arrived[0])
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):  # a closed or broken stream: the usual exit reports it
+            quick = False
+        if arrived and code == EXIT_OK:  # during the flush
+            code = _late_signal(arrived[0])
+            quick = False
+        if quick:
+            os._exit(code)
+    finally:
+        for signum, previous in held.items():
+            signal.signal(signum, previous)
+    return code
 
 
 def _is_main_thread() -> bool:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -341,3 +342,29 @@ def test_a_process_with_other_threads_is_never_forked():
     out = _start_method_in_a_fresh_process(extra_thread=True)
     assert out.split()[0] in ("forkserver", "spawn")
     assert out.endswith("[1, 2]")
+
+
+_CTRL_C_AT_FORK = """
+import os, signal, sys
+from concavehull_nurbs import _workers
+real_init = _workers._worker_init
+def init_after_a_ctrl_c(*args):  # the Ctrl-C reaches the worker before its own handlers are set
+    os.kill(os.getpid(), signal.SIGINT)
+    real_init(*args)
+_workers._worker_init = init_after_a_ctrl_c
+with _workers.process_pool(2, method="fork") as pool:
+    print(sorted(pool.map(abs, [-1, -2, -3, -4])))
+"""
+
+
+def test_a_ctrl_c_while_forked_workers_start_does_not_kill_them():
+    import multiprocessing
+    import subprocess
+    import sys
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork start method here")
+    proc = subprocess.run([sys.executable, "-c", _CTRL_C_AT_FORK], capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split("\n")[0] == "[1, 2, 3, 4]" and "KeyboardInterrupt" not in proc.stderr

@@ -216,6 +216,35 @@ def test_sigint_with_a_worker_pool_prints_one_line(tmp_path: Path) -> None:
         no_temporaries(tmp_path / "out")
 
 
+_LATE_SIGNAL = """
+import atexit, os, signal, sys
+import concavehull_nurbs.cli as cli
+real_main = cli.main
+def finished_then_signalled(argv=None):
+    code = real_main(["info", sys.argv[1]])
+    if sys.argv[2] == "after-main":
+        os.kill(os.getpid(), getattr(signal, sys.argv[3]))  # lands as the command returns
+    return code
+cli.main = finished_then_signalled
+if sys.argv[2] == "at-exit":  # lands while the exit handlers run
+    atexit.register(lambda: os.kill(os.getpid(), getattr(signal, sys.argv[3])))
+sys.exit(cli.run())
+"""
+
+
+@pytest.mark.parametrize("when", ["after-main", "at-exit"])
+@pytest.mark.parametrize(("name", "status", "line"), [("SIGINT", 130, "concavehull: interrupted"),
+                                                      ("SIGTERM", 143, "concavehull: terminated (SIGTERM)")])
+def test_a_signal_after_the_command_finished_is_not_lost(tmp_path: Path, when: str, name: str, status: int,
+                                                         line: str) -> None:
+    """Ctrl-C or SIGTERM while a finished run exits: still 130 / 143 and one line, no traceback."""
+    proc = subprocess.run([sys.executable, "-c", _LATE_SIGNAL, str(H.make_two_spheres(tmp_path)), when, name],
+                          capture_output=True, text=True, env=_env(), timeout=120)
+    assert proc.returncode == status, proc.stderr
+    assert proc.stderr.splitlines() == [line]
+    assert "sphere" in proc.stdout  # the command itself had finished
+
+
 @pytest.mark.parametrize("limit", [2_000, 30_000])
 def test_file_size_limit_keeps_old_outputs(tmp_path: Path, limit: int) -> None:
     scene = H.make_two_spheres(tmp_path)
