@@ -43,7 +43,12 @@ from typing import TYPE_CHECKING, Iterator, Sequence
 import numpy as np
 
 from . import __version__
-from ._files import output_batch, remove_stale_temporaries, remove_temporaries
+from ._exit import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_OK, PROG, Terminated, exit_now
+from ._exit import interruption as _interruption
+from ._exit import is_main_thread as _is_main_thread
+from ._exit import on_sigterm as _on_sigterm
+from ._exit import signal_status
+from ._files import output_batch, remove_stale_temporaries
 from .diagnostics import HullWarning
 from .errors import BudgetExceededError, ConcaveHullError, InvalidInputError, printable
 from .geometry.surface import ClosedSurface
@@ -53,20 +58,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["main", "build_parser", "load_inputs", "describe_surface", "summary_lines", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
-EXIT_OK = 0
-EXIT_INTERNAL = 1
-EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130
-EXIT_TERMINATED = 143
-PROG = "concavehull"
 SELF_HELP = ("accept surfaces that intersect themselves (by default a surface that crosses itself is refused, "
              "exit 2)")
 TOL_HELP = ("linear tolerance in model units (the units of the input coordinates): points closer than T "
             "are the same point; default 1e-7")
-
-
-class Terminated(BaseException):
-    """SIGTERM arrived: unwinds like Ctrl-C, so every temporary file is removed on the way."""
 
 
 def _positive_float(text: str) -> float:
@@ -602,29 +597,6 @@ def _one_line(err: BaseException) -> str:
     return text or type(err).__name__
 
 
-_TERMINATED = False  # a SIGTERM arrived (it may surface as another error, see _interruption)
-
-
-def _interruption(err: BaseException) -> BaseException | None:
-    """The Ctrl-C or SIGTERM behind an error, if any. A signal that lands inside the
-    initialisation of an extension module (a lazy import: numba's on the first freeform solve,
-    matplotlib's for pictures) is reported by the module as an ``ImportError`` caused by it."""
-    seen: set[int] = set()
-    e: BaseException | None = err
-    while e is not None and id(e) not in seen:
-        seen.add(id(e))
-        if isinstance(e, (KeyboardInterrupt, Terminated)):
-            return e
-        e = e.__cause__ or e.__context__
-    return Terminated() if _TERMINATED else None
-
-
-def _on_sigterm(signum, frame) -> None:  # noqa: ARG001 - the signal handler signature
-    global _TERMINATED
-    _TERMINATED = True
-    raise Terminated()
-
-
 def _hull_args_checked(args: argparse.Namespace) -> None:
     """``hull``: output paths and options checked, then every input loaded (before any work)."""
     kinds = [k for k in ("step", "iges", "stl", "stl_all", "png", "png_section", "svg", "dxf") if getattr(args, k, False)]
@@ -699,14 +671,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         print(f"{PROG}: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        remove_temporaries()
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Terminated:
-        remove_temporaries()
-        print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
-        return EXIT_TERMINATED
+    except (KeyboardInterrupt, Terminated) as err:
+        return signal_status(err)
     except BrokenPipeError:
         return EXIT_OK
     except BudgetExceededError as err:
@@ -728,12 +694,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as err:  # every other failure is internal
         cause = _interruption(err)
         if cause is not None:
-            remove_temporaries()
-            if isinstance(cause, KeyboardInterrupt):
-                print(f"{PROG}: interrupted", file=sys.stderr)
-                return EXIT_INTERRUPTED
-            print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
-            return EXIT_TERMINATED
+            return signal_status(cause)
         if debug:
             traceback.print_exc()
         print(f"{PROG}: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
@@ -744,14 +705,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def run() -> int:
-    """The ``concavehull`` program: :func:`main` on ``sys.argv``, then a quick exit.
-
-    A finished command leaves the interpreter's teardown nothing to do but free memory, and
-    that alone takes OCCT 0.3 s and numba's compiler 0.5 s. So once the exit handlers have
-    run (:mod:`atexit`: temporary files, logging) and the output streams are flushed, and
-    when no other thread or child process is alive and no profiler or tracer is set, the
-    process ends at once (``os._exit``) with the command's status. Otherwise it returns the
-    status, for the usual exit.
+    """The ``concavehull`` program: :func:`main` on ``sys.argv``, then a quick exit
+    (:func:`~concavehull_nurbs._exit.exit_now`).
 
     A Ctrl-C or SIGTERM that lands after the command has finished (its outputs are then
     complete) still ends the process as interrupted (130) or terminated (143), with the one
@@ -766,67 +721,9 @@ def run() -> int:
         signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         code = main()
-    except KeyboardInterrupt:  # Ctrl-C between the command's end and here
-        code = _late_signal(signal.SIGINT)
-    except Terminated:
-        code = _late_signal(signal.SIGTERM)
-    return _exit_now(code)
-
-
-def _late_signal(signum: int) -> int:
-    """Report a signal that arrived after the command finished; return its exit status."""
-    remove_temporaries()
-    if signum == signal.SIGINT:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    print(f"{PROG}: terminated (SIGTERM)", file=sys.stderr)
-    return EXIT_TERMINATED
-
-
-def _exit_now(code: int) -> int:
-    """End the process with ``code`` after the exit handlers, when nothing else is running.
-
-    SIGINT and SIGTERM are held from here on: one that arrives turns the status into 130 or
-    143 (see :func:`run`). Returns the status when the usual exit has to run instead.
-    """
-    import atexit
-    import multiprocessing
-    import threading
-
-    arrived: list[int] = []
-    held = {}
-    if _is_main_thread():
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            held[signum] = signal.signal(signum, lambda n, _frame: arrived.append(n))
-    try:
-        run_handlers = getattr(atexit, "_run_exitfuncs", None)
-        quick = run_handlers is not None and threading.active_count() == 1 and not multiprocessing.active_children()
-        quick = quick and sys.getprofile() is None and sys.gettrace() is None  # a profiler or coverage writes at exit
-        if quick:
-            run_handlers()
-        if arrived and code == EXIT_OK:
-            code = _late_signal(arrived[0])
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        except (OSError, ValueError):  # a closed or broken stream: the usual exit reports it
-            quick = False
-        if arrived and code == EXIT_OK:  # during the flush
-            code = _late_signal(arrived[0])
-            quick = False
-        if quick:
-            os._exit(code)
-    finally:
-        for signum, previous in held.items():
-            signal.signal(signum, previous)
-    return code
-
-
-def _is_main_thread() -> bool:
-    """Signal handlers can only be installed from the main thread."""
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
+    except (KeyboardInterrupt, Terminated) as err:  # between the command's end and here
+        code = signal_status(err)
+    return exit_now(code)
 
 
 if __name__ == "__main__":  # pragma: no cover
