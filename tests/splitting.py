@@ -1,4 +1,5 @@
-"""Parts as some CAD exports write them: closed faces split along their seams."""
+"""Parts as some CAD exports write them: closed faces split along their seams, edges listing
+their faces in another order."""
 from __future__ import annotations
 
 
@@ -12,3 +13,15 @@ def divide_closed(wp):
     op.SetNbSplitPoints(1)
     op.Perform()
     return cq.Workplane().add(cq.Shape.cast(op.Result()))
+
+
+def faces_swapped(surface):
+    """The same B-rep surface with every edge listing its faces the other way round (as another
+    exporter may write the solid)."""
+    import copy
+
+    from concavehull_nurbs.geometry.trim import EdgeCurve
+
+    out = copy.copy(surface)
+    out._edges = tuple(EdgeCurve(e.ctrlw, e.knots, e.degree, e.faces[::-1]) for e in surface.edges)
+    return out

@@ -14,8 +14,9 @@ Two solvers on the exact surfaces, both bounded and both with a stopping rule (a
   derivatives, a Levenberg shift where it is not positive definite, and a backtracking line
   search on the energy. Vertices that would enter another member are put on the intersection
   curve with it and move only along that curve (an active set), until the energy gradient
-  points out of the member again. The inside test is done once per iteration, only for the
-  vertices inside another member's box and bounding sphere.
+  points out of the member again. A vertex lying on an edge of a B-rep takes, before each
+  step, the face the energy's descent points into. The inside test is done once per
+  iteration, only for the vertices inside another member's box and bounding sphere.
 * :func:`refine_cut_points` - points ``P_k`` on intersection curves ``A_k n B_k`` minimising the
   closed chain length ``sum |P_k - P_{k+1}|`` (for two loops: their closest pair), by Newton's
   method in the arc lengths along the exact curves (:func:`curve_point` solves
@@ -255,6 +256,44 @@ def _onto_curve(verts: _Vertices, idx: np.ndarray, obstacle: _Obstacle, size: fl
     return ok | np.isin(np.arange(len(idx)), todo)  # converged, or still moving at the bound
 
 
+def _across_edges(verts: _Vertices, path: FloatArray, active: np.ndarray, size: float) -> None:
+    """Put the free vertices lying on an edge of a B-rep on the face that the descent of the
+    energy leads into (updated in place).
+
+    A vertex on an edge has the parameters of one of its faces, and Newton's method moves it
+    within that face only: where the descent ``x_{i-1} + x_{i+1} - 2 x_i`` points into the
+    other face (the path folds over the edge), the vertex would stay on the edge, the path
+    bent along it. It takes the face (or side of a seam) whose direction across the edge makes
+    the smallest angle with the descent, its own kept unless another is strictly better.
+    """
+    s = verts.sampler
+    free = np.flatnonzero(active < 0)
+    rows, edges, t = s.on_edges(verts.points[free], 1e-9 * size)
+    if not len(rows):
+        return
+    rows = free[rows]
+    descent = path[:-2][rows] + path[2:][rows] - 2.0 * verts.points[rows]
+    for e in np.unique(edges):
+        sel = edges == e
+        idx = rows[sel]
+        foot = verts.points[idx]
+        best = np.full(len(idx), -np.inf)
+        own = np.full(len(idx), -np.inf)
+        patch, uv = verts.patch[idx].copy(), verts.uv[idx].copy()
+        sides = s.edge_sides(s.surface.edges[int(e)], t[sel], foot)
+        span = np.array([float(np.max(s._domains[f][:, 1] - s._domains[f][:, 0])) for f, _, _ in sides])
+        for (face, at, into), extent in zip(sides, span):
+            score = np.einsum("mi,mi->m", descent[sel], into)
+            mine = (verts.patch[idx] == face) & (np.linalg.norm(verts.uv[idx] - at, axis=1) <= 1e-6 * extent)
+            own[mine] = np.maximum(own[mine], score[mine])
+            take = score > best
+            best[take], patch[take], uv[take] = score[take], face, at[take]
+        switch = best > own + 1e-12 * np.maximum(np.linalg.norm(descent[sel], axis=1), 1e-300)
+        if np.any(switch):
+            verts.patch[idx[switch]] = patch[switch]
+            verts.uv[idx[switch]] = uv[switch]
+
+
 def _banded_newton_step(
     hd: FloatArray, ho: FloatArray, grad: FloatArray, basis: FloatArray, dims: np.ndarray
 ) -> FloatArray | None:
@@ -373,6 +412,8 @@ def shortest_path(
     converged = False
     it = 0
     for it in range(1, iterations + 1):
+        if sampler.surface.edges:
+            _across_edges(verts, full(verts.points), active, size)
         skl = verts.derivatives()
         pts = skl[:, 0, 0]
         jac = np.stack([skl[:, 1, 0], skl[:, 0, 1]], axis=2)  # (m, 3, 2)

@@ -77,7 +77,9 @@ class ParameterGrid:
         Each node is decided once per set of others and margin (the geodesics of a component's
         cycles and their alternatives share the verdicts), and the verdicts do not depend on
         which nodes are decided together. The grid path is only the start of the Newton finish:
-        a coarse inside test does (``GRID_NEWTON`` closest-point steps).
+        a coarse inside test does (``GRID_NEWTON`` closest-point steps; against a trimmed B-rep,
+        the side of its triangulation, without OCCT's classifier: ``SurfaceSampler.inside``
+        with ``exact=False``).
         """
         key = (tuple(id(o) for o in others), float(margin))
         if key not in self._outside:  # the samplers kept: their ids stay theirs
@@ -92,7 +94,7 @@ class ParameterGrid:
                 if not len(rows):
                     break
                 inside = o.inside(self.points[rows], margin=margin, iterations=GRID_NEWTON,
-                                  pairs=restrict_pairs(pairs, left))
+                                  pairs=restrict_pairs(pairs, left), exact=False)
                 left[rows[inside]] = False
                 allowed[rows[inside]] = False
             known |= todo

@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry.surface import ClosedSurface
-from ..geometry.trim import OUTSIDE
+from ..geometry.trim import OUTSIDE, EdgeCurve
 from .._typing import FloatArray
 
 __all__ = ["SurfaceSampler", "restrict_pairs"]
@@ -261,10 +261,31 @@ class SurfaceSampler:
         The closest point of a trimmed face lies on its boundary when the descent towards it
         leaves the face (``left (m,)``), and the descent then stops at its starting sample.
         For those points, and for any point with an edge sample nearer than its foot, the
-        nearest edge sample is refined by Newton's method on ``(C(t) - x) . C'(t) = 0``
-        (central differences, the step kept within the two sample intervals about it); an
-        edge foot takes the parameters of the edge's first face.
+        nearest edge sample is refined (:meth:`_edge_params`); an edge foot takes the face
+        of :meth:`_edge_face`.
         """
+        tree, owner, params, gaps = self._edge_samples()
+        near, idx = tree.query(x)
+        rows = np.flatnonzero((left & (near < dist + gaps[owner[idx]])) | (near < dist))
+        if not len(rows):
+            return
+        edges = self.surface.edges
+        for e in np.unique(owner[idx[rows]]):
+            sel = rows[owner[idx[rows]] == e]
+            edge = edges[int(e)]
+            t, q = self._edge_params(edge, x[sel], params[idx[sel]])
+            d_e = np.linalg.norm(q - x[sel], axis=1)
+            better = d_e < dist[sel]
+            if not np.any(better):
+                continue
+            take = sel[better]
+            patch[take], uv[take] = self._edge_face(edge, t[better], q[better], x[take] - q[better])
+            foot[take] = q[better]
+            dist[take] = d_e[better]
+
+    def _edge_samples(self) -> tuple[cKDTree, NDArray[np.intp], FloatArray, FloatArray]:
+        """:data:`EDGE_SAMPLES` points of every edge: their tree, edges ``(s,)`` and parameters
+        ``(s,)``, and each edge's largest gap between samples ``(edges,)`` (made once)."""
         if self._edges is None:
             pts, owner, params, gaps = [], [], [], []
             for e, edge in enumerate(self.surface.edges):
@@ -275,45 +296,113 @@ class SurfaceSampler:
                 params.append(t)
                 gaps.append(float(np.max(np.linalg.norm(np.diff(q, axis=0), axis=1))))
             self._edges = (cKDTree(np.concatenate(pts)), np.concatenate(owner), np.concatenate(params), np.array(gaps))
-        tree, owner, params, gaps = self._edges
+        return self._edges
+
+    @staticmethod
+    def _edge_params(edge: EdgeCurve, x: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``x (m, 3)`` on an
+        edge, from its samples at ``t (m,)``: Newton's method on ``(C(t) - x) . C'(t) = 0``
+        (central differences, the step kept within the two sample intervals about ``t``)."""
+        t0, t1 = edge.domain
+        step = (t1 - t0) / (EDGE_SAMPLES - 1)
+        lo, hi = np.maximum(t - step, t0), np.minimum(t + step, t1)
+        t = np.array(t, dtype=float)
+        h = 1e-5 * step
+        m = len(t)
+        for _ in range(EDGE_STEPS):
+            q = edge.evaluate(np.concatenate([t - h, t, t + h])).reshape(3, m, 3)
+            d1 = (q[2] - q[0]) / (2 * h)
+            d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
+            r = q[1] - x
+            f = np.einsum("mi,mi->m", r, d1)
+            df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
+            move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
+            t_new = np.clip(t + move, lo, hi)
+            done = np.max(np.abs(t_new - t)) <= 1e-14 * (t1 - t0)
+            t = t_new
+            if done:
+                break
+        return t, edge.evaluate(t)
+
+    def on_edges(self, points: ArrayLike, tol: float) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
+        """The points lying on an edge of a trimmed B-rep surface (within ``tol``).
+
+        Returns
+        -------
+        rows : (k,) int
+            Indices of those points.
+        edge : (k,) int
+            Their edges (indices into ``surface.edges``).
+        t : (k,) float
+            Their parameters on them.
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        none = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros(0))
+        if not self.surface.edges or not len(x):
+            return none
+        tree, owner, params, gaps = self._edge_samples()
         near, idx = tree.query(x)
-        rows = np.flatnonzero((left & (near < dist + gaps[owner[idx]])) | (near < dist))
-        if not len(rows):
-            return
-        edges = self.surface.edges
+        rows = np.flatnonzero(near <= gaps[owner[idx]] + tol)
+        out_rows, out_edges, out_t = [], [], []
         for e in np.unique(owner[idx[rows]]):
             sel = rows[owner[idx[rows]] == e]
-            edge = edges[int(e)]
-            t0, t1 = edge.domain
-            step = (t1 - t0) / (EDGE_SAMPLES - 1)
-            lo = np.maximum(params[idx[sel]] - step, t0)
-            hi = np.minimum(params[idx[sel]] + step, t1)
-            t = params[idx[sel]].copy()
-            h = 1e-5 * step
-            m = len(sel)
-            for _ in range(EDGE_STEPS):
-                q = edge.evaluate(np.concatenate([t - h, t, t + h])).reshape(3, m, 3)
-                d1 = (q[2] - q[0]) / (2 * h)
-                d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
-                r = q[1] - x[sel]
-                f = np.einsum("mi,mi->m", r, d1)
-                df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
-                move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
-                t_new = np.clip(t + move, lo, hi)
-                done = np.max(np.abs(t_new - t)) <= 1e-14 * (t1 - t0)
-                t = t_new
-                if done:
-                    break
-            q = edge.evaluate(t)
-            d_e = np.linalg.norm(q - x[sel], axis=1)
-            better = d_e < dist[sel]
-            if not np.any(better):
-                continue
-            take = sel[better]
-            patch[take] = edge.faces[0][0]
-            uv[take] = edge.face_uv(t[better], 0)[1]
-            foot[take] = q[better]
-            dist[take] = d_e[better]
+            t, q = self._edge_params(self.surface.edges[int(e)], x[sel], params[idx[sel]])
+            on = np.linalg.norm(q - x[sel], axis=1) <= tol
+            out_rows.append(sel[on])
+            out_edges.append(np.full(int(on.sum()), e, dtype=np.intp))
+            out_t.append(t[on])
+        if not out_rows:
+            return none
+        rows, edges, t = np.concatenate(out_rows), np.concatenate(out_edges), np.concatenate(out_t)
+        order = np.argsort(rows, kind="stable")
+        rows, edges, t = rows[order], edges[order], t[order]
+        first = np.concatenate([np.ones(min(len(rows), 1), dtype=bool), np.diff(rows) > 0])  # on two edges: the first
+        return rows[first], edges[first], t[first]
+
+    def edge_sides(self, edge: EdgeCurve, t: FloatArray, foot: FloatArray) -> list[tuple[int, FloatArray, FloatArray]]:
+        """The faces across an edge at its points ``foot (m, 3)`` (parameters ``t (m,)``).
+
+        Returns, for each face of the edge (each side of a seam), its patch, the points'
+        parameters on it ``(m, 2)`` and the unit directions ``(m, 3)`` from the points into
+        the face, across the edge (to a point of the face ``1e-4`` of its parameter box away).
+        """
+        t0, t1 = edge.domain
+        h = 1e-6 * (t1 - t0)
+        out = []
+        for which in range(len(edge.faces)):
+            face, at = edge.face_uv(t, which)
+            dom = self._domains[face]
+            span = dom[:, 1] - dom[:, 0]
+            tangent = (edge.face_uv(np.clip(t + h, t0, t1), which)[1] - edge.face_uv(np.clip(t - h, t0, t1), which)[1]) / span
+            across = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+            across /= np.maximum(np.linalg.norm(across, axis=1), 1e-300)[:, None]
+            probe = at + 1e-4 * across * span
+            inward = self.surface.inside_trim(self._wrap(probe, face), face)
+            for axis in (0, 1):
+                if not self._periodic[face][axis]:
+                    inward &= (probe[:, axis] >= dom[axis, 0]) & (probe[:, axis] <= dom[axis, 1])
+            probe[~inward] = at[~inward] - 1e-4 * across[~inward] * span
+            into = self.surface.evaluate(self._wrap(probe, face), face) - foot
+            into /= np.maximum(np.linalg.norm(into, axis=1), 1e-300)[:, None]
+            out.append((face, at, into))
+        return out
+
+    def _edge_face(self, edge: EdgeCurve, t: FloatArray, foot: FloatArray,
+                   ahead: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+        """The face and its parameters ``((m,), (m, 2))`` given to feet ``(m, 3)`` at ``t (m,)``
+        on an edge: of the edge's faces (or sides of a seam, :meth:`edge_sides`), the one whose
+        direction into it makes the smallest angle with ``ahead (m, 3)`` (ties: the first face).
+        For a foot of ``x``, ``ahead = x - foot``: the face that a point beyond the edge's other
+        face lies over, so a foot does not depend on the order in which the B-rep lists the
+        faces, and a point moving on across the edge goes on on the face it reaches."""
+        best = np.full(len(t), -np.inf)
+        patch = np.zeros(len(t), dtype=np.intp)
+        uv = np.zeros((len(t), 2))
+        for face, at, into in self.edge_sides(edge, t, foot):
+            score = np.einsum("mi,mi->m", ahead, into)
+            take = score > best
+            best[take], patch[take], uv[take] = score[take], face, at[take]
+        return patch, uv
 
     def _descend(self, x: FloatArray, patch: NDArray[np.intp], uv: FloatArray, foot: FloatArray,
                  iterations: int) -> tuple[NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]:
@@ -489,24 +578,43 @@ class SurfaceSampler:
 
     def _mesh_sides(self, x: FloatArray) -> tuple[NDArray[np.bool_], FloatArray]:
         """Which points ``(m,)`` lie farther than :data:`MESH_SIGN_MARGIN` deflections from a
-        triangulation of the B-rep solid (deflection :data:`MESH_SIGN_DEFLECTION` of the size),
-        and their winding numbers about it ``(m,)`` (1 inside, 0 outside)."""
-        import igl
+        triangulation of the B-rep solid (:meth:`_triangulation`), and their winding numbers
+        about it ``(m,)`` (1 inside, 0 outside; 0 for the points not that far)."""
+        far = self._mesh_distance(x) > MESH_SIGN_MARGIN * MESH_SIGN_DEFLECTION * self.size
+        w = np.zeros(len(x))
+        if np.any(far):
+            w[far] = self._mesh_winding(x[far])
+        return far, w
 
+    def _triangulation(self) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Vertices ``(v, 3)`` and triangles ``(t, 3)`` of the B-rep solid, deflection
+        :data:`MESH_SIGN_DEFLECTION` of the size (made once)."""
         from ..kernel import occ
 
         if self._mesh is None:
             verts, tris, _ = occ.triangulate(occ.shape_from_bytes(self.surface.brep),
                                              deflection=MESH_SIGN_DEFLECTION * self.size, angle=0.5)
             self._mesh = (np.ascontiguousarray(verts, dtype=np.float64), np.ascontiguousarray(tris, dtype=np.int64))
-        verts, tris = self._mesh
-        q = np.ascontiguousarray(x, dtype=np.float64)
-        sq, _, _ = igl.point_mesh_squared_distance(q, verts, tris)
-        far = np.sqrt(np.asarray(sq)) > MESH_SIGN_MARGIN * MESH_SIGN_DEFLECTION * self.size
-        w = np.zeros(len(x))
-        if np.any(far):
-            w[far] = np.asarray(igl.fast_winding_number(verts, tris, np.ascontiguousarray(q[far])))
-        return far, w
+        return self._mesh
+
+    def _mesh_distance(self, x: FloatArray) -> FloatArray:
+        """Distances ``(m,)`` of points to :meth:`_triangulation`."""
+        import igl
+
+        if not len(x):
+            return np.zeros(0)
+        verts, tris = self._triangulation()
+        sq, _, _ = igl.point_mesh_squared_distance(np.ascontiguousarray(x, dtype=np.float64), verts, tris)
+        return np.sqrt(np.asarray(sq, dtype=float))
+
+    def _mesh_winding(self, x: FloatArray) -> FloatArray:
+        """Winding numbers ``(m,)`` of :meth:`_triangulation` about points (1 inside, 0 outside)."""
+        import igl
+
+        if not len(x):
+            return np.zeros(0)
+        verts, tris = self._triangulation()
+        return np.asarray(igl.fast_winding_number(verts, tris, np.ascontiguousarray(x, dtype=np.float64)), dtype=float)
 
     def clearance(self, points: ArrayLike) -> FloatArray | None:
         """A lower bound ``(m,)`` of the distance from each point to the surface, or None when
@@ -540,7 +648,8 @@ class SurfaceSampler:
         return np.maximum(bound - 1e-6 * self.size, 0.0)
 
     def inside(
-        self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12, pairs: NDArray[np.intp] | None = None
+        self, points: ArrayLike, *, margin: float = 0.0, iterations: int = 12, pairs: NDArray[np.intp] | None = None,
+        exact: bool = True,
     ) -> NDArray[np.bool_]:
         """True for points deeper than ``margin`` inside the surface.
 
@@ -550,6 +659,13 @@ class SurfaceSampler:
         ``SHARED_SIGNS_FROM`` or more points near it only those whose :meth:`clearance`, a lower
         bound of the distance, does not exceed it). ``pairs (k, 2)`` of neighbouring points (indices
         into ``points``) let the classifier share verdicts along them.
+
+        ``exact=False`` makes it a coarse test for a trimmed B-rep surface, without OCCT: a
+        point near the box and bounding sphere is inside when the winding number of the
+        solid's triangulation (deflection :data:`MESH_SIGN_DEFLECTION` of the size) about it
+        exceeds 1/2 and its distance to the triangulation exceeds ``margin``; so points within
+        about that deflection of the surface may be put on the wrong side. For many points
+        whose use does not need more, such as the nodes of a grid path that exact tests refine.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         box = self.surface.control_box
@@ -563,6 +679,11 @@ class SurfaceSampler:
             out[near] = self.signed_distance(x[near], iterations=iterations) < -margin
             return out
         rows = np.flatnonzero(near)
+        if not exact:
+            inside = self._mesh_winding(x[rows]) > 0.5
+            rows = rows[inside]
+            out[rows] = self._mesh_distance(x[rows]) > margin
+            return out
         # the points' clearance (a lower bound of their distance) when the classifier shares
         # verdicts: an inside point clearing ``margin`` needs no closest-point query
         clear = self.clearance(x[rows]) if len(rows) >= SHARED_SIGNS_FROM else None

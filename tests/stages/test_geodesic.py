@@ -217,6 +217,7 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
     cq = pytest.importorskip("cadquery")
     import concavehull_nurbs as chn
     from concavehull_nurbs.stages.grid_path import GRID_NEWTON, ParameterGrid
+    from concavehull_nurbs.stages.sampling import MESH_SIGN_DEFLECTION
 
     (plate,) = chn.from_cadquery(cq.Workplane().box(10, 10, 2).faces(">Z").workplane().hole(3.0))
     (boss,) = chn.from_cadquery(cq.Workplane().circle(1.2).extrude(6.0).translate((2.4, 0.3, -3.0)))
@@ -236,8 +237,16 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
     allowed = grid.outside([other], 1e-6)
     assert np.array_equal(grid.outside([other], 1e-6), allowed)  # each node decided once
     assert sum(asked) == int(grid.on_surface.sum()) < len(grid.points)  # only nodes on the faces
-    direct = grid.on_surface & ~inside(grid.points, margin=1e-6, iterations=GRID_NEWTON)
+    direct = grid.on_surface & ~inside(grid.points, margin=1e-6, iterations=GRID_NEWTON, exact=False)
     assert np.array_equal(allowed, direct) and np.array_equal(part, direct & near)
+    # the nodes' verdicts come from the boss's triangulation, OCCT's classifier never asked;
+    # they are the exact ones but within a few of its deflections of the boss's surface
+    assert other._classifier is None
+    exact = grid.on_surface & ~SurfaceSampler(boss).inside(grid.points, margin=1e-6)
+    differ = np.flatnonzero(exact != allowed)
+    band = 4 * MESH_SIGN_DEFLECTION * other.size
+    assert not len(differ) or np.all(other.project(grid.points[differ])[3] <= band)
+    assert int((SurfaceSampler(boss).project(grid.points[grid.on_surface])[3] > band).sum()) > 0.9 * int(grid.on_surface.sum())
     assert 0 < int((grid.on_surface & ~allowed).sum())  # the boss covers some of the plate's nodes
     # the path over the nodes decided around its end points is the one over the whole grid
     start, end = np.array([-0.5, -2.0, 1.0]), np.array([4.5, 2.5, 1.0])
@@ -304,3 +313,30 @@ def test_obstacle_signs_of_moving_vertices_reuse_their_clearance_balls():
         assert np.array_equal(np.sign(sd), np.sign(sampler.signed_distance(x)))
         assert sd == pytest.approx(sampler.signed_distance(x), abs=1e-12)
     assert sum(asked) < 0.5 * 10 * len(x)
+
+
+@pytest.mark.occt
+def test_a_path_folded_along_an_edge_leaves_it_whichever_face_the_edge_lists_first():
+    # a 4 x 2 x 1 block with a bore: a start polyline from the side y = -1 up to the long top
+    # edge, along the edge, then onto the top. Newton's method moves a vertex within its
+    # face's parameters only, so a vertex on the edge carrying the top's parameters, pulled
+    # down the side, stayed on the edge: the path kept running along it (4.1 % longer than
+    # exact with one order of the edge's faces, 1.3 % with the other). The vertices on an
+    # edge take the face the descent leads into: the same path for both orders, off the edge
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.ruled import resample
+
+    from splitting import faces_swapped
+
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5))
+    start, end = np.array([-1.5, -1.0, 0.2]), np.array([1.0, -0.5, 0.5])
+    bent = resample(np.array([start, [-1.2, -1.0, 0.5], [0.2, -1.0, 0.5], end]), 64)
+    exact = np.hypot(2.5, 0.5 + 0.3)  # the side turned up into the top's plane
+    paths = [shortest_path(SurfaceSampler(b), bent, size=4.6) for b in (block, faces_swapped(block))]
+    for path in paths:
+        assert path.converged
+        assert exact * (1 - 1e-3) < path.length < exact * 1.02
+        assert not len(SurfaceSampler(block).on_edges(path.points[1:-1], 1e-9)[0])  # no vertex left on an edge
+    assert paths[1].length == pytest.approx(paths[0].length, rel=1e-12)
+    assert np.allclose(paths[0].points, paths[1].points, atol=1e-9)

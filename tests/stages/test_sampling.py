@@ -10,7 +10,7 @@ import concavehull_nurbs as chn  # noqa: E402
 from concavehull_nurbs.stages.sampling import SurfaceSampler  # noqa: E402
 
 
-from splitting import divide_closed as _divided  # noqa: E402
+from splitting import divide_closed as _divided, faces_swapped as _faces_swapped  # noqa: E402
 
 
 @pytest.mark.parametrize("divided", [False, True])
@@ -251,3 +251,34 @@ def test_mesh_sides_of_points_away_from_a_gear_are_occts_verdicts():
     assert np.array_equal(got, classify(pts, tol=1e-9 * sampler.size))
     assert 0 < got.sum() < len(pts)
     assert sum(calls) < len(pts) / 2
+
+
+@pytest.mark.parametrize("swapped", [False, True])
+def test_a_foot_on_an_edge_takes_the_face_its_point_lies_over(swapped):
+    # a 4 x 2 x 1 block with a bore (the top trimmed): points beyond the long edge y = -1,
+    # z = 0.5 have their feet on the edge; a foot on an edge takes the face a point beyond the
+    # other face lies over (the face the point would reach going on across the edge),
+    # whichever face the B-rep lists first (the edge's first face, before)
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5))
+    if swapped:
+        block = _faces_swapped(block)
+    sampler = SurfaceSampler(block)
+    pts = np.array([[0.3, -1.2, 0.5], [-0.4, -1.0, 0.7]])
+    patch, uv, foot, dist = sampler.project(pts)
+    assert foot == pytest.approx(np.array([[0.3, -1.0, 0.5], [-0.4, -1.0, 0.5]]), abs=1e-9)
+    assert dist == pytest.approx([0.2, 0.2], abs=1e-9)
+    for i in range(2):
+        assert np.allclose(block.evaluate(uv[i : i + 1], int(patch[i])), foot[i : i + 1], atol=1e-9)
+    assert block.normals(uv[:1], int(patch[0]))[0] == pytest.approx([0.0, -1.0, 0.0], abs=1e-9)
+    rows, edges, t = sampler.on_edges(np.vstack([foot, [[0.0, -0.9, 0.5], [1.0, 0.0, -0.5]]]), 1e-9)
+    assert rows.tolist() == [0, 1] and edges[0] == edges[1]  # the other two are on no edge
+    assert block.edges[int(edges[0])].evaluate(t) == pytest.approx(foot, abs=1e-9)
+    edge = block.edges[int(edges[0])]
+    sides = sampler.edge_sides(edge, t, foot)
+    into = sorted(tuple(np.round(d[0], 6)) for _, _, d in sides)
+    assert into == [(0.0, 0.0, -1.0), (0.0, 1.0, 0.0)]  # down the side, along the top
+    # beyond the top (ahead -y) the side, above the side (ahead +z) the top, in both orders
+    patch, uv = sampler._edge_face(edge, t, foot, np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]))
+    assert block.normals(uv[:1], int(patch[0]))[0] == pytest.approx([0.0, -1.0, 0.0], abs=1e-9)
+    assert block.normals(uv[1:], int(patch[1]))[0] == pytest.approx([0.0, 0.0, 1.0], abs=1e-9)
+    assert np.allclose(np.vstack([block.evaluate(uv[i : i + 1], int(patch[i])) for i in range(2)]), foot, atol=1e-9)
