@@ -35,6 +35,7 @@ import numpy as np
 from scipy.linalg import solveh_banded
 
 from .._typing import FloatArray
+from ..geometry.trim import EdgeCurve
 from .grid_path import ParameterGrid
 from .ruled import resample
 from .sampling import SHARED_SIGNS_FROM, SurfaceSampler
@@ -54,6 +55,9 @@ CUT_ITERATIONS = 40
 LENGTH_TOL = 1e-13
 #: relative (to the model size) vertex step under which a geodesic is converged
 STEP_TOL = 1e-10
+#: most vertices passed across edges from face to face in one geodesic (:func:`_shift_crossings`),
+#: per vertex
+CROSSING_SHIFTS = 2
 #: Newton steps of a closest-point query started from the previous foot of the same vertex
 WARM_NEWTON = 5
 #: relative (to the model size) residual of a point on an intersection curve
@@ -90,32 +94,43 @@ def _length(x: FloatArray) -> float:
 
 
 class _Vertices:
-    """The interior vertices of a path: patch and parameters on one sampler's surface."""
+    """The interior vertices of a path: patch and parameters on one sampler's surface.
+
+    A vertex held on an edge of a B-rep (``edge >= 0``, patch -1) has the edge's parameter
+    ``t`` as its first parameter (the second is 0) and moves along the edge only.
+    """
 
     def __init__(self, sampler: SurfaceSampler, points: FloatArray) -> None:
         self.sampler = sampler
         self.patch, self.uv, self.points, _ = sampler.project(points)
+        self.edge = np.full(len(self.uv), -1, dtype=np.intp)
 
     def derivatives(self) -> FloatArray:
-        """(m, 3, 3, 3) second-order derivatives at the vertices."""
+        """(m, 3, 3, 3) second-order derivatives at the vertices (of the edge's curve in the
+        first parameter for a vertex on an edge)."""
         out = np.zeros((len(self.uv), 3, 3, 3))
-        for k in np.unique(self.patch):
-            sel = np.flatnonzero(self.patch == k)
+        free = self.edge < 0
+        for k in np.unique(self.patch[free]):
+            sel = np.flatnonzero(free & (self.patch == k))
             out[sel] = self.sampler.surface.derivatives(self.uv[sel], 2, int(k))
+        for e in np.unique(self.edge[~free]):
+            sel = np.flatnonzero(self.edge == e)
+            out[sel, 0, 0], out[sel, 1, 0], out[sel, 2, 0] = _edge_derivatives(self.sampler.surface.edges[int(e)], self.uv[sel, 0])
         return out
 
     def moved(self, delta: FloatArray, jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Patches, parameters and points after the parameter steps ``delta (m, 2)``.
 
         A vertex whose step leaves its patch's domain (or trim) is put at the closest surface
-        point of its linearised position instead.
+        point of its linearised position instead; a vertex on an edge stops at the edge's end.
         """
         s = self.sampler
         patch, uv = self.patch.copy(), self.uv + delta
         pts = np.zeros((len(uv), 3))
         lost = np.zeros(len(uv), dtype=bool)
-        for k in np.unique(patch):
-            sel = np.flatnonzero(patch == k)
+        free = self.edge < 0
+        for k in np.unique(patch[free]):
+            sel = np.flatnonzero(free & (patch == k))
             dom = s._domains[int(k)]
             w = s._wrap(uv[sel], int(k))
             out = np.zeros(len(sel), dtype=bool)
@@ -126,6 +141,12 @@ class _Vertices:
             uv[sel] = w
             lost[sel] = out
             pts[sel] = s.surface.evaluate(w, int(k))
+        for e in np.unique(self.edge[~free]):
+            sel = np.flatnonzero(self.edge == e)
+            edge = s.surface.edges[int(e)]
+            uv[sel, 0] = np.clip(uv[sel, 0], *edge.domain)
+            uv[sel, 1] = 0.0
+            pts[sel] = edge.evaluate(uv[sel, 0])
         if np.any(lost):
             lin = self.points[lost] + np.einsum("mij,mj->mi", jac[lost], delta[lost])
             p2, uv2, f2, _ = s.project(lin)
@@ -134,6 +155,29 @@ class _Vertices:
 
     def set(self, patch: FloatArray, uv: FloatArray, pts: FloatArray) -> None:
         self.patch, self.uv, self.points = patch, uv, pts
+
+    def release(self, idx: np.ndarray) -> None:
+        """Let the vertices ``idx`` on edges move on the surface again (on the face of their
+        closest point)."""
+        idx = np.asarray(idx, dtype=np.intp)
+        idx = idx[self.edge[idx] >= 0]
+        if len(idx):
+            self.patch[idx], self.uv[idx], _, _ = self.sampler.project(self.points[idx])
+            self.edge[idx] = -1
+
+
+def _edge_derivatives(edge: EdgeCurve, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Points, first and second derivatives ``(m, 3)`` of an edge's curve at ``t (m,)``
+    (central differences of step ``1e-4`` of the edge's parameter range, one-sided at its ends)."""
+    t0, t1 = edge.domain
+    h = 1e-4 * (t1 - t0)
+    c = np.clip(t, t0 + h, t1 - h)  # the stencil within the curve
+    m = len(t)
+    q = edge.evaluate(np.concatenate([c - h, c, c + h])).reshape(3, m, 3)
+    d1 = (q[2] - q[0]) / (2 * h)
+    d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
+    x = edge.evaluate(t)
+    return x, d1 + d2 * (t - c)[:, None], d2
 
 
 class _Obstacle:
@@ -256,6 +300,116 @@ def _onto_curve(verts: _Vertices, idx: np.ndarray, obstacle: _Obstacle, size: fl
     return ok | np.isin(np.arange(len(idx)), todo)  # converged, or still moving at the bound
 
 
+def _onto_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray, tol: float) -> None:
+    """Hold a vertex on the edge where the path passes between two faces of a B-rep (updated
+    in place).
+
+    Between two free vertices on faces that share an edge, the segment cuts across the edge
+    (a chord through or over the solid) and nothing couples the path's directions on the two
+    faces: each face's vertices take a constant speed, and the vertices of one face cannot pass
+    to the other, so the path bends where its first guess crossed. Of the two, the vertex
+    nearer to the edge point closest to the segment's midpoint is moved there and then moves
+    along the edge only (with the descent of the energy balancing the path's directions on
+    both faces); a vertex lying on an edge (within ``tol``; :func:`_across_edges` gives it a
+    face) or next to a vertex held already stays. A held vertex whose neighbours are not on
+    the two faces of its edge (the path no longer crosses there) moves on the surface again.
+    """
+    s = verts.sampler
+    m = len(verts.uv)
+    # a held vertex whose neighbours are not on the two faces of its edge is let go
+    for j in np.flatnonzero(verts.edge >= 0):
+        faces = {f for f, _ in s.surface.edges[int(verts.edge[j])].faces}
+        around = [int(verts.patch[q]) for q in (j - 1, j + 1) if 0 <= q < m]
+        if (len(around) < 2 or any(verts.edge[q] >= 0 for q in (j - 1, j + 1) if 0 <= q < m)
+                or around[0] == around[1] or not set(around) <= faces):
+            verts.release(np.array([j]))
+    free = np.flatnonzero(verts.edge < 0)
+    on_edge = np.zeros(m, dtype=bool)
+    on_edge[free[s.on_edges(verts.points[free], tol)[0]]] = True
+    i = 0
+    while i < m - 1:
+        j = i + 1
+        a, b = int(verts.patch[i]), int(verts.patch[j])
+        if (verts.edge[i] >= 0 or verts.edge[j] >= 0 or active[i] >= 0 or active[j] >= 0 or a == b
+                or on_edge[i] or on_edge[j]
+                or (i > 0 and verts.edge[i - 1] >= 0) or (j + 1 < m and verts.edge[j + 1] >= 0)):
+            i += 1
+            continue
+        shared = s.edges_between(a, b)
+        if not shared:
+            i += 1
+            continue
+        mid = 0.5 * (path[1 + i] + path[1 + j])
+        best = None
+        for e in shared:
+            t, q = s.closest_on_edge(e, mid[None])
+            d = float(np.linalg.norm(q[0] - mid))
+            if best is None or d < best[0]:
+                best = (d, e, float(t[0]), q[0])
+        _, e, t, q = best
+        k = i if np.linalg.norm(path[1 + i] - q) <= np.linalg.norm(path[1 + j] - q) else j
+        verts.edge[k], verts.patch[k] = e, -1
+        verts.uv[k] = (t, 0.0)
+        verts.points[k] = q
+        i = j + 1
+
+
+def _shift_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray) -> bool:
+    """Pass one vertex across each edge where the path's speed differs on the two faces
+    (updated in place); whether one was passed.
+
+    The vertices of a face keep a constant speed, but the counts on the two faces of an edge
+    come from the first guess: with ``k`` segments on one face and ``l`` on the other, the
+    balance along the edge makes the segments' parts along it equal, and their parts across it
+    are the faces' distances to cover over ``k`` and ``l``: the path bends at the edge (the
+    unfolded path is straight when the parts across are equal too). When one vertex more on the
+    face with the larger part across brings the two closer (they scale by ``k / (k + 1)`` and
+    ``l / (l - 1)``), the held vertex joins that face and its next vertex on the other face is
+    held on the edge.
+    """
+    s = verts.sampler
+    m = len(verts.uv)
+    shifted = False
+    for j in np.flatnonzero(verts.edge >= 0):
+        if not 0 < j < m - 1 or verts.edge[j] < 0:
+            continue
+        # the segments' parts across the edge (vertex j is path point j + 1), and the segments
+        # from the previous and to the next vertex held on an edge (or end)
+        tangent = _edge_derivatives(s.surface.edges[int(verts.edge[j])], verts.uv[j : j + 1, 0])[1][0]
+        tangent /= max(float(np.linalg.norm(tangent)), 1e-300)
+        seg_in, seg_out = path[j + 1] - path[j], path[j + 2] - path[j + 1]
+        across_in = float(np.linalg.norm(seg_in - (seg_in @ tangent) * tangent))
+        across_out = float(np.linalg.norm(seg_out - (seg_out @ tangent) * tangent))
+        held = np.flatnonzero(verts.edge >= 0)
+        k = j - int(held[held < j].max(initial=-1))
+        l = int(held[held > j].min(initial=m)) - j
+        step = 1 if across_in > across_out else -1
+        # one vertex more on the face before: the parts across scale by k / (k + 1), l / (l - 1)
+        grow, shrink = (k / (k + 1.0), l / max(l - 1.0, 0.5)) if step > 0 else (k / max(k - 1.0, 0.5), l / (l + 1.0))
+        if not abs(across_in * grow - across_out * shrink) < abs(across_in - across_out):
+            continue
+        nxt = j + step
+        if not 0 <= nxt < m or verts.edge[nxt] >= 0 or active[nxt] >= 0 or active[j] >= 0:
+            continue
+        face = int(verts.patch[j - step])  # the face gaining the vertex
+        e = int(verts.edge[j])
+        edge = s.surface.edges[e]
+        sides = [w for w in range(len(edge.faces)) if edge.faces[w][0] == face]
+        if not sides or int(verts.patch[nxt]) not in {f for f, _ in edge.faces}:
+            continue
+        t = verts.uv[j, 0]
+        uvs = [edge.face_uv(np.array([t]), w)[1][0] for w in sides]
+        near = verts.uv[j - step]
+        verts.patch[j], verts.uv[j], verts.edge[j] = face, min(uvs, key=lambda q: float(np.linalg.norm(q - near))), -1
+        t2, q2 = s.closest_on_edge(e, verts.points[nxt][None])
+        verts.edge[nxt], verts.patch[nxt] = e, -1
+        verts.uv[nxt] = (float(t2[0]), 0.0)
+        verts.points[nxt] = q2[0]
+        path[1 + nxt] = q2[0]
+        shifted = True
+    return shifted
+
+
 def _across_edges(verts: _Vertices, path: FloatArray, active: np.ndarray, size: float) -> None:
     """Put the free vertices lying on an edge of a B-rep on the face that the descent of the
     energy leads into (updated in place).
@@ -267,7 +421,7 @@ def _across_edges(verts: _Vertices, path: FloatArray, active: np.ndarray, size: 
     the smallest angle with the descent, its own kept unless another is strictly better.
     """
     s = verts.sampler
-    free = np.flatnonzero(active < 0)
+    free = np.flatnonzero((active < 0) & (verts.edge < 0))
     rows, edges, t = s.on_edges(verts.points[free], 1e-9 * size)
     if not len(rows):
         return
@@ -380,6 +534,15 @@ def shortest_path(
     size = float(size if size is not None else sampler.size)
     if n < 3:
         return GeodesicPath(x, _length(x), 0, True)
+    return _descent(sampler, x, others, slack, size, iterations)
+
+
+def _descent(
+    sampler: SurfaceSampler, x: FloatArray, others: Sequence[SurfaceSampler], slack: float, size: float,
+    iterations: int,
+) -> GeodesicPath:
+    """The Newton descent of :func:`shortest_path` from the polyline ``x (n, 3)``."""
+    n = len(x)
     obstacles = [_Obstacle(o, slack) for o in others]
     verts = _Vertices(sampler, x[1:-1])
     m = n - 2
@@ -402,6 +565,7 @@ def shortest_path(
             sd, _ = ob.depth(pts[cand], cand)
             inside = cand[sd < -slack]
             if len(inside):
+                verts.release(inside)  # off the edges: held on the curve within their faces
                 held = inside[_onto_curve(verts, inside, ob, size)]
                 active[held] = j
                 changed = True
@@ -410,9 +574,10 @@ def shortest_path(
     enforce()
     length = _length(full(verts.points))
     converged = False
-    it = 0
+    it = shifts = 0
     for it in range(1, iterations + 1):
         if sampler.surface.edges:
+            _onto_crossings(verts, full(verts.points), active, 1e-9 * size)
             _across_edges(verts, full(verts.points), active, size)
         skl = verts.derivatives()
         pts = skl[:, 0, 0]
@@ -428,6 +593,9 @@ def shortest_path(
         # active vertices move along their intersection curve; release those pulled outward
         basis = np.tile(np.eye(2), (m, 1, 1))
         dims = np.full(m, 2)
+        on_edge = verts.edge >= 0
+        basis[on_edge, :, 1] = 0.0  # along the edge's parameter only
+        dims[on_edge] = 1
         released = False
         normals = np.zeros((m, 3))
         for j in np.unique(active[active >= 0]):  # one query per member for its held vertices
@@ -472,6 +640,9 @@ def shortest_path(
         change = abs(new_length - length)
         length = new_length
         if not entered and not released and change <= LENGTH_TOL * size and moved <= STEP_TOL * size:
+            if shifts < CROSSING_SHIFTS * m and _shift_crossings(verts, full(verts.points), active):
+                shifts += 1
+                continue
             converged = True
             break
     return GeodesicPath(full(verts.points), _length(full(verts.points)), it, converged, int(np.sum(active >= 0)))

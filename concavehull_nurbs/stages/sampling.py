@@ -183,6 +183,7 @@ class SurfaceSampler:
         self._edges: tuple | None = None  # samples of a trimmed surface's edges, made on first use
         self._edge_feet = surface.trimmed and bool(surface.edges)  # feet looked for on edges too
         self._mesh: tuple | None = None  # a triangulation of a B-rep's solid, made on first use
+        self._between: dict[tuple[int, int], list[int]] | None = None  # faces -> the edges they share
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
         dom = self._domains[k]
@@ -358,6 +359,27 @@ class SurfaceSampler:
         rows, edges, t = rows[order], edges[order], t[order]
         first = np.concatenate([np.ones(min(len(rows), 1), dtype=bool), np.diff(rows) > 0])  # on two edges: the first
         return rows[first], edges[first], t[first]
+
+    def edges_between(self, a: int, b: int) -> list[int]:
+        """The edges (indices into ``surface.edges``) the faces ``a`` and ``b != a`` share."""
+        if self._between is None:
+            self._between = {}
+            for e, edge in enumerate(self.surface.edges):
+                faces = sorted({f for f, _ in edge.faces})
+                for i, f in enumerate(faces):
+                    for g in faces[i + 1 :]:
+                        self._between.setdefault((f, g), []).append(e)
+        return self._between.get((min(a, b), max(a, b)), [])
+
+    def closest_on_edge(self, e: int, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``points`` on edge
+        ``e`` (from its nearest sample, :meth:`_edge_params`)."""
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        edge = self.surface.edges[e]
+        t = np.linspace(*edge.domain, EDGE_SAMPLES)
+        q = edge.evaluate(t)
+        near = np.argmin(((x[:, None, :] - q[None]) ** 2).sum(axis=2), axis=1)
+        return self._edge_params(edge, x, t[near])
 
     def edge_sides(self, edge: EdgeCurve, t: FloatArray, foot: FloatArray) -> list[tuple[int, FloatArray, FloatArray]]:
         """The faces across an edge at its points ``foot (m, 3)`` (parameters ``t (m,)``).

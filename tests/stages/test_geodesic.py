@@ -316,13 +316,16 @@ def test_obstacle_signs_of_moving_vertices_reuse_their_clearance_balls():
 
 
 @pytest.mark.occt
-def test_a_path_folded_along_an_edge_leaves_it_whichever_face_the_edge_lists_first():
+def test_a_path_folded_along_an_edge_unfolds_to_the_exact_geodesic_whichever_face_comes_first():
     # a 4 x 2 x 1 block with a bore: a start polyline from the side y = -1 up to the long top
     # edge, along the edge, then onto the top. Newton's method moves a vertex within its
-    # face's parameters only, so a vertex on the edge carrying the top's parameters, pulled
-    # down the side, stayed on the edge: the path kept running along it (4.1 % longer than
-    # exact with one order of the edge's faces, 1.3 % with the other). The vertices on an
-    # edge take the face the descent leads into: the same path for both orders, off the edge
+    # face's parameters only: a vertex on the edge carrying the top's parameters, pulled down
+    # the side, stayed on the edge (the path ran along it: 4.1 % longer than exact with one
+    # order of the edge's faces, 1.3 % with the other), and the vertices could not pass from
+    # face to face, so the path bent where its start crossed. Now a vertex on an edge takes
+    # the face the descent leads into, one vertex is held on the edge where the path crosses,
+    # and vertices pass across until the path unfolds straight: the exact length but for the
+    # vertex spacing, the same path for both orders
     cq = pytest.importorskip("cadquery")
     import concavehull_nurbs as chn
     from concavehull_nurbs.stages.ruled import resample
@@ -333,10 +336,36 @@ def test_a_path_folded_along_an_edge_leaves_it_whichever_face_the_edge_lists_fir
     start, end = np.array([-1.5, -1.0, 0.2]), np.array([1.0, -0.5, 0.5])
     bent = resample(np.array([start, [-1.2, -1.0, 0.5], [0.2, -1.0, 0.5], end]), 64)
     exact = np.hypot(2.5, 0.5 + 0.3)  # the side turned up into the top's plane
+    crossing = -1.5 + 2.5 * 0.3 / 0.8  # where the unfolded line meets the edge
     paths = [shortest_path(SurfaceSampler(b), bent, size=4.6) for b in (block, faces_swapped(block))]
     for path in paths:
         assert path.converged
-        assert exact * (1 - 1e-3) < path.length < exact * 1.02
-        assert not len(SurfaceSampler(block).on_edges(path.points[1:-1], 1e-9)[0])  # no vertex left on an edge
+        assert abs(path.length / exact - 1) < 2e-5
+        rows, _, _ = SurfaceSampler(block).on_edges(path.points[1:-1], 1e-9)
+        assert len(rows) == 1  # the one vertex where the path crosses the edge
+        assert abs(path.points[1 + rows[0], 0] - crossing) < 2.5 / 63
     assert paths[1].length == pytest.approx(paths[0].length, rel=1e-12)
     assert np.allclose(paths[0].points, paths[1].points, atol=1e-9)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("n", [21, 41, 121])
+def test_a_geodesic_across_an_edge_does_not_depend_on_the_grid(n):
+    # the same block, the geodesic from the side to the top over grids of n x n nodes per
+    # face: the first guesses cross the edge at different places (before, the finish kept
+    # them: +0.045 % at n = 41, -0.07 % at n = 121, the chord across the edge); now within
+    # 2e-5 of the exact length and the same path for every grid
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import geodesic
+    from concavehull_nurbs.stages.grid_path import ParameterGrid
+
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5))
+    start, end = np.array([-1.5, -1.0, 0.2]), np.array([1.0, -0.5, 0.5])
+    exact = np.hypot(2.5, 0.5 + 0.3)
+    sampler = SurfaceSampler(block)
+    path = geodesic(sampler, start, end, grid=ParameterGrid(block, n), n_points=64, size=4.6)
+    reference = geodesic(sampler, start, end, grid=ParameterGrid(block, 61), n_points=64, size=4.6)
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    assert abs(length / exact - 1) < 2e-5
+    assert np.allclose(path, reference, atol=1e-8)
