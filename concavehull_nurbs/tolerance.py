@@ -108,7 +108,8 @@ class Tolerance:
     curve_samples : int
         Points per section edge in sampled intersection curves. Default 96.
     geodesic_grid : int
-        Grid nodes per parameter direction and patch of the discrete geodesic graph. Default 121.
+        Grid nodes per parameter direction and patch of the discrete geodesic graph (on a
+        trimmed B-rep: of its largest face, the others at about the same spacing). Default 121.
     geodesic_points : int
         Points of a polished geodesic (DRSP boundary polyline). Default 64.
     drsp_clearance : float

@@ -354,24 +354,26 @@ def _onto_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray, tol:
         i = j + 1
 
 
-def _shift_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray) -> bool:
-    """Pass one vertex across each edge where the path's speed differs on the two faces
-    (updated in place); whether one was passed.
+def _shift_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray, skip: set[int]) -> int | None:
+    """Pass vertices across the first edge where the path's parts across it differ on its two
+    faces (updated in place), its held vertex not in ``skip``; the index of that held vertex,
+    or None (:func:`shortest_path` undoes it when the path converged again is not shorter).
 
     The vertices of a face keep a constant speed, but the counts on the two faces of an edge
     come from the first guess: with ``k`` segments on one face and ``l`` on the other, the
     balance along the edge makes the segments' parts along it equal, and their parts across it
     are the faces' distances to cover over ``k`` and ``l``: the path bends at the edge (the
-    unfolded path is straight when the parts across are equal too). When one vertex more on the
-    face with the larger part across brings the two closer (they scale by ``k / (k + 1)`` and
-    ``l / (l - 1)``), the held vertex joins that face and its next vertex on the other face is
-    held on the edge.
+    unfolded path is straight when the parts across are equal too). The counts that make them
+    equal share ``k + l`` in proportion to ``k across_in : l across_out``; the held vertex and
+    as many of the other face's next vertices as that takes (one, when rounding gives none but
+    one brings the parts closer: they scale by ``k / (k + 1)`` and ``l / (l - 1)``) join the
+    face with the larger part across, put at the crossing, and the next vertex is held on the
+    edge.
     """
     s = verts.sampler
     m = len(verts.uv)
-    shifted = False
     for j in np.flatnonzero(verts.edge >= 0):
-        if not 0 < j < m - 1 or verts.edge[j] < 0:
+        if not 0 < j < m - 1 or verts.edge[j] < 0 or int(j) in skip:
             continue
         # the segments' parts across the edge (vertex j is path point j + 1), and the segments
         # from the previous and to the next vertex held on an edge (or end)
@@ -383,31 +385,47 @@ def _shift_crossings(verts: _Vertices, path: FloatArray, active: np.ndarray) -> 
         held = np.flatnonzero(verts.edge >= 0)
         k = j - int(held[held < j].max(initial=-1))
         l = int(held[held > j].min(initial=m)) - j
+        if active[j] >= 0 or not across_in + across_out > 0:
+            continue
+        # the counts making the parts across equal (the faces' distances to cover, across_in k
+        # and across_out l, shared in proportion); else one vertex across if that brings them closer
+        want = int(np.round((k + l) * across_in * k / (across_in * k + across_out * l))) - k
         step = 1 if across_in > across_out else -1
-        # one vertex more on the face before: the parts across scale by k / (k + 1), l / (l - 1)
-        grow, shrink = (k / (k + 1.0), l / max(l - 1.0, 0.5)) if step > 0 else (k / max(k - 1.0, 0.5), l / (l + 1.0))
-        if not abs(across_in * grow - across_out * shrink) < abs(across_in - across_out):
-            continue
-        nxt = j + step
-        if not 0 <= nxt < m or verts.edge[nxt] >= 0 or active[nxt] >= 0 or active[j] >= 0:
-            continue
-        face = int(verts.patch[j - step])  # the face gaining the vertex
+        if want == 0:
+            grow, shrink = (k / (k + 1.0), l / max(l - 1.0, 0.5)) if step > 0 else (k / max(k - 1.0, 0.5), l / (l + 1.0))
+            if not abs(across_in * grow - across_out * shrink) < abs(across_in - across_out):
+                continue
+            want = step
+        face = int(verts.patch[j - step])  # the face gaining the vertices
         e = int(verts.edge[j])
         edge = s.surface.edges[e]
+        faces = {f for f, _ in edge.faces}
+        other = int(verts.patch[j + step])  # the face losing them
+        count = 0  # the vertices passing: a run on the other face, leaving it one segment at least
+        while (count < abs(want) and 0 <= j + step * (count + 1) < m and abs(want) < (l if step > 0 else k)
+               and verts.edge[j + step * (count + 1)] < 0 and active[j + step * (count + 1)] < 0
+               and int(verts.patch[j + step * (count + 1)]) == other):
+            count += 1
         sides = [w for w in range(len(edge.faces)) if edge.faces[w][0] == face]
-        if not sides or int(verts.patch[nxt]) not in {f for f, _ in edge.faces}:
+        if not count or not sides or other not in faces:
             continue
         t = verts.uv[j, 0]
         uvs = [edge.face_uv(np.array([t]), w)[1][0] for w in sides]
         near = verts.uv[j - step]
-        verts.patch[j], verts.uv[j], verts.edge[j] = face, min(uvs, key=lambda q: float(np.linalg.norm(q - near))), -1
+        at = min(uvs, key=lambda q: float(np.linalg.norm(q - near)))
+        point = verts.points[j].copy()
+        for q in range(count):  # the held vertex and the ones passing, at the crossing on the face
+            i = j + step * q
+            verts.patch[i], verts.uv[i], verts.edge[i], verts.points[i] = face, at, -1, point
+            path[1 + i] = point
+        nxt = j + step * count
         t2, q2 = s.closest_on_edge(e, verts.points[nxt][None])
         verts.edge[nxt], verts.patch[nxt] = e, -1
         verts.uv[nxt] = (float(t2[0]), 0.0)
         verts.points[nxt] = q2[0]
         path[1 + nxt] = q2[0]
-        shifted = True
-    return shifted
+        return int(j)  # one crossing at a time: the next is weighed on the path converged again
+    return None
 
 
 def _across_edges(verts: _Vertices, path: FloatArray, active: np.ndarray, size: float) -> None:
@@ -575,6 +593,8 @@ def _descent(
     length = _length(full(verts.points))
     converged = False
     it = shifts = 0
+    saved: tuple | None = None  # the length and the state before the last vertices passed across an edge
+    tried: set[int] = set()  # held vertices whose crossing was moved in vain (since the path last shortened)
     for it in range(1, iterations + 1):
         if sampler.surface.edges:
             _onto_crossings(verts, full(verts.points), active, 1e-9 * size)
@@ -640,9 +660,21 @@ def _descent(
         change = abs(new_length - length)
         length = new_length
         if not entered and not released and change <= LENGTH_TOL * size and moved <= STEP_TOL * size:
-            if shifts < CROSSING_SHIFTS * m and _shift_crossings(verts, full(verts.points), active):
-                shifts += 1
-                continue
+            if saved is not None:
+                if length < saved[0]:
+                    tried.clear()
+                else:  # the last vertices passed across an edge did not shorten the path: undone
+                    verts.patch, verts.uv, verts.points, verts.edge, active = (a.copy() for a in saved[1:-1])
+                    length = saved[0]
+                    tried.add(saved[-1])
+                saved = None
+            if shifts < CROSSING_SHIFTS * m:
+                state = (length, verts.patch.copy(), verts.uv.copy(), verts.points.copy(), verts.edge.copy(), active.copy())
+                j = _shift_crossings(verts, full(verts.points), active, tried)
+                if j is not None:
+                    saved = (*state, j)
+                    shifts += 1
+                    continue
             converged = True
             break
     return GeodesicPath(full(verts.points), _length(full(verts.points)), it, converged, int(np.sum(active >= 0)))

@@ -38,31 +38,43 @@ class ParameterGrid:
     grid spans its own parameter box), so every edge of the solid is sampled too, about as
     densely as the grids of its faces, its points joined in a chain and each to the nearest
     grid nodes on its faces (:data:`EDGE_LINKS` per face, within :data:`EDGE_REACH` grid
-    spacings): paths pass from face to face only across the edges they share.
+    spacings): paths pass from face to face only across the edges they share. There each
+    face's grid has about the spacing of the largest face's ``n x n`` grid
+    (:func:`face_resolutions`): a gear's tooth flank is not sampled as densely as its side.
     """
 
     def __init__(self, surface: ClosedSurface, n: int) -> None:
-        pts, uv, patch = surface.sample(n, trimmed=False)
-        # grid nodes outside a trimmed face's trim are no surface points: never on a path
-        on_surface = np.concatenate([surface.inside_trim(uv[patch == k], k) for k in range(len(surface.data))])
+        # faces joined through their edges may differ in resolution; patches welded along
+        # their borders (the untrimmed surfaces) keep n x n nodes each, so that borders meet
+        shapes = face_resolutions(surface, n) if surface.edges else np.full((len(surface.data), 2), n)
+        pts, on_surface, patch, rows, cols, along = [], [], [], [], [], []
+        base = 0
+        templates: dict[tuple[int, int], tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]] = {}
+        for k, p in enumerate(surface.data):
+            nu, nv = (int(x) for x in shapes[k])
+            uv = _box_grid(p.domain, nu, nv)
+            pts.append(surface.evaluate(uv, k))
+            # grid nodes outside a trimmed face's trim are no surface points: never on a path
+            on_surface.append(surface.inside_trim(uv, k))
+            patch.append(np.full(len(uv), k))
+            if (nu, nv) not in templates:
+                templates[nu, nv] = _grid_links(nu, nv)
+            r, c, axis = templates[nu, nv]
+            rows.append(base + r)
+            cols.append(base + c)
+            along.append(axis)
+            base += nu * nv
+        pts_a, on_a, patch_a = np.concatenate(pts), np.concatenate(on_surface), np.concatenate(patch)
+        r, c = np.concatenate(rows), np.concatenate(cols)
         box = surface.bounding_box
         size = float(np.linalg.norm(box[1] - box[0]))
-        rows, cols = [], []
-        for k in range(len(surface.data)):
-            base = k * n * n
-            ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-            for di, dj in _OFFSETS:
-                i2, j2 = ii + di, jj + dj
-                ok = (i2 < n) & (j2 >= 0) & (j2 < n)
-                rows.append(base + (ii * n + jj)[ok])
-                cols.append(base + (i2 * n + j2)[ok])
-        r, c = np.concatenate(rows), np.concatenate(cols)
         if surface.edges:
-            pts, on_surface, r, c = _edge_nodes(surface, n, pts, patch, on_surface, r, c)
-        self.points = pts
-        self.on_surface = on_surface
-        w = np.linalg.norm(pts[r] - pts[c], axis=1)
-        welded = cKDTree(pts).query_pairs(1e-9 * size, output_type="ndarray")
+            spacing = _face_spacings(pts_a, on_a, patch_a, r, c, np.concatenate(along), len(surface.data))
+            pts_a, on_a, r, c = _edge_nodes(surface, n, pts_a, patch_a, on_a, r, c, spacing)
+        self.points = pts_a
+        self.on_surface = on_a
+        w = np.linalg.norm(pts_a[r] - pts_a[c], axis=1)
+        welded = cKDTree(pts_a).query_pairs(1e-9 * size, output_type="ndarray")
         self.rows = np.concatenate([r, welded[:, 0]])
         self.cols = np.concatenate([c, welded[:, 1]])
         self.weights = np.concatenate([np.maximum(w, 1e-15 * size), np.full(len(welded), 1e-15 * size)])
@@ -149,25 +161,77 @@ class ParameterGrid:
             bound = 2.0 * bound if bound > 0 else float(np.max(reach))
 
 
-def _edge_nodes(
-    surface: ClosedSurface, n: int, pts: FloatArray, patch: NDArray[np.intp], on_surface: NDArray[np.bool_],
-    rows: NDArray[np.intp], cols: NDArray[np.intp],
-) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp]]:
-    """The grid of :class:`ParameterGrid` with the points of the surface's edges added.
+#: fewest grid nodes per parameter direction of a face (:func:`face_resolutions`), and the
+#: samples per direction measuring a face's extent
+MIN_FACE_NODES, EXTENT_SAMPLES = 9, 9
 
-    Returns the points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge
-    rows and columns, the new nodes' links appended.
+
+def face_resolutions(surface: ClosedSurface, n: int) -> NDArray[np.intp]:
+    """Grid nodes ``(patches, 2)`` along u and v of each face of a trimmed B-rep surface.
+
+    A face's extent along u (v) is the longest of its iso curves' lengths over its parameter
+    box, measured as polylines through :data:`EXTENT_SAMPLES` points. The largest extent of
+    any face gets ``n`` nodes; every other direction about the same spacing, at least
+    :data:`MIN_FACE_NODES` and at most ``n`` nodes.
     """
-    # a face's grid neighbours along u or v, both on the face, grouped by face (face k's nodes
-    # are k n^2 .. (k + 1) n^2 - 1)
-    sel = np.flatnonzero(((cols - rows == 1) | (cols - rows == n)) & on_surface[rows] & on_surface[cols])
-    sel = sel[np.argsort(rows[sel] // (n * n), kind="stable")]
-    face_of = rows[sel] // (n * n)
-    bounds = np.searchsorted(face_of, np.arange(len(surface.data) + 1))
-    spacing = np.full(len(surface.data), np.inf)
+    m = EXTENT_SAMPLES
+    extents = np.zeros((len(surface.data), 2))
+    for k, p in enumerate(surface.data):
+        x = surface.evaluate(_box_grid(p.domain, m, m), k).reshape(m, m, 3)
+        extents[k, 0] = np.linalg.norm(np.diff(x, axis=0), axis=2).sum(axis=0).max()
+        extents[k, 1] = np.linalg.norm(np.diff(x, axis=1), axis=2).sum(axis=1).max()
+    top = float(extents.max())
+    if not top > 0:
+        return np.full((len(surface.data), 2), n, dtype=np.intp)
+    h = top / (n - 1)
+    return np.clip(np.ceil(extents / h - 1e-9) + 1, min(MIN_FACE_NODES, n), n).astype(np.intp)
+
+
+def _box_grid(domain: FloatArray, nu: int, nv: int) -> FloatArray:
+    """Parameters ``(nu nv, 2)`` of a uniform grid over a patch's domain, row-major (u outer)."""
+    uu, vv = np.meshgrid(np.linspace(domain[0, 0], domain[0, 1], nu), np.linspace(domain[1, 0], domain[1, 1], nv),
+                         indexing="ij")
+    return np.column_stack([uu.ravel(), vv.ravel()])
+
+
+def _grid_links(nu: int, nv: int) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]:
+    """The 16-neighbour links of an ``nu x nv`` grid: rows, columns, and which links join
+    neighbours along u or v."""
+    ii, jj = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+    rows, cols, along = [], [], []
+    for di, dj in _OFFSETS:
+        i2, j2 = ii + di, jj + dj
+        ok = (i2 < nu) & (j2 >= 0) & (j2 < nv)
+        rows.append((ii * nv + jj)[ok])
+        cols.append((i2 * nv + j2)[ok])
+        along.append(np.full(int(ok.sum()), (di, dj) in ((1, 0), (0, 1))))
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(along)
+
+
+def _face_spacings(pts: FloatArray, on_surface: NDArray[np.bool_], patch: NDArray[np.intp], rows: NDArray[np.intp],
+                   cols: NDArray[np.intp], along: NDArray[np.bool_], faces: int) -> FloatArray:
+    """Median length ``(faces,)`` of each face's grid links along u or v with both nodes on
+    the face (inf for a face without one)."""
+    sel = np.flatnonzero(along & on_surface[rows] & on_surface[cols])
+    sel = sel[np.argsort(patch[rows[sel]], kind="stable")]
+    bounds = np.searchsorted(patch[rows[sel]], np.arange(faces + 1))
+    spacing = np.full(faces, np.inf)
     for k in np.flatnonzero(np.diff(bounds)):
         run = sel[bounds[k] : bounds[k + 1]]
         spacing[k] = float(np.median(np.linalg.norm(pts[rows[run]] - pts[cols[run]], axis=1)))
+    return spacing
+
+
+def _edge_nodes(
+    surface: ClosedSurface, n: int, pts: FloatArray, patch: NDArray[np.intp], on_surface: NDArray[np.bool_],
+    rows: NDArray[np.intp], cols: NDArray[np.intp], spacing: FloatArray,
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp]]:
+    """The grid of :class:`ParameterGrid` with the points of the surface's edges added.
+
+    ``spacing`` ``(faces,)``: each face's grid spacing (:func:`_face_spacings`). Returns the
+    points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge rows and
+    columns, the new nodes' links appended.
+    """
     trees: dict[int, tuple[cKDTree, NDArray[np.intp]]] = {}
     new_pts, new_rows, new_cols = [], [], []
     at = len(pts)

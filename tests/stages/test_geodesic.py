@@ -257,6 +257,47 @@ def test_grid_nodes_outside_the_other_members_computed_once_and_only_on_the_trim
 
 
 @pytest.mark.occt
+def test_faces_of_a_brep_get_grids_of_about_one_spacing():
+    # a 4 x 2 x 1 block with a bore of diameter 0.5 (a B-rep whose faces meet at edges): the
+    # longest extent (4) gets the n nodes, every other direction as many as keep the spacing
+    # 4 / (n - 1), at least MIN_FACE_NODES; the grid's links along u or v then have that
+    # length on the block's planar faces, and the geodesic over the grid is the exact one
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import geodesic
+    from concavehull_nurbs.stages.grid_path import MIN_FACE_NODES, ParameterGrid, face_resolutions
+
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5))
+    assert block.edges
+    n = 41
+    res = np.sort(face_resolutions(block, n), axis=1)
+    planar = [k for k, p in enumerate(block.data) if np.ptp(block.evaluate(_box_samples(p.domain), k), axis=0).min() < 1e-9]
+    assert len(planar) == 6
+    assert sorted(map(tuple, res[planar])) == [(11, 21)] * 2 + [(11, 41)] * 2 + [(21, 41)] * 2
+    (bore,) = set(range(len(block.data))) - set(planar)
+    assert res[bore, 0] == 11 and MIN_FACE_NODES <= res[bore, 1] <= 1 + np.ceil(np.pi * 0.5 / 0.1)
+    (thin,) = chn.from_cadquery(cq.Workplane().box(4, 2, 0.05).faces(">Z").workplane().hole(0.5))
+    assert face_resolutions(thin, n).min() == MIN_FACE_NODES  # not 2 nodes across 0.05
+    grid = ParameterGrid(block, n)
+    assert len(grid.points) < len(block.data) * n * n / 2  # was n x n per face
+    sampler = SurfaceSampler(block)
+    start, end = np.array([-1.5, -1.0, 0.2]), np.array([1.0, -0.5, 0.5])  # on the side y = -1, on the top
+    path = geodesic(sampler, start, end, grid=grid, n_points=64, size=4.6)
+    assert path is not None
+    unfolded = np.hypot(2.5, 0.5 + 0.3)  # the side turned up into the top's plane, clear of the bore
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    assert abs(length / unfolded - 1) < 2e-5  # the grid only starts the finish
+    assert np.all(np.abs(sampler.project(path)[3]) < 1e-9)  # every vertex on the block
+
+
+def _box_samples(domain: np.ndarray) -> np.ndarray:
+    """A 5 x 5 grid ``(25, 2)`` over a patch's parameter box."""
+    uu, vv = np.meshgrid(np.linspace(*domain[0], 5), np.linspace(*domain[1], 5), indexing="ij")
+    return np.column_stack([uu.ravel(), vv.ravel()])
+
+
+
+@pytest.mark.occt
 def test_geodesic_crosses_the_edge_between_trimmed_faces_whose_grids_do_not_meet():
     # a plate's bore of radius 3.1: no node of the top face's grid (its whole parameter box)
     # lies on the circle where it meets the bore, so the faces' grids share no node; the path
@@ -369,3 +410,24 @@ def test_a_geodesic_across_an_edge_does_not_depend_on_the_grid(n):
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     assert abs(length / exact - 1) < 2e-5
     assert np.allclose(path, reference, atol=1e-8)
+
+
+@pytest.mark.occt
+def test_a_geodesic_over_a_curved_edge_has_the_length_of_the_fine_one():
+    # a cylinder's side to its top (a bore through it) across the circular edge: before, the
+    # segment between the last vertex on the side and the first on the top cut through the
+    # solid, and the geodesic of 32 vertices was 0.73 % short of the fine one (64: 0.33 %);
+    # with one vertex held on the edge the lengths at 32, 64 and 256 vertices agree to 1e-4,
+    # from above
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.ruled import resample
+
+    (cyl,) = chn.from_cadquery(cq.Workplane().circle(1.0).extrude(2.0).faces(">Z").workplane().hole(0.5))
+    sampler = SurfaceSampler(cyl)
+    start, end = np.array([1.0, 0.0, 1.2]), np.array([0.1, 0.75, 2.0])
+    bend = np.array([start, [np.cos(0.8), np.sin(0.8), 2.0], end])
+    lengths = [shortest_path(sampler, resample(bend, n), size=sampler.size).length for n in (32, 64, 256)]
+    assert lengths[0] >= lengths[1] >= lengths[2] - 1e-12
+    assert lengths[0] - lengths[2] < 1e-4 * lengths[2]
+    assert lengths[2] > np.linalg.norm(end - start)
