@@ -14,9 +14,11 @@ Two solvers on the exact surfaces, both bounded and both with a stopping rule (a
   derivatives, a Levenberg shift where it is not positive definite, and a backtracking line
   search on the energy. Vertices that would enter another member are put on the intersection
   curve with it and move only along that curve (an active set), until the energy gradient
-  points out of the member again. A vertex lying on an edge of a B-rep takes, before each
-  step, the face the energy's descent points into. The inside test is done once per
-  iteration, only for the vertices inside another member's box and bounding sphere.
+  points out of the member again. On a B-rep, where the path passes from face to face one
+  vertex is held on the edge (it moves along the edge's curve), vertices pass across it until
+  the path unfolds straight, and a vertex lying on an edge takes the face the energy's descent
+  points into. The inside test is done once per iteration, only for the vertices inside
+  another member's box and bounding sphere.
 * :func:`refine_cut_points` - points ``P_k`` on intersection curves ``A_k n B_k`` minimising the
   closed chain length ``sum |P_k - P_{k+1}|`` (for two loops: their closest pair), by Newton's
   method in the arc lengths along the exact curves (:func:`curve_point` solves
@@ -168,7 +170,8 @@ class _Vertices:
 
 def _edge_derivatives(edge: EdgeCurve, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Points, first and second derivatives ``(m, 3)`` of an edge's curve at ``t (m,)``
-    (central differences of step ``1e-4`` of the edge's parameter range, one-sided at its ends)."""
+    (central differences of step ``1e-4`` of the edge's parameter range, the stencil kept
+    within the curve at its ends)."""
     t0, t1 = edge.domain
     h = 1e-4 * (t1 - t0)
     c = np.clip(t, t0 + h, t1 - h)  # the stencil within the curve
@@ -677,6 +680,10 @@ def _descent(
                     continue
             converged = True
             break
+    if saved is not None and not converged and not length < saved[0]:
+        # the bound reached after vertices passed across an edge: the converged path before
+        verts.patch, verts.uv, verts.points, verts.edge, active = (a.copy() for a in saved[1:-1])
+        converged = True
     return GeodesicPath(full(verts.points), _length(full(verts.points)), it, converged, int(np.sum(active >= 0)))
 
 
