@@ -326,7 +326,7 @@ class SurfaceSampler:
         return t, edge.evaluate(t)
 
     def on_edges(self, points: ArrayLike, tol: float) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
-        """The points lying on an edge of a trimmed B-rep surface (within ``tol``).
+        """The points lying on an edge of a B-rep surface (within ``tol``).
 
         Returns
         -------
