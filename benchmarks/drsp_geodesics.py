@@ -16,7 +16,8 @@ the mean patch area against the exact disc area of a hole's bore (r = 2).
 ``--real-parts 1:5 0:8 2:7 1:8`` adds one row per hull ``SEED:K`` of
 ``benchmarks/real_part_hulls.py --seed SEED`` (its hull number ``K``: real CAD parts crossing
 into each other): the DRSP stage's wall seconds (best of ``--repeat``, each on a fresh union
-result, so no sampler or grid is reused), the handles, warnings and patch areas.
+result, so no sampler or grid is reused), the handles, warnings and patch areas, and the
+largest relative change of the (sorted) areas when the inputs are reversed (one more run).
 
 ``--ladder`` adds the ladder of five bars of different heights (genus 2, the scene of
 ``tests/stages/test_drsp_crossing.py``), whose patches over the union's rims cross two bars:
@@ -137,9 +138,10 @@ def ladder_row(repeat: int) -> tuple[float, int, list[float]]:
     return best, len(notes), sorted(p.area for p in patches)
 
 
-def real_part_rows(hulls: list[str], repeat: int) -> Iterator[tuple[str, str, int, float, int, list[float]]]:
+def real_part_rows(hulls: list[str], repeat: int) -> Iterator[tuple[str, str, int, float, int, list[float], float]]:
     """Per ``SEED:K``: (hull, parts, handles, best wall seconds of the DRSP stage, warnings,
-    patch areas)."""
+    patch areas, the largest relative change of the sorted areas with the inputs reversed;
+    inf when the number of patches changes)."""
     import warnings
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -158,7 +160,10 @@ def real_part_rows(hulls: list[str], repeat: int) -> Iterator[tuple[str, str, in
                 t0 = time.perf_counter()
                 patches, notes = span_union(res, surfaces)
                 best = min(best, time.perf_counter() - t0)
-        yield hull, names, len(patches), best, len(notes), [p.area for p in patches]
+            back, _ = span_union(unite(surfaces[::-1]), surfaces[::-1])
+        ours, theirs = sorted(p.area for p in patches), sorted(p.area for p in back)
+        change = max((abs(a - b) / abs(a) for a, b in zip(ours, theirs)), default=0.0) if len(ours) == len(theirs) else float("inf")
+        yield hull, names, len(patches), best, len(notes), [p.area for p in patches], change
 
 
 def main() -> None:
@@ -171,10 +176,11 @@ def main() -> None:
     args = parser.parse_args()
     print(f"package: {Path(sys.modules['concavehull_nurbs'].__file__).parent}")
     if args.real_parts:
-        print("| hull (seed:#) | parts | handles | DRSP stage s | s per handle | warnings | areas |\n|---|---|---|---|---|---|---|")
-        for hull, names, n, t, warned, areas in real_part_rows(args.real_parts, args.repeat):
+        print("| hull (seed:#) | parts | handles | DRSP stage s | s per handle | warnings | areas | reversed: relative change |\n"
+              "|---|---|---|---|---|---|---|---|")
+        for hull, names, n, t, warned, areas, change in real_part_rows(args.real_parts, args.repeat):
             print(f"| {hull} | {names} | {n} | {t:.2f} | {t / max(n, 1):.2f} | {warned} | "
-                  f"{', '.join(f'{a:.12g}' for a in areas)} |", flush=True)
+                  f"{', '.join(f'{a:.12g}' for a in areas)} | {change:.2e} |", flush=True)
     if not args.plates_only:
         print("| scene | handles | s per handle | area | reversed: relative change |")
         print("|---|---|---|---|---|")

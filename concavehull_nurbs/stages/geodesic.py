@@ -555,7 +555,21 @@ def shortest_path(
     size = float(size if size is not None else sampler.size)
     if n < 3:
         return GeodesicPath(x, _length(x), 0, True)
+    if _backwards(x[0], x[-1], size):  # solved from the same end either way round
+        path = _descent(sampler, x[::-1].copy(), others, slack, size, iterations)
+        path.points = path.points[::-1].copy()
+        return path
     return _descent(sampler, x, others, slack, size, iterations)
+
+
+def _backwards(start: FloatArray, end: FloatArray, size: float) -> bool:
+    """Whether ``end`` comes before ``start`` in the order the geodesics are solved in (by
+    coordinates rounded to 1e-9 of the model size): a path and its reverse are the same
+    problem, solved the same way, so the result does not depend on which end the caller
+    names first (the discrete problem's choices, such as which vertex passes an edge first,
+    follow the vertices' order)."""
+    a, b = (tuple(np.round(np.asarray(q, float) / size, 9)) for q in (start, end))
+    return b < a
 
 
 def _descent(
@@ -873,8 +887,13 @@ def geodesic(
         On the exact surface (end points as given); None when the allowed region does not
         connect the two points.
     """
-    rough = grid.rough_path(np.asarray(start, float), np.asarray(end, float), others, slack)
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    flip = _backwards(start, end, float(size if size is not None else surface.size))
+    if flip:  # the grid path too from the same end either way round
+        start, end = end, start
+    rough = grid.rough_path(start, end, others, slack)
     if rough is None:
         return None
     x = resample(rough, n_points)
-    return shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
+    points = shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
+    return points[::-1].copy() if flip else points

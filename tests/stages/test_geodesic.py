@@ -387,6 +387,10 @@ def test_a_path_folded_along_an_edge_unfolds_to_the_exact_geodesic_whichever_fac
         assert abs(path.points[1 + rows[0], 0] - crossing) < 2.5 / 63
     assert paths[1].length == pytest.approx(paths[0].length, rel=1e-12)
     assert np.allclose(paths[0].points, paths[1].points, atol=1e-9)
+    # the path asked for the other way round is the same path (the discrete problem's choices
+    # follow the vertices' order, so both are solved from the same end)
+    back = shortest_path(SurfaceSampler(block), bent[::-1], size=4.6)
+    assert np.array_equal(back.points[::-1], paths[0].points)
 
 
 @pytest.mark.occt
