@@ -357,8 +357,8 @@ def _descent(
     tried: set[int] = set()  # held vertices whose crossing was moved in vain (since the path last shortened)
     for it in range(1, iterations + 1):
         if sampler.surface.edges:
-            hold_crossings(verts, full(verts.points), active, 1e-9 * size)
-            faces_on_edges(verts, full(verts.points), active, size)
+            lying = hold_crossings(verts, full(verts.points), active, 1e-9 * size)
+            faces_on_edges(verts, full(verts.points), active, lying)
         skl = verts.derivatives()
         pts = skl[:, 0, 0]
         jac = np.stack([skl[:, 1, 0], skl[:, 0, 1]], axis=2)  # (m, 3, 2)

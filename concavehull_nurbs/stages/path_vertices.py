@@ -115,9 +115,12 @@ def edge_derivatives(edge: EdgeCurve, t: FloatArray) -> tuple[FloatArray, FloatA
     return x, d1 + d2 * (t - c)[:, None], d2
 
 
-def hold_crossings(verts: PathVertices, path: FloatArray, active: np.ndarray, tol: float) -> None:
+def hold_crossings(
+    verts: PathVertices, path: FloatArray, active: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray, FloatArray]:
     """Hold a vertex on the edge where the path passes between two faces of a B-rep (updated
-    in place).
+    in place); returns the free vertices lying on an edge (``SurfaceSampler.on_edges``: their
+    indices, edges and parameters), for :func:`faces_on_edges`.
 
     Between two free vertices on faces that share an edge, the segment cuts across the edge
     (a chord through or over the solid) and nothing couples the path's directions on the two
@@ -139,8 +142,10 @@ def hold_crossings(verts: PathVertices, path: FloatArray, active: np.ndarray, to
                 or around[0] == around[1] or not set(around) <= faces):
             verts.release(np.array([j]))
     free = np.flatnonzero(verts.edge < 0)
+    rows, edges, t_on = s.on_edges(verts.points[free], tol)
+    lying = (free[rows], edges, t_on)
     on_edge = np.zeros(m, dtype=bool)
-    on_edge[free[s.on_edges(verts.points[free], tol)[0]]] = True
+    on_edge[lying[0]] = True
     i = 0
     while i < m - 1:
         j = i + 1
@@ -167,6 +172,7 @@ def hold_crossings(verts: PathVertices, path: FloatArray, active: np.ndarray, to
         verts.uv[k] = (t, 0.0)
         verts.points[k] = q
         i = j + 1
+    return lying
 
 
 def shift_crossings(verts: PathVertices, path: FloatArray, active: np.ndarray, skip: set[int]) -> int | None:
@@ -244,9 +250,11 @@ def shift_crossings(verts: PathVertices, path: FloatArray, active: np.ndarray, s
     return None
 
 
-def faces_on_edges(verts: PathVertices, path: FloatArray, active: np.ndarray, size: float) -> None:
-    """Put the free vertices lying on an edge of a B-rep on the face that the descent of the
-    energy leads into (updated in place).
+def faces_on_edges(verts: PathVertices, path: FloatArray, active: np.ndarray,
+                   lying: tuple[np.ndarray, np.ndarray, FloatArray]) -> None:
+    """Put the free vertices lying on an edge of a B-rep (``lying``: their indices, edges and
+    parameters, from :func:`hold_crossings`) on the face that the descent of the energy leads
+    into (updated in place).
 
     A vertex on an edge has the parameters of one of its faces, and Newton's method moves it
     within that face only: where the descent ``x_{i-1} + x_{i+1} - 2 x_i`` points into the
@@ -255,11 +263,11 @@ def faces_on_edges(verts: PathVertices, path: FloatArray, active: np.ndarray, si
     the smallest angle with the descent, its own kept unless another is strictly better.
     """
     s = verts.sampler
-    free = np.flatnonzero((active < 0) & (verts.edge < 0))
-    rows, edges, t = s.on_edges(verts.points[free], 1e-9 * size)
+    rows, edges, t = lying
+    keep = (active[rows] < 0) & (verts.edge[rows] < 0)
+    rows, edges, t = rows[keep], edges[keep], t[keep]
     if not len(rows):
         return
-    rows = free[rows]
     descent = path[:-2][rows] + path[2:][rows] - 2.0 * verts.points[rows]
     for e in np.unique(edges):
         sel = edges == e

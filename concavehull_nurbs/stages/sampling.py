@@ -373,13 +373,13 @@ class SurfaceSampler:
 
     def closest_on_edge(self, e: int, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``points`` on edge
-        ``e`` (from its nearest sample, :meth:`_edge_params`)."""
+        ``e`` (from its nearest of :meth:`_edge_samples`, :meth:`_edge_params`)."""
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        edge = self.surface.edges[e]
-        t = np.linspace(*edge.domain, EDGE_SAMPLES)
-        q = edge.evaluate(t)
+        tree, owner, params, _ = self._edge_samples()
+        mine = owner == e
+        q, t = tree.data[mine], params[mine]
         near = np.argmin(((x[:, None, :] - q[None]) ** 2).sum(axis=2), axis=1)
-        return self._edge_params(edge, x, t[near])
+        return self._edge_params(self.surface.edges[e], x, t[near])
 
     def edge_sides(self, edge: EdgeCurve, t: FloatArray, foot: FloatArray) -> list[tuple[int, FloatArray, FloatArray]]:
         """The faces across an edge at its points ``foot (m, 3)`` (parameters ``t (m,)``).
