@@ -507,6 +507,7 @@ def face_outside(face: TopoDS_Shape, solids: Sequence[TopoDS_Shape]) -> list[Top
     """
     try:
         op = _boolean(BRepAlgoAPI_Cut(), face, solids)
+        op.SetRunParallel(True)  # the face against many faces of the solids: their pairs in parallel
         op.Build()
         if not op.IsDone():
             raise GeometryKernelError("OCCT could not cut a face by solids")

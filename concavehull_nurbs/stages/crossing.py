@@ -11,7 +11,10 @@ in a face) is not. Section points within a band of width ``drsp_clearance`` (rel
 patch's size) of the patch's boundary are ignored for the inputs of its own component: the
 boundary lies on their surfaces by construction, and its B-spline fit may dip into them by the
 fit error. Where no section curve crosses, the patch's interior is on one side of each input's
-surface; three interior points classified against the solid tell which.
+surface; three interior points classified against the solid tell which. Whether a candidate
+patch clears is first asked of a grid of its interior points (away from that band): one of
+them surely deep inside an input (the side of the input's triangulation, far from it) is a
+crossing the sections would find, and they are not cut.
 """
 from __future__ import annotations
 
@@ -41,6 +44,8 @@ PROBES = np.array([[0.5, 0.5], [0.25, 0.5], [0.75, 0.5]])
 EDGE_MARGIN = 1e-2
 #: samples per boundary curve for the distances of section points to the boundary
 BOUNDARY_SAMPLES = 513
+#: probe points per parameter direction of a patch asked whether it clears, before its sections
+INTERIOR_PROBES = 9
 
 
 def _segment_distance(points: FloatArray, poly: FloatArray) -> FloatArray:
@@ -65,12 +70,19 @@ class CrossingTest:
     surfaces : mapping
         ``input -> ClosedSurface`` of every input a patch may cross (the kept inputs).
     t : Tolerance
+    samplers : mapping, optional
+        ``input -> SurfaceSampler`` (the union stage's, built on demand): with them a patch
+        asked only whether it clears is first probed at points of its interior, and one of
+        them found deep inside an input (:meth:`SurfaceSampler.surely_inside`, no OCCT)
+        decides without the sections. Only samplers already built are used.
     """
 
-    def __init__(self, surfaces: Mapping[int, "object"], t: Tolerance) -> None:
+    def __init__(self, surfaces: Mapping[int, "object"], t: Tolerance,
+                 samplers: Mapping[int, SurfaceSampler] | None = None) -> None:
         self._surfaces = surfaces
         self._t = t
         self._index: dict[int, FaceIndex] = {}
+        self._samplers = samplers
 
     def solid(self, k: int):
         """Input ``k``'s OCCT solid (the one :meth:`faces` indexes)."""
@@ -97,8 +109,10 @@ class CrossingTest:
             inside the union though on the boundary of every member (on a face where two
             members touch) crosses the members it is not outside of.
         first : bool
-            Stop at the first input crossed (whether the patch clears, not which it crosses).
-            The faces of an input are cut one by one, up to the first crossing.
+            Stop at the first input found crossed (whether the patch clears, not which inputs
+            it crosses): then one input, not necessarily the lowest. The patch is first probed
+            at interior points (:meth:`_probed_inside`), then the faces of an input are cut
+            one by one, up to the first crossing.
         """
         t = self._t
         net = patch.ctrlw[..., :3].reshape(-1, 3)
@@ -107,7 +121,12 @@ class CrossingTest:
         band = t.drsp_clearance * psize
         grow = max(t.linear, 1e-9 * psize)
         faces: dict[bool, object] = {}  # the patch's face: shrunk (members) or whole (others)
-        boundary = None
+        s = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
+        boundary = [patch.evaluate(np.column_stack([s, np.full_like(s, v)])) for v in (0.0, 1.0)]
+        if first:
+            found = self._probed_inside(patch, lo - grow, hi + grow, boundary, band)
+            if found is not None:
+                return [found]
         crossed = []
         for k in sorted(self._surfaces):
             box = self._surfaces[k].bounding_box
@@ -120,9 +139,6 @@ class CrossingTest:
             member = k in members
             if member not in faces:
                 faces[member] = interior_face(patch.patch_data, EDGE_MARGIN if member else 0.0, tol=t.linear)
-            if boundary is None:
-                s = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
-                boundary = [patch.evaluate(np.column_stack([s, np.full_like(s, v)])) for v in (0.0, 1.0)]
             for j in near:  # face by face: a crossing found on one face decides
                 samples = section_samples(faces[member], index, [j])
                 keep = np.ones(len(samples), dtype=bool)
@@ -142,6 +158,36 @@ class CrossingTest:
             if int(union.states(probe, tol=t.linear)[0]) > 0:
                 crossed = [k for k in sorted(members) if int(self.faces(k).states(probe, tol=t.linear)[0]) >= 0]
         return crossed
+
+    def _probed_inside(self, patch: "DrspPatch", lo: FloatArray, hi: FloatArray, boundary: list[FloatArray],
+                       band: float) -> int | None:
+        """An input (the lowest) deep inside which lies one of the patch's interior probe
+        points, or None.
+
+        The probes are a :data:`INTERIOR_PROBES` x :data:`INTERIOR_PROBES` grid of the patch's
+        parameters, those farther than ``band`` from its boundary ``boundary`` (two polylines);
+        an input is asked only when its box meets the patch's box ``lo, hi`` and its sampler
+        exists. Such a point inside an input is a crossing the sections would find: the
+        patch enters the solid there, and away from the band that the sections of its own
+        component's inputs leave out.
+        """
+        if self._samplers is None:
+            return None
+        ready = getattr(self._samplers, "built", None)
+        g = (np.arange(INTERIOR_PROBES) + 0.5) / INTERIOR_PROBES
+        st = np.column_stack([np.repeat(g, INTERIOR_PROBES), np.tile(g, INTERIOR_PROBES)])
+        pts = patch.evaluate(st)
+        pts = pts[np.minimum(*(_segment_distance(pts, b) for b in boundary)) > band]
+        if not len(pts):
+            return None
+        for k in sorted(self._surfaces):
+            box = self._surfaces[k].bounding_box
+            if np.any(box[0] > hi) or np.any(box[1] < lo):
+                continue
+            if (ready(k) if ready is not None else k in self._samplers) and np.any(
+                    self._samplers[k].surely_inside(pts, self._t.linear)):
+                return k
+        return None
 
     def _interior_inside(self, patch: "DrspPatch", index: FaceIndex) -> bool:
         """Whether the patch's interior (no section curve crossing it) lies inside the solid:

@@ -229,9 +229,19 @@ def _farthest_pair(points: FloatArray, chunk: int = 2048) -> tuple[int, int]:
 
     Pairs within a relative ``1e-9`` of the largest distance tie; of those the pair with the
     smallest coordinates (rounded to 12 digits, the smaller point first) is taken, so the
-    choice depends only on the point set. Memory is bounded: ``(chunk, n)`` squared distances
-    at a time.
+    choice depends only on the point set. Only the points far enough from the centroid to be
+    in such a pair are compared (``|p - c| >= D (1 - 1e-9) - R``, with ``R`` the largest
+    distance from the centroid and ``D`` a pair's distance known: no pair of a point nearer
+    reaches ``D``). Memory is bounded: ``(chunk, n)`` squared distances at a time.
     """
+    radius = np.linalg.norm(points - points.mean(axis=0), axis=1)
+    a = int(np.argmax(radius))
+    known = float(np.max(np.linalg.norm(points - points[a], axis=1)))
+    reach = known * (1 - 1e-9) - float(radius[a]) - 1e-12 * (known + float(radius[a]))
+    keep = np.flatnonzero(radius >= reach)
+    if len(keep) < len(points):
+        i, j = _farthest_pair(points[keep], chunk)
+        return int(keep[i]), int(keep[j])
     n = len(points)
     blocks = [(lo, cdist(points[lo : lo + chunk], points, "sqeuclidean")) for lo in range(0, n, chunk)] if n > chunk else None
     if blocks is None:
@@ -493,7 +503,7 @@ def span_handles(
 
     t = as_tolerance(tol)
     if crossing is None:
-        crossing = CrossingTest({k: surfaces[k] for k in kept}, t)
+        crossing = CrossingTest({k: surfaces[k] for k in kept}, t, samplers)
     members = list(component.inputs)
     box = np.array([surfaces[m].bounding_box for m in members])
     size = float(np.linalg.norm(box[:, 1].max(axis=0) - box[:, 0].min(axis=0)))
@@ -673,7 +683,7 @@ def span_union(union: "UnionResult", surfaces: Sequence[ClosedSurface], *, tol: 
             if crossing is None:  # shared by the components (OCCT is loaded only when there are handles)
                 from .crossing import CrossingTest
 
-                crossing = CrossingTest({k: surfaces[k] for k in union.kept}, t)
+                crossing = CrossingTest({k: surfaces[k] for k in union.kept}, t, union.samplers)
             found, more = span_handles(comp, index, surfaces, union.kept, union.samplers, tol=t, crossing=crossing)
             patches.extend(found)
             notes.extend(more)

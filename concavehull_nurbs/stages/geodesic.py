@@ -61,6 +61,9 @@ STEP_TOL = 1e-10
 WARM_NEWTON = 5
 #: relative (to the model size) residual of a point on an intersection curve
 CURVE_TOL = 1e-14
+#: a Newton step of the curve point this small (relative to the patches' parameter ranges) while
+#: the surfaces' points are still apart: the iteration is held at a domain's border, off the curve
+STALL = 1e-12
 
 
 @dataclass
@@ -493,8 +496,14 @@ def curve_point(
             step = np.linalg.solve(jac, -res)
         except np.linalg.LinAlgError:
             return None
-        ua = sa._wrap((ua + step[:2])[None], ka)[0]
-        ub = sb._wrap((ub + step[2:])[None], kb)[0]
+        ua_next = sa._wrap((ua + step[:2])[None], ka)[0]
+        ub_next = sb._wrap((ub + step[2:])[None], kb)[0]
+        if np.array_equal(ua_next, ua) and np.array_equal(ub_next, ub):
+            break  # held at the domains' borders: every further iteration would be the same
+        if np.linalg.norm(res[:3]) > 1e-9 * size and max(
+                float(np.max(np.abs(ua_next - ua) / _span(sa, ka))), float(np.max(np.abs(ub_next - ub) / _span(sb, kb)))) <= STALL:
+            return None  # held off the curve at a domain's border (the curve leaves the face there)
+        ua, ub = ua_next, ub_next
     pt = sa.surface.evaluate(ua[None], ka)[0]
     if np.linalg.norm(pt - sb.surface.evaluate(ub[None], kb)[0]) > 1e-9 * size:
         return None
@@ -504,6 +513,12 @@ def curve_point(
     db = sb.surface.derivatives(ub[None], 1, kb)[0]
     tan = np.cross(np.cross(da[1, 0], da[0, 1]), np.cross(db[1, 0], db[0, 1]))
     return pt, tan / np.linalg.norm(tan), (ka, ua, kb, ub)
+
+
+def _span(sampler: SurfaceSampler, k: int) -> FloatArray:
+    """The parameter ranges ``(2,)`` of patch ``k``."""
+    dom = sampler.surface.data[k].domain
+    return dom[:, 1] - dom[:, 0]
 
 
 def _chain(points: FloatArray) -> float:

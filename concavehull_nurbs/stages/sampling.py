@@ -545,6 +545,10 @@ class SurfaceSampler:
         segment between them (radii adding up to its length) are on the same side, so each
         group of points connected by such pairs takes the verdict of its point farthest from
         the surface. ``radius (m,)`` is the points' :meth:`clearance` when the caller has it.
+
+        Fewer than :data:`SHARED_SIGNS_FROM` points share no balls; once the solid's
+        triangulation exists (made for many points, or for the coarse test of :meth:`inside`),
+        those far from it take its side (:meth:`_shared_verdicts`), the others go to OCCT.
         """
         tol = 1e-9 * self.size
         if self._classifier is None:
@@ -553,7 +557,9 @@ class SurfaceSampler:
             self._classifier = occ.PointClassifier(occ.shape_from_bytes(self.surface.brep))
         clf = self._classifier
         if len(x) < SHARED_SIGNS_FROM:
-            return clf.inside(x, tol=tol)
+            if self._mesh is None:  # a few points: not worth a triangulation of the solid
+                return clf.inside(x, tol=tol)
+            return self._shared_verdicts(x, None, tol)
         if radius is None:
             radius = self.clearance(x)
         if radius is None:
@@ -569,13 +575,14 @@ class SurfaceSampler:
             return self._shared_verdicts(x[reps], radius[reps], tol)[group]
         return self._shared_verdicts(x, radius, tol)
 
-    def _shared_verdicts(self, x: FloatArray, radius: FloatArray, tol: float) -> NDArray[np.bool_]:
-        """OCCT's verdicts for ``x (m, 3)``, shared within the surface-free balls ``radius (m,)``.
+    def _shared_verdicts(self, x: FloatArray, radius: FloatArray | None, tol: float) -> NDArray[np.bool_]:
+        """OCCT's verdicts for ``x (m, 3)``, shared within the surface-free balls ``radius (m,)``
+        (None: not shared).
 
         The points farther than :data:`MESH_SIGN_MARGIN` times its deflection from a
-        triangulation of the solid take the side of that closed mesh (its winding number,
-        ``igl.fast_winding_number``, within 0.25 of 0 or 1): the mesh lies within its
-        deflection of the surface, so no face passes between a point and the mesh's side.
+        triangulation of the solid take the side of that closed mesh (its winding number
+        within 0.25 of 0 or 1): the mesh lies within its deflection of the surface, so no face
+        passes between a point and the mesh's side.
         """
         clf = self._classifier
         out = np.zeros(len(x), dtype=bool)
@@ -584,6 +591,10 @@ class SurfaceSampler:
         sure = far & (np.abs(w - 0.5) > 0.25)
         out[sure] = w[sure] > 0.5
         known[sure] = True
+        if radius is None:
+            if not known.all():
+                out[~known] = clf.inside(x[~known], tol=tol)
+            return out
         tree = cKDTree(x)
         for i in np.lexsort((np.arange(len(x)), -radius)):
             if known[i]:
@@ -608,35 +619,66 @@ class SurfaceSampler:
             w[far] = self._mesh_winding(x[far])
         return far, w
 
-    def _triangulation(self) -> tuple[FloatArray, NDArray[np.int64]]:
+    def _triangulation(self) -> tuple[FloatArray, NDArray[np.int64], object, object]:
         """Vertices ``(v, 3)`` and triangles ``(t, 3)`` of the B-rep solid, deflection
-        :data:`MESH_SIGN_DEFLECTION` of the size (made once)."""
+        :data:`MESH_SIGN_DEFLECTION` of the size, with libigl's trees over them for distances
+        (``igl.AABB``) and winding numbers (``igl.FastWindingNumberBVH``); made once."""
+        import igl
+
         from ..kernel import occ
 
         if self._mesh is None:
             verts, tris, _ = occ.triangulate(occ.shape_from_bytes(self.surface.brep),
                                              deflection=MESH_SIGN_DEFLECTION * self.size, angle=0.5)
-            self._mesh = (np.ascontiguousarray(verts, dtype=np.float64), np.ascontiguousarray(tris, dtype=np.int64))
+            verts = np.ascontiguousarray(verts, dtype=np.float64)
+            tris = np.ascontiguousarray(tris, dtype=np.int64)
+            boxes = igl.AABB()
+            boxes.init(verts, tris)
+            winding = igl.FastWindingNumberBVH()
+            winding.init(verts, tris)
+            self._mesh = (verts, tris, boxes, winding)
         return self._mesh
 
     def _mesh_distance(self, x: FloatArray) -> FloatArray:
         """Distances ``(m,)`` of points to :meth:`_triangulation`."""
-        import igl
-
         if not len(x):
             return np.zeros(0)
-        verts, tris = self._triangulation()
-        sq, _, _ = igl.point_mesh_squared_distance(np.ascontiguousarray(x, dtype=np.float64), verts, tris)
+        verts, tris, boxes, _ = self._triangulation()
+        sq, _, _ = boxes.squared_distance(verts, tris, np.ascontiguousarray(x, dtype=np.float64))
         return np.sqrt(np.asarray(sq, dtype=float))
 
     def _mesh_winding(self, x: FloatArray) -> FloatArray:
         """Winding numbers ``(m,)`` of :meth:`_triangulation` about points (1 inside, 0 outside)."""
-        import igl
-
         if not len(x):
             return np.zeros(0)
-        verts, tris = self._triangulation()
-        return np.asarray(igl.fast_winding_number(verts, tris, np.ascontiguousarray(x, dtype=np.float64)), dtype=float)
+        winding = self._triangulation()[3]
+        return np.asarray(winding.winding_number(np.ascontiguousarray(x, dtype=np.float64)), dtype=float)
+
+    def surely_inside(self, points: ArrayLike, depth: float) -> NDArray[np.bool_]:
+        """True ``(m,)`` for points known, without OCCT, to lie deeper than ``depth`` inside.
+
+        A False says nothing. For an untrimmed surface the signed distance decides; for a
+        trimmed B-rep surface a point is inside when it lies farther than ``depth`` and than
+        :data:`MESH_SIGN_MARGIN` deflections from the solid's triangulation and the mesh's
+        winding number about it exceeds 3/4 (the verdicts :meth:`_shared_verdicts` takes from
+        the mesh).
+        """
+        x = np.atleast_2d(np.asarray(points, dtype=float))
+        box = self.surface.control_box
+        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
+        centre, radius = self.surface.bounding_sphere
+        near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
+        out = np.zeros(len(x), dtype=bool)
+        rows = np.flatnonzero(near)
+        if not len(rows):
+            return out
+        if self.surface.brep is None:
+            out[rows] = self.signed_distance(x[rows]) < -depth
+            return out
+        deep = self._mesh_distance(x[rows]) > max(depth, MESH_SIGN_MARGIN * MESH_SIGN_DEFLECTION * self.size)
+        rows = rows[deep]
+        out[rows] = self._mesh_winding(x[rows]) > 0.75
+        return out
 
     def clearance(self, points: ArrayLike) -> FloatArray | None:
         """A lower bound ``(m,)`` of the distance from each point to the surface, or None when

@@ -95,6 +95,10 @@ class _OnDemand(Mapping):
     def surface(self, k: int) -> ClosedSurface:
         return self._surfaces[k]
 
+    def built(self, k: int) -> bool:
+        """Whether input ``k``'s object has been built."""
+        return k in self._built
+
     def __getitem__(self, k: int):
         if k not in self._built:
             if k not in self._keys:

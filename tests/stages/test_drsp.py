@@ -215,3 +215,35 @@ def test_other_cut_points_are_tried_nearest_first_whatever_their_order():
     for perm in ([3, 2, 1, 0], [1, 3, 0, 2]):  # ties broken by the coordinates: any order in
         again = _by_chain_length([cuts[k] for k in perm])
         assert all(np.array_equal(np.array(a), np.array(b)) for a, b in zip(again, ordered))
+
+
+def _farthest_by_all_pairs(points):
+    """The farthest pair of ``points`` by every pair: ties within a relative 1e-9 of the largest
+    distance, the smallest rounded coordinates (the smaller point first)."""
+    d = np.linalg.norm(points[:, None] - points[None], axis=2)
+    far = d.max()
+    best = None
+    for i, j in zip(*np.nonzero(np.triu(d >= far * (1 - 1e-9), 1))):
+        a, b = tuple(np.round(points[i], 12)), tuple(np.round(points[j], 12))
+        key, pair = (a + b, (int(i), int(j))) if a <= b else (b + a, (int(j), int(i)))
+        if best is None or key < best[0]:
+            best = (key, pair)
+    return best[1]
+
+
+@pytest.mark.parametrize("kind", ["circle", "ellipse", "grid", "cloud"])
+def test_farthest_pair_of_a_rim_is_the_one_of_all_pairs(kind):
+    # the farthest pair compares only points far enough from the centroid: the same pair as
+    # all pairs compared, ties (a circle, points on a coarse grid) broken the same way
+    from concavehull_nurbs.stages.drsp import _farthest_pair
+
+    rng = np.random.default_rng(7)
+    for n in (5, 64, 700):
+        t = np.sort(rng.uniform(0.0, 2.0 * np.pi, n))
+        points = {
+            "circle": np.column_stack([np.cos(t), np.sin(t), np.zeros(n)]),
+            "ellipse": np.column_stack([3 * np.cos(t), np.sin(t), 0.1 * np.sin(2 * t)]),
+            "grid": np.round(rng.uniform(-1.0, 1.0, (n, 3)), 1),
+            "cloud": rng.normal(size=(n, 3)) * [2.0, 1.0, 0.5],
+        }[kind]
+        assert _farthest_pair(points) == _farthest_by_all_pairs(points)

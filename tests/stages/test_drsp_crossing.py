@@ -441,3 +441,40 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     assert all(found)  # no cycle whose loops are not joined on the union's boundary
     assert all(p.cut_by == () for p in patches)
     _assert_clear(res, patches, surfaces)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("brep", [False, True])
+def test_a_patch_asked_whether_it_clears_is_probed_before_it_is_cut(monkeypatch, brep):
+    # a lens through a unit ball (exact sphere, or the same ball as a cadquery B-rep): asked
+    # only whether it clears, the patch is found crossing at an interior point deep inside
+    # the ball, without any section; a lens beside the ball clears, and the sections say so
+    # (the probes never decide that a patch clears); the answers are the exact test's
+    from concavehull_nurbs.stages import crossing
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+
+    ball = chn.from_cadquery(cq.Workplane().sphere(1.0))[0] if brep else shapes.sphere((0.0, 0.0, 0.0), 1.0)
+    cut = []
+    sections = crossing.section_samples
+
+    def counted(*args, **kw):
+        cut.append(1)
+        return sections(*args, **kw)
+
+    monkeypatch.setattr(crossing, "section_samples", counted)
+    through = _lens_patch(2.5, 0.3)
+    from concavehull_nurbs.stages.ruled import ruled_patch
+
+    x = np.linspace(-3.0, 3.0, 61)
+    bulge = 0.4 * np.sin(np.pi * (x + 3.0) / 6.0)
+    beside = ruled_patch(np.column_stack([x, 0.9 + bulge, np.full_like(x, 0.9)]),
+                         np.column_stack([x, 0.9 - bulge, np.full_like(x, 0.9)]))  # 0.03 off the ball
+    probed = CrossingTest({0: ball}, Tolerance(), {0: SurfaceSampler(ball)})
+    assert probed.crossed(through, [1], first=True) == [0]
+    assert cut == []
+    exact = CrossingTest({0: ball}, Tolerance())
+    assert exact.crossed(through, [1], first=True) == [0]
+    assert cut  # the sections found it there
+    cut.clear()
+    assert probed.crossed(beside, [1], first=True) == [] == exact.crossed(beside, [1], first=True)
+    assert cut

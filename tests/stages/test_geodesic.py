@@ -105,6 +105,33 @@ def test_curve_point_lies_on_the_circle_of_two_spheres():
     assert abs(tan[0]) <= 1e-9 and abs(np.hypot(pt[1], pt[2]) * tan @ (pt - [x0, 0, 0])) <= 1e-9
 
 
+def test_curve_points_off_a_face_are_given_up_when_newton_is_held_at_its_border(monkeypatch):
+    # a ball of radius 1.2 on the top face of a 2 x 2 x 2 box: its circle on the top leaves
+    # the face through the face's edges; Newton started from points of the circle beyond the
+    # face stops at the face's parameter border, off the curve, and is given up there
+    # instead of after all its iterations: the same answers, fewer evaluations
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages import geodesic
+
+    (box,) = chn.from_cadquery(cq.Workplane().box(2, 2, 2))
+    sa, sb = SurfaceSampler(box), SurfaceSampler(shapes.sphere((0.0, 0.0, 1.0), 1.2))
+    calls = []
+    derivatives = box.derivatives
+    monkeypatch.setattr(box, "derivatives", lambda *a, **k: calls.append(1) or derivatives(*a, **k))
+    answers = {}
+    for stall in (geodesic.STALL, 0.0):  # 0: every iteration run
+        monkeypatch.setattr(geodesic, "STALL", stall)
+        calls.clear()
+        got = [curve_point(sa, sb, np.array([1.2 * np.cos(a), 1.2 * np.sin(a), 1.0]), size=3.0)
+               for a in np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)]
+        answers[stall] = ([None if g is None else g[0] for g in got], len(calls))
+    (fast, n_fast), (full, n_full) = answers.values()
+    assert 0 < sum(g is None for g in fast) < len(fast)
+    assert all((a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b)) for a, b in zip(fast, full))
+    assert n_fast < 0.8 * n_full
+
+
 def test_cut_points_are_the_closest_pair_of_two_exact_loops():
     a = SurfaceSampler(shapes.sphere((0, 0, 0), 1.0))
     b = SurfaceSampler(shapes.sphere((1.2, 0, 0), 0.5))

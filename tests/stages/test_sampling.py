@@ -282,3 +282,28 @@ def test_a_foot_on_an_edge_takes_the_face_its_point_lies_over(swapped):
     assert block.normals(uv[:1], int(patch[0]))[0] == pytest.approx([0.0, -1.0, 0.0], abs=1e-9)
     assert block.normals(uv[1:], int(patch[1]))[0] == pytest.approx([0.0, 0.0, 1.0], abs=1e-9)
     assert np.allclose(np.vstack([block.evaluate(uv[i : i + 1], int(patch[i])) for i in range(2)]), foot, atol=1e-9)
+
+
+@pytest.mark.occt
+def test_a_few_points_take_the_side_of_the_triangulation_once_it_exists():
+    # fewer points than share verdicts along balls: OCCT classifies each of them until the
+    # solid's triangulation exists; then those farther than 4 deflections from it take its
+    # side, and the verdicts stay OCCT's; points deep inside are known so without OCCT
+    part = _nut()
+    (surface,) = chn.from_cadquery(part)
+    rng = np.random.default_rng(5)
+    lo, hi = np.asarray(surface.bounding_box)
+    pts = lo + rng.uniform(size=(60, 3)) * (hi - lo)
+    samples, _, _ = surface.sample(8)
+    pts = np.vstack([pts, samples[:20] + 1e-6 * rng.normal(size=(20, 3))])  # some on the faces
+    sampler = SurfaceSampler(surface)
+    classify, calls = _counted_classifier(sampler)
+    expected = classify(pts, tol=1e-9 * sampler.size)
+    assert np.array_equal(sampler._classified_inside(pts), expected)
+    assert sum(calls) == len(pts)
+    calls.clear()
+    sampler._triangulation()
+    assert np.array_equal(sampler._classified_inside(pts), expected)
+    assert 20 <= sum(calls) < 40  # the points on the faces, and the few others near them
+    sure = sampler.surely_inside(pts, 1e-3)
+    assert np.all(expected[sure]) and sure.sum() >= 0.8 * expected[:60].sum()
