@@ -74,7 +74,7 @@ class CrossingTest:
         ``input -> SurfaceSampler`` (the union stage's, built on demand): with them a patch
         asked only whether it clears is first probed at points of its interior, and one of
         them found deep inside an input (:meth:`SurfaceSampler.surely_inside`, no OCCT)
-        decides without the sections. Only samplers already built are used.
+        decides without the sections. Only samplers (and triangulations) already made are used.
     """
 
     def __init__(self, surfaces: Mapping[int, "object"], t: Tolerance,
@@ -167,7 +167,7 @@ class CrossingTest:
         The probes are a :data:`INTERIOR_PROBES` x :data:`INTERIOR_PROBES` grid of the patch's
         parameters, those farther than ``band`` from its boundary ``boundary`` (two polylines);
         an input is asked only when its box meets the patch's box ``lo, hi`` and its sampler
-        exists. Such a point inside an input is a crossing the sections would find: the
+        (and for a B-rep, the triangulation of its solid) exists. Such a point inside an input is a crossing the sections would find: the
         patch enters the solid there, and away from the band that the sections of its own
         component's inputs leave out.
         """
@@ -185,7 +185,7 @@ class CrossingTest:
             if np.any(box[0] > hi) or np.any(box[1] < lo):
                 continue
             if (ready(k) if ready is not None else k in self._samplers) and np.any(
-                    self._samplers[k].surely_inside(pts, self._t.linear)):
+                    self._samplers[k].surely_inside(pts, self._t.linear, triangulate=False)):
                 return k
         return None
 

@@ -654,14 +654,15 @@ class SurfaceSampler:
         winding = self._triangulation()[3]
         return np.asarray(winding.winding_number(np.ascontiguousarray(x, dtype=np.float64)), dtype=float)
 
-    def surely_inside(self, points: ArrayLike, depth: float) -> NDArray[np.bool_]:
+    def surely_inside(self, points: ArrayLike, depth: float, *, triangulate: bool = True) -> NDArray[np.bool_]:
         """True ``(m,)`` for points known, without OCCT, to lie deeper than ``depth`` inside.
 
         A False says nothing. For an untrimmed surface the signed distance decides; for a
         trimmed B-rep surface a point is inside when it lies farther than ``depth`` and than
         :data:`MESH_SIGN_MARGIN` deflections from the solid's triangulation and the mesh's
         winding number about it exceeds 3/4 (the verdicts :meth:`_shared_verdicts` takes from
-        the mesh).
+        the mesh). ``triangulate=False``: nothing is known of a B-rep surface whose
+        triangulation has not been made yet (it is not made for this).
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
         box = self.surface.control_box
@@ -674,6 +675,8 @@ class SurfaceSampler:
             return out
         if self.surface.brep is None:
             out[rows] = self.signed_distance(x[rows]) < -depth
+            return out
+        if self._mesh is None and not triangulate:
             return out
         deep = self._mesh_distance(x[rows]) > max(depth, MESH_SIGN_MARGIN * MESH_SIGN_DEFLECTION * self.size)
         rows = rows[deep]

@@ -443,17 +443,34 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     _assert_clear(res, patches, surfaces)
 
 
+def _lens(x0, x1, width, y, z):
+    """A flat ruled patch in the plane ``z``: the lens between ``y +- width sin(pi (x - x0) / (x1 - x0))``."""
+    from concavehull_nurbs.stages.ruled import ruled_patch
+
+    x = np.linspace(x0, x1, 61)
+    bulge = width * np.sin(np.pi * (x - x0) / (x1 - x0))
+    return ruled_patch(np.column_stack([x, y + bulge, np.full_like(x, z)]), np.column_stack([x, y - bulge, np.full_like(x, z)]))
+
+
 @pytest.mark.occt
 @pytest.mark.parametrize("brep", [False, True])
 def test_a_patch_asked_whether_it_clears_is_probed_before_it_is_cut(monkeypatch, brep):
-    # a lens through a unit ball (exact sphere, or the same ball as a cadquery B-rep): asked
-    # only whether it clears, the patch is found crossing at an interior point deep inside
-    # the ball, without any section; a lens beside the ball clears, and the sections say so
-    # (the probes never decide that a patch clears); the answers are the exact test's
+    # a lens through a unit ball (exact), or through a 2 x 2 x 2 block with a bore of radius
+    # 0.25 (a trimmed B-rep, once its solid's triangulation exists): asked only whether it
+    # clears, the patch is found crossing at an interior point deep inside, without any
+    # section; a lens beside the ball (in the bore) clears, and the sections say so (the
+    # probes never decide that a patch clears); the answers are the exact test's
     from concavehull_nurbs.stages import crossing
     from concavehull_nurbs.stages.sampling import SurfaceSampler
 
-    ball = chn.from_cadquery(cq.Workplane().sphere(1.0))[0] if brep else shapes.sphere((0.0, 0.0, 0.0), 1.0)
+    if brep:
+        (solid,) = chn.from_cadquery(cq.Workplane().box(2, 2, 2).faces(">Z").workplane().hole(0.5))
+        assert solid.brep is not None
+        beside = _lens(-0.2, 0.2, 0.1, 0.0, 0.3)
+    else:
+        solid = shapes.sphere((0.0, 0.0, 0.0), 1.0)
+        beside = _lens(-3.0, 3.0, 0.4, 0.9, 0.9)  # 0.03 off the ball
+    through = _lens(-3.0, 3.0, 2.5, 0.0, 0.3)
     cut = []
     sections = crossing.section_samples
 
@@ -462,17 +479,16 @@ def test_a_patch_asked_whether_it_clears_is_probed_before_it_is_cut(monkeypatch,
         return sections(*args, **kw)
 
     monkeypatch.setattr(crossing, "section_samples", counted)
-    through = _lens_patch(2.5, 0.3)
-    from concavehull_nurbs.stages.ruled import ruled_patch
-
-    x = np.linspace(-3.0, 3.0, 61)
-    bulge = 0.4 * np.sin(np.pi * (x + 3.0) / 6.0)
-    beside = ruled_patch(np.column_stack([x, 0.9 + bulge, np.full_like(x, 0.9)]),
-                         np.column_stack([x, 0.9 - bulge, np.full_like(x, 0.9)]))  # 0.03 off the ball
-    probed = CrossingTest({0: ball}, Tolerance(), {0: SurfaceSampler(ball)})
+    sampler = SurfaceSampler(solid)
+    probed = CrossingTest({0: solid}, Tolerance(), {0: sampler})
+    if brep:  # the triangulation is not made for the probes
+        assert probed.crossed(through, [1], first=True) == [0]
+        assert cut and sampler._mesh is None
+        cut.clear()
+        sampler._triangulation()
     assert probed.crossed(through, [1], first=True) == [0]
     assert cut == []
-    exact = CrossingTest({0: ball}, Tolerance())
+    exact = CrossingTest({0: solid}, Tolerance())
     assert exact.crossed(through, [1], first=True) == [0]
     assert cut  # the sections found it there
     cut.clear()
