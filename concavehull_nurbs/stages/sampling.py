@@ -654,6 +654,14 @@ class SurfaceSampler:
         winding = self._triangulation()[3]
         return np.asarray(winding.winding_number(np.ascontiguousarray(x, dtype=np.float64)), dtype=float)
 
+    def _may_contain(self, x: FloatArray) -> NDArray[np.bool_]:
+        """Which points ``(m,)`` lie in the control-point box and the bounding sphere (the
+        others are outside)."""
+        box = self.surface.control_box
+        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
+        centre, radius = self.surface.bounding_sphere
+        return near & (np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius)
+
     def surely_inside(self, points: ArrayLike, depth: float, *, triangulate: bool = True) -> NDArray[np.bool_]:
         """True ``(m,)`` for points known, without OCCT, to lie deeper than ``depth`` inside.
 
@@ -665,12 +673,8 @@ class SurfaceSampler:
         triangulation has not been made yet (it is not made for this).
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        box = self.surface.control_box
-        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
-        centre, radius = self.surface.bounding_sphere
-        near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
         out = np.zeros(len(x), dtype=bool)
-        rows = np.flatnonzero(near)
+        rows = np.flatnonzero(self._may_contain(x))
         if not len(rows):
             return out
         if self.surface.brep is None:
@@ -735,10 +739,7 @@ class SurfaceSampler:
         whose use does not need more, such as the nodes of a grid path that exact tests refine.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        box = self.surface.control_box
-        near = np.all((x >= box[0]) & (x <= box[1]), axis=1)
-        centre, radius = self.surface.bounding_sphere
-        near &= np.einsum("mi,mi->m", x - centre, x - centre) <= radius * radius
+        near = self._may_contain(x)
         out = np.zeros(len(x), dtype=bool)
         if not np.any(near):
             return out
