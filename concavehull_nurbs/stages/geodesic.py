@@ -57,6 +57,10 @@ CUT_ITERATIONS = 40
 LENGTH_TOL = 1e-13
 #: relative (to the model size) vertex step under which a geodesic is converged
 STEP_TOL = 1e-10
+#: grid paths of fewer nodes (ends included) than this are crude starts: the geodesic is also
+#: solved from the chord between its ends (its vertices projected onto the surface), and the
+#: shorter converged path kept
+FEW_GRID_NODES = 8
 #: Newton steps of a closest-point query started from the previous foot of the same vertex
 WARM_NEWTON = 5
 #: relative (to the model size) residual of a point on an intersection curve
@@ -652,6 +656,11 @@ def geodesic(
     rough = grid.rough_path(start, end, others, slack)
     if rough is None:
         return None
-    x = resample(rough, n_points)
-    points = shortest_path(surface, x, others=others, slack=slack, size=size, iterations=iterations).points
+    path = shortest_path(surface, resample(rough, n_points), others=others, slack=slack, size=size, iterations=iterations)
+    if len(rough) < FEW_GRID_NODES:  # a grid path of a few nodes is a crude start: the chord too
+        chord = shortest_path(surface, np.linspace(start, end, n_points), others=others, slack=slack, size=size,
+                              iterations=iterations)
+        if chord.converged and chord.length < path.length:
+            path = chord
+    points = path.points
     return points[::-1].copy() if flip else points

@@ -462,3 +462,38 @@ def test_a_geodesic_over_a_curved_edge_has_the_length_of_the_fine_one():
     assert lengths[0] >= lengths[1] >= lengths[2] - 1e-12
     assert lengths[0] - lengths[2] < 1e-4 * lengths[2]
     assert lengths[2] > np.linalg.norm(end - start)
+
+
+@pytest.mark.occt
+@pytest.mark.parametrize("start, end", [
+    ((24.230769218750762, 35.769230751489246, -5.000000000000001), (25.215505705281046, 37.27168190499243, -3.846153846153848)),
+    ((-61.021007486047075, -46.310241891440754, 0.0), (-60.19088990856852, -44.06817588548105, 2.232261790422266)),
+])
+def test_a_short_geodesic_on_a_gear_does_not_depend_on_the_grid(monkeypatch, start, end):
+    # two points of a 53-face gear (size 349) about one grid spacing apart: the grid path has
+    # a few nodes, a crude start from which the finish reached another local geodesic for
+    # another grid (6-13 % apart for 61 and 121 nodes per direction); the chord between the
+    # ends is solved too and the shorter kept: the same geodesic for both grids, never longer
+    import warnings
+
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages import geodesic as geo
+    from concavehull_nurbs.stages.grid_path import ParameterGrid
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        (gear,) = chn.load(Path(__file__).resolve().parents[1] / "data" / "cad" / "belever_gear.step")
+    sampler = SurfaceSampler(gear)
+    start, end = np.array(start), np.array(end)
+    grids = [ParameterGrid(gear, n) for n in (61, 121)]
+
+    def lengths():
+        paths = [geo.geodesic(sampler, start, end, grid=g, n_points=64, size=349.0) for g in grids]
+        return [float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) for p in paths]
+
+    now = lengths()
+    monkeypatch.setattr(geo, "FEW_GRID_NODES", 0)  # the grid path's finish alone
+    alone = lengths()
+    assert abs(alone[0] - alone[1]) > 1e-2 * alone[1]
+    assert now[0] == pytest.approx(now[1], rel=1e-12)
+    assert now[0] <= min(alone) * (1 + 1e-12)
