@@ -59,8 +59,11 @@ LENGTH_TOL = 1e-13
 STEP_TOL = 1e-10
 #: grid paths of fewer nodes (ends included) than this are crude starts: the geodesic is also
 #: solved from the chord between its ends (its vertices projected onto the surface), and the
-#: shorter converged path kept
+#: shorter converged path kept (:data:`CHORD_GAIN`)
 FEW_GRID_NODES = 8
+#: relative length by which the chord's path must be shorter to be kept (the same geodesic from
+#: both starts ties within rounding; the grid's then stays, whichever way round it is asked)
+CHORD_GAIN = 1e-9
 #: Newton steps of a closest-point query started from the previous foot of the same vertex
 WARM_NEWTON = 5
 #: relative (to the model size) residual of a point on an intersection curve
@@ -660,7 +663,7 @@ def geodesic(
     if len(rough) < FEW_GRID_NODES:  # a grid path of a few nodes is a crude start: the chord too
         chord = shortest_path(surface, np.linspace(start, end, n_points), others=others, slack=slack, size=size,
                               iterations=iterations)
-        if chord.converged and chord.length < path.length:
-            path = chord
+        if chord.converged and chord.length < path.length * (1 - CHORD_GAIN):
+            path = chord  # another local geodesic (the same one, within the ties, stays the grid's)
     points = path.points
     return points[::-1].copy() if flip else points
