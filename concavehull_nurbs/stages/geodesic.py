@@ -644,7 +644,10 @@ def geodesic(
 
     A shortest path on the parameter grid (nodes inside another member removed) is the start of
     :func:`shortest_path`, which solves the discrete geodesic
-    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps).
+    with ``n_points`` vertices to convergence (at most ``iterations`` Newton steps). A grid
+    path of fewer than :data:`FEW_GRID_NODES` nodes is a crude start (the ends about a grid
+    spacing apart): the chord between the ends is solved too, and its path kept when it
+    converges more than :data:`CHORD_GAIN` shorter (another local geodesic).
 
     Returns
     -------
