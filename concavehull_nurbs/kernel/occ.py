@@ -685,6 +685,17 @@ def vertex_tolerance(edge: TopoDS_Edge) -> float:
         raise GeometryKernelError(f"OCCT could not read an edge's vertices: {err}") from err
 
 
+def shape_tolerance(shape: TopoDS_Shape) -> float:
+    """The largest tolerance of a shape's vertices, edges and faces: its faces lie within it
+    of their geometry."""
+    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
+
+    try:
+        return float(ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1))
+    except OCCT_FAILURES as err:
+        raise GeometryKernelError(f"OCCT could not read a shape's tolerances: {err}") from err
+
+
 def edge_polyline(edge: TopoDS_Edge, *, n: int = 64) -> FloatArray:
     """``n`` points ``(n, 3)`` along an edge, uniform in arc length, in the edge's direction."""
     try:

@@ -45,7 +45,7 @@ from .grid_path import ParameterGrid
 from .handle_cycles import centroid, handle_cycles
 from .sampling import SurfaceSampler
 from ..geometry.surface import ClosedSurface
-from ..tolerance import as_tolerance
+from ..tolerance import Tolerance, as_tolerance
 from .._typing import FloatArray, TolLike
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -64,6 +64,9 @@ FAR_CUTS = 4.0
 #: planes across a handle cut through the union when no patch over its loops clears
 #: (:func:`_section_patches`), and the fewest points of a section loop's polyline
 SECTION_PLANES, SECTION_POINTS = 16, 256
+#: rays in a section plane from the handle's centre, and the most steps of each, that may show
+#: the plane has no loop around the handle (:func:`_escapes`)
+ESCAPE_RAYS, ESCAPE_STEPS = 16, 48
 
 
 # ---------------------------------------------------------------------- handles
@@ -365,6 +368,40 @@ def _winding(poly2: FloatArray, point: FloatArray) -> float:
     return float(np.sum((turn + np.pi) % (2 * np.pi) - np.pi) / (2 * np.pi))
 
 
+def _escapes(origin: FloatArray, frame: FloatArray, samplers: Sequence[SurfaceSampler], gap: float) -> bool:
+    """True when a ray in the plane of ``frame[:2]`` from ``origin (3,)`` is shown to reach
+    beyond every surface of ``samplers`` while staying farther than ``gap`` from them.
+
+    A section loop winding around ``origin`` meets every ray from it, so such a plane has none.
+    The :data:`ESCAPE_RAYS` rays are marched together by the surfaces' certified distance
+    lower bounds (:meth:`SurfaceSampler.clearance`), each step less ``gap``, so the balls of
+    the steps overlap by ``gap``; a ray stops when a bound falls to ``2 gap``. False (nothing
+    shown) after :data:`ESCAPE_STEPS` steps, or when a surface has no bound.
+    """
+    angle = 2 * np.pi * np.arange(ESCAPE_RAYS) / ESCAPE_RAYS
+    ray = np.outer(np.cos(angle), frame[0]) + np.outer(np.sin(angle), frame[1])  # (r, 3)
+    # beyond this distance from the origin a ray is outside every bounding sphere for good
+    reach = max(float(np.linalg.norm(origin - c)) + r for c, r in (s.surface.bounding_sphere for s in samplers))
+    t = np.zeros(ESCAPE_RAYS)
+    alive = np.ones(ESCAPE_RAYS, dtype=bool)
+    for _ in range(ESCAPE_STEPS):
+        rows = np.flatnonzero(alive)
+        bound = np.full(len(rows), np.inf)
+        for sampler in samplers:
+            lb = sampler.clearance(origin + t[rows, None] * ray[rows])
+            if lb is None:
+                return False
+            bound = np.minimum(bound, lb)
+        stuck = bound <= 2 * gap
+        alive[rows[stuck]] = False
+        t[rows] += np.where(stuck, 0.0, bound - gap)
+        if np.any(alive & (t >= reach)):
+            return True
+        if not alive.any():
+            return False
+    return False
+
+
 def _densified(loop: FloatArray, n: int = SECTION_POINTS) -> FloatArray:
     """A closed polyline with points added on its chords (vertices kept), chords at most
     ``1 / n`` of its length."""
@@ -380,7 +417,7 @@ def _densified(loop: FloatArray, n: int = SECTION_POINTS) -> FloatArray:
 
 def _section_patches(
     component: "Component", loop: FloatArray, index: int, members: Sequence[int],
-    snap: Callable[[FloatArray], FloatArray], closure: float,
+    snap: Callable[[FloatArray], FloatArray], t: Tolerance, samplers: Sequence[SurfaceSampler],
 ) -> Iterator[DrspPatch]:
     """Planar patches over sections of the union across the handle of ``loop`` (lazily).
 
@@ -392,11 +429,17 @@ def _section_patches(
     centre is not 0 (in the plane). Its patch, cut at the loop's farthest points, lies in the
     plane: in the hole where the section is convex. Yields one patch per plane that has such a
     loop; the caller keeps the first that clears. ``snap`` puts the section's points ``(n, 3)``
-    on the inputs (the union's faces lie within OCCT's tolerance of them); ``closure`` is the
-    gap allowed in the section's wires, relative to the union's size (``Tolerance.closure``).
+    on the inputs (the union's faces lie within OCCT's tolerance of them); the gap allowed in
+    the section's wires is ``t.closure`` of the union's size.
+
+    A plane is not cut when no loop of it could give a patch that clears: when its centre
+    point (the loop's centre moved onto it) lies surely inside a member, deeper than the
+    crossing test's band (``t.drsp_clearance`` of the union's size): the innermost loop around
+    it bounds a planar patch through that point; or when a ray from that point escapes the
+    members (:func:`_escapes`, ``samplers`` the members'): then no loop goes around it.
     """
     from ..kernel.holes import RIM_DEFLECTION, section_loops
-    from ..kernel.occ import face_boxes, tight_bounding_box
+    from ..kernel.occ import face_boxes, shape_tolerance, tight_bounding_box
 
     solid = component.solid
     faces = face_boxes(solid)  # every plane cuts only the faces reaching it
@@ -408,11 +451,14 @@ def _section_patches(
     size = float(np.linalg.norm(box[1] - box[0]))
     offsets = lo + (np.arange(SECTION_PLANES) + 0.5) * (hi - lo) / SECTION_PLANES
     mid = 0.5 * (lo + hi)
+    gap, deep = max(t.closure * size, shape_tolerance(solid)), t.drsp_clearance * size
     for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
         origin = centre + d * frame[2]
+        if any(s.surely_inside(origin, deep, triangulate=False)[0] for s in samplers) or _escapes(origin, frame, samplers, gap):
+            continue
         found = []
         try:
-            secs = section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=closure * size,
+            secs = section_loops(solid, origin, frame[2], deflection=RIM_DEFLECTION * size, tol=t.closure * size,
                                  faces=faces)
         except GeometryKernelError:  # OCCT could not cut the union by this plane: the next one
             continue
@@ -627,7 +673,8 @@ def span_handles(
             # other halves of a rim (the least area first); then planar sections of the union
             # across the handle
             loop = np.vstack([patch.boundary[0], patch.boundary[1][::-1][1:-1]])
-            tries = itertools.chain(alternatives[j](True), _section_patches(component, loop, index, members, snap, t.closure))
+            planar = _section_patches(component, loop, index, members, snap, t, [samplers[m] for m in members])
+            tries = itertools.chain(alternatives[j](True), planar)
             pick = next((p for p in tries if p is not None and clears(p)), None)
             if pick is not None:
                 patches[j] = pick

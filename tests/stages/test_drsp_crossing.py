@@ -494,3 +494,81 @@ def test_a_patch_asked_whether_it_clears_is_probed_before_it_is_cut(monkeypatch,
     cut.clear()
     assert probed.crossed(beside, [1], first=True) == [] == exact.crossed(beside, [1], first=True)
     assert cut
+
+
+def _plane(normal):
+    """A frame ``(3, 3)``: two unit vectors spanning the plane of ``normal``, then the normal."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    return np.array([a, np.cross(n, a), n])
+
+
+@pytest.mark.parametrize("brep", [False, True])
+def test_a_ray_escapes_a_section_plane_only_where_no_loop_goes_around_its_origin(brep):
+    # a torus (R 2, r 0.5, exact) or a 4 x 4 x 2 block with a bore of radius 1 (a trimmed
+    # B-rep): the plane across the hole at its centre has the hole's loop around the centre,
+    # and no ray escapes; the plane along the axis through the centre, or one missing the solid,
+    # has none, and a ray escapes; of random planes, none that a ray escapes has a loop
+    # (OCCT's section) going around its origin, and some are found
+    from concavehull_nurbs.kernel.holes import section_loops
+    from concavehull_nurbs.stages.drsp import _escapes, _winding
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+
+    if brep:
+        (solid,) = chn.from_cadquery(cq.Workplane().box(4, 4, 2).faces(">Z").workplane().hole(2))
+        shape = occ.shape_from_bytes(solid.brep)
+    else:
+        solid = shapes.torus((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 2.0, 0.5)
+        shape = occ.solid(solid, tol=1e-7)
+    sampler = SurfaceSampler(solid)
+    gap = 1e-6 * sampler.size
+    assert not _escapes(np.zeros(3), _plane([0, 0, 1]), [sampler], gap)
+    assert _escapes(np.zeros(3), _plane([1, 0, 0]), [sampler], gap)
+    assert _escapes(np.array([0.0, 0.0, 1.5]), _plane([0, 0, 1]), [sampler], gap)
+
+    def around(origin, frame):
+        loops = section_loops(shape, origin, frame[2], deflection=1e-4, tol=1e-7)
+        return [lp for lp in loops if abs(_winding((lp - origin) @ frame[:2].T, np.zeros(2))) >= 0.5]
+
+    rng = np.random.default_rng(7)
+    escaped = looped = 0
+    for _ in range(24):  # planes about as steep as the handle's
+        origin, frame = rng.uniform(-1.2, 1.2, 3) * [1, 1, 0.3], _plane(rng.normal(size=3) * [0.1, 0.1, 1.0])
+        if _escapes(origin, frame, [sampler], gap):
+            escaped += 1
+            assert around(origin, frame) == []
+        else:
+            looped += bool(around(origin, frame))
+    assert escaped >= 3 and looped >= 3
+    assert around(np.zeros(3), _plane([0, 0, 1]))
+
+
+def test_section_planes_with_no_loop_around_the_handle_are_not_cut(monkeypatch):
+    # the crossing real parts: no patch over their loops clears, and the planes across the
+    # handle are tried before the patch is trimmed; those whose centre a ray escapes (or that
+    # lies deep inside a member) are not cut by OCCT, and the result is the same as when every
+    # plane is cut (and no point is known to be inside without OCCT)
+    from concavehull_nurbs.kernel import holes
+    from concavehull_nurbs.stages import drsp
+    from concavehull_nurbs.stages.sampling import SurfaceSampler
+
+    surfaces = _real_parts(_CROSSING_PARTS)
+    cut = []
+    sections = holes.section_loops
+
+    def counted(*args, **kw):
+        cut.append(1)
+        return sections(*args, **kw)
+
+    monkeypatch.setattr(holes, "section_loops", counted)
+    _, patches, notes = _staged(surfaces)
+    skipped = len(cut)
+    cut.clear()
+    monkeypatch.setattr(drsp, "_escapes", lambda *args: False)
+    monkeypatch.setattr(SurfaceSampler, "surely_inside", lambda self, x, depth, **kw: np.zeros(len(np.atleast_2d(x)), bool))
+    _, every, notes_every = _staged(surfaces)
+    assert notes == notes_every == []
+    assert [p.area for p in patches] == [p.area for p in every]
+    assert [p.cut_by for p in patches] == [p.cut_by for p in every]
+    assert 0 < skipped < len(cut) - 4
