@@ -1,4 +1,4 @@
-"""Compiled (numba) rational surface derivatives, point by point.
+"""Compiled (numba) rational surface derivatives and curve points, point by point.
 
 The same algorithms as the numpy reference in :mod:`concavehull_nurbs.geometry.bspline`
 (The NURBS Book A2.1 span search, A2.3 basis derivatives, A4.4 rational quotient rule), one
@@ -13,7 +13,7 @@ from numba import njit
 
 from .._typing import FloatArray
 
-__all__ = ["surface_derivatives"]
+__all__ = ["surface_derivatives", "curve_points"]
 
 
 @njit(cache=True, nogil=True)
@@ -166,3 +166,37 @@ def surface_derivatives(
     _derivatives(np.ascontiguousarray(ctrlw, dtype=np.float64), np.ascontiguousarray(knots_u, dtype=np.float64),
                  np.ascontiguousarray(knots_v, dtype=np.float64), int(degree_u), int(degree_v), uv, int(order), skl)
     return skl
+
+
+@njit(cache=True, nogil=True)
+def _curve(ctrlw, knots, p, t, out):  # pragma: no cover - compiled
+    n, dim = ctrlw.shape[0], ctrlw.shape[1]
+    ndu = np.zeros((p + 1, p + 1))
+    left = np.zeros(p + 1)
+    right = np.zeros(p + 1)
+    a = np.zeros((2, p + 1))
+    basis = np.zeros((1, p + 1))
+    h = np.zeros(dim)
+    lo, hi = knots[p], knots[n]
+    for m in range(t.shape[0]):
+        x = min(max(t[m], lo), hi)
+        span = _span(knots, p, n, x)
+        _basis(knots, p, span, x, 0, ndu, left, right, a, basis)
+        for c in range(dim):
+            acc = 0.0
+            for j in range(p + 1):
+                acc += basis[0, j] * ctrlw[span - p + j, c]
+            h[c] = acc
+        for c in range(dim - 1):
+            out[m, c] = h[c] / h[dim - 1]
+
+
+def curve_points(ctrlw: FloatArray, knots: FloatArray, degree: int, t: FloatArray) -> FloatArray:
+    """Points ``(m, d - 1)`` of the rational curve of homogeneous control points ``ctrlw (n, d)``
+    at the parameters ``t (m,)`` (clipped to the curve's range): the numpy reference is
+    ``concavehull_nurbs.geometry.trim._curve_points``."""
+    ctrlw = np.ascontiguousarray(ctrlw, dtype=np.float64)
+    t = np.ascontiguousarray(np.atleast_1d(t), dtype=np.float64).reshape(-1)
+    out = np.empty((t.shape[0], ctrlw.shape[1] - 1))
+    _curve(ctrlw, np.ascontiguousarray(knots, dtype=np.float64), int(degree), t, out)
+    return out

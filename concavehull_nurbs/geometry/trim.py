@@ -467,8 +467,14 @@ class EdgeCurve:
 
 
 def _curve_points(ctrlw: FloatArray, knots: FloatArray, degree: int, t: ArrayLike) -> FloatArray:
-    from .bspline import basis_derivatives, find_spans
+    """Points ``(m, d - 1)`` of a rational curve (homogeneous control points ``(n, d)``) at
+    ``t (m,)``: the compiled loop when switched on (``_bspline_kernels.curve_points``, the same
+    algorithm), else numpy."""
+    from .bspline import _load_kernels, basis_derivatives, find_spans
 
+    kernels = _load_kernels() if _jit.ENABLED else None
+    if kernels is not None:
+        return kernels.curve_points(ctrlw, knots, degree, t)
     t = np.atleast_1d(np.asarray(t, float))
     n = ctrlw.shape[0]
     if t.shape[0] == 1:  # one parameter (an edge point's face parameters): the basis in Python

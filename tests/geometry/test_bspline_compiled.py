@@ -54,3 +54,37 @@ def test_compiled_derivatives_are_the_derivatives():
     assert np.allclose(skl[:, 1, 0], fu, atol=1e-6)
     assert np.allclose(skl[:, 0, 1], fv, atol=1e-6)
     assert np.allclose(skl[:, 1, 1], fuv, atol=1e-5)
+
+
+def test_compiled_curve_points_equal_the_numpy_reference():
+    # a random rational cubic (on its knots, its ends and beyond, clipped) and the edges of a
+    # filleted B-rep part: 3D points and points on the faces' parameter planes
+    from concavehull_nurbs.geometry.trim import EdgeCurve, _curve_points
+
+    rng = np.random.default_rng(3)
+    w = rng.uniform(0.5, 2.0, 9)
+    ctrlw = np.column_stack([rng.normal(size=(9, 3)) * w[:, None], w])
+    knots = np.concatenate([[0.0] * 4, np.sort(rng.uniform(0, 1, 5)), [1.0] * 4])
+    curves = [(ctrlw, knots, 3)]
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+
+    (part,) = chn.from_cadquery(cq.Workplane().box(4, 4, 2).faces(">Z").workplane().hole(2).edges().fillet(0.3))
+    for edge in part.edges:
+        assert isinstance(edge, EdgeCurve)
+        curves.append((edge.ctrlw, edge.knots, edge.degree))
+        curves += [face_curve for _, face_curve in edge.faces]
+    assert len(curves) > 20
+    for cw, kv, p in curves:
+        t0, t1 = kv[p], kv[-p - 1]
+        t = np.concatenate([rng.uniform(t0, t1, 50), np.unique(kv), [t0 - 1.0, t1 + 1.0]])
+        with _jit.use(False):
+            reference = _curve_points(cw, kv, p, t)
+            one = _curve_points(cw, kv, p, t[:1])
+        with _jit.use(True):
+            compiled = _curve_points(cw, kv, p, t)
+            assert np.array_equal(_curve_points(cw, kv, p, t[:1]), compiled[:1])
+        assert compiled.shape == reference.shape == (len(t), cw.shape[1] - 1)
+        scale = max(1.0, float(np.abs(reference).max()))
+        assert np.abs(compiled - reference).max() <= 1e-13 * scale
+        assert np.abs(compiled[:1] - one).max() <= 1e-13 * scale
