@@ -443,6 +443,19 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     _assert_clear(res, patches, surfaces)
 
 
+def _counted(monkeypatch, module, name):
+    """The calls of ``module.name`` from now on: a list growing by one item per call."""
+    calls = []
+    original = getattr(module, name)
+
+    def counted(*args, **kw):
+        calls.append(1)
+        return original(*args, **kw)
+
+    monkeypatch.setattr(module, name, counted)
+    return calls
+
+
 def _lens(x0, x1, width, y, z):
     """A flat ruled patch in the plane ``z``: the lens between ``y +- width sin(pi (x - x0) / (x1 - x0))``."""
     from concavehull_nurbs.stages.ruled import ruled_patch
@@ -471,14 +484,7 @@ def test_a_patch_asked_whether_it_clears_is_probed_before_it_is_cut(monkeypatch,
         solid = shapes.sphere((0.0, 0.0, 0.0), 1.0)
         beside = _lens(-3.0, 3.0, 0.4, 0.9, 0.9)  # 0.03 off the ball
     through = _lens(-3.0, 3.0, 2.5, 0.0, 0.3)
-    cut = []
-    sections = crossing.section_samples
-
-    def counted(*args, **kw):
-        cut.append(1)
-        return sections(*args, **kw)
-
-    monkeypatch.setattr(crossing, "section_samples", counted)
+    cut = _counted(monkeypatch, crossing, "section_samples")
     sampler = SurfaceSampler(solid)
     probed = CrossingTest({0: solid}, Tolerance(), {0: sampler})
     if brep:  # the triangulation is not made for the probes
@@ -554,16 +560,9 @@ def test_section_planes_with_no_loop_around_the_handle_are_not_cut(monkeypatch):
     from concavehull_nurbs.stages.sampling import SurfaceSampler
 
     surfaces = _real_parts(_CROSSING_PARTS)
-    cut = []
-    sections = holes.section_loops
-
-    def counted(*args, **kw):
-        cut.append(1)
-        return sections(*args, **kw)
-
-    monkeypatch.setattr(holes, "section_loops", counted)
+    cut = _counted(monkeypatch, holes, "section_loops")
     _, patches, notes = _staged(surfaces)
-    skipped = len(cut)
+    skipping = len(cut)
     cut.clear()
     monkeypatch.setattr(drsp, "_escapes", lambda *args: False)
     monkeypatch.setattr(SurfaceSampler, "surely_inside", lambda self, x, depth, **kw: np.zeros(len(np.atleast_2d(x)), bool))
@@ -571,4 +570,4 @@ def test_section_planes_with_no_loop_around_the_handle_are_not_cut(monkeypatch):
     assert notes == notes_every == []
     assert [p.area for p in patches] == [p.area for p in every]
     assert [p.cut_by for p in patches] == [p.cut_by for p in every]
-    assert 0 < skipped < len(cut) - 4
+    assert 0 < skipping < len(cut) - 4
