@@ -451,7 +451,11 @@ def _section_patches(
     size = float(np.linalg.norm(box[1] - box[0]))
     offsets = lo + (np.arange(SECTION_PLANES) + 0.5) * (hi - lo) / SECTION_PLANES
     mid = 0.5 * (lo + hi)
-    gap, deep = max(t.closure * size, shape_tolerance(solid)), t.drsp_clearance * size
+    try:
+        gap = max(t.closure * size, shape_tolerance(solid))
+    except GeometryKernelError:  # no tolerance read: no plane is skipped by the rays
+        gap = np.inf
+    deep = t.drsp_clearance * size
     for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
         origin = centre + d * frame[2]
         if any(s.surely_inside(origin, deep, triangulate=False)[0] for s in samplers) or _escapes(origin, frame, samplers, gap):
