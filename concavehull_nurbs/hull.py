@@ -348,16 +348,10 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
 
     union = unite(surfaces, tol=t, executor=executor, progress=report_progress)
     _check_deadline(deadline, "the Boolean union stage")
-    patches, drsp_warnings = span_union(union, surfaces, tol=t)
-    _check_deadline(deadline, "the DRSP stage")
     components = list(union.components)
-    found: list[HullWarning] = list(union.warnings) + drsp_warnings
 
-    component_of: dict[int, int] = {}
-    for ci, comp in enumerate(components):
-        for i in comp.inputs:
-            component_of[int(i)] = ci
-
+    # the spanning tree's own pool is made before the DRSP stage: that stage's OCCT sections
+    # and cuts run OCCT's threads, and a process with other threads is not forked
     own_pool = None
     if executor is None and len(components) >= PARALLEL_FROM:
         n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
@@ -366,6 +360,13 @@ def _concave_hull(surfaces, t: Tolerance, t0: float, executor, progress, workers
 
             own_pool = executor = process_pool(n_workers)
     try:
+        patches, drsp_warnings = span_union(union, surfaces, tol=t)
+        _check_deadline(deadline, "the DRSP stage")
+        found: list[HullWarning] = list(union.warnings) + drsp_warnings
+        component_of: dict[int, int] = {}
+        for ci, comp in enumerate(components):
+            for i in comp.inputs:
+                component_of[int(i)] = ci
         tree = _spanning_tree(surfaces, components, component_of, t, executor, deadline, report_progress)
     except BaseException:
         if own_pool is not None:

@@ -344,6 +344,52 @@ def test_a_process_with_other_threads_is_never_forked():
     assert out.endswith("[1, 2]")
 
 
+_POOL_BEFORE_THE_DRSP_STAGE = """
+import json, sys
+import numpy as np
+sys.path[:0] = [{tests!r}, {stages!r}]
+from test_drsp_crossing import _CROSSING_PARTS, _real_parts
+import concavehull_nurbs as chn
+from concavehull_nurbs import _workers, hull, shapes
+
+made = []
+real = _workers.process_pool
+
+def recording(n, **kw):
+    made.append(_workers.start_method())
+    return real(n, **kw)
+
+_workers.process_pool = recording
+rng = np.random.default_rng(5)
+balls = [shapes.sphere((3.0 + 0.3 * (i % 16) + rng.uniform(0, 0.05), 0.3 * (i // 16) + rng.uniform(0, 0.05), 0.0),
+                       0.1 + rng.uniform(0, 0.02)) for i in range(hull.PARALLEL_FROM)]
+scene = _real_parts(_CROSSING_PARTS) + balls
+stable = lambda h: json.dumps({{k: v for k, v in h.report().items() if k != "stats"}})
+pooled = chn.concave_hull(scene, workers=2)
+print(made, len(pooled.patches), pooled.warnings, stable(pooled) == stable(chn.concave_hull(scene, workers=1)))
+"""
+
+
+@pytest.mark.occt
+def test_the_spanning_trees_workers_are_forked_before_the_drsp_stage_runs_occts_threads():
+    # three real parts crossing into each other (their handle's spanning patch is cut by OCCT
+    # sections and trimmed, in OCCT's threads) and 256 balls: the spanning tree's pool is made
+    # while the process still runs one thread, so its workers are forked (made after the DRSP
+    # stage they started from a fork server: 16-19 s for this hull instead of 5-7 s); the report
+    # is the serial one
+    import multiprocessing
+    import subprocess
+    import sys
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork start method here")
+    here = Path(__file__).resolve().parent
+    code = _POOL_BEFORE_THE_DRSP_STAGE.format(tests=str(here), stages=str(here / "stages"))
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "['fork'] 1 [] True"
+
+
 _CTRL_C_AT_FORK = """
 import os, signal, sys
 from concavehull_nurbs import _workers
