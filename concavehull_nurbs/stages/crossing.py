@@ -167,9 +167,9 @@ class CrossingTest:
         The probes are a :data:`INTERIOR_PROBES` x :data:`INTERIOR_PROBES` grid of the patch's
         parameters, those farther than ``band`` from its boundary ``boundary`` (two polylines);
         an input is asked only when its box meets the patch's box ``lo, hi`` and its sampler
-        (and for a B-rep, the triangulation of its solid) exists. Such a point inside an input is a crossing the sections would find: the
-        patch enters the solid there, and away from the band that the sections of its own
-        component's inputs leave out.
+        (and for a B-rep, the triangulation of its solid) exists. Such a point inside an input
+        is a crossing the sections would find: the patch enters the solid there, and away from
+        the band that the sections of its own component's inputs leave out.
         """
         if self._samplers is None:
             return None

@@ -458,7 +458,8 @@ def _section_patches(
     deep = t.drsp_clearance * size
     for d in sorted(offsets, key=lambda x: (round(abs(x - mid) / size, 9), x)):
         origin = centre + d * frame[2]
-        if any(s.surely_inside(origin, deep, triangulate=False)[0] for s in samplers) or _escapes(origin, frame, samplers, gap):
+        deep_inside = any(s.surely_inside(origin, deep, triangulate=False)[0] for s in samplers)
+        if deep_inside or _escapes(origin, frame, samplers, gap):
             continue
         found = []
         try:

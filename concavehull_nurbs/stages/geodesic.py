@@ -507,9 +507,11 @@ def curve_point(
         ub_next = sb._wrap((ub + step[2:])[None], kb)[0]
         if np.array_equal(ua_next, ua) and np.array_equal(ub_next, ub):
             break  # held at the domains' borders: every further iteration would be the same
-        if np.linalg.norm(res[:3]) > 1e-9 * size and max(
-                float(np.max(np.abs(ua_next - ua) / _span(sa, ka))), float(np.max(np.abs(ub_next - ub) / _span(sb, kb)))) <= STALL:
-            return None  # held off the curve at a domain's border (the curve leaves the face there)
+        if np.linalg.norm(res[:3]) > 1e-9 * size:
+            moved = max(float(np.max(np.abs(ua_next - ua) / _span(sa, ka))),
+                        float(np.max(np.abs(ub_next - ub) / _span(sb, kb))))
+            if moved <= STALL:
+                return None  # held off the curve at a domain's border (the curve leaves the face there)
         ua, ub = ua_next, ub_next
     pt = sa.surface.evaluate(ua[None], ka)[0]
     if np.linalg.norm(pt - sb.surface.evaluate(ub[None], kb)[0]) > 1e-9 * size:
