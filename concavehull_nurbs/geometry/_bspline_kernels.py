@@ -8,12 +8,14 @@ sampling call them with tens of points, where the vectorised reference is all ca
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from .._typing import FloatArray
 
-__all__ = ["surface_derivatives", "curve_points"]
+__all__ = ["surface_derivatives", "curve_points", "closest_steps"]
 
 
 @njit(cache=True, nogil=True)
@@ -96,64 +98,71 @@ def _binom(n, k):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _derivatives(ctrlw, knots_u, knots_v, pu, pv, uv, order, skl):  # pragma: no cover - compiled
+def _workspace(pu, pv, order):  # pragma: no cover - compiled
+    """Scratch arrays of :func:`_point` for degrees ``pu, pv`` and derivatives up to ``order``."""
+    qmax = max(pu, pv) + 1
+    return (np.zeros((qmax, qmax)), np.zeros(qmax), np.zeros(qmax), np.zeros((2, qmax)),
+            np.zeros((order + 1, pu + 1)), np.zeros((order + 1, pv + 1)), np.zeros((pv + 1, 4)),
+            np.zeros((order + 1, order + 1, 4)))
+
+
+@njit(cache=True, nogil=True)
+def _point(ctrlw, knots_u, knots_v, pu, pv, u, v, order, work, out):  # pragma: no cover - compiled
+    """Point and derivatives up to ``order`` at ``(u, v)`` (clipped to the domain) into
+    ``out[:order + 1, :order + 1]`` (a :func:`_workspace` of at least ``order``)."""
+    ndu, left, right, a, bu, bv, tmp, aw = work
     nu, nv = ctrlw.shape[0], ctrlw.shape[1]
     du = order if order < pu else pu
     dv = order if order < pv else pv
-    qmax = max(pu, pv) + 1
-    ndu = np.zeros((qmax, qmax))
-    left = np.zeros(qmax)
-    right = np.zeros(qmax)
-    a = np.zeros((2, qmax))
-    bu = np.zeros((order + 1, pu + 1))
-    bv = np.zeros((order + 1, pv + 1))
-    tmp = np.zeros((pv + 1, 4))
-    aw = np.zeros((order + 1, order + 1, 4))
-    lo_u, hi_u = knots_u[pu], knots_u[nu]
-    lo_v, hi_v = knots_v[pv], knots_v[nv]
-    for m in range(uv.shape[0]):
-        u = min(max(uv[m, 0], lo_u), hi_u)
-        v = min(max(uv[m, 1], lo_v), hi_v)
-        su = _span(knots_u, pu, nu, u)
-        sv = _span(knots_v, pv, nv, v)
-        _basis(knots_u, pu, su, u, du, ndu, left, right, a, bu)
-        _basis(knots_v, pv, sv, v, dv, ndu, left, right, a, bv)
-        for k in range(order + 1):
-            for l in range(order + 1):
-                for c in range(4):
-                    aw[k, l, c] = 0.0
-        for k in range(du + 1):
-            for b in range(pv + 1):
-                for c in range(4):
-                    acc = 0.0
-                    for i in range(pu + 1):
-                        acc += bu[k, i] * ctrlw[su - pu + i, sv - pv + b, c]
-                    tmp[b, c] = acc
-            top = dv if dv < order - k else order - k
-            for l in range(top + 1):
-                for c in range(4):
-                    acc = 0.0
-                    for b in range(pv + 1):
-                        acc += bv[l, b] * tmp[b, c]
-                    aw[k, l, c] = acc
-        w0 = aw[0, 0, 3]
-        for k in range(order + 1):
-            for l in range(order + 1):
-                for c in range(3):
-                    skl[m, k, l, c] = 0.0
-        for k in range(order + 1):
-            for l in range(order - k + 1):
-                for c in range(3):
-                    val = aw[k, l, c]
+    u = min(max(u, knots_u[pu]), knots_u[nu])
+    v = min(max(v, knots_v[pv]), knots_v[nv])
+    su = _span(knots_u, pu, nu, u)
+    sv = _span(knots_v, pv, nv, v)
+    _basis(knots_u, pu, su, u, du, ndu, left, right, a, bu)
+    _basis(knots_v, pv, sv, v, dv, ndu, left, right, a, bv)
+    for k in range(order + 1):
+        for l in range(order + 1):
+            for c in range(4):
+                aw[k, l, c] = 0.0
+    for k in range(du + 1):
+        for b in range(pv + 1):
+            for c in range(4):
+                acc = 0.0
+                for i in range(pu + 1):
+                    acc += bu[k, i] * ctrlw[su - pu + i, sv - pv + b, c]
+                tmp[b, c] = acc
+        top = dv if dv < order - k else order - k
+        for l in range(top + 1):
+            for c in range(4):
+                acc = 0.0
+                for b in range(pv + 1):
+                    acc += bv[l, b] * tmp[b, c]
+                aw[k, l, c] = acc
+    w0 = aw[0, 0, 3]
+    for k in range(order + 1):
+        for l in range(order + 1):
+            for c in range(3):
+                out[k, l, c] = 0.0
+    for k in range(order + 1):
+        for l in range(order - k + 1):
+            for c in range(3):
+                val = aw[k, l, c]
+                for j in range(1, l + 1):
+                    val -= _binom(l, j) * aw[0, j, 3] * out[k, l - j, c]
+                for i in range(1, k + 1):
+                    val -= _binom(k, i) * aw[i, 0, 3] * out[k - i, l, c]
+                    v2 = 0.0
                     for j in range(1, l + 1):
-                        val -= _binom(l, j) * aw[0, j, 3] * skl[m, k, l - j, c]
-                    for i in range(1, k + 1):
-                        val -= _binom(k, i) * aw[i, 0, 3] * skl[m, k - i, l, c]
-                        v2 = 0.0
-                        for j in range(1, l + 1):
-                            v2 += _binom(l, j) * aw[i, j, 3] * skl[m, k - i, l - j, c]
-                        val -= _binom(k, i) * v2
-                    skl[m, k, l, c] = val / w0
+                        v2 += _binom(l, j) * aw[i, j, 3] * out[k - i, l - j, c]
+                    val -= _binom(k, i) * v2
+                out[k, l, c] = val / w0
+
+
+@njit(cache=True, nogil=True)
+def _derivatives(ctrlw, knots_u, knots_v, pu, pv, uv, order, skl):  # pragma: no cover - compiled
+    work = _workspace(pu, pv, order)
+    for m in range(uv.shape[0]):
+        _point(ctrlw, knots_u, knots_v, pu, pv, uv[m, 0], uv[m, 1], order, work, skl[m])
 
 
 def surface_derivatives(
@@ -200,3 +209,92 @@ def curve_points(ctrlw: FloatArray, knots: FloatArray, degree: int, t: FloatArra
     out = np.empty((t.shape[0], ctrlw.shape[1] - 1))
     _curve(ctrlw, np.ascontiguousarray(knots, dtype=np.float64), int(degree), t, out)
     return out
+
+
+@njit(cache=True, nogil=True)
+def _wrapped(t, lo, hi, periodic):  # pragma: no cover - compiled
+    """``t`` wrapped into ``[lo, hi)`` (numpy's floating ``mod``) or clipped to ``[lo, hi]``."""
+    if not periodic:
+        return min(max(t, lo), hi)
+    period = hi - lo
+    r = np.fmod(t - lo, period)
+    if r != 0.0:
+        if (period < 0.0) != (r < 0.0):
+            r += period
+    else:
+        r = math.copysign(0.0, period)
+    return lo + r
+
+
+@njit(cache=True, nogil=True)
+def _dot(a, b):  # pragma: no cover - compiled
+    """``a . b`` of two 3-vectors, summed in the order numpy's ``einsum("mi,mi->m")`` sums (the
+    reference's rounding)."""
+    return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _closest(ctrlw, knots_u, knots_v, pu, pv, domain, periodic, x, u, iterations, backtracks):  # pragma: no cover
+    """Newton steps of :func:`concavehull_nurbs.geometry.closest.newton_feet`, on ``u`` in place."""
+    m = x.shape[0]
+    work = _workspace(pu, pv, 2)
+    skl = np.zeros((3, 3, 3))
+    s_new = np.zeros((3, 3, 3))
+    span_u = domain[0, 1] - domain[0, 0]
+    span_v = domain[1, 1] - domain[1, 0]
+    stop = 1e-13 * max(span_u, span_v)
+    for _ in range(iterations):
+        if m == 0:
+            break
+        moved = 0.0
+        for i in range(m):
+            _point(ctrlw, knots_u, knots_v, pu, pv, u[i, 0], u[i, 1], 2, work, skl)
+            r = x[i] - skl[0, 0]
+            su, sv = skl[1, 0], skl[0, 1]
+            a11, a12, a22 = _dot(su, su), _dot(su, sv), _dot(sv, sv)
+            # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
+            h11 = a11 - _dot(r, skl[2, 0])
+            h12 = a12 - _dot(r, skl[1, 1])
+            h22 = a22 - _dot(r, skl[0, 2])
+            if h11 > 0 and h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12):
+                a11, a12, a22 = h11, h12, h22
+            b1, b2 = _dot(su, r), _dot(sv, r)
+            reg = 1e-12 * (a11 + a22) + 1e-300
+            a11 = a11 + reg
+            a22 = a22 + reg
+            det = a11 * a22 - a12 * a12
+            step_u = min(max((a22 * b1 - a12 * b2) / det, -0.1 * span_u), 0.1 * span_u)
+            step_v = min(max((a11 * b2 - a12 * b1) / det, -0.1 * span_v), 0.1 * span_v)
+            d_old = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+            nu, nv = u[i, 0], u[i, 1]
+            for _h in range(backtracks):  # Gauss-Newton overshoots far from the surface
+                cu = _wrapped(u[i, 0] + step_u, domain[0, 0], domain[0, 1], periodic[0])
+                cv = _wrapped(u[i, 1] + step_v, domain[1, 0], domain[1, 1], periodic[1])
+                _point(ctrlw, knots_u, knots_v, pu, pv, cu, cv, 0, work, s_new)
+                e0 = x[i, 0] - s_new[0, 0, 0]
+                e1 = x[i, 1] - s_new[0, 0, 1]
+                e2 = x[i, 2] - s_new[0, 0, 2]
+                if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= d_old * (1 + 1e-12):
+                    nu, nv = cu, cv
+                    break
+                step_u = 0.5 * step_u
+                step_v = 0.5 * step_v
+            moved = max(moved, abs(nu - u[i, 0]), abs(nv - u[i, 1]))
+            u[i, 0] = nu
+            u[i, 1] = nv
+        if moved <= stop:
+            break
+
+
+def closest_steps(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray, degree_u: int, degree_v: int,
+                  domain: FloatArray, periodic: tuple[bool, bool], points: FloatArray, uv: FloatArray,
+                  iterations: int, backtracks: int) -> FloatArray:
+    """As :func:`concavehull_nurbs.geometry.closest.newton_feet`: parameters ``(m, 2)`` after
+    at most ``iterations`` Newton steps (each halved at most ``backtracks`` times) from
+    ``uv (m, 2)`` towards the closest points of ``points (m, 3)``."""
+    u = np.array(uv, dtype=np.float64, ndmin=2, order="C")
+    _closest(np.ascontiguousarray(ctrlw, dtype=np.float64), np.ascontiguousarray(knots_u, dtype=np.float64),
+             np.ascontiguousarray(knots_v, dtype=np.float64), int(degree_u), int(degree_v),
+             np.ascontiguousarray(domain, dtype=np.float64), np.array(periodic, dtype=np.bool_),
+             np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3), u, int(iterations), int(backtracks))
+    return u

@@ -15,6 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ..geometry.closest import newton_feet, wrapped_parameters
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import OUTSIDE, EdgeCurve
 from .._typing import FloatArray
@@ -172,7 +173,8 @@ class SurfaceSampler:
         self._uv = uv
         self._patch = patch
         self._tree = cKDTree(pts)
-        self._domains = [p.domain for p in surface.data]
+        self._data = surface.data
+        self._domains = [p.domain for p in self._data]
         self._periodic = [
             (p.boundaries.get("u0") == "seam", p.boundaries.get("v0") == "seam") for p in surface.data
         ]
@@ -186,15 +188,7 @@ class SurfaceSampler:
         self._between: dict[tuple[int, int], list[int]] | None = None  # faces -> the edges they share
 
     def _wrap(self, uv: FloatArray, k: int) -> FloatArray:
-        dom = self._domains[k]
-        out = uv.copy()
-        for axis in (0, 1):
-            lo, hi = dom[axis]
-            if self._periodic[k][axis]:
-                out[:, axis] = lo + np.mod(out[:, axis] - lo, hi - lo)
-            else:
-                out[:, axis] = np.clip(out[:, axis], lo, hi)
-        return out
+        return wrapped_parameters(uv, self._domains[k], self._periodic[k])
 
     def project(
         self, points: ArrayLike, *, iterations: int = 12, start: tuple[ArrayLike, ArrayLike] | None = None
@@ -447,55 +441,11 @@ class SurfaceSampler:
         """Newton steps towards the closest points of ``points (m, 3)`` on patch ``k``.
 
         Full Newton where the Hessian of ``|x - S|^2 / 2`` is positive definite, else
-        Gauss-Newton; steps are capped at a tenth of the domain and backtracked (at most 6
-        halvings) until the distance does not grow. Returns the parameters ``(m, 2)``.
+        Gauss-Newton; steps are capped at a tenth of the domain and backtracked until the
+        distance does not grow (:func:`concavehull_nurbs.geometry.closest.newton_feet`).
+        Returns the parameters ``(m, 2)``.
         """
-        u = np.array(uv, dtype=float, ndmin=2)
-        xs = points
-        span = self._domains[k][:, 1] - self._domains[k][:, 0]
-        for _ in range(iterations):
-            if not len(u):
-                break
-            skl = self.surface.derivatives(u, 2, k)
-            s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
-            r = xs - s
-            a11 = np.einsum("mi,mi->m", su, su)
-            a12 = np.einsum("mi,mi->m", su, sv)
-            a22 = np.einsum("mi,mi->m", sv, sv)
-            # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
-            h11 = a11 - np.einsum("mi,mi->m", r, skl[:, 2, 0])
-            h12 = a12 - np.einsum("mi,mi->m", r, skl[:, 1, 1])
-            h22 = a22 - np.einsum("mi,mi->m", r, skl[:, 0, 2])
-            pd = (h11 > 0) & (h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12))
-            a11, a12, a22 = np.where(pd, h11, a11), np.where(pd, h12, a12), np.where(pd, h22, a22)
-            b1 = np.einsum("mi,mi->m", su, r)
-            b2 = np.einsum("mi,mi->m", sv, r)
-            reg = 1e-12 * (a11 + a22) + 1e-300
-            a11 = a11 + reg
-            a22 = a22 + reg
-            det = a11 * a22 - a12 * a12
-            du = (a22 * b1 - a12 * b2) / det
-            dv = (a11 * b2 - a12 * b1) / det
-            step = np.column_stack([du, dv])
-            # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
-            step = np.clip(step, -0.1 * span, 0.1 * span)
-            d_old = np.linalg.norm(r, axis=1)
-            accepted = np.zeros(len(u), dtype=bool)
-            u_next = u.copy()
-            for _ in range(6):  # backtracking: Gauss-Newton overshoots far from the surface
-                u_new = self._wrap(u + step, k)
-                s_new = self.surface.evaluate(u_new, k)
-                ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
-                u_next[ok] = u_new[ok]
-                accepted |= ok
-                if accepted.all():
-                    break
-                step = 0.5 * step
-            moved = np.max(np.abs(u_next - u))
-            u = u_next
-            if moved <= 1e-13 * float(np.max(span)):
-                break
-        return u
+        return newton_feet(self._data[k], points, uv, iterations=iterations)
 
     def signed_distance(self, points: ArrayLike, *, iterations: int = 12) -> FloatArray:
         """Signed distance ``(m,)``: positive outside the closed surface, negative inside.

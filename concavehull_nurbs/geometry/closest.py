@@ -1,0 +1,130 @@
+"""Closest points on one NURBS patch: Newton steps from given parameters.
+
+:func:`newton_feet` is the local refinement behind every closest-point query of the DRSP
+stage (:class:`concavehull_nurbs.stages.sampling.SurfaceSampler`): geodesics, snapping and
+signed distances call it with tens of points at a time. It runs the compiled loop of
+:mod:`concavehull_nurbs.geometry._bspline_kernels` when :data:`concavehull_nurbs._jit.ENABLED`,
+the numpy code below otherwise (the reference the tests compare it with).
+"""
+from __future__ import annotations
+
+from types import ModuleType
+
+import numpy as np
+
+from .. import _jit
+from .._typing import FloatArray
+from .bspline import surface_derivatives
+from .surface import PatchData
+
+__all__ = ["newton_feet", "wrapped_parameters"]
+
+#: halvings of a step that would move the point away from the target
+BACKTRACKS = 6
+
+
+def _import_kernels() -> ModuleType:
+    from . import _bspline_kernels  # numba
+
+    return _bspline_kernels
+
+
+_load_kernels = _jit.loader(_import_kernels)
+
+
+def newton_feet(data: PatchData, points: FloatArray, uv: FloatArray, *, iterations: int = 12) -> FloatArray:
+    """Newton steps towards the closest points of ``points`` on the patch ``data``.
+
+    Full Newton on ``|x - S(u, v)|^2 / 2`` where its Hessian is positive definite, else
+    Gauss-Newton; each step is capped at a tenth of the domain and halved (at most
+    :data:`BACKTRACKS` times) until the distance does not grow (else the point stays).
+    Parameters across a seam (``boundaries`` ``"seam"``) wrap around, others are clipped to
+    the domain. The steps stop after ``iterations`` or once no point moved by more than
+    1e-13 of the domain's larger side.
+
+    Parameters
+    ----------
+    data : PatchData
+    points : (m, 3) float
+    uv : (m, 2) float
+        Initial parameters.
+    iterations : int
+
+    Returns
+    -------
+    uv : (m, 2) float
+    """
+    domain = data.domain
+    periodic = (data.boundaries.get("u0") == "seam", data.boundaries.get("v0") == "seam")
+    kernels = _load_kernels() if _jit.ENABLED else None
+    if kernels is not None:
+        return kernels.closest_steps(data.ctrlw, data.knots_u, data.knots_v, data.degree_u, data.degree_v,
+                                     domain, periodic, points, uv, iterations, BACKTRACKS)
+    return _newton_feet(data, domain, periodic, np.asarray(points, dtype=float), uv, iterations)
+
+
+def wrapped_parameters(uv: FloatArray, domain: FloatArray, periodic: tuple[bool, bool]) -> FloatArray:
+    """Parameters ``uv (m, 2)`` brought into the patch's ``domain (2, 2)``: wrapped around in
+    a ``periodic`` direction (across a seam), clipped in the others (a new array)."""
+    out = uv.copy()
+    for axis in (0, 1):
+        lo, hi = domain[axis]
+        if periodic[axis]:
+            out[:, axis] = lo + np.mod(out[:, axis] - lo, hi - lo)
+        else:
+            out[:, axis] = np.clip(out[:, axis], lo, hi)
+    return out
+
+
+def _newton_feet(data: PatchData, domain: FloatArray, periodic: tuple[bool, bool], xs: FloatArray, uv: FloatArray,
+                 iterations: int) -> FloatArray:
+    """The numpy reference of :func:`newton_feet` (all points a step at a time)."""
+
+    def derivatives(u: FloatArray, order: int) -> FloatArray:
+        return surface_derivatives(data.ctrlw, data.knots_u, data.knots_v, data.degree_u, data.degree_v, u, order)
+
+    u = np.array(uv, dtype=float, ndmin=2)
+    span = domain[:, 1] - domain[:, 0]
+    for _ in range(iterations):
+        if not len(u):
+            break
+        skl = derivatives(u, 2)
+        s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
+        r = xs - s
+        a11 = np.einsum("mi,mi->m", su, su)
+        a12 = np.einsum("mi,mi->m", su, sv)
+        a22 = np.einsum("mi,mi->m", sv, sv)
+        # full Newton where the Hessian of |x - S|^2 / 2 is positive definite
+        h11 = a11 - np.einsum("mi,mi->m", r, skl[:, 2, 0])
+        h12 = a12 - np.einsum("mi,mi->m", r, skl[:, 1, 1])
+        h22 = a22 - np.einsum("mi,mi->m", r, skl[:, 0, 2])
+        pd = (h11 > 0) & (h11 * h22 - h12 * h12 > 1e-6 * (a11 * a22 - a12 * a12))
+        a11, a12, a22 = np.where(pd, h11, a11), np.where(pd, h12, a12), np.where(pd, h22, a22)
+        b1 = np.einsum("mi,mi->m", su, r)
+        b2 = np.einsum("mi,mi->m", sv, r)
+        reg = 1e-12 * (a11 + a22) + 1e-300
+        a11 = a11 + reg
+        a22 = a22 + reg
+        det = a11 * a22 - a12 * a12
+        du = (a22 * b1 - a12 * b2) / det
+        dv = (a11 * b2 - a12 * b1) / det
+        step = np.column_stack([du, dv])
+        # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
+        step = np.clip(step, -0.1 * span, 0.1 * span)
+        d_old = np.linalg.norm(r, axis=1)
+        accepted = np.zeros(len(u), dtype=bool)
+        u_next = u.copy()
+        for _ in range(BACKTRACKS):  # Gauss-Newton overshoots far from the surface
+            u_new = wrapped_parameters(u + step, domain, periodic)
+            s_new = derivatives(u_new, 0)[:, 0, 0]
+            ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
+            u_next[ok] = u_new[ok]
+            accepted |= ok
+            if accepted.all():
+                break
+            step = 0.5 * step
+        moved = np.max(np.abs(u_next - u))
+        u = u_next
+        if moved <= 1e-13 * float(np.max(span)):
+            break
+    return u
