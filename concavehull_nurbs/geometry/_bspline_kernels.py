@@ -235,7 +235,8 @@ def _dot(a, b):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _closest(ctrlw, knots_u, knots_v, pu, pv, domain, periodic, x, u, iterations, backtracks):  # pragma: no cover
-    """Newton steps of :func:`concavehull_nurbs.geometry.closest.newton_feet`, on ``u`` in place."""
+    """Newton steps of :func:`concavehull_nurbs.geometry.closest.newton_feet`, on ``u`` in place
+    (point by point: each runs until its own step stops moving)."""
     m = x.shape[0]
     work = _workspace(pu, pv, 2)
     skl = np.zeros((3, 3, 3))
@@ -243,11 +244,8 @@ def _closest(ctrlw, knots_u, knots_v, pu, pv, domain, periodic, x, u, iterations
     span_u = domain[0, 1] - domain[0, 0]
     span_v = domain[1, 1] - domain[1, 0]
     stop = 1e-13 * max(span_u, span_v)
-    for _ in range(iterations):
-        if m == 0:
-            break
-        moved = 0.0
-        for i in range(m):
+    for i in range(m):
+        for _ in range(iterations):
             _point(ctrlw, knots_u, knots_v, pu, pv, u[i, 0], u[i, 1], 2, work, skl)
             r = x[i] - skl[0, 0]
             su, sv = skl[1, 0], skl[0, 1]
@@ -279,11 +277,11 @@ def _closest(ctrlw, knots_u, knots_v, pu, pv, domain, periodic, x, u, iterations
                     break
                 step_u = 0.5 * step_u
                 step_v = 0.5 * step_v
-            moved = max(moved, abs(nu - u[i, 0]), abs(nv - u[i, 1]))
+            moved = max(abs(nu - u[i, 0]), abs(nv - u[i, 1]))
             u[i, 0] = nu
             u[i, 1] = nv
-        if moved <= stop:
-            break
+            if moved <= stop:
+                break
 
 
 def closest_steps(ctrlw: FloatArray, knots_u: FloatArray, knots_v: FloatArray, degree_u: int, degree_v: int,

@@ -39,8 +39,9 @@ def newton_feet(data: PatchData, points: FloatArray, uv: FloatArray, *, iteratio
     Gauss-Newton; each step is capped at a tenth of the domain and halved (at most
     :data:`BACKTRACKS` times) until the distance does not grow (else the point stays).
     Parameters across a seam (``boundaries`` ``"seam"``) wrap around, others are clipped to
-    the domain. The steps stop after ``iterations`` or once no point moved by more than
-    1e-13 of the domain's larger side.
+    the domain. A point's steps stop after ``iterations`` or once it moved by no more than
+    1e-13 of the domain's larger side: each foot is the same whichever points are refined
+    with it.
 
     Parameters
     ----------
@@ -78,19 +79,21 @@ def wrapped_parameters(uv: FloatArray, domain: FloatArray, periodic: tuple[bool,
 
 def _newton_feet(data: PatchData, domain: FloatArray, periodic: tuple[bool, bool], xs: FloatArray, uv: FloatArray,
                  iterations: int) -> FloatArray:
-    """The numpy reference of :func:`newton_feet` (all points a step at a time)."""
+    """The numpy reference of :func:`newton_feet` (the points still moving a step at a time)."""
 
     def derivatives(u: FloatArray, order: int) -> FloatArray:
         return surface_derivatives(data.ctrlw, data.knots_u, data.knots_v, data.degree_u, data.degree_v, u, order)
 
     u = np.array(uv, dtype=float, ndmin=2)
     span = domain[:, 1] - domain[:, 0]
+    active = np.arange(len(u))  # the points still moving
     for _ in range(iterations):
-        if not len(u):
+        if not len(active):
             break
-        skl = derivatives(u, 2)
+        x, ua = xs[active], u[active]
+        skl = derivatives(ua, 2)
         s, su, sv = skl[:, 0, 0], skl[:, 1, 0], skl[:, 0, 1]
-        r = xs - s
+        r = x - s
         a11 = np.einsum("mi,mi->m", su, su)
         a12 = np.einsum("mi,mi->m", su, sv)
         a22 = np.einsum("mi,mi->m", sv, sv)
@@ -112,19 +115,18 @@ def _newton_feet(data: PatchData, domain: FloatArray, periodic: tuple[bool, bool
         # keep steps inside a fraction of the domain: Gauss-Newton far from the foot
         step = np.clip(step, -0.1 * span, 0.1 * span)
         d_old = np.linalg.norm(r, axis=1)
-        accepted = np.zeros(len(u), dtype=bool)
-        u_next = u.copy()
+        accepted = np.zeros(len(ua), dtype=bool)
+        u_next = ua.copy()
         for _ in range(BACKTRACKS):  # Gauss-Newton overshoots far from the surface
-            u_new = wrapped_parameters(u + step, domain, periodic)
+            u_new = wrapped_parameters(ua + step, domain, periodic)
             s_new = derivatives(u_new, 0)[:, 0, 0]
-            ok = ~accepted & (np.linalg.norm(xs - s_new, axis=1) <= d_old * (1 + 1e-12))
+            ok = ~accepted & (np.linalg.norm(x - s_new, axis=1) <= d_old * (1 + 1e-12))
             u_next[ok] = u_new[ok]
             accepted |= ok
             if accepted.all():
                 break
             step = 0.5 * step
-        moved = np.max(np.abs(u_next - u))
-        u = u_next
-        if moved <= 1e-13 * float(np.max(span)):
-            break
+        moved = np.max(np.abs(u_next - ua), axis=1)
+        u[active] = u_next
+        active = active[moved > 1e-13 * float(np.max(span))]
     return u

@@ -623,7 +623,7 @@ def fill_voids(solid: TopoDS_Solid) -> TopoDS_Solid:
 
 
 def triangulate(
-    shape: TopoDS_Shape, *, deflection: float, angle: float = 0.3
+    shape: TopoDS_Shape, *, deflection: float, angle: float = 0.3, parallel: bool = False
 ) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp]]:
     """``BRepMesh`` triangulation as arrays (not welded: faces keep their own nodes).
 
@@ -634,6 +634,11 @@ def triangulate(
         Linear deflection (model units).
     angle : float
         Angular deflection in radians.
+    parallel : bool
+        Mesh the faces on OCCT's threads (the same triangulation, in about 0.6 of the time on
+        a part of many faces). It starts OCCT's thread pool, after which this process no
+        longer forks workers (:func:`concavehull_nurbs._workers.start_method`): only for
+        stages that run once the hull's pool exists.
 
     Returns
     -------
@@ -644,7 +649,7 @@ def triangulate(
         Index of the face (in :func:`shapes_of` order) of each triangle.
     """
     try:
-        BRepMesh_IncrementalMesh(shape, float(deflection), False, float(angle), False)
+        BRepMesh_IncrementalMesh(shape, float(deflection), False, float(angle), bool(parallel))
         verts, tris, owner = [], [], []
         offset = 0
         for k, face in enumerate(shapes_of(shape, TopAbs_FACE)):

@@ -43,7 +43,7 @@ from .ruled import DrspPatch, resample, ruled_patch
 from .geodesic import curve_point, geodesic, refine_cut_points
 from .grid_path import ParameterGrid
 from .handle_cycles import centroid, handle_cycles
-from .sampling import SurfaceSampler
+from .sampling import SurfaceSampler, nearest_feet
 from ..geometry.surface import ClosedSurface
 from ..tolerance import Tolerance, as_tolerance
 from .._typing import FloatArray, TolLike
@@ -666,9 +666,7 @@ def span_handles(
 
     def snap(points: FloatArray) -> FloatArray:
         """The closest points ``(n, 3)`` on the members' surfaces."""
-        feet = [samplers[m].project(points)[2:] for m in members]
-        near = np.argmin(np.array([d for _, d in feet]), axis=0)
-        return np.array([feet[k][0][i] for i, k in enumerate(near)])
+        return nearest_feet([samplers[m] for m in members], points)
 
     for j, patch in enumerate(list(patches)):
         crossed = crossing.crossed(patch, members, union)

@@ -7,7 +7,7 @@ returned feet lie on the exact surface.
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,7 +20,7 @@ from ..geometry.surface import ClosedSurface
 from ..geometry.trim import OUTSIDE, EdgeCurve
 from .._typing import FloatArray
 
-__all__ = ["SurfaceSampler", "restrict_pairs"]
+__all__ = ["SurfaceSampler", "restrict_pairs", "nearest_feet"]
 
 #: Samples looked up around a query point of a several-patch surface: the nearest of them on
 #: another patch than the nearest one starts a second descent.
@@ -154,6 +154,37 @@ def restrict_pairs(pairs: NDArray[np.intp], keep: NDArray[np.bool_]) -> NDArray[
     index = np.cumsum(keep) - 1
     both = keep[pairs[:, 0]] & keep[pairs[:, 1]]
     return index[pairs[both]]
+
+
+def nearest_feet(samplers: Sequence["SurfaceSampler"], points: ArrayLike) -> FloatArray:
+    """The closest points ``(m, 3)`` of ``points (m, 3)`` on the nearest of several surfaces
+    (on ties, the first of ``samplers``): what projecting onto every surface and keeping the
+    nearest foot gives, since a foot does not depend on the points projected with it.
+
+    Each point is projected first onto the surface of the least :meth:`SurfaceSampler.clearance`
+    (a lower bound of the distance), then onto the others only where that bound does not
+    exceed the nearest distance found: a point on one surface is not projected onto a far one
+    (far points are the costly closest-point queries).
+    """
+    x = np.atleast_2d(np.asarray(points, dtype=float))
+    n = len(samplers)
+    bounds = np.zeros((n, len(x)))
+    for j, s in enumerate(samplers):
+        b = s.clearance(x)
+        if b is not None:
+            bounds[j] = b
+    best, owner, out = np.full(len(x), np.inf), np.full(len(x), n), np.zeros_like(x)
+    first = np.argmin(bounds, axis=0)
+    for rows_of in (lambda j: first == j, lambda j: (first != j) & (bounds[j] <= best)):
+        for j, s in enumerate(samplers):
+            rows = np.flatnonzero(rows_of(j))
+            if not len(rows):
+                continue
+            foot, dist = s.project(x[rows])[2:]
+            take = (dist < best[rows]) | ((dist == best[rows]) & (j < owner[rows]))
+            rows = rows[take]
+            out[rows], best[rows], owner[rows] = foot[take], dist[take], j
+    return out
 
 
 class SurfaceSampler:
@@ -297,26 +328,28 @@ class SurfaceSampler:
     def _edge_params(edge: EdgeCurve, x: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``x (m, 3)`` on an
         edge, from its samples at ``t (m,)``: Newton's method on ``(C(t) - x) . C'(t) = 0``
-        (central differences, the step kept within the two sample intervals about ``t``)."""
+        (central differences, the step kept within the two sample intervals about ``t``; each
+        point's steps until its own stop moving)."""
         t0, t1 = edge.domain
         step = (t1 - t0) / (EDGE_SAMPLES - 1)
         lo, hi = np.maximum(t - step, t0), np.minimum(t + step, t1)
         t = np.array(t, dtype=float)
         h = 1e-5 * step
-        m = len(t)
+        active = np.arange(len(t))  # the points still moving (each foot its own)
         for _ in range(EDGE_STEPS):
-            q = edge.evaluate(np.concatenate([t - h, t, t + h])).reshape(3, m, 3)
+            if not len(active):
+                break
+            ta = t[active]
+            q = edge.evaluate(np.concatenate([ta - h, ta, ta + h])).reshape(3, len(ta), 3)
             d1 = (q[2] - q[0]) / (2 * h)
             d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
-            r = q[1] - x
+            r = q[1] - x[active]
             f = np.einsum("mi,mi->m", r, d1)
             df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
             move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
-            t_new = np.clip(t + move, lo, hi)
-            done = np.max(np.abs(t_new - t)) <= 1e-14 * (t1 - t0)
-            t = t_new
-            if done:
-                break
+            t_new = np.clip(ta + move, lo[active], hi[active])
+            t[active] = t_new
+            active = active[np.abs(t_new - ta) > 1e-14 * (t1 - t0)]
         return t, edge.evaluate(t)
 
     def on_edges(self, points: ArrayLike, tol: float) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
@@ -572,14 +605,16 @@ class SurfaceSampler:
     def _triangulation(self) -> tuple[FloatArray, NDArray[np.int64], object, object]:
         """Vertices ``(v, 3)`` and triangles ``(t, 3)`` of the B-rep solid, deflection
         :data:`MESH_SIGN_DEFLECTION` of the size, with libigl's trees over them for distances
-        (``igl.AABB``) and winding numbers (``igl.FastWindingNumberBVH``); made once."""
+        (``igl.AABB``) and winding numbers (``igl.FastWindingNumberBVH``); made once, by
+        OCCT's mesher on its threads (the DRSP stage runs after the hull's process pool is
+        made)."""
         import igl
 
         from ..kernel import occ
 
         if self._mesh is None:
             verts, tris, _ = occ.triangulate(occ.shape_from_bytes(self.surface.brep),
-                                             deflection=MESH_SIGN_DEFLECTION * self.size, angle=0.5)
+                                             deflection=MESH_SIGN_DEFLECTION * self.size, angle=0.5, parallel=True)
             verts = np.ascontiguousarray(verts, dtype=np.float64)
             tris = np.ascontiguousarray(tris, dtype=np.int64)
             boxes = igl.AABB()

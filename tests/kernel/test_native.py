@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import cadquery as cq
 import numpy as np
@@ -13,6 +14,8 @@ import concavehull_nurbs as chn
 from concavehull_nurbs.kernel.names import step_part_names
 
 pytestmark = pytest.mark.occt
+
+CAD = Path(__file__).resolve().parents[1] / "data" / "cad"
 
 
 def _volume(shape: cq.Shape, eps: float = 1e-9) -> float:
@@ -144,3 +147,18 @@ def test_triangulation_of_a_moved_and_scaled_solid_matches_cadquery() -> None:
     assert mesh_volume == pytest.approx(_volume(part), rel=1e-3)
     topo = mesh_topology(verts, tris, weld=1e-9)
     assert topo.genus == 1 and topo.manifold
+
+
+def test_parallel_triangulation_is_the_serial_one() -> None:
+    # the DRSP stage meshes B-rep solids on OCCT's threads: the same nodes, triangles and faces
+    # as the serial mesher (a real part of many faces, each face meshed on some thread)
+    from concavehull_nurbs.kernel import occ
+
+    (gear,) = chn.load(CAD / "belever_gear.step")
+    box = np.asarray(gear.bounding_box)
+    deflection = 1e-4 * float(np.linalg.norm(box[1] - box[0]))
+    serial = occ.triangulate(occ.shape_from_bytes(gear.brep), deflection=deflection, angle=0.5)
+    parallel = occ.triangulate(occ.shape_from_bytes(gear.brep), deflection=deflection, angle=0.5, parallel=True)
+    assert len(serial[1]) > 10_000 and len(set(serial[2])) > 50
+    for a, b in zip(serial, parallel):
+        assert np.array_equal(a, b)

@@ -307,3 +307,61 @@ def test_a_few_points_take_the_side_of_the_triangulation_once_it_exists():
     assert 20 <= sum(calls) < 40  # the points on the faces, and the few others near them
     sure = sampler.surely_inside(pts, 1e-3)
     assert np.all(expected[sure]) and sure.sum() >= 0.8 * expected[:60].sum()
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_foot_does_not_depend_on_the_points_projected_with_it(compiled):
+    # each point's Newton steps (on the faces and on the edges of a trimmed B-rep) stop on its
+    # own move: any subset, in any order, gives the same feet to the last bit
+    from concavehull_nurbs import _jit
+
+    (part,) = chn.from_cadquery(cq.Workplane().box(4, 4, 2).faces(">Z").workplane().hole(2).edges().fillet(0.3))
+    sampler = SurfaceSampler(part)
+    rng = np.random.default_rng(4)
+    pts = np.concatenate([rng.uniform(-3, 3, size=(150, 3)), rng.uniform(-1.2, 1.2, size=(50, 3))])
+    with _jit.use(compiled):
+        patch, uv, foot, dist = sampler.project(pts)
+        assert len(set(patch)) > 5
+        for take in (rng.permutation(len(pts))[:37], np.arange(0, len(pts), 3)[::-1], np.array([11])):
+            p2, uv2, f2, d2 = sampler.project(pts[take])
+            assert np.array_equal(p2, patch[take])
+            assert np.array_equal(uv2, uv[take])
+            assert np.array_equal(f2, foot[take])
+            assert np.array_equal(d2, dist[take])
+
+
+def test_nearest_feet_are_those_of_projecting_onto_every_surface():
+    # points on three overlapping solids (a B-rep plate with a bore, an exact sphere and a
+    # freeform blob) and around them: the foot on the nearest surface, the first on ties,
+    # as projecting every point onto every surface gives; far surfaces not queried
+    from concavehull_nurbs.stages.sampling import nearest_feet
+
+    (plate,) = chn.from_cadquery(cq.Workplane().box(4, 4, 1).faces(">Z").workplane().hole(1.5))
+    surfaces = [plate, chn.shapes.sphere((1.9, 0.2, 0.3), 0.8), chn.shapes.blob((-1.7, -0.4, 0.1), 0.9, amplitude=0.3, seed=2)]
+    samplers = [SurfaceSampler(s) for s in surfaces]
+    rng = np.random.default_rng(6)
+    on = [s.project(rng.uniform(-3, 3, size=(120, 3)))[2] for s in samplers]
+    # and about the circle where the sphere enters the plate's top: there the surface of the
+    # least distance bound is not always the nearest
+    ang, z = rng.uniform(0, 2 * np.pi, 200), 0.5 + rng.uniform(-0.02, 0.02, 200)
+    r = np.sqrt(0.8**2 - (z - 0.3) ** 2)
+    ring = np.column_stack([1.9 + r * np.cos(ang), 0.2 + r * np.sin(ang), z]) + rng.normal(scale=0.01, size=(200, 3))
+    pts = np.concatenate(on + [rng.uniform(-3, 3, size=(60, 3)), on[1][:5], ring])
+    feet = [s.project(pts)[2:] for s in samplers]
+    near = np.argmin(np.array([d for _, d in feet]), axis=0)
+    expected = np.array([feet[k][0][i] for i, k in enumerate(near)])
+    assert len(set(near)) == 3
+    first = np.argmin(np.array([s.clearance(pts) for s in samplers]), axis=0)
+    assert np.sum(first != near) >= 5
+    counts = []
+    for s in samplers:
+        project = s.project
+
+        def counted(x, *args, _project=project, **kwargs):
+            counts.append(len(np.atleast_2d(x)))
+            return _project(x, *args, **kwargs)
+
+        s.project = counted
+    got = nearest_feet(samplers, pts)
+    assert np.array_equal(got, expected)
+    assert sum(counts) < 2 * len(pts)
