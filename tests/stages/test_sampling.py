@@ -337,7 +337,8 @@ def test_nearest_feet_are_those_of_projecting_onto_every_surface():
     from concavehull_nurbs.stages.sampling import nearest_feet
 
     (plate,) = chn.from_cadquery(cq.Workplane().box(4, 4, 1).faces(">Z").workplane().hole(1.5))
-    surfaces = [plate, chn.shapes.sphere((1.9, 0.2, 0.3), 0.8), chn.shapes.blob((-1.7, -0.4, 0.1), 0.9, amplitude=0.3, seed=2)]
+    surfaces = [plate, chn.shapes.sphere((1.9, 0.2, 0.3), 0.8),
+                chn.shapes.blob((-1.7, -0.4, 0.1), 0.9, amplitude=0.3, seed=2)]
     samplers = [SurfaceSampler(s) for s in surfaces]
     rng = np.random.default_rng(6)
     on = [s.project(rng.uniform(-3, 3, size=(120, 3)))[2] for s in samplers]
