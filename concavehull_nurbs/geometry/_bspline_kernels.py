@@ -1,10 +1,13 @@
-"""Compiled (numba) rational surface derivatives and curve points, point by point.
+"""Compiled (numba) rational surface derivatives, curve points and closest-point Newton steps,
+point by point.
 
-The same algorithms as the numpy reference in :mod:`concavehull_nurbs.geometry.bspline`
-(The NURBS Book A2.1 span search, A2.3 basis derivatives, A4.4 rational quotient rule), one
+The same algorithms as the numpy references in :mod:`concavehull_nurbs.geometry.bspline`
+(The NURBS Book A2.1 span search, A2.3 basis derivatives, A4.4 rational quotient rule) and
+:mod:`concavehull_nurbs.geometry.closest` (the Newton steps of a closest-point query), one
 point at a time without temporary arrays: the closest-point Newton steps, geodesics and
 sampling call them with tens of points, where the vectorised reference is all call overhead.
-``tests/geometry/test_bspline_compiled.py`` compares both. Used when :data:`_jit.ENABLED`.
+``tests/geometry/test_bspline_compiled.py`` and ``tests/geometry/test_closest.py`` compare
+both. Used when :data:`_jit.ENABLED`.
 """
 from __future__ import annotations
 
