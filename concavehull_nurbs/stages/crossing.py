@@ -203,7 +203,8 @@ class CrossingTest:
 
         ``st (m, 2)`` are the points' parameters on the patch, ``tangents (m, 3)`` the section
         curves' directions; the patch points a step ``CROSS_STEP * band`` to either side of the
-        curve (across it, within the patch) are classified.
+        curve (across it, within the patch) are classified, point by point both sides, up to
+        the first inside.
         """
         st = np.clip(st, 0.0, 1.0)
         skl = surface_derivatives(patch.ctrlw, patch.knots_u, patch.knots_v, 3, 1, st, 1)
@@ -217,7 +218,9 @@ class CrossingTest:
         across = np.linalg.solve(gram, np.einsum("mia,mi->ma", jac, across3)[..., None])[..., 0]  # (m, 2)
         speed = np.linalg.norm(np.einsum("mia,ma->mi", jac, across), axis=1)
         h = CROSS_STEP * band / np.maximum(speed, 1e-300)
-        side = np.vstack([st + h[:, None] * across, st - h[:, None] * across])
+        # both sides of each point in turn: where a curve crosses, one side of every point is
+        # inside, so the classification in order stops at the first or second point
+        side = np.stack([st + h[:, None] * across, st - h[:, None] * across], axis=1).reshape(-1, 2)
         inside_domain = np.all((side >= 0.0) & (side <= 1.0), axis=1)
         side = side[inside_domain]
         if not len(side):

@@ -571,3 +571,29 @@ def test_section_planes_with_no_loop_around_the_handle_are_not_cut(monkeypatch):
     assert [p.area for p in patches] == [p.area for p in every]
     assert [p.cut_by for p in patches] == [p.cut_by for p in every]
     assert 0 < skipping < len(cut) - 4
+
+
+@pytest.mark.occt
+def test_a_crossing_curve_is_found_at_its_first_point(monkeypatch):
+    # a lens through a unit ball crosses it along a circle: the two sides of each section point
+    # are classified in turn, so OCCT's classifier stops at the first or second point (not after
+    # every point of the curve's outer side); the verdict is the same whatever the order
+    from concavehull_nurbs.kernel.patch_section import FaceIndex
+
+    classified = []
+    states = FaceIndex.states
+
+    def counted(self, points, *, tol, until_inside=False):
+        out = states(self, points, tol=tol, until_inside=until_inside)
+        if until_inside:
+            inside = np.flatnonzero(out == 1)
+            classified.append((len(points), int(inside[0]) + 1 if len(inside) else len(points)))
+        return out
+
+    monkeypatch.setattr(FaceIndex, "states", counted)
+    ball = shapes.sphere((0.0, 0.0, 0.0), 1.0)
+    test = CrossingTest({0: ball}, Tolerance())
+    assert test.crossed(_lens(-3.0, 3.0, 2.5, 0.0, 0.3), [1]) == [0]
+    assert classified and all(n > 20 and k <= 2 for n, k in classified)
+    classified.clear()
+    assert test.crossed(_lens(-3.0, 3.0, 0.4, 0.9, 0.9), [1]) == []  # beside the ball: every side out
