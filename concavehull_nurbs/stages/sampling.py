@@ -329,7 +329,7 @@ class SurfaceSampler:
         """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``x (m, 3)`` on an
         edge, from its samples at ``t (m,)``: Newton's method on ``(C(t) - x) . C'(t) = 0``
         (central differences, the step kept within the two sample intervals about ``t``; each
-        point's steps until its own stop moving)."""
+        point stepping until it stops moving)."""
         t0, t1 = edge.domain
         step = (t1 - t0) / (EDGE_SAMPLES - 1)
         lo, hi = np.maximum(t - step, t0), np.minimum(t + step, t1)
