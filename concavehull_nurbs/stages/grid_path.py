@@ -232,8 +232,10 @@ def _edge_nodes(
     points ``(m + e, 3)``, which of them lie on the surface, and the graph's edge rows and
     columns, the new nodes' links appended.
     """
-    trees: dict[int, tuple[cKDTree, NDArray[np.intp]]] = {}
-    new_pts, new_rows, new_cols = [], [], []
+    new_pts: list[FloatArray] = []
+    new_rows: list[NDArray[np.intp]] = []
+    new_cols: list[NDArray[np.intp]] = []
+    links: dict[int, list[tuple[int, NDArray[np.intp]]]] = {}  # face -> (slot, the edge's node ids)
     at = len(pts)
     for edge in surface.edges:
         faces = [f for f, _ in edge.faces if np.isfinite(spacing[f])]
@@ -244,24 +246,29 @@ def _edge_nodes(
         length = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
         h = float(min(spacing[f] for f in faces))
         m = int(np.clip(np.ceil(length / max(h, 1e-300)) + 1, 2, 8 * n))
-        x = edge.evaluate(np.linspace(t0, t1, m))
         ids = at + np.arange(m)
-        new_pts.append(x)
+        new_pts.append(edge.evaluate(np.linspace(t0, t1, m)))
         new_rows.append(ids[:-1])
         new_cols.append(ids[1:])
-        for f in faces:
-            if f not in trees:
-                nodes = np.flatnonzero(on_surface & (patch == f))
-                trees[f] = (cKDTree(pts[nodes]), nodes)
-            tree, nodes = trees[f]
-            k = min(EDGE_LINKS, len(nodes))
-            d, j = tree.query(x, k=k, distance_upper_bound=EDGE_REACH * spacing[f])
-            d, j = d.reshape(m, k), j.reshape(m, k)
-            ok = np.isfinite(d)
-            new_rows.append(np.repeat(ids, k).reshape(m, k)[ok])
-            new_cols.append(nodes[j[ok]])
+        for f in faces:  # the links to the face's grid, found below for all its edges at once
+            links.setdefault(f, []).append((len(new_rows), ids))
+            new_rows.append(ids[:0])
+            new_cols.append(ids[:0])
         at += m
+    every = np.vstack([pts, *new_pts]) if new_pts else pts
+    for f, slots in links.items():
+        nodes = np.flatnonzero(on_surface & (patch == f))
+        k = min(EDGE_LINKS, len(nodes))
+        ids = np.concatenate([i for _, i in slots])
+        d, j = cKDTree(pts[nodes]).query(every[ids], k=k, distance_upper_bound=EDGE_REACH * spacing[f])
+        d, j = d.reshape(len(ids), k), j.reshape(len(ids), k)
+        start = 0
+        for slot, i in slots:
+            ok = np.isfinite(d[start : start + len(i)])
+            new_rows[slot] = np.repeat(i, k).reshape(len(i), k)[ok]
+            new_cols[slot] = nodes[j[start : start + len(i)][ok]]
+            start += len(i)
     if not new_pts:
         return pts, on_surface, rows, cols
-    return (np.vstack([pts, *new_pts]), np.concatenate([on_surface, np.ones(at - len(pts), dtype=bool)]),
+    return (every, np.concatenate([on_surface, np.ones(at - len(pts), dtype=bool)]),
             np.concatenate([rows, *new_rows]), np.concatenate([cols, *new_cols]))
