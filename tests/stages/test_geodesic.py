@@ -497,3 +497,56 @@ def test_a_short_geodesic_on_a_gear_does_not_depend_on_the_grid(monkeypatch, sta
     assert abs(alone[0] - alone[1]) > 1e-2 * alone[1]
     assert now[0] == pytest.approx(now[1], rel=1e-12)
     assert now[0] <= min(alone) * (1 + 1e-12)
+
+
+def test_edge_points_of_a_brep_grid_link_to_the_nearest_nodes_of_their_faces(monkeypatch):
+    # the block with a bore: every edge point of the grid is linked to the EDGE_LINKS nearest
+    # nodes on each of its edge's faces within EDGE_REACH of that face's spacing (all of a
+    # face's edges asked at once), checked against a brute-force search over every node
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from scipy.spatial.distance import cdist
+
+    from concavehull_nurbs.stages import grid_path
+    from concavehull_nurbs.stages.grid_path import EDGE_LINKS, EDGE_REACH, ParameterGrid
+
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5))
+    n = 41
+    spacing = {}
+    real = grid_path._face_spacings
+
+    def kept(*args):
+        out = real(*args)
+        spacing["faces"] = out
+        return out
+
+    monkeypatch.setattr(grid_path, "_face_spacings", kept)
+    grid = ParameterGrid(block, n)
+    # the nodes of the faces' grids come first, patch by patch (their counts from the shapes)
+    shapes = grid_path.face_resolutions(block, n)
+    owner = np.repeat(np.arange(len(block.data)), shapes[:, 0] * shapes[:, 1])
+    first_edge_node = len(owner)
+    links = {(int(r), int(c)) for r, c in zip(grid.rows, grid.cols) if r >= first_edge_node > c}
+    assert links
+    at, checked = first_edge_node, 0
+    for edge in block.edges:
+        faces = [f for f, _ in edge.faces if np.isfinite(spacing["faces"][f])]
+        t0, t1 = edge.domain
+        dense = edge.evaluate(np.linspace(t0, t1, 65))
+        length = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
+        m = int(np.clip(np.ceil(length / min(spacing["faces"][f] for f in faces)) + 1, 2, 8 * n))
+        ids = at + np.arange(m)
+        np.testing.assert_array_equal(grid.points[ids], edge.evaluate(np.linspace(t0, t1, m)))
+        for f in faces:
+            nodes = np.flatnonzero(grid.on_surface[:first_edge_node] & (owner == f))
+            d = cdist(grid.points[ids], grid.points[nodes])
+            for row, i in enumerate(ids):
+                # the distances of the nearest (equidistant nodes of a regular grid may swap)
+                near = np.sort(d[row])[:EDGE_LINKS]
+                near = near[near <= EDGE_REACH * spacing["faces"][f]]
+                linked = [c for r, c in links if r == i and owner[c] == f]
+                got = np.sort(np.linalg.norm(grid.points[linked] - grid.points[i], axis=1))
+                np.testing.assert_allclose(got, near, rtol=0, atol=1e-12)
+                checked += len(near)
+        at += m
+    assert at == len(grid.points) and checked > 1000
