@@ -8,28 +8,17 @@ the numpy code below otherwise (the reference the tests compare it with).
 """
 from __future__ import annotations
 
-from types import ModuleType
-
 import numpy as np
 
 from .. import _jit
 from .._typing import FloatArray
-from .bspline import surface_derivatives
+from .bspline import _load_kernels, surface_derivatives
 from .surface import PatchData
 
 __all__ = ["newton_feet", "wrapped_parameters"]
 
 #: halvings of a step that would move the point away from the target
 BACKTRACKS = 6
-
-
-def _import_kernels() -> ModuleType:
-    from . import _bspline_kernels  # numba
-
-    return _bspline_kernels
-
-
-_load_kernels = _jit.loader(_import_kernels)
 
 
 def newton_feet(data: PatchData, points: FloatArray, uv: FloatArray, *, iterations: int = 12) -> FloatArray:

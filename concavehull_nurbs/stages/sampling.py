@@ -207,7 +207,7 @@ class SurfaceSampler:
         self._data = surface.data
         self._domains = [p.domain for p in self._data]
         self._periodic = [
-            (p.boundaries.get("u0") == "seam", p.boundaries.get("v0") == "seam") for p in surface.data
+            (p.boundaries.get("u0") == "seam", p.boundaries.get("v0") == "seam") for p in self._data
         ]
         box = surface.control_box
         self.size = float(np.linalg.norm(box[1] - box[0]))
