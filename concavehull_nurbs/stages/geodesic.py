@@ -120,11 +120,25 @@ class _Obstacle:
         d = x - self.centre
         return np.all((x >= self.lo) & (x <= self.hi), axis=1) & (np.einsum("mi,mi->m", d, d) <= self.radius**2)
 
-    def depth(self, x: FloatArray, ids: np.ndarray | None = None) -> tuple[FloatArray, FloatArray]:
+    def depth(self, x: FloatArray, ids: np.ndarray | None = None, *,
+              need: str = "both") -> tuple[FloatArray, FloatArray]:
         """Signed distances ``(m,)`` (negative inside) and outward unit normals ``(m, 3)``.
 
         ``ids`` name the vertices the points belong to: a vertex queried before starts from
         its last foot (a few Newton steps) instead of the nearest sample.
+
+        ``need`` says what the caller uses of a trimmed B-rep obstacle, whose signs come from
+        certified feet or OCCT's classifier (:meth:`_signed`); the others are computed as for
+        ``"both"``:
+
+        - ``"both"``: the signs and the normals.
+        - ``"normal"``: the normals only. A point within 1e-9 of the size of the obstacle keeps
+          its foot's normal whatever its sign, so only the points farther off are signed (the
+          distances returned for the others are not signed).
+        - ``"step"``: the products ``distance * normal`` and ``|distance|`` only (a Newton step
+          onto the obstacle). For a point farther off, the sign flips both factors, so the foot
+          normal's side of the point stands in for it, unclassified; the product is the same,
+          bit for bit.
         """
         s = self.sampler
         if ids is None:
@@ -152,34 +166,47 @@ class _Obstacle:
             return np.where(along < 0, -1.0, 1.0) * dist, normal
         # a trimmed B-rep: the sign from the solid classifier, the normal oriented by it where
         # the foot is well apart from the point
-        sd = self._signed(x, ids)
         far = dist > 1e-9 * s.size
+        if need == "normal":  # the points near the surface: no sign, the distance of their foot
+            sd = dist.copy()
+            if np.any(far):
+                sd[far] = self._signed(x[far], None if ids is None else ids[far])
+        else:  # the signs' distances: of a fresh foot (the sampler's signed distance)
+            feet = s.project(x)
+            if need == "step":  # off the surface, the side of the foot's normal (no sign)
+                sd = np.where(along < 0, -1.0, 1.0) * feet[3]
+                if not np.all(far):
+                    near = ~far
+                    sd[near] = self._signed(x[near], None if ids is None else ids[near],
+                                            tuple(f[near] for f in feet))
+            else:
+                sd = self._signed(x, ids, feet)
         flip = far & (np.sign(along) != np.sign(sd)) & (sd != 0)
         normal[flip] *= -1.0
         return sd, normal
 
 
-    def _signed(self, x: FloatArray, ids: np.ndarray | None) -> FloatArray:
+    def _signed(self, x: FloatArray, ids: np.ndarray | None, feet: tuple | None = None) -> FloatArray:
         """The sampler's signed distances ``(m,)`` of ``x``, a vertex's sign taken again while
         it stays within the clearance ball of its point last signed (nothing of the surface
-        separates the two), without asking the classifier."""
+        separates the two), without asking the classifier. ``feet``: the sampler's
+        ``project(x)`` when the caller has it."""
         s = self.sampler
+        if feet is None:
+            feet = s.project(x)
         if ids is None or len(x) >= SHARED_SIGNS_FROM:
-            return s.signed_distance(x)
+            return s._signed_distance(x, feet=feet)[0]
         known = np.zeros(len(x), dtype=bool)
         inside = np.zeros(len(x), dtype=bool)
         for row, i in enumerate(ids):
             last = self._signs.get(int(i))
             if last is not None and np.linalg.norm(x[row] - last[0]) < last[1]:
                 known[row], inside[row] = True, last[2]
-        sd = np.empty(len(x))
-        if np.any(known):
-            dist = s.project(x[known])[3]
-            sd[known] = np.where(inside[known], -dist, dist)
+        dist = feet[3]
+        sd = np.where(inside, -dist, dist)
         rest = np.flatnonzero(~known)
         if len(rest):
-            sd[rest] = s.signed_distance(x[rest])
-            clear = s.clearance(x[rest])
+            sd[rest], clear = s._signed_distance(x[rest], feet=tuple(f[rest] for f in feet))
             if clear is not None:
                 for row, c in zip(rest, clear):
                     if c > 0.0:
@@ -205,7 +232,7 @@ def _onto_curve(verts: PathVertices, idx: np.ndarray, obstacle: _Obstacle, size:
         for k in np.unique(verts.patch[ids]):
             sel = np.flatnonzero(verts.patch[ids] == k)
             skl[sel] = s.surface.derivatives(verts.uv[ids[sel]], 1, int(k))
-        sd, n = obstacle.depth(skl[:, 0, 0], ids)
+        sd, n = obstacle.depth(skl[:, 0, 0], ids, need="step")
         done = np.abs(sd) <= CURVE_TOL * size
         ok[todo[done]] = True
         grad = np.column_stack([np.einsum("mi,mi->m", skl[:, 1, 0], n), np.einsum("mi,mi->m", skl[:, 0, 1], n)])
@@ -390,7 +417,7 @@ def _descent(
         normals = np.zeros((m, 3))
         for j in np.unique(active[active >= 0]):  # one query per member for its held vertices
             held = np.flatnonzero(active == j)
-            normals[held] = obstacles[int(j)].depth(pts[held], held)[1]
+            normals[held] = obstacles[int(j)].depth(pts[held], held, need="normal")[1]
         for i in np.flatnonzero(active >= 0):
             gg = jac[i].T @ normals[i]
             if -grad[i] @ gg > 0:  # descent leaves the member: the constraint is not binding

@@ -491,28 +491,42 @@ class SurfaceSampler:
         size of the surface is on it (not inside, as the classifier would say); elsewhere from
         OCCT's solid classifier. ``iterations`` bounds the Newton steps of the closest-point query.
         """
+        return self._signed_distance(points, iterations)[0]
+
+    def _signed_distance(
+        self, points: ArrayLike, iterations: int = 12,
+        feet: tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray] | None = None,
+    ) -> tuple[FloatArray, FloatArray | None]:
+        """:meth:`signed_distance` ``(m,)`` and, for fewer than :data:`SHARED_SIGNS_FROM` points
+        of a trimmed B-rep surface with a convex-hull property, the points' :meth:`clearance`
+        ``(m,)`` it took (0 for the points on the surface, whose clearance is 0); else None.
+        ``feet``: the points' :meth:`project` with ``iterations``, when the caller has it."""
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        patch, uv, foot, dist = self.project(x, iterations=iterations)
+        patch, uv, foot, dist = self.project(x, iterations=iterations) if feet is None else feet
+        few = self.surface.brep is not None and len(x) < SHARED_SIGNS_FROM and self._has_clearance()
+        on = dist <= 1e-9 * self.size  # on the boundary, within the classifier's tolerance
         along = np.zeros(len(x))
-        for k in np.unique(patch):
-            sel = np.flatnonzero(patch == k)
+        for k in np.unique(patch[~on] if few else patch):  # a few points on a B-rep: + on it
+            sel = np.flatnonzero((patch == k) & ~on) if few else np.flatnonzero(patch == k)
             n = self.surface.normals(uv[sel], int(k))
             along[sel] = np.einsum("mi,mi->m", x[sel] - foot[sel], n)
         sign = np.where(along < 0, -1.0, 1.0)
         if self.surface.brep is None:
-            return sign * dist
+            return sign * dist, None
         rows = np.arange(len(x))
+        clear = None
         if len(x) < SHARED_SIGNS_FROM:  # a few points: certify the feet instead of classifying
-            clear = self.clearance(x)
-            if clear is not None:
-                on = dist <= 1e-9 * self.size  # on the boundary, within the classifier's tolerance
+            if few:
+                clear = np.zeros(len(x))
+                if not on.all():  # a point on the surface clears nothing: bound 0
+                    clear[~on] = self.clearance(x[~on])
                 perpendicular = np.abs(along) >= (1.0 - 1e-9) * dist
                 certified = perpendicular & ~on & (clear >= dist - NORMAL_SIGN_SLACK * self.size)
                 sign[on] = 1.0  # not strictly inside
                 rows = rows[~(certified | on)]
         if len(rows):
             sign[rows] = np.where(self._classified_inside(x[rows]), -1.0, 1.0)
-        return sign * dist
+        return sign * dist, clear
 
     def _classified_inside(self, x: FloatArray, pairs: NDArray[np.intp] | None = None,
                            radius: FloatArray | None = None) -> NDArray[np.bool_]:
@@ -672,6 +686,12 @@ class SurfaceSampler:
         out[rows] = self._mesh_winding(x[rows]) > 0.75
         return out
 
+    def _has_clearance(self) -> bool:
+        """Whether :meth:`clearance` gives bounds (its boxes made on the first call)."""
+        if self._boxes is None:
+            self._boxes = _clearance_boxes(self.surface)
+        return bool(self._boxes)
+
     def clearance(self, points: ArrayLike) -> FloatArray | None:
         """A lower bound ``(m,)`` of the distance from each point to the surface, or None when
         the surface has a non-positive weight (no convex-hull property).
@@ -686,9 +706,7 @@ class SurfaceSampler:
         less ``1e-6`` of the size.
         """
         x = np.atleast_2d(np.asarray(points, dtype=float))
-        if self._boxes is None:
-            self._boxes = _clearance_boxes(self.surface)
-        if not self._boxes:
+        if not self._has_clearance():
             return None
         bound = np.full(len(x), np.inf)
         for b in self._boxes:

@@ -384,6 +384,62 @@ def test_obstacle_signs_of_moving_vertices_reuse_their_clearance_balls():
 
 
 @pytest.mark.occt
+def test_obstacle_steps_and_normals_ask_the_classifier_only_where_the_sign_matters():
+    # a Newton step onto an obstacle uses distance * normal and |distance| only: off the
+    # surface the sign flips both, so the step is the same, bit for bit, without OCCT; a held
+    # vertex's normal is its foot's whatever the sign within 1e-9 of the size of the surface
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.geodesic import _Obstacle
+
+    (boss,) = chn.from_cadquery(cq.Workplane().box(4, 4, 4).edges("|Z").fillet(0.8))
+    rng = np.random.default_rng(5)
+    # off the edges and corners, where no certified foot gives the sign: inside and outside
+    corners = np.array([[sx * 2.0, sy * rng.uniform(-1.0, 1.0), sz * 2.0] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    off = np.vstack([corners * 1.08, corners * 0.93])
+    sampler = SurfaceSampler(boss)
+    _, _, feet, _ = sampler.project(rng.uniform(-3.0, 3.0, (12, 3)))
+    on = feet + rng.normal(scale=1e-12, size=feet.shape)  # within 1e-9 of the size
+
+    def counted(need, x):
+        ob = _Obstacle(SurfaceSampler(boss), 0.0)
+        asked = []
+        classify = ob.sampler._classified_inside
+        ob.sampler._classified_inside = lambda p, pairs=None: (asked.append(len(p)), classify(p, pairs))[1]
+        sd, n = ob.depth(x, np.arange(len(x)), need=need)
+        return sd, n, sum(asked)
+
+    sd, n, asked = counted("both", off)
+    assert asked > 0 and np.any(sd < 0) and np.any(sd > 0)
+    sd_s, n_s, asked_s = counted("step", off)
+    assert asked_s == 0
+    assert np.array_equal(np.abs(sd_s), np.abs(sd))
+    assert np.array_equal(sd_s[:, None] * n_s, sd[:, None] * n)
+    sd, n, _ = counted("both", on)
+    sd_n, n_n, asked_n = counted("normal", on)
+    assert asked_n == 0
+    assert np.array_equal(n_n, n)
+    sd_n, n_n, asked_n = counted("normal", off)  # off the surface the normal needs the sign
+    assert asked_n > 0 and np.array_equal(n_n, counted("both", off)[1])
+
+
+@pytest.mark.occt
+def test_signed_distances_of_a_few_points_come_with_their_clearance():
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+
+    (boss,) = chn.from_cadquery(cq.Workplane().box(4, 4, 4).edges("|Z").fillet(0.8))
+    sampler = SurfaceSampler(boss)
+    rng = np.random.default_rng(6)
+    _, _, feet, _ = sampler.project(rng.uniform(-3.0, 3.0, (6, 3)))
+    x = np.vstack([rng.uniform(-3.0, 3.0, (10, 3)), feet])
+    sd, clear = sampler._signed_distance(x)
+    assert np.array_equal(sd, sampler.signed_distance(x))
+    assert np.array_equal(clear[:10], sampler.clearance(x[:10]))
+    assert np.all(clear[10:] == 0.0) and np.all(sampler.clearance(feet) == 0.0)
+
+
+@pytest.mark.occt
 def test_a_path_folded_along_an_edge_unfolds_to_the_exact_geodesic_whichever_face_comes_first():
     # a 4 x 2 x 1 block with a bore: a start polyline from the side y = -1 up to the long top
     # edge, along the edge, then onto the top. Newton's method moves a vertex within its
