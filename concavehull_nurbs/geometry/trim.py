@@ -39,6 +39,7 @@ OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
 _MAX_ROUNDS = 64  # halvings of a piece before a query counts as ambiguous
 _CHUNK = 512  # queries classified together (bounds the memory of the query-piece frontier)
 _MAX_PIECES = 200_000  # refined pieces kept between queries (the refinement is a cache)
+_MAX_FRONTIER = 1 << 20  # query-piece pairs of one halving round of a rectangle query
 
 
 def _import_kernels() -> ModuleType:
@@ -343,7 +344,10 @@ class TrimRegion:
         Returns
         -------
         (m,) bool
-            True also when undecided within ``resolution`` (conservative).
+            True also when a curve comes within ``resolution`` of a rectangle, or when that
+            stays undecided (conservative): after ``_MAX_ROUNDS`` halvings, or once the pieces
+            to halve next number over ``_MAX_FRONTIER`` (a curve running along a rectangle's
+            side, within rounding, would double them at every round).
         """
         rects = np.asarray(rects, float).reshape(-1, 2, 2)
         # a rectangle holding an end point of a root piece meets the curves (the first test
@@ -374,13 +378,19 @@ class TrimRegion:
             overlap = np.all((lo <= r[:, :, 1]) & (hi >= r[:, :, 0]), axis=1) & ~hit[q]
             q, pc, r = q[overlap], pc[overlap], r[overlap]
             a, b = self._ends(pc)
-            inside = np.all((a >= r[:, :, 0]) & (a <= r[:, :, 1]), axis=1) | np.all((b >= r[:, :, 0]) & (b <= r[:, :, 1]), axis=1)
+            # an end within the resolution of the rectangle (as for the straight pieces below):
+            # a curve running along a side of it, within rounding, is never split apart from it
+            lo_r, hi_r = r[:, :, 0] - self.resolution, r[:, :, 1] + self.resolution
+            inside = np.all((a >= lo_r) & (a <= hi_r), axis=1) | np.all((b >= lo_r) & (b <= hi_r), axis=1)
             line = ~inside & self.straight[pc]
             if np.any(line):  # a straight piece: clip the segment to the rectangle (Liang-Barsky)
                 inside[line] = _segment_meets_rect(a[line], b[line], r[line], self.resolution)
             small = self._small(pc)
             hit[q[inside | small]] = True
             go = ~inside & ~small & ~line
+            if 2 * np.count_nonzero(go) > _MAX_FRONTIER:  # undecided: counted as met
+                hit[q[go]] = True
+                return hit
             ch = self._children(pc[go])
             q = np.repeat(q[go], 2)
             pc = ch.ravel()

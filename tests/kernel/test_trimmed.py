@@ -72,6 +72,47 @@ def test_trim_classifies_points_and_rectangles_exactly():
     assert np.array_equal(region.classify_rects(np.array(rects)), np.array(truth))
 
 
+def test_a_curve_along_a_rectangles_side_within_rounding_touches_it_without_refinement():
+    # a face of a turned screw (OCCT's curves on it): a side whose u varies by 1.1e-14 over
+    # its length (not straight to the last bits) runs along the left side u0 of a rectangle
+    # and crosses it within one unit in the last place. Every piece of the side over the
+    # rectangle overlapped its box and no end fell in it, so the halvings doubled the pieces
+    # each round (5 GiB, then out of memory). A curve within the resolution of a rectangle
+    # now meets it: decided at once
+    side = np.array([[4.837716811552829, 4.538387491578906, 1.0], [4.83771681155284, 4.455868316161677, 1.0],
+                     [4.837716811552832, 4.3733490826298915, 1.0]])
+    bottom = np.array([[6.283185307179586, 4.37334908262984, 1.0], [5.560451059366209, 4.37334908262984, 1.0],
+                       [4.837716811552833, 4.373349082629839, 1.0]])
+    # the loop's third curve is of degree 6: the region's pieces are all raised to it
+    a, b = np.array([6.283185307179586, 4.373349082629946]), np.array([4.837716811552835, 4.538387491578906])
+    t = np.linspace(0.0, 1.0, 7)[:, None]
+    top = np.column_stack([a + t * (b - a) + [0.0, 0.1] * np.sin(np.pi * t), np.ones(7)])
+
+    def quadratic(cw):
+        return cw, np.array([0, 0, 0, 1, 1, 1], float), 2
+
+    region = TrimRegion([quadratic(side), quadratic(bottom), (top, np.repeat([0.0, 1.0], 7), 6)],
+                        resolution=1.445468495626752e-12)
+    assert not region.straight[region.roots[0]]
+    u0 = 4.837716811552834
+    rects = np.array([[[u0, 5.018400373506179], [4.476498868164161, 4.497128825271076]],
+                      [[4.9, 5.0], [4.38, 4.39]], [[4.6, 4.8], [4.45, 4.5]]])
+    assert region.touches(rects).tolist() == [True, False, False]
+    assert region.n < 1000
+    assert region.classify_rects(rects).tolist() == [BOUNDARY, INSIDE, OUTSIDE]
+
+
+def test_rectangle_queries_count_an_undecided_frontier_as_met(monkeypatch):
+    # a rectangle near a circle, apart from it: halvings separate them; with too many pieces
+    # left to halve the query stops there and says "meets" (conservative, never a blow-up)
+    from concavehull_nurbs.geometry import trim
+
+    rect = np.array([[[0.72, 0.8], [0.72, 0.8]]])  # its corner 0.018 outside the unit circle
+    assert not TrimRegion([_circle(1.0)]).touches(rect)[0]
+    monkeypatch.setattr(trim, "_MAX_FRONTIER", 1)
+    assert TrimRegion([_circle(1.0)]).touches(rect)[0]
+
+
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
 def test_rays_between_two_copies_of_a_junction_keep_the_parity(compiled, monkeypatch):
     """A unit square whose right side is two segments meeting at v = 0.5, the second starting
