@@ -606,3 +606,23 @@ def test_edge_points_of_a_brep_grid_link_to_the_nearest_nodes_of_their_faces(mon
                 checked += len(near)
         at += m
     assert at == len(grid.points) and checked > 1000
+
+
+def test_grid_link_weights_are_the_lengths_of_their_links():
+    # every link of a B-rep grid (faces, edges, welds) weighs its length, as numpy's norm gives
+    # it bit for bit (the welds and links between coinciding nodes a tiny positive weight)
+    cq = pytest.importorskip("cadquery")
+    import concavehull_nurbs as chn
+    from concavehull_nurbs.stages.grid_path import ParameterGrid, _link_lengths
+
+    (block,) = chn.from_cadquery(cq.Workplane().box(4, 2, 1).faces(">Z").workplane().hole(0.5).edges("|Z").fillet(0.3))
+    grid = ParameterGrid(block, 41)
+    size = float(np.linalg.norm(np.subtract(*block.bounding_box)))
+    exact = np.linalg.norm(grid.points[grid.rows] - grid.points[grid.cols], axis=1)
+    tiny = grid.weights == 1e-15 * size
+    assert np.array_equal(grid.weights[~tiny], exact[~tiny]) and np.all(exact[tiny] <= 1e-9 * size)
+    assert np.count_nonzero(tiny) < 0.05 * len(tiny)
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(500, 3)) * 10.0 ** rng.uniform(-6, 3, (500, 1))
+    r, c = rng.integers(0, 500, 4000), rng.integers(0, 500, 4000)
+    assert np.array_equal(_link_lengths(pts, r, c), np.linalg.norm(pts[r] - pts[c], axis=1))
