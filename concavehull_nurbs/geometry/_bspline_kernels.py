@@ -18,7 +18,7 @@ from numba import njit
 
 from .._typing import FloatArray
 
-__all__ = ["surface_derivatives", "curve_points", "closest_steps"]
+__all__ = ["surface_derivatives", "curve_points", "closest_steps", "edge_steps"]
 
 
 @njit(cache=True, nogil=True)
@@ -181,26 +181,77 @@ def surface_derivatives(
 
 
 @njit(cache=True, nogil=True)
-def _curve(ctrlw, knots, p, t, out):  # pragma: no cover - compiled
+def _curve_workspace(p, dim):  # pragma: no cover - compiled
+    """Scratch arrays of :func:`_curve_at` for a curve of degree ``p`` in ``dim`` homogeneous
+    coordinates."""
+    return (np.zeros((p + 1, p + 1)), np.zeros(p + 1), np.zeros(p + 1), np.zeros((2, p + 1)),
+            np.zeros((1, p + 1)), np.zeros(dim))
+
+
+@njit(cache=True, nogil=True)
+def _curve_at(ctrlw, knots, p, t, work, out):  # pragma: no cover - compiled
+    """The point ``out (dim - 1,)`` of the rational curve at ``t`` (clipped to its range)."""
+    ndu, left, right, a, basis, h = work
     n, dim = ctrlw.shape[0], ctrlw.shape[1]
-    ndu = np.zeros((p + 1, p + 1))
-    left = np.zeros(p + 1)
-    right = np.zeros(p + 1)
-    a = np.zeros((2, p + 1))
-    basis = np.zeros((1, p + 1))
-    h = np.zeros(dim)
-    lo, hi = knots[p], knots[n]
+    x = min(max(t, knots[p]), knots[n])
+    span = _span(knots, p, n, x)
+    _basis(knots, p, span, x, 0, ndu, left, right, a, basis)
+    for c in range(dim):
+        acc = 0.0
+        for j in range(p + 1):
+            acc += basis[0, j] * ctrlw[span - p + j, c]
+        h[c] = acc
+    for c in range(dim - 1):
+        out[c] = h[c] / h[dim - 1]
+
+
+@njit(cache=True, nogil=True)
+def _curve(ctrlw, knots, p, t, out):  # pragma: no cover - compiled
+    work = _curve_workspace(p, ctrlw.shape[1])
     for m in range(t.shape[0]):
-        x = min(max(t[m], lo), hi)
-        span = _span(knots, p, n, x)
-        _basis(knots, p, span, x, 0, ndu, left, right, a, basis)
-        for c in range(dim):
-            acc = 0.0
-            for j in range(p + 1):
-                acc += basis[0, j] * ctrlw[span - p + j, c]
-            h[c] = acc
-        for c in range(dim - 1):
-            out[m, c] = h[c] / h[dim - 1]
+        _curve_at(ctrlw, knots, p, t[m], work, out[m])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _edge_closest(ctrlw, knots, p, x, t, lo, hi, h, step, tol, steps):  # pragma: no cover - compiled
+    """Newton steps of :func:`concavehull_nurbs.geometry.closest.edge_feet` on ``t`` in place
+    (point by point: each runs until its own step stops moving)."""
+    work = _curve_workspace(p, 4)
+    q0, q1, q2 = np.zeros(3), np.zeros(3), np.zeros(3)
+    d1, d2, r = np.zeros(3), np.zeros(3), np.zeros(3)
+    for m in range(x.shape[0]):
+        for _ in range(steps):
+            ta = t[m]
+            _curve_at(ctrlw, knots, p, ta - h, work, q0)
+            _curve_at(ctrlw, knots, p, ta, work, q1)
+            _curve_at(ctrlw, knots, p, ta + h, work, q2)
+            for c in range(3):
+                d1[c] = (q2[c] - q0[c]) / (2 * h)
+                d2[c] = (q2[c] - 2 * q1[c] + q0[c]) / (h * h)
+                r[c] = q1[c] - x[m, c]
+            f = _dot(r, d1)
+            df = _dot(d1, d1) + _dot(r, d2)
+            if df > 0:
+                move = -f / df
+            else:
+                move = -np.sign(f) * step
+            t_new = min(max(ta + move, lo[m]), hi[m])
+            t[m] = t_new
+            if not abs(t_new - ta) > tol:
+                break
+
+
+def edge_steps(ctrlw: FloatArray, knots: FloatArray, degree: int, x: FloatArray, t: FloatArray, lo: FloatArray,
+               hi: FloatArray, h: float, step: float, tol: float, steps: int) -> FloatArray:
+    """Parameters ``(m,)`` after the Newton steps of
+    :func:`concavehull_nurbs.geometry.closest.edge_feet` (its numpy reference:
+    ``concavehull_nurbs.geometry.closest._edge_feet``)."""
+    t = np.array(t, dtype=np.float64).reshape(-1)
+    _edge_closest(np.ascontiguousarray(ctrlw, dtype=np.float64), np.ascontiguousarray(knots, dtype=np.float64),
+                  int(degree), np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 3), t,
+                  np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64),
+                  float(h), float(step), float(tol), int(steps))
+    return t
 
 
 def curve_points(ctrlw: FloatArray, knots: FloatArray, degree: int, t: FloatArray) -> FloatArray:

@@ -8,6 +8,8 @@ the numpy code below otherwise (the reference the tests compare it with).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .. import _jit
@@ -15,10 +17,15 @@ from .._typing import FloatArray
 from .bspline import _load_kernels, surface_derivatives
 from .surface import PatchData
 
-__all__ = ["newton_feet", "wrapped_parameters"]
+if TYPE_CHECKING:
+    from .trim import EdgeCurve
+
+__all__ = ["newton_feet", "edge_feet", "wrapped_parameters"]
 
 #: halvings of a step that would move the point away from the target
 BACKTRACKS = 6
+#: Newton steps of a closest point on an edge curve (:func:`edge_feet`)
+EDGE_NEWTON = 12
 
 
 def newton_feet(data: PatchData, points: FloatArray, uv: FloatArray, *, iterations: int = 12) -> FloatArray:
@@ -51,6 +58,56 @@ def newton_feet(data: PatchData, points: FloatArray, uv: FloatArray, *, iteratio
         return kernels.closest_steps(data.ctrlw, data.knots_u, data.knots_v, data.degree_u, data.degree_v,
                                      domain, periodic, points, uv, iterations, BACKTRACKS)
     return _newton_feet(data, domain, periodic, np.asarray(points, dtype=float), uv, iterations)
+
+
+def edge_feet(edge: "EdgeCurve", points: FloatArray, t: FloatArray, spacing: float, *,
+              steps: int = EDGE_NEWTON) -> tuple[FloatArray, FloatArray]:
+    """Closest points of ``points (m, 3)`` on an edge curve, from its parameters ``t (m,)``.
+
+    Newton's method on ``(C(t) - x) . C'(t) = 0`` with central differences (step ``1e-5
+    spacing``); where the second derivative of the squared distance is not positive, a step of
+    ``spacing`` downhill. Each parameter stays within ``spacing`` of its start (and within the
+    curve's range), and each point steps until it moves by no more than 1e-14 of the range, or
+    ``steps`` times: a foot does not depend on the points found with it. ``spacing`` is that of
+    the samples the starts come from.
+
+    Returns
+    -------
+    t : (m,) float
+    feet : (m, 3) float
+    """
+    t0, t1 = edge.domain
+    t = np.array(t, dtype=float).reshape(-1)
+    lo, hi = np.maximum(t - spacing, t0), np.minimum(t + spacing, t1)
+    h, tol = 1e-5 * spacing, 1e-14 * (t1 - t0)
+    x = np.asarray(points, dtype=float).reshape(-1, 3)
+    kernels = _load_kernels() if _jit.ENABLED else None
+    if kernels is not None:
+        t = kernels.edge_steps(edge.ctrlw, edge.knots, edge.degree, x, t, lo, hi, h, spacing, tol, steps)
+    else:
+        t = _edge_feet(edge, x, t, lo, hi, h, spacing, tol, steps)
+    return t, edge.evaluate(t)
+
+
+def _edge_feet(edge: "EdgeCurve", x: FloatArray, t: FloatArray, lo: FloatArray, hi: FloatArray, h: float,
+               step: float, tol: float, steps: int) -> FloatArray:
+    """The numpy reference of :func:`edge_feet` (the points still moving a step at a time)."""
+    active = np.arange(len(t))
+    for _ in range(steps):
+        if not len(active):
+            break
+        ta = t[active]
+        q = edge.evaluate(np.concatenate([ta - h, ta, ta + h])).reshape(3, len(ta), 3)
+        d1 = (q[2] - q[0]) / (2 * h)
+        d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
+        r = q[1] - x[active]
+        f = np.einsum("mi,mi->m", r, d1)
+        df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
+        move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
+        t_new = np.clip(ta + move, lo[active], hi[active])
+        t[active] = t_new
+        active = active[np.abs(t_new - ta) > tol]
+    return t
 
 
 def wrapped_parameters(uv: FloatArray, domain: FloatArray, periodic: tuple[bool, bool]) -> FloatArray:

@@ -15,7 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from ..geometry.closest import newton_feet, wrapped_parameters
+from ..geometry.closest import edge_feet, newton_feet, wrapped_parameters
 from ..geometry.surface import ClosedSurface
 from ..geometry.trim import OUTSIDE, EdgeCurve
 from .._typing import FloatArray
@@ -327,30 +327,10 @@ class SurfaceSampler:
     @staticmethod
     def _edge_params(edge: EdgeCurve, x: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Parameters ``(m,)`` and points ``(m, 3)`` of the closest points of ``x (m, 3)`` on an
-        edge, from its samples at ``t (m,)``: Newton's method on ``(C(t) - x) . C'(t) = 0``
-        (central differences, the step kept within the two sample intervals about ``t``; each
-        point stepping until it stops moving)."""
+        edge, from its samples at ``t (m,)`` (:func:`~concavehull_nurbs.geometry.closest.edge_feet`,
+        each step kept within the two sample intervals about ``t``)."""
         t0, t1 = edge.domain
-        step = (t1 - t0) / (EDGE_SAMPLES - 1)
-        lo, hi = np.maximum(t - step, t0), np.minimum(t + step, t1)
-        t = np.array(t, dtype=float)
-        h = 1e-5 * step
-        active = np.arange(len(t))  # the points still moving (each foot its own)
-        for _ in range(EDGE_STEPS):
-            if not len(active):
-                break
-            ta = t[active]
-            q = edge.evaluate(np.concatenate([ta - h, ta, ta + h])).reshape(3, len(ta), 3)
-            d1 = (q[2] - q[0]) / (2 * h)
-            d2 = (q[2] - 2 * q[1] + q[0]) / (h * h)
-            r = q[1] - x[active]
-            f = np.einsum("mi,mi->m", r, d1)
-            df = np.einsum("mi,mi->m", d1, d1) + np.einsum("mi,mi->m", r, d2)
-            move = np.where(df > 0, -f / np.where(df > 0, df, 1.0), -np.sign(f) * step)
-            t_new = np.clip(ta + move, lo[active], hi[active])
-            t[active] = t_new
-            active = active[np.abs(t_new - ta) > 1e-14 * (t1 - t0)]
-        return t, edge.evaluate(t)
+        return edge_feet(edge, x, t, (t1 - t0) / (EDGE_SAMPLES - 1), steps=EDGE_STEPS)
 
     def on_edges(self, points: ArrayLike, tol: float) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
         """The points lying on an edge of a B-rep surface (within ``tol``).

@@ -108,3 +108,36 @@ def test_newton_feet_wrap_across_a_seam(compiled):
         foot = newton_feet(d, x, np.array([[u1 - 0.02 * (u1 - u0), v]]))
     assert foot[0, 0] == pytest.approx(target[0, 0], abs=1e-9)
     assert foot[0, 1] == pytest.approx(v, abs=1e-9)
+
+
+def test_compiled_edge_feet_equal_the_numpy_reference_and_are_stationary():
+    # points about every edge of a filleted B-rep part (lines, circles, B-spline fillet
+    # edges), near and far, from random sample parameters: the compiled loop gives the numpy
+    # reference's parameters (>= 99 % bit for bit: a rounding difference may move a point
+    # that does not settle); each foot lies within a sample spacing of its start, and where
+    # it is not held at that window's end, the distance is stationary along the edge
+    from concavehull_nurbs.geometry.closest import edge_feet
+
+    rng = np.random.default_rng(11)
+    rows = equal = 0
+    for edge in _filleted_part().edges:
+        t0, t1 = edge.domain
+        spacing = (t1 - t0) / 47
+        start = rng.uniform(t0, t1, 12)
+        near = edge.evaluate(np.clip(start + rng.uniform(-spacing, spacing, 12), t0, t1))
+        x = near + rng.normal(scale=10 ** rng.uniform(-6, -0.5, (12, 1)), size=near.shape)
+        with _jit.use(True):
+            t_c, feet_c = edge_feet(edge, x, start, spacing)
+        with _jit.use(False):
+            t_n, feet_n = edge_feet(edge, x, start, spacing)
+        rows += len(t_c)
+        equal += int(np.sum(t_c == t_n))
+        assert np.allclose(t_c, t_n, rtol=0, atol=1e-9 * (t1 - t0))
+        assert np.all(np.abs(t_c - start) <= spacing * (1 + 1e-12))
+        assert np.array_equal(feet_c, edge.evaluate(t_c))
+        free = (t_c > np.maximum(start - spacing, t0) + 1e-9) & (t_c < np.minimum(start + spacing, t1) - 1e-9)
+        h = 1e-7 * (t1 - t0)
+        for t, p in zip(t_c[free], x[free]):
+            d = np.linalg.norm(edge.evaluate(np.array([t - h, t, t + h])) - p, axis=1)
+            assert d[1] <= min(d[0], d[2]) + 1e-12
+    assert equal >= 0.99 * rows
