@@ -188,6 +188,16 @@ def is_valid(shape: TopoDS_Shape) -> bool:
     return bool(BRepCheck_Analyzer(shape).IsValid())
 
 
+def closed_shell_genus(shell: TopoDS_Shell) -> int | None:
+    """Genus of a shell from its Euler characteristic (:func:`~.faces.euler_genus`), or None
+    when the shell has a free edge or ``BRepCheck_Analyzer`` rejects it."""
+    from .faces import euler_genus
+
+    if not BRep_Tool.IsClosed_s(shell) or not is_valid(shell):
+        return None
+    return euler_genus(shell)
+
+
 def solid_volume(shape: TopoDS_Shape, *, eps: float = 1e-9) -> float:
     """Volume with an explicit integration tolerance (OCCT's default is ~1% off on rational
     surfaces; ``eps=1e-9`` is good to ~1e-7 relative on them, ``1e-12`` to ~1e-9)."""

@@ -134,7 +134,8 @@ class Component:
     surfaces : tuple of ClosedSurface
         The members, in ``inputs`` order.
     manifold : bool
-        The welded triangulation of every outer shell is a closed 2-manifold.
+        The genus is determined: the welded triangulation of every outer shell is a closed
+        2-manifold, or, where it is not, the B-rep shell is closed and valid (its Euler genus).
     """
 
     #: the constructor's parameters, in order (what travels between processes)

@@ -239,12 +239,15 @@ def _loop_sides(
 
 
 def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
-    """(genus of the outer shell, number of shells, manifold) of one solid.
+    """(genus of the outer shell, number of shells, genus determined) of one solid.
 
-    A triangulation that is not a closed 2-manifold is made again 4 times finer, and that one
-    is used when it is (seen: a sliver of a union of two real parts meshed with a flipped
-    triangle at the default deflection, closed at a quarter of it); otherwise the first one
-    counts, and the solid is said not to be a closed 2-manifold.
+    The genus is the outer shell's triangulation's. A triangulation that is not a closed
+    2-manifold is made again 4 times finer, and that one is used when it is (seen: a sliver of
+    a union of two real parts meshed with a flipped triangle at the default deflection, closed
+    at a quarter of it); when neither is, the genus comes from the B-rep's Euler
+    characteristic if the outer shell is closed and valid (seen: a union of three real parts
+    whose triangulations stay open at both deflections; the Euler genus agrees with the
+    coarse mesh's), and otherwise the first mesh's counts and is said not to be determined.
     """
     shells = occ.shells_of(solid)
     outer = occ.outer_shell(solid) if len(shells) > 1 else shells[0]
@@ -257,6 +260,10 @@ def _piece_topology(solid, size: float, t: Tolerance) -> tuple[int, int, bool]:
     if not closed:
         finer, closed = topology(t.mesh_deflection / 4)
         topo = finer if closed else topo
+    if not closed:
+        genus = occ.closed_shell_genus(outer)
+        if genus is not None:
+            return genus, len(shells), True
     return topo.genus, len(shells), closed
 
 

@@ -292,6 +292,67 @@ def test_a_failed_seam_move_falls_back_to_the_given_solids(monkeypatch):
     assert comp.volume == pytest.approx(lens_union_volume(1.0, 0.8, float(np.hypot(1.3, 0.05))), rel=1e-8)
 
 
+def _placed_parts(*placements):
+    """Parts of ``tests/data/cad`` scaled to size 1 about their box centres, each turned by
+    ``q`` and moved by ``t`` (``(file, q, t)``, as a random placement had them)."""
+    import warnings
+    from pathlib import Path
+
+    import concavehull_nurbs as chn
+
+    cad = Path(__file__).resolve().parents[1] / "data" / "cad"
+    placed = []
+    for name, q, t in placements:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            (s,) = chn.load(cad / name)
+        lo, hi = np.asarray(s.bounding_box)
+        size = float(np.linalg.norm(hi - lo))
+        unit = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
+        placed.append(unit.transformed(np.asarray(q), np.asarray(t)))
+    return placed
+
+
+def test_union_of_real_parts_whose_meshes_stay_open_takes_the_genus_of_its_brep(monkeypatch):
+    """Two UKI60998 IGES parts and the face-recognition STEP part as a random placement had
+    them: their union's triangulation is not a closed 2-manifold at the default deflection
+    nor at a quarter of it, so the hull used to warn that the genus may be wrong. The union's
+    B-rep shell is closed and valid, and its Euler characteristic gives the genus: 1, as the
+    coarse mesh said, and no warning."""
+    from concavehull_nurbs.kernel.faces import euler_genus
+    from concavehull_nurbs.stages import union
+
+    placed = _placed_parts(
+        ("UKI60998.igs", [[-0.4670639824037288, -0.8372078761876665, -0.2844893818589824],
+                          [0.8405320311055874, -0.5202637391324754, 0.1511011132633092],
+                          [-0.2745125516742079, -0.1685485502555055, 0.9466964905290833]],
+         [0.1974869255154147, -0.25947394744780533, -0.057903867590144986]),
+        ("UKI60998.igs", [[-0.8773097918761144, 0.2737486939835829, 0.39419434498806744],
+                          [-0.25730894705316987, -0.9616336167131843, 0.09514669186844948],
+                          [0.4051168162946064, -0.017956607402383418, 0.9140885763458151]],
+         [0.06298069132479711, -0.10583452595620879, -0.43639221438573145]),
+        ("face_recognition_sample_part.stp",
+         [[-0.9804048723586889, -0.19155066563448375, -0.04598509269675375],
+          [0.18838053214044387, -0.9799082059216098, 0.06551857048177646],
+          [-0.057611295470818995, 0.055572029497567704, 0.9967911958738879]],
+         [0.29010703879431743, -0.6456130127093862, 0.09613775100481292]),
+    )
+    meshes = []
+    real = union.mesh_topology
+
+    def recorded(*args, **kwargs):
+        meshes.append(real(*args, **kwargs))
+        return meshes[-1]
+
+    monkeypatch.setattr(union, "mesh_topology", recorded)
+    res = unite(placed)
+    assert [c.inputs for c in res.components] == [(0, 1, 2)]
+    assert len(meshes) == 2 and not any(m.manifold and m.components == 1 for m in meshes)
+    (comp,) = res.components
+    assert res.warnings == [] and comp.manifold
+    assert comp.genus == 1 == meshes[0].genus == euler_genus(occ.shells_of(comp.solid)[0])
+
+
 def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
     """The tetrahedron and the UKI60998 IGES part (each scaled to size 1, centred) turned and
     moved as one random placement had them: their union's triangulation at the default
@@ -303,9 +364,7 @@ def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
 
     import concavehull_nurbs as chn
 
-    cad = Path(__file__).resolve().parents[1] / "data" / "cad"
-    placed = []
-    for name, q, t in (
+    placed = _placed_parts(
         ("tet.step", [[-0.6671860037534243, -0.3817283472608611, 0.6396454528041506],
                       [-0.5335541065803432, -0.35431181741785756, -0.7679734053919486],
                       [0.5197911616666709, -0.8536665654314605, 0.03271915826647387]],
@@ -314,14 +373,7 @@ def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
                           [-0.9878919674585601, 0.058421967682538975, 0.1437231168704453],
                           [0.15325698042177588, 0.5115078742513417, 0.8455010304729812]],
          [-0.15206740317347012, -0.5967625812430717, -0.0333662514962062]),
-    ):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            (s,) = chn.load(cad / name)
-        lo, hi = np.asarray(s.bounding_box)
-        size = float(np.linalg.norm(hi - lo))
-        unit = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
-        placed.append(unit.transformed(np.asarray(q), np.asarray(t)))
+    )
     res = unite(placed)
     assert [c.inputs for c in res.components] == [(0, 1)]
     assert res.warnings == []
