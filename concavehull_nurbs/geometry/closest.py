@@ -1,10 +1,11 @@
-"""Closest points on one NURBS patch: Newton steps from given parameters.
+"""Closest points on one NURBS patch or one B-rep edge curve: Newton steps from given parameters.
 
-:func:`newton_feet` is the local refinement behind every closest-point query of the DRSP
-stage (:class:`concavehull_nurbs.stages.sampling.SurfaceSampler`): geodesics, snapping and
-signed distances call it with tens of points at a time. It runs the compiled loop of
+:func:`newton_feet` (a patch) and :func:`edge_feet` (an edge of a trimmed B-rep surface) are
+the local refinements behind every closest-point query of the DRSP stage
+(:class:`concavehull_nurbs.stages.sampling.SurfaceSampler`): geodesics, snapping and signed
+distances call them with tens of points at a time. They run the compiled loops of
 :mod:`concavehull_nurbs.geometry._bspline_kernels` when :data:`concavehull_nurbs._jit.ENABLED`,
-the numpy code below otherwise (the reference the tests compare it with).
+the numpy code below otherwise (the reference the tests compare them with).
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ __all__ = ["newton_feet", "edge_feet", "wrapped_parameters"]
 
 #: halvings of a step that would move the point away from the target
 BACKTRACKS = 6
-#: Newton steps of a closest point on an edge curve (:func:`edge_feet`)
+#: Newton steps of a closest point on an edge curve (:func:`edge_feet`'s default)
 EDGE_NEWTON = 12
 
 
