@@ -1,7 +1,6 @@
 """DRSPs against the inputs: the exact crossing test, plates of many holes, order invariance."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ from concavehull_nurbs.stages.crossing import CrossingTest  # noqa: E402
 from concavehull_nurbs.stages.drsp import span_union  # noqa: E402
 from concavehull_nurbs.stages.union import unite  # noqa: E402
 from concavehull_nurbs.tolerance import Tolerance  # noqa: E402
+from cad_parts import placed_parts  # noqa: E402
 from geodesic_count import span_counting_geodesics  # noqa: E402
 
 
@@ -59,23 +59,6 @@ def _dense_inside(patch, surfaces, n=121):
         near = pts[np.all((pts >= box[0]) & (pts <= box[1]), axis=1)]  # only those can be inside
         if len(near) and np.any(occ.PointClassifier(occ.solid(surf, tol=1e-7)).inside(near, tol=1e-9)):
             out.append(k)
-    return out
-
-
-def _real_parts(placements):
-    """Parts of ``tests/data/cad`` scaled to size 1 about their box centres, turned and moved."""
-    import warnings
-
-    data = Path(__file__).resolve().parents[1] / "data" / "cad"
-    out = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for name, q, offset in placements:
-            (s,) = chn.load(data / name)
-            lo, hi = np.asarray(s.bounding_box)
-            size = float(np.linalg.norm(hi - lo))
-            s = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
-            out.append(s.transformed(np.array(q), np.array(offset)))
     return out
 
 
@@ -388,7 +371,7 @@ def test_drsp_of_real_parts_crossing_into_each_other_is_trimmed_by_their_union()
     from concavehull_nurbs.kernel.faces import face_area
     from concavehull_nurbs.kernel.patch_section import FaceIndex
 
-    surfaces = _real_parts(_CROSSING_PARTS)
+    surfaces = placed_parts(_CROSSING_PARTS)
     res, patches, notes = _staged(surfaces)
     assert [c.genus for c in res.components] == [1] and len(patches) == 1
     assert notes == []
@@ -429,7 +412,7 @@ def test_handles_of_real_parts_crossing_in_many_loops_are_the_cycles_of_their_re
     # of the boundary's regions has the 2 cycles that are the handles: both spanned by
     # patches over their loops that clear every input, with no warning (before: the union's
     # own rims, one of them an intersection loop, and "a DRSP crosses input(s)")
-    surfaces = _real_parts(_FIVE_LOOP_PARTS)
+    surfaces = placed_parts(_FIVE_LOOP_PARTS)
     res = unite(surfaces)
     (comp,) = res.components
     assert comp.genus == 2 and len(comp.loops) == 7
@@ -559,7 +542,7 @@ def test_section_planes_with_no_loop_around_the_handle_are_not_cut(monkeypatch):
     from concavehull_nurbs.stages import drsp
     from concavehull_nurbs.stages.sampling import SurfaceSampler
 
-    surfaces = _real_parts(_CROSSING_PARTS)
+    surfaces = placed_parts(_CROSSING_PARTS)
     cut = _counted(monkeypatch, holes, "section_loops")
     _, patches, notes = _staged(surfaces)
     skipping = len(cut)

@@ -8,6 +8,7 @@ from concavehull_nurbs import shapes
 from concavehull_nurbs.kernel import occ
 from concavehull_nurbs.stages.drsp import span_union
 from concavehull_nurbs.stages.union import mesh_topology, unite
+from cad_parts import placed_parts
 
 
 def _unite(surfaces):
@@ -292,27 +293,6 @@ def test_a_failed_seam_move_falls_back_to_the_given_solids(monkeypatch):
     assert comp.volume == pytest.approx(lens_union_volume(1.0, 0.8, float(np.hypot(1.3, 0.05))), rel=1e-8)
 
 
-def _placed_parts(*placements):
-    """Parts of ``tests/data/cad`` scaled to size 1 about their box centres, each turned by
-    ``q`` and moved by ``t`` (``(file, q, t)``, as a random placement had them)."""
-    import warnings
-    from pathlib import Path
-
-    import concavehull_nurbs as chn
-
-    cad = Path(__file__).resolve().parents[1] / "data" / "cad"
-    placed = []
-    for name, q, t in placements:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            (s,) = chn.load(cad / name)
-        lo, hi = np.asarray(s.bounding_box)
-        size = float(np.linalg.norm(hi - lo))
-        unit = s.transformed(np.eye(3) / size, -(lo + hi) / (2 * size))
-        placed.append(unit.transformed(np.asarray(q), np.asarray(t)))
-    return placed
-
-
 def test_union_of_real_parts_whose_meshes_stay_open_takes_the_genus_of_its_brep(monkeypatch):
     """Two UKI60998 IGES parts and the face-recognition STEP part as a random placement had
     them: their union's triangulation is not a closed 2-manifold at the default deflection
@@ -322,7 +302,7 @@ def test_union_of_real_parts_whose_meshes_stay_open_takes_the_genus_of_its_brep(
     from concavehull_nurbs.kernel.faces import euler_genus
     from concavehull_nurbs.stages import union
 
-    placed = _placed_parts(
+    placed = placed_parts((
         ("UKI60998.igs", [[-0.4670639824037288, -0.8372078761876665, -0.2844893818589824],
                           [0.8405320311055874, -0.5202637391324754, 0.1511011132633092],
                           [-0.2745125516742079, -0.1685485502555055, 0.9466964905290833]],
@@ -336,7 +316,7 @@ def test_union_of_real_parts_whose_meshes_stay_open_takes_the_genus_of_its_brep(
           [0.18838053214044387, -0.9799082059216098, 0.06551857048177646],
           [-0.057611295470818995, 0.055572029497567704, 0.9967911958738879]],
          [0.29010703879431743, -0.6456130127093862, 0.09613775100481292]),
-    )
+    ))
     meshes = []
     real = union.mesh_topology
 
@@ -359,12 +339,7 @@ def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
     deflection is not a closed 2-manifold (a flipped triangle on a sliver), so the hull used
     to warn that its genus may be wrong. Meshed a quarter as coarse it is; no warning, genus
     0, and the volume of OCCT's own fuse."""
-    import warnings
-    from pathlib import Path
-
-    import concavehull_nurbs as chn
-
-    placed = _placed_parts(
+    placed = placed_parts((
         ("tet.step", [[-0.6671860037534243, -0.3817283472608611, 0.6396454528041506],
                       [-0.5335541065803432, -0.35431181741785756, -0.7679734053919486],
                       [0.5197911616666709, -0.8536665654314605, 0.03271915826647387]],
@@ -373,7 +348,7 @@ def test_union_of_real_parts_meshed_finer_when_the_first_mesh_is_not_closed():
                           [-0.9878919674585601, 0.058421967682538975, 0.1437231168704453],
                           [0.15325698042177588, 0.5115078742513417, 0.8455010304729812]],
          [-0.15206740317347012, -0.5967625812430717, -0.0333662514962062]),
-    )
+    ))
     res = unite(placed)
     assert [c.inputs for c in res.components] == [(0, 1)]
     assert res.warnings == []
