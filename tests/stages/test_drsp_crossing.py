@@ -1,7 +1,6 @@
 """DRSPs against the inputs: the exact crossing test, plates of many holes, order invariance."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
