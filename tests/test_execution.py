@@ -410,7 +410,12 @@ def test_a_ctrl_c_while_forked_workers_start_does_not_kill_them():
 
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("no fork start method here")
+    import signal
+
+    def ctrl_c_default() -> None:  # not ignored, whatever the tests inherited (a background job's)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
     proc = subprocess.run([sys.executable, "-c", _CTRL_C_AT_FORK], capture_output=True, text=True, timeout=120,
-                          cwd=Path(__file__).resolve().parents[1])
+                          cwd=Path(__file__).resolve().parents[1], preexec_fn=ctrl_c_default)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split("\n")[0] == "[1, 2, 3, 4]" and "KeyboardInterrupt" not in proc.stderr

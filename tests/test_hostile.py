@@ -35,6 +35,13 @@ def _env() -> dict:
     return env
 
 
+def _ctrl_c_as_at_a_terminal() -> None:
+    """In a child before it runs: SIGINT's default action, whatever the tests inherited (a
+    shell's background job starts with SIGINT ignored, and Python keeps an ignored SIGINT
+    ignored, as it should: the Ctrl-C tests would then see no interrupt at all)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run(*args: str, cwd: Path | None = None, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "concavehull_nurbs", *map(str, args)],
@@ -205,6 +212,7 @@ def test_sigint_with_a_worker_pool_prints_one_line(tmp_path: Path) -> None:
         [sys.executable, "-m", "concavehull_nurbs", "hull", SLOW_SCENE, "-o", tmp_path / "out", "--workers", "2",
          "--step", "--png"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), start_new_session=True,
+        preexec_fn=_ctrl_c_as_at_a_terminal,
     )
     _wait_for_work(proc, tmp_path / "out")
     assert proc.poll() is None
@@ -239,7 +247,7 @@ def test_a_signal_after_the_command_finished_is_not_lost(tmp_path: Path, when: s
                                                          line: str) -> None:
     """Ctrl-C or SIGTERM while a finished run exits: still 130 / 143 and one line, no traceback."""
     proc = subprocess.run([sys.executable, "-c", _LATE_SIGNAL, str(H.make_two_spheres(tmp_path)), when, name],
-                          capture_output=True, text=True, env=_env(), timeout=120)
+                          capture_output=True, text=True, env=_env(), timeout=120, preexec_fn=_ctrl_c_as_at_a_terminal)
     assert proc.returncode == status, proc.stderr
     assert proc.stderr.splitlines() == [line]
     assert "sphere" in proc.stdout  # the command itself had finished
