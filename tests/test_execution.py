@@ -348,7 +348,8 @@ _POOL_BEFORE_THE_DRSP_STAGE = """
 import json, sys
 import numpy as np
 sys.path[:0] = [{tests!r}, {stages!r}]
-from test_drsp_crossing import _CROSSING_PARTS, _real_parts
+from cad_parts import placed_parts
+from test_drsp_crossing import _CROSSING_PARTS
 import concavehull_nurbs as chn
 from concavehull_nurbs import _workers, hull, shapes
 
@@ -363,7 +364,7 @@ _workers.process_pool = recording
 rng = np.random.default_rng(5)
 balls = [shapes.sphere((3.0 + 0.3 * (i % 16) + rng.uniform(0, 0.05), 0.3 * (i // 16) + rng.uniform(0, 0.05), 0.0),
                        0.1 + rng.uniform(0, 0.02)) for i in range(hull.PARALLEL_FROM)]
-scene = _real_parts(_CROSSING_PARTS) + balls
+scene = placed_parts(_CROSSING_PARTS) + balls
 stable = lambda h: json.dumps({{k: v for k, v in h.report().items() if k != "stats"}})
 pooled = chn.concave_hull(scene, workers=2)
 print(made, len(pooled.patches), pooled.warnings, stable(pooled) == stable(chn.concave_hull(scene, workers=1)))
