@@ -27,8 +27,9 @@ __all__ = ["SurfaceSampler", "restrict_pairs", "nearest_feet"]
 NEAREST_SAMPLES = 8
 
 #: Samples per edge of a trimmed B-rep surface for the closest points on its edges (a foot
-#: whose descent leaves its face lies on an edge), and most Newton steps refining them.
-EDGE_SAMPLES, EDGE_STEPS = 48, 12
+#: whose descent leaves its face lies on an edge; refined by at most
+#: :data:`~concavehull_nurbs.geometry.closest.EDGE_NEWTON` Newton steps).
+EDGE_SAMPLES = 48
 
 #: From this many points, the inside test of a trimmed B-rep surface classifies with OCCT
 #: only the points not already decided by a classified point's surface-free ball.
@@ -330,7 +331,7 @@ class SurfaceSampler:
         edge, from its samples at ``t (m,)`` (:func:`~concavehull_nurbs.geometry.closest.edge_feet`,
         each step kept within the two sample intervals about ``t``)."""
         t0, t1 = edge.domain
-        return edge_feet(edge, x, t, (t1 - t0) / (EDGE_SAMPLES - 1), steps=EDGE_STEPS)
+        return edge_feet(edge, x, t, (t1 - t0) / (EDGE_SAMPLES - 1))
 
     def on_edges(self, points: ArrayLike, tol: float) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]:
         """The points lying on an edge of a B-rep surface (within ``tol``).
@@ -483,11 +484,13 @@ class SurfaceSampler:
         ``feet``: the points' :meth:`project` with ``iterations``, when the caller has it."""
         x = np.atleast_2d(np.asarray(points, dtype=float))
         patch, uv, foot, dist = self.project(x, iterations=iterations) if feet is None else feet
+        # a few points on a B-rep: their feet certified instead of classified, those on it +
         few = self.surface.brep is not None and len(x) < SHARED_SIGNS_FROM and self._has_clearance()
         on = dist <= 1e-9 * self.size  # on the boundary, within the classifier's tolerance
+        oriented = ~on if few else np.ones(len(x), dtype=bool)  # the points whose normal counts
         along = np.zeros(len(x))
-        for k in np.unique(patch[~on] if few else patch):  # a few points on a B-rep: + on it
-            sel = np.flatnonzero((patch == k) & ~on) if few else np.flatnonzero(patch == k)
+        for k in np.unique(patch[oriented]):
+            sel = np.flatnonzero((patch == k) & oriented)
             n = self.surface.normals(uv[sel], int(k))
             along[sel] = np.einsum("mi,mi->m", x[sel] - foot[sel], n)
         sign = np.where(along < 0, -1.0, 1.0)
@@ -495,15 +498,14 @@ class SurfaceSampler:
             return sign * dist, None
         rows = np.arange(len(x))
         clear = None
-        if len(x) < SHARED_SIGNS_FROM:  # a few points: certify the feet instead of classifying
-            if few:
-                clear = np.zeros(len(x))
-                if not on.all():  # a point on the surface clears nothing: bound 0
-                    clear[~on] = self.clearance(x[~on])
-                perpendicular = np.abs(along) >= (1.0 - 1e-9) * dist
-                certified = perpendicular & ~on & (clear >= dist - NORMAL_SIGN_SLACK * self.size)
-                sign[on] = 1.0  # not strictly inside
-                rows = rows[~(certified | on)]
+        if few:
+            clear = np.zeros(len(x))
+            if not on.all():  # a point on the surface clears nothing: bound 0
+                clear[~on] = self.clearance(x[~on])
+            perpendicular = np.abs(along) >= (1.0 - 1e-9) * dist
+            certified = perpendicular & ~on & (clear >= dist - NORMAL_SIGN_SLACK * self.size)
+            sign[on] = 1.0  # not strictly inside
+            rows = rows[~(certified | on)]
         if len(rows):
             sign[rows] = np.where(self._classified_inside(x[rows]), -1.0, 1.0)
         return sign * dist, clear
